@@ -25,6 +25,8 @@ def parse_ir(text: str, *, strict: bool = True, source: str | None = None) -> In
     if strict and "\r" in text:
         raise IRSyntaxError("carriage return found; use LF line ends (or strict=False)", line=text[: text.index("\r")].count("\n") + 1, source=source)
     text = text.replace("\r\n", "\n").replace("\r", "\n")
+    if not text.strip():
+        raise IRSyntaxError("empty text: no 'Monitor Condition:' block found", line=1, source=source)
     trailing_newline = text.endswith("\n")
     lines = text[:-1].split("\n") if trailing_newline else text.split("\n")
     monitor_re, subtask_re = (_MONITOR, _SUBTASK) if strict else (_LENIENT_MONITOR, _LENIENT_SUBTASK)

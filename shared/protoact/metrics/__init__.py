@@ -31,4 +31,5 @@ __all__ = [
     "sentence_bleu",
     "sentence_bleu_tokens",
     "tokenize",
+    "value_pairs",
 ]

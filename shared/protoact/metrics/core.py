@@ -46,7 +46,6 @@ class BleuScore:
         return {"sum": self.sum, "count": self.count, "mean": self.mean}
 
 
-# Imported lazily-typed to keep torch out of the import path.
 @dataclass(frozen=True)
 class ProtocolScore:
     action_primitive: PRF
@@ -117,7 +116,9 @@ def _scibert(scorer: Any, pairs: list[tuple[Any, Any]]) -> Any:
     return scorer.score(pairs)
 
 
-def score_program(gt: Mapping[str, Any], pred: Mapping[str, Any] | None, *, scibert: Any = None) -> ProtocolScore:
+def score_program(
+    gt: Mapping[str, Any], pred: Mapping[str, Any] | None, *, scibert: Any = None
+) -> ProtocolScore:
     """Score ``pred`` against ``gt`` (both ``{"stages": [{"monitor": [...], "subtasks": [...]}]}``).
 
     ``scibert``: a :class:`~protoact.metrics.scibert.SciBertScorer` (reused, with its cache), a
@@ -139,7 +140,9 @@ def score_program(gt: Mapping[str, Any], pred: Mapping[str, Any] | None, *, scib
 
     return ProtocolScore(
         action_primitive=multiset_prf(gt_names, pred_names),
-        monitor_type=multiset_prf((monitor_type(m) for m in gt_monitors), (monitor_type(m) for m in pred_monitors)),
+        monitor_type=multiset_prf(
+            (monitor_type(m) for m in gt_monitors), (monitor_type(m) for m in pred_monitors)
+        ),
         action_param_key=multiset_prf(
             (k for a in gt_actions for k in param_keys(a, ACTION_KEY)),
             (k for a in pred_actions for k in param_keys(a, ACTION_KEY)),
@@ -156,7 +159,9 @@ def score_program(gt: Mapping[str, Any], pred: Mapping[str, Any] | None, *, scib
     )
 
 
-def aggregate(per_protocol: Mapping[str, Mapping[str, float | None]]) -> dict[str, dict[str, float | int | None]]:
+def aggregate(
+    per_protocol: Mapping[str, Mapping[str, float | None]],
+) -> dict[str, dict[str, float | int | None]]:
     """Mean and POPULATION standard deviation (ddof=0) of each metric across protocols.
 
     ``per_protocol`` maps a protocol id to its flat summary (:meth:`ProtocolScore.summary`).

@@ -52,7 +52,9 @@ def jaccard(a: frozenset[str], b: frozenset[str]) -> float:
     return len(a & b) / union if union else 0.0
 
 
-def _group(items: Sequence[dict], label: Callable[[Mapping[str, Any]], Hashable]) -> dict[Hashable, list[dict]]:
+def _group(
+    items: Sequence[dict], label: Callable[[Mapping[str, Any]], Hashable]
+) -> dict[Hashable, list[dict]]:
     groups: dict[Hashable, list[dict]] = {}
     for item in items:
         groups.setdefault(label(item), []).append(item)

@@ -6,7 +6,6 @@ import json
 from pathlib import Path
 
 import pytest
-
 from protoact.config import get_settings
 
 
@@ -27,5 +26,9 @@ def biop2e_programs() -> dict[str, dict]:
     root = _data_root() / "biop2e"
     files = sorted(root.glob("*/*/action_function_annotation.json"))
     if not files:
-        pytest.skip(f"BioP2E data absent: no {root}/*/*/action_function_annotation.json (set PROTOACT_DATA_ROOT)")
-    return {f"{f.parent.parent.name}/{f.parent.name}": json.loads(f.read_text(encoding="utf-8")) for f in files}
+        pytest.skip(
+            f"BioP2E data absent: no {root}/*/*/action_function_annotation.json (set PROTOACT_DATA_ROOT)"
+        )
+    return {
+        f"{f.parent.parent.name}/{f.parent.name}": json.loads(f.read_text(encoding="utf-8")) for f in files
+    }

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 import pytest
-
 from protoact.metrics import sentence_bleu, sentence_bleu_tokens
 
 
@@ -47,7 +46,9 @@ def test_zero_bigram_matches_smoothed_to_point_one():
 
 def test_clipping_and_smoothing_denominator():
     # hyp "a a a": p1 = min(3, 1)/3, bigrams (a,a) x2 unmatched -> p2 = 0.1/2; c = 3 > r = 2
-    assert sentence_bleu_tokens(["a", "b"], ["a", "a", "a"]) == pytest.approx(math.sqrt(1 / 3 * 0.05), abs=1e-15)
+    assert sentence_bleu_tokens(["a", "b"], ["a", "a", "a"]) == pytest.approx(
+        math.sqrt(1 / 3 * 0.05), abs=1e-15
+    )
 
 
 def test_brevity_penalty_short_hypothesis():

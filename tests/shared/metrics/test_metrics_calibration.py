@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 
 import pytest
-
 from protoact.metrics import SUMMARY_KEYS, score_program
 
 MODELS = ["gpt-5.3", "qwen3-max", "qwen-max", "deepseek-v3.2", "deepseek-r1", "kimi-k2", "glm-4.5"]
@@ -37,7 +36,7 @@ def test_calibration_prediction_matches_expected(calibration_dir, model):
             else:
                 assert actual == pytest.approx(value, abs=1e-9, rel=0), (model, metric, field, actual, value)
             checked += 1
-    assert checked == 7 * 3 + 4 * 3 + 3 + 3  # every field of every metric was compared
+    assert checked == 4 * 6 + 2 * 3 + 3  # every field of every metric was compared
 
 
 def test_every_ground_truth_scores_perfectly_against_itself(biop2e_programs):
@@ -46,7 +45,14 @@ def test_every_ground_truth_scores_perfectly_against_itself(biop2e_programs):
         score = score_program(program, program, scibert=False)
         summary = score.summary()
         assert set(summary) == set(SUMMARY_KEYS)
-        for key in ("action_f1", "monitor_f1", "action_param_f1", "monitor_param_f1", "action_bleu", "monitor_bleu"):
+        for key in (
+            "action_f1",
+            "monitor_f1",
+            "action_param_f1",
+            "monitor_param_f1",
+            "action_bleu",
+            "monitor_bleu",
+        ):
             assert summary[key] == pytest.approx(1.0, abs=1e-12), (slug, key, summary[key])
         assert summary["ldn"] == 0.0, slug
         assert score.action_param_bleu.count > 0 and score.monitor_param_bleu.count > 0, slug

@@ -8,7 +8,6 @@ import subprocess
 import sys
 
 import pytest
-
 from protoact.metrics import SUMMARY_KEYS, aggregate, score_program
 
 GT = {
@@ -44,9 +43,9 @@ def test_perfect_score_and_shapes():
         "monitor_scibert",
     ]
     assert d["action_primitive"] == {"tp": 4, "fp": 0, "fn": 0, "precision": 1.0, "recall": 1.0, "f1": 1.0}
-    assert d["action_param_key"]["tp"] == 8
+    assert d["action_param_key"]["tp"] == 7
     assert d["monitor_param_key"]["tp"] == 3
-    assert d["action_param_bleu"] == {"sum": 8.0, "count": 8, "mean": 1.0}
+    assert d["action_param_bleu"] == {"sum": 7.0, "count": 7, "mean": 1.0}
     assert d["monitor_param_bleu"] == {"sum": 3.0, "count": 3, "mean": 1.0}
     assert d["action_levenshtein"] == {"distance": 0, "gt_length": 4, "normalized": 0.0}
     assert d["action_scibert"]["mean"] is None and "not requested" in d["action_scibert"]["reason"]
@@ -60,7 +59,14 @@ def test_perfect_score_and_shapes():
 def test_empty_prediction_scores_zero(pred):
     score = score_program(GT, pred, scibert=False)
     s = score.summary()
-    for key in ("action_f1", "monitor_f1", "action_param_f1", "monitor_param_f1", "action_bleu", "monitor_bleu"):
+    for key in (
+        "action_f1",
+        "monitor_f1",
+        "action_param_f1",
+        "monitor_param_f1",
+        "action_bleu",
+        "monitor_bleu",
+    ):
         assert s[key] == 0.0, key
     assert s["ldn"] == 1.0
     assert score.action_param_bleu.count == 0 and score.monitor_param_bleu.count == 0
@@ -100,7 +106,7 @@ def test_key_and_value_counts_on_a_partial_prediction():
     }
     score = score_program(GT, pred, scibert=False)
     assert (score.action_primitive.tp, score.action_primitive.fp, score.action_primitive.fn) == (3, 0, 1)
-    assert (score.action_param_key.tp, score.action_param_key.fp, score.action_param_key.fn) == (7, 1, 1)
+    assert (score.action_param_key.tp, score.action_param_key.fp, score.action_param_key.fn) == (6, 1, 1)
     assert (score.monitor_param_key.tp, score.monitor_param_key.fp, score.monitor_param_key.fn) == (1, 0, 2)
     # aspirate 2 + dispense 2 + repeat 2 (count 2 vs "2" -> same token) value pairs
     assert score.action_param_bleu.count == 6 and score.action_param_bleu.sum == 6.0

@@ -1,7 +1,6 @@
 from __future__ import annotations
 
 import pytest
-
 from protoact.metrics import levenshtein, multiset_prf, normalized_levenshtein
 
 

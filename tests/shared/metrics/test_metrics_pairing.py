@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
-
 from protoact.metrics import pair_actions, pair_monitors, value_pairs
 from protoact.metrics.pairing import jaccard, match_text, token_set
+from scipy.optimize import linear_sum_assignment
 
 
 def shake(obj):
@@ -20,7 +19,9 @@ def test_match_text_uses_fixed_key_order_and_skips_missing():
 
 
 def test_token_set_is_lower_cased_regex_tokens():
-    assert token_set({"object": "DMEM/F12 Medium, PBS"}, ("object",)) == frozenset({"dmem/f12", "medium", ",", "pbs"})
+    assert token_set({"object": "DMEM/F12 Medium, PBS"}, ("object",)) == frozenset(
+        {"dmem/f12", "medium", ",", "pbs"}
+    )
 
 
 def test_jaccard():
@@ -29,21 +30,35 @@ def test_jaccard():
 
 
 def test_hungarian_beats_document_order_for_frequent_names():
-    gt = [{"action": "aspirate", "object": "PBS", "amount": "2mL"}, {"action": "aspirate", "object": "medium", "amount": "5mL"}]
-    pred = [{"action": "aspirate", "object": "medium", "amount": "5mL"}, {"action": "aspirate", "object": "PBS", "amount": "2mL"}]
+    gt = [
+        {"action": "aspirate", "object": "PBS", "amount": "2mL"},
+        {"action": "aspirate", "object": "medium", "amount": "5mL"},
+    ]
+    pred = [
+        {"action": "aspirate", "object": "medium", "amount": "5mL"},
+        {"action": "aspirate", "object": "PBS", "amount": "2mL"},
+    ]
     pairs = pair_actions(gt, pred)
     assert [(g["object"], p["object"]) for g, p in pairs] == [("PBS", "PBS"), ("medium", "medium")]
 
 
 def test_other_names_pair_in_document_order():
     gt = [{"action": "pick_and_place", "object": "A"}, {"action": "pick_and_place", "object": "B"}]
-    pred = [{"action": "pick_and_place", "object": "B"}, {"action": "pick_and_place", "object": "A"}, {"action": "pick_and_place", "object": "C"}]
+    pred = [
+        {"action": "pick_and_place", "object": "B"},
+        {"action": "pick_and_place", "object": "A"},
+        {"action": "pick_and_place", "object": "C"},
+    ]
     pairs = pair_actions(gt, pred)
     assert [(g["object"], p["object"]) for g, p in pairs] == [("A", "B"), ("B", "A")]
 
 
 def test_names_are_stripped_and_groups_yield_min_count():
-    gt = [{"action": " shake ", "object": "dish"}, shake("tube"), {"action": "repeat", "back": "shake", "count": 2}]
+    gt = [
+        {"action": " shake ", "object": "dish"},
+        shake("tube"),
+        {"action": "repeat", "back": "shake", "count": 2},
+    ]
     pred = [shake("dish")]
     pairs = pair_actions(gt, pred)
     assert len(pairs) == 1
@@ -92,5 +107,10 @@ def test_monitors_hungarian_by_type_and_unknown_types_in_order():
 
 
 def test_value_pairs_only_keys_on_both_sides():
-    pairs = [({"action": "set_device", "device": "centrifuge", "speed": "1000r/min"}, {"action": "set_device", "device": "centrifuge", "time": "5min"})]
+    pairs = [
+        (
+            {"action": "set_device", "device": "centrifuge", "speed": "1000r/min"},
+            {"action": "set_device", "device": "centrifuge", "time": "5min"},
+        )
+    ]
     assert value_pairs(pairs, "action") == [("centrifuge", "centrifuge")]

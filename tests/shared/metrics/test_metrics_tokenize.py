@@ -1,7 +1,6 @@
 from __future__ import annotations
 
 import pytest
-
 from protoact.metrics import tokenize
 
 
@@ -15,7 +14,17 @@ def test_degree_c_is_three_tokens():
 
 
 def test_sentence_and_punctuation():
-    assert tokenize("add 2mL PBS, then (gently) shake") == ["add", "2mL", "PBS", ",", "then", "(", "gently", ")", "shake"]
+    assert tokenize("add 2mL PBS, then (gently) shake") == [
+        "add",
+        "2mL",
+        "PBS",
+        ",",
+        "then",
+        "(",
+        "gently",
+        ")",
+        "shake",
+    ]
 
 
 def test_non_ascii_letters_are_single_character_tokens():

@@ -24,14 +24,14 @@
         <geom fromto="0 0 0 0 0 0.12" size="0.045"/>
         <body name="link2" pos="0 0 0.12" gravcomp="1">
           <joint name="j2" axis="0 1 0" range="-2.0 2.0"/>
-          <geom fromto="0 0 0 0 0 0.40" size="0.035"/>
-          <body name="link3" pos="0 0 0.40" gravcomp="1">
+          <geom fromto="0 0 0 0 0 0.42" size="0.035"/>
+          <body name="link3" pos="0 0 0.42" gravcomp="1">
             <joint name="j3" axis="0 1 0" range="-2.7 2.7"/>
-            <geom fromto="0 0 0 0 0 0.18" size="0.03"/>
-            <body name="link4" pos="0 0 0.18" gravcomp="1">
+            <geom fromto="0 0 0 0 0 0.20" size="0.03"/>
+            <body name="link4" pos="0 0 0.20" gravcomp="1">
               <joint name="j4" axis="0 0 1" range="-3.1 3.1"/>
-              <geom fromto="0 0 0 0 0 0.18" size="0.027"/>
-              <body name="link5" pos="0 0 0.18" gravcomp="1">
+              <geom fromto="0 0 0 0 0 0.20" size="0.027"/>
+              <body name="link5" pos="0 0 0.20" gravcomp="1">
                 <joint name="j5" axis="0 1 0" range="-2.3 2.3"/>
                 <geom fromto="0 -0.02 0 0 0.02 0" size="0.025"/>
                 <body name="hand" pos="0 0 0.06" gravcomp="1">

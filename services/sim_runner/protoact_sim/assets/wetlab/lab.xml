@@ -1,0 +1,98 @@
+<!-- ProtoAct wet-lab furniture and labware: bench, tube rack with a 15 mL tube, centrifuge with a
+     hinged lid and handle, incubator with a hinged door and a shelf, petri dish.
+     Static furniture has contype=1 conaffinity=3 so it collides with labware and with the arm
+     (contype=2) but the arm never collides with itself. Poses are randomised by the tasks. -->
+<mujoco model="protoact_lab">
+  <default>
+    <default class="lab">
+      <geom contype="1" conaffinity="3" condim="3" friction="1 0.01 0.001"/>
+      <default class="labware">
+        <geom condim="4" friction="1.2 0.02 0.001" solimp="0.95 0.99 0.001" solref="0.004 1"/>
+      </default>
+    </default>
+  </default>
+
+  <asset>
+    <texture name="benchtop" type="2d" builtin="checker" rgb1="0.78 0.78 0.76" rgb2="0.72 0.72 0.7"
+             width="256" height="256"/>
+    <material name="benchtop" texture="benchtop" texrepeat="6 6" reflectance="0"/>
+    <material name="steel" rgba="0.7 0.72 0.75 1" reflectance="0"/>
+    <material name="white_plastic" rgba="0.93 0.93 0.9 1" reflectance="0"/>
+    <material name="blue_plastic" rgba="0.2 0.45 0.85 1" reflectance="0"/>
+    <material name="tube" rgba="0.95 0.6 0.15 1" reflectance="0"/>
+    <material name="dish" rgba="0.55 0.85 0.95 1" reflectance="0"/>
+    <material name="lid" rgba="0.35 0.38 0.45 1" reflectance="0"/>
+  </asset>
+
+  <worldbody>
+    <!-- bench: top surface at z = 0 -->
+    <body name="bench" childclass="lab">
+      <geom name="bench_top" type="box" size="0.9 0.7 0.03" pos="0.3 0 -0.03" material="benchtop"/>
+      <geom type="box" size="0.03 0.03 0.37" pos="-0.55 -0.65 -0.43" material="steel"/>
+      <geom type="box" size="0.03 0.03 0.37" pos="-0.55 0.65 -0.43" material="steel"/>
+      <geom type="box" size="0.03 0.03 0.37" pos="1.15 -0.65 -0.43" material="steel"/>
+      <geom type="box" size="0.03 0.03 0.37" pos="1.15 0.65 -0.43" material="steel"/>
+    </body>
+
+    <!-- tube rack: one slot (inner half width 12 mm), 60 mm tall -->
+    <body name="tube_rack" pos="0.40 0.30 0" childclass="lab">
+      <geom type="box" size="0.04 0.04 0.0025" pos="0 0 0.0025" material="blue_plastic"/>
+      <geom type="box" size="0.04 0.014 0.03" pos="0 0.026 0.03" material="blue_plastic"/>
+      <geom type="box" size="0.04 0.014 0.03" pos="0 -0.026 0.03" material="blue_plastic"/>
+      <geom type="box" size="0.014 0.012 0.03" pos="0.026 0 0.03" material="blue_plastic"/>
+      <geom type="box" size="0.014 0.012 0.03" pos="-0.026 0 0.03" material="blue_plastic"/>
+      <site name="rack_slot" pos="0 0 0.005" size="0.005" group="4"/>
+    </body>
+
+    <!-- 15 mL conical tube (17 mm x 120 mm) -->
+    <body name="tube" pos="0.40 0.30 0.05" childclass="labware">
+      <freejoint name="tube"/>
+      <geom name="tube_body" type="cylinder" size="0.0085 0.05" pos="0 0 0.005" material="tube" mass="0.015"/>
+      <geom name="tube_cap" type="cylinder" size="0.009 0.006" pos="0 0 0.055" material="blue_plastic" mass="0.002"/>
+    </body>
+
+    <!-- centrifuge: body with a lid hinged at the back edge; handle bar in front of the lid -->
+    <body name="centrifuge" pos="0.40 -0.25 0" childclass="lab">
+      <geom name="centrifuge_base" type="box" size="0.09 0.09 0.065" pos="0 0 0.065" material="white_plastic"/>
+      <geom type="cylinder" size="0.06 0.002" pos="0 0 0.1305" rgba="0.2 0.2 0.2 1"/>
+      <body name="centrifuge_lid" pos="0.09 0 0.13">
+        <joint name="lid_hinge" type="hinge" axis="0 1 0" range="0 1.745" damping="0.03" armature="0.002"/>
+        <geom name="lid" type="box" size="0.09 0.09 0.008" pos="-0.09 0 0.008" material="lid" mass="0.25"/>
+        <geom type="box" size="0.03 0.005 0.004" pos="-0.205 0.045 0.012" material="lid" mass="0.01"/>
+        <geom type="box" size="0.03 0.005 0.004" pos="-0.205 -0.045 0.012" material="lid" mass="0.01"/>
+        <geom name="lid_handle" type="cylinder" size="0.007 0.05" pos="-0.235 0 0.012" euler="1.5708 0 0"
+              material="steel" mass="0.02"/>
+        <site name="lid_handle" pos="-0.235 0 0.012" size="0.005" group="4"/>
+      </body>
+    </body>
+
+    <!-- incubator: open-front box facing the robot (-x), shelf inside, door hinged on its +y edge -->
+    <body name="incubator" pos="0.64 0.02 0" childclass="lab">
+      <geom type="box" size="0.12 0.14 0.005" pos="0 0 0.005" material="white_plastic"/>
+      <geom type="box" size="0.12 0.14 0.005" pos="0 0 0.415" material="white_plastic"/>
+      <geom type="box" size="0.005 0.14 0.21" pos="0.115 0 0.21" material="white_plastic"/>
+      <geom type="box" size="0.12 0.005 0.21" pos="0 0.135 0.21" material="white_plastic"/>
+      <geom type="box" size="0.12 0.005 0.21" pos="0 -0.135 0.21" material="white_plastic"/>
+      <geom name="incubator_shelf" type="box" size="0.11 0.13 0.005" pos="0 0 0.085" material="steel"/>
+      <site name="shelf_center" pos="-0.02 0 0.09" size="0.005" group="4"/>
+      <body name="incubator_door" pos="-0.12 0.14 0.21">
+        <joint name="door_hinge" type="hinge" axis="0 0 1" range="-2.9 0" damping="0.5" armature="0.01"/>
+        <geom name="door" type="box" size="0.005 0.14 0.21" pos="-0.006 -0.14 0" material="white_plastic" mass="1.0"/>
+        <geom name="door_handle" type="capsule" fromto="-0.03 -0.25 -0.05 -0.03 -0.25 0.05" size="0.008" material="steel" mass="0.02"/>
+      </body>
+    </body>
+
+    <!-- 60 mm petri dish -->
+    <body name="dish" pos="0.62 0.02 0.0975" childclass="labware">
+      <freejoint name="dish"/>
+      <geom name="dish_body" type="cylinder" size="0.03 0.0075" material="dish" mass="0.03"/>
+    </body>
+
+    <body name="view_target" pos="0.42 0 0.08"/>
+  </worldbody>
+
+  <contact>
+    <exclude body1="centrifuge" body2="centrifuge_lid"/>
+    <exclude body1="incubator" body2="incubator_door"/>
+  </contact>
+</mujoco>

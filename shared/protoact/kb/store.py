@@ -1,0 +1,286 @@
+"""The persistent knowledge base of annotated examples (ProtoRAG's retrieval side).
+
+One *entry* is one annotated example (a BioP2E folder or a text file); it is identified by the
+first 16 hex digits of the SHA-256 of its normalised text, so adding the same content twice (from
+any path) is a no-op. An entry is stored as chunks (langchain-text-splitters, size and overlap
+configurable) in a Chroma PersistentClient collection, embedded with the offline MiniLM model.
+`search(text, k)` returns the k chunks closest to the text (cosine distance) as `Reference`s, which
+makes a `KnowledgeBase` a `protoact.pipeline.Retriever`.
+
+Every public method returns plain JSON-able data (dicts, lists, `Reference.to_dict()`), so that the
+REST service can expose it as is.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Iterable, Sequence
+from dataclasses import asdict, dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+from protoact.config import ProtoActSettings, get_settings
+from protoact.errors import BackendError, InputError, NotFound, ProtoActError
+from protoact.kb.documents import KBDocument, documents_from_path
+from protoact.pipeline.types import Reference
+
+MIN_ID_PREFIX = 4
+_client_lock = threading.Lock()
+
+
+@dataclass
+class KBEntry:
+    id: str
+    title: str
+    source: str
+    kind: str
+    chunks: int
+    chars: int
+    content_hash: str
+    added_at: str
+    chunk_size: int
+    chunk_overlap: int
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass
+class AddReport:
+    added: list[KBEntry] = field(default_factory=list)
+    duplicates: list[dict[str, str]] = field(default_factory=list)  # {"id", "source", "existing_source"}
+    duration_ms: float = 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"added": [e.to_dict() for e in self.added], "duplicates": self.duplicates,
+                "duration_ms": self.duration_ms}
+
+
+def make_splitter(chunk_size: int, chunk_overlap: int) -> Any:
+    if chunk_size < 50:
+        raise InputError(f"chunk size {chunk_size} is too small (at least 50 characters)")
+    if chunk_overlap < 0 or chunk_overlap >= chunk_size:
+        raise InputError(f"chunk overlap {chunk_overlap} must be at least 0 and smaller than the chunk size {chunk_size}")
+    from langchain_text_splitters import RecursiveCharacterTextSplitter
+
+    # Blank lines separate Monitor Condition blocks and protocol steps; split there first.
+    return RecursiveCharacterTextSplitter(chunk_size=chunk_size, chunk_overlap=chunk_overlap,
+                                          separators=["\n\n", "\n", ". ", " ", ""], keep_separator=False)
+
+
+class KnowledgeBase:
+    """A Chroma-backed store of annotated examples. Cheap to construct; opens the store lazily."""
+
+    def __init__(self, path: Path | str, *, collection: str = "protoact_examples", chunk_size: int = 1200,
+                 chunk_overlap: int = 150, embedding: Any = None) -> None:
+        self.path = Path(path).expanduser()
+        self.collection_name = collection
+        self.chunk_size = chunk_size
+        self.chunk_overlap = chunk_overlap
+        self._embedding = embedding
+        self._collection: Any = None
+
+    @classmethod
+    def from_settings(cls, settings: ProtoActSettings | None = None, **overrides: Any) -> KnowledgeBase:
+        s = settings or get_settings()
+        kwargs: dict[str, Any] = {"collection": s.kb_collection, "chunk_size": s.kb_chunk_size,
+                                  "chunk_overlap": s.kb_chunk_overlap}
+        kwargs.update({k: v for k, v in overrides.items() if v is not None})
+        return cls(kwargs.pop("path", s.kb_dir), **kwargs)
+
+    # -- store -------------------------------------------------------------------------------
+
+    @property
+    def embedding(self) -> Any:
+        if self._embedding is None:
+            from protoact.kb.embedding import MiniLMEmbedding
+
+            self._embedding = MiniLMEmbedding()
+        return self._embedding
+
+    def _open(self) -> Any:
+        if self._collection is not None:
+            return self._collection
+        try:
+            import chromadb
+            from chromadb.config import Settings
+
+            with _client_lock:
+                self.path.mkdir(parents=True, exist_ok=True)
+                client = chromadb.PersistentClient(path=str(self.path),
+                                                   settings=Settings(anonymized_telemetry=False, allow_reset=False))
+                self._collection = client.get_or_create_collection(
+                    self.collection_name, embedding_function=self.embedding,
+                    configuration={"hnsw": {"space": "cosine"}},
+                    metadata={"description": "ProtoAct annotated examples"})
+        except ProtoActError:
+            raise
+        except OSError as exc:
+            raise BackendError(f"cannot open the knowledge base: {exc}", source=str(self.path)) from exc
+        except Exception as exc:  # chromadb raises many types (ValueError, its own errors, sqlite3)
+            raise BackendError(f"cannot open the knowledge base: {type(exc).__name__}: {exc}",
+                               source=str(self.path)) from exc
+        return self._collection
+
+    def _metadatas(self, where: dict[str, Any] | None = None) -> tuple[list[str], list[dict[str, Any]]]:
+        try:
+            got = self._open().get(where=where, include=["metadatas"])
+        except ProtoActError:
+            raise
+        except Exception as exc:
+            raise BackendError(f"knowledge base read failed: {type(exc).__name__}: {exc}", source=str(self.path)) from exc
+        return list(got["ids"]), [dict(m or {}) for m in got["metadatas"]]
+
+    # -- queries -----------------------------------------------------------------------------
+
+    def list(self) -> list[dict[str, Any]]:
+        """Every entry (one per annotated example), sorted by title."""
+        return [e.to_dict() for e in self._entries().values()]
+
+    def _entries(self) -> dict[str, KBEntry]:
+        _, metas = self._metadatas()
+        entries: dict[str, KBEntry] = {}
+        for m in metas:
+            eid = m.get("entry_id")
+            if not eid or eid in entries:
+                continue
+            entries[eid] = KBEntry(id=eid, title=m.get("title", ""), source=m.get("source", ""),
+                                   kind=m.get("kind", ""), chunks=int(m.get("n_chunks", 0)),
+                                   chars=int(m.get("chars", 0)), content_hash=m.get("content_hash", ""),
+                                   added_at=m.get("added_at", ""), chunk_size=int(m.get("chunk_size", 0)),
+                                   chunk_overlap=int(m.get("chunk_overlap", 0)))
+        return dict(sorted(entries.items(), key=lambda kv: (kv[1].title, kv[0])))
+
+    def count(self) -> int:
+        """Number of entries."""
+        return len(self._entries())
+
+    def get(self, entry_id: str) -> dict[str, Any]:
+        return self._resolve(entry_id).to_dict()
+
+    def search(self, text: str, k: int = 5) -> list[Reference]:
+        """The k chunks closest to `text` (cosine distance, nearest first)."""
+        if not isinstance(text, str) or not text.strip():
+            raise InputError("search text is empty")
+        if not isinstance(k, int) or isinstance(k, bool) or k < 1:
+            raise InputError(f"k must be a positive whole number, got {k!r}")
+        collection = self._open()
+        try:
+            n = collection.count()
+            if n == 0:
+                return []
+            query = self.embedding.embed_query([text])
+            got = collection.query(query_embeddings=query, n_results=min(k, n),
+                                   include=["documents", "metadatas", "distances"])
+        except ProtoActError:
+            raise
+        except Exception as exc:
+            raise BackendError(f"knowledge base search failed: {type(exc).__name__}: {exc}",
+                               source=str(self.path)) from exc
+        refs = []
+        for cid, doc, meta, dist in zip(got["ids"][0], got["documents"][0], got["metadatas"][0],
+                                        got["distances"][0], strict=True):
+            meta = dict(meta or {})
+            refs.append(Reference(id=cid, source=meta.get("title") or meta.get("source", ""), text=doc,
+                                  distance=float(dist), metadata=meta))
+        return refs
+
+    # -- changes -----------------------------------------------------------------------------
+
+    def add(self, paths: Iterable[Path | str]) -> AddReport:
+        """Add every example under `paths`. All inputs are read, chunked and embedded before anything
+        is written; a failure at any point leaves the knowledge base as it was."""
+        import time
+
+        started = time.perf_counter()
+        paths = [Path(p) for p in paths]
+        if not paths:
+            raise InputError("no paths given")
+        documents: list[KBDocument] = []
+        for p in paths:
+            documents.extend(documents_from_path(p))
+        splitter = make_splitter(self.chunk_size, self.chunk_overlap)
+
+        existing = {e.id: e for e in self._entries().values()}
+        report = AddReport()
+        fresh: dict[str, KBDocument] = {}
+        for doc in documents:
+            known = existing.get(doc.entry_id) or fresh.get(doc.entry_id)
+            if known is not None:
+                report.duplicates.append({"id": doc.entry_id, "source": doc.source, "existing_source": known.source})
+            else:
+                fresh[doc.entry_id] = doc
+
+        ids: list[str] = []
+        texts: list[str] = []
+        metas: list[dict[str, Any]] = []
+        now = datetime.now(UTC).isoformat(timespec="seconds")
+        for doc in fresh.values():
+            chunks = [c for c in splitter.split_text(doc.text) if c.strip()]
+            entry = KBEntry(id=doc.entry_id, title=doc.title, source=doc.source, kind=doc.kind, chunks=len(chunks),
+                            chars=len(doc.text), content_hash=doc.content_hash, added_at=now,
+                            chunk_size=self.chunk_size, chunk_overlap=self.chunk_overlap)
+            report.added.append(entry)
+            for i, chunk in enumerate(chunks):
+                ids.append(f"{doc.entry_id}-{i:03d}")
+                texts.append(chunk)
+                metas.append({"entry_id": doc.entry_id, "title": doc.title, "source": doc.source, "kind": doc.kind,
+                              "chunk": i, "n_chunks": len(chunks), "chars": len(doc.text),
+                              "content_hash": doc.content_hash, "added_at": now,
+                              "chunk_size": self.chunk_size, "chunk_overlap": self.chunk_overlap})
+        if ids:
+            try:
+                vectors = self.embedding(texts)
+            except ProtoActError:
+                raise
+            except Exception as exc:
+                raise BackendError(f"embedding failed: {type(exc).__name__}: {exc}") from exc
+            self._write(ids, texts, metas, vectors)
+        report.duration_ms = (time.perf_counter() - started) * 1000
+        return report
+
+    def _write(self, ids: Sequence[str], texts: Sequence[str], metas: Sequence[dict[str, Any]],
+               vectors: Sequence[Any]) -> None:
+        collection = self._open()
+        written: list[str] = []
+        try:
+            batch = max(1, int(collection._client.get_max_batch_size()))
+            for start in range(0, len(ids), batch):
+                end = start + batch
+                collection.add(ids=list(ids[start:end]), documents=list(texts[start:end]),
+                               metadatas=list(metas[start:end]), embeddings=list(vectors[start:end]))
+                written.extend(ids[start:end])
+        except Exception as exc:
+            if written:
+                try:
+                    collection.delete(ids=written)
+                except Exception as undo_exc:
+                    raise BackendError(f"knowledge base write failed ({exc}) and could not be undone: {undo_exc}",
+                                       source=str(self.path)) from exc
+            raise BackendError(f"knowledge base write failed, nothing was added: {type(exc).__name__}: {exc}",
+                               source=str(self.path)) from exc
+
+    def _resolve(self, entry_id: str) -> KBEntry:
+        entry_id = (entry_id or "").strip()
+        entries = self._entries()
+        if entry_id in entries:
+            return entries[entry_id]
+        if len(entry_id) >= MIN_ID_PREFIX:
+            matches = [e for eid, e in entries.items() if eid.startswith(entry_id)]
+            if len(matches) == 1:
+                return matches[0]
+            if len(matches) > 1:
+                raise InputError(f"id prefix {entry_id!r} matches {len(matches)} entries; give more characters")
+        raise NotFound(f"no knowledge-base entry {entry_id!r} (see `protoact kb list`)")
+
+    def remove(self, entry_id: str) -> dict[str, Any]:
+        """Remove one entry (its id, or a unique prefix of at least 4 characters); returns it."""
+        entry = self._resolve(entry_id)
+        ids, _ = self._metadatas(where={"entry_id": entry.id})
+        try:
+            self._open().delete(ids=ids)
+        except Exception as exc:
+            raise BackendError(f"knowledge base delete failed: {type(exc).__name__}: {exc}",
+                               source=str(self.path)) from exc
+        return entry.to_dict()

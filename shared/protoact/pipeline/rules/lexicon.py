@@ -1,0 +1,166 @@
+"""Word lists and noun-phrase finders shared by the parser and the mapper.
+
+Only general laboratory vocabulary lives here (container head nouns, device names, liquid words);
+nothing is specific to a BioP2E protocol.
+"""
+
+from __future__ import annotations
+
+import re
+
+# Head nouns of containers (things a pipette dispenses into / a robot moves).
+CONTAINER_HEADS = ("dish", "dishes", "flask", "flasks", "tube", "tubes", "plate", "plates", "beaker", "beakers",
+                   "vial", "vials", "bottle", "bottles", "cryovial", "cryovials", "bag", "jar", "cup", "well plate",
+                   "chamber slide", "coverslip", "cassette", "reservoir", "trough")
+# Devices with their own primitives.
+CENTRIFUGE = "centrifuge"
+INCUBATOR = "incubator"
+# General-purpose devices (put_into_device / set_device / start_device / take_out_device).
+DEVICE_HEADS = ("shaking water bath", "water bath", "shaker", "orbital shaker", "thermostatic shaker", "oven",
+                "heating block", "thermomixer", "rotator", "mixer", "vortex mixer", "dry bath", "metal bath",
+                "hybridization oven", "refrigerator", "freezer", "ultrasonic cleaner", "sonicator")
+FILTER_HEADS = ("strainer", "screen", "mesh", "filter", "sieve", "gauze")
+LIQUID_WORDS = ("medium", "media", "solution", "buffer", "pbs", "saline", "serum", "fbs", "trypsin", "edta",
+                "collagenase", "dispase", "hyaluronidase", "dnase", "enzyme", "reagent", "water", "ethanol",
+                "dmso", "hbss", "gbss", "d-hanks", "hanks", "dmem", "rpmi", "f12", "mem", "bsa", "cck-8", "cck8",
+                "mtt", "liquid", "supernatant", "suspension", "filtrate", "mixture", "stain", "dye", "blue",
+                "antibiotic", "penicillin", "streptomycin", "digest", "diluent", "lysis", "fixative",
+                "paraformaldehyde", "formaldehyde", "glycerol", "ficoll", "percoll", "agarose", "gelatin",
+                "matrigel", "accutase", "substance", "drug", "compound", "inhibitor")
+WASTE_WORDS = ("waste", "discard", "bin")
+TISSUE_WORDS = ("tissue", "pieces", "fragments", "fragment", "organ", "aorta", "pancreas", "liver", "lung", "bone",
+                "cartilage", "biopsy", "explant", "explants", "particles", "chunks", "specimen", "sample",
+                "artery", "vessel", "skin", "kidney", "heart", "brain", "muscle", "fat", "adipose", "pellet")
+
+_STOP = frozenset("""
+a an the this that these those its their it them his her our your my into to from of in on onto at by for as
+with without containing contain contains and or but then is are was were be been being has have had each all
+every any some both either until till after before while when where which who whom whose than so such also
+transfer transferred place placed move moved remove removed put seed seeded add added dispense dispensed
+aspirate aspirated shake swirl observe install installed use using used take taken return returned set start
+collect collected resuspend resuspended wash washed rinse rinsed fill filled pour poured mix mixed keep
+culture cultured incubate incubated inside under over above below back steadily securely gently slowly
+same original existing current remaining empty clean
+""".split())
+_KEEP_BEFORE_HEAD = frozenset({"culture", "empty", "new", "clean"})
+
+_WORD = re.compile(r"[\w²³µμ%/.+-]+")
+
+
+def _words_before(text: str, end: int, limit: int = 5) -> list[tuple[int, str]]:
+    """(start, word) pairs for up to `limit` words ending at `end`, nearest last."""
+    out = [(m.start(), m.group(0)) for m in _WORD.finditer(text, max(0, end - 80), end)]
+    return out[-limit:]
+
+
+def _phrase_ending(text: str, head_start: int, head_end: int) -> tuple[int, str]:
+    start = head_start
+    words = _words_before(text, head_start)
+    for ws, word in reversed(words):
+        w = word.lower().rstrip(".")
+        if w in _STOP and w not in _KEEP_BEFORE_HEAD:
+            break
+        if w in _STOP:  # "culture", "new", "empty" modify a container ("new culture dish")
+            start = ws
+            continue
+        if text[ws + len(word): start].strip(" ") not in ("",):
+            break
+        start = ws
+    phrase = text[start:head_end].strip(" ,.;:")
+    return start, phrase
+
+
+def _heads_pattern(heads: tuple[str, ...]) -> re.Pattern[str]:
+    alts = "|".join(sorted((re.escape(h) for h in heads), key=len, reverse=True))
+    return re.compile(rf"\b(?:{alts})\b", re.I)
+
+
+_CONTAINER_RE = _heads_pattern(CONTAINER_HEADS)
+_DEVICE_RE = _heads_pattern(DEVICE_HEADS + (CENTRIFUGE, INCUBATOR))
+_FILTER_RE = _heads_pattern(FILTER_HEADS)
+
+
+def containers(text: str) -> list[tuple[int, str]]:
+    """Container noun phrases in order, with their start offsets ("the 25 mL screw-cap tube" ->
+    "25 mL screw-cap tube"). Device words ("centrifuge" in "centrifuge tube") stay part of it."""
+    out = []
+    for m in _CONTAINER_RE.finditer(text):
+        start, phrase = _phrase_ending(text, m.start(), m.end())
+        if phrase.lower() in ("tube", "tubes") and start > 0 and text[max(0, start - 12):start].lower().strip().endswith("pipette"):
+            continue
+        out.append((start, _clean_phrase(phrase)))
+    return out
+
+
+def first_container(text: str) -> str | None:
+    found = containers(text)
+    return found[0][1] if found else None
+
+
+def container_after(text: str, words: tuple[str, ...]) -> str | None:
+    """The first container that follows one of `words` (e.g. "into", "to")."""
+    pattern = re.compile(r"\b(?:" + "|".join(re.escape(w) for w in words) + r")\b", re.I)
+    for m in pattern.finditer(text):
+        for start, phrase in containers(text):
+            if start >= m.end() and not re.search(r"[.;]", text[m.end():start]):
+                return phrase
+    return None
+
+
+def devices(text: str) -> list[tuple[int, str]]:
+    out = []
+    for m in _DEVICE_RE.finditer(text):
+        word = m.group(0).lower()
+        if word == CENTRIFUGE and re.match(r"\s*tubes?\b", text[m.end():]):
+            continue  # "centrifuge tube" is a container
+        out.append((m.start(), word))
+    return out
+
+
+def first_device(text: str) -> str | None:
+    found = devices(text)
+    return found[0][1] if found else None
+
+
+def filter_tool(text: str) -> str | None:
+    """ "the 40 μm nylon strainer" -> "40μm nylon strainer"."""
+    m = _FILTER_RE.search(text)
+    if not m:
+        return None
+    _, phrase = _phrase_ending(text, m.start(), m.end())
+    phrase = re.sub(r"(\d+)\s+(μm|µm|um)\b", r"\1\2", phrase)
+    return _clean_phrase(phrase)
+
+
+_LEADING = re.compile(r"^(?:(?:the|a|an|all|some|of|fresh|same|remaining|existing|original|pre-?warmed|an appropriate volume of|appropriate)\s+)+", re.I)
+
+
+def _clean_phrase(phrase: str) -> str:
+    phrase = _LEADING.sub("", phrase.strip())
+    return phrase.strip(" ,.;:")
+
+
+def clean_name(phrase: str) -> str:
+    """Strip articles and filler from a noun phrase."""
+    return _clean_phrase(phrase)
+
+
+_LIQUID_END = re.compile(
+    r"\s+(?:and|to|into|in|onto|from|using|with a|with the|by|for|so|until|dropwise|slowly|then|before|after|"
+    r"which|that|at)\b|[,.;:()]|$", re.I)
+
+
+def liquid_after(text: str, start: int) -> str | None:
+    """The liquid named from `start` up to the next clause break ("DMEM supplemented with 10% FBS")."""
+    rest = text[start:]
+    # allow "containing"/"supplemented with" inside a liquid's name
+    m = _LIQUID_END.search(rest)
+    name = rest[: m.start()] if m else rest
+    # "F12 culture medium containing 20% FBS and add it" -> keep up to "and"
+    name = _clean_phrase(name)
+    return name or None
+
+
+def is_liquid_word(text: str) -> bool:
+    low = text.lower()
+    return any(re.search(rf"\b{re.escape(w)}\b", low) for w in LIQUID_WORDS)
