@@ -1,8 +1,8 @@
 """initial schema
 
 Revision ID: 0001
-Revises: 
-Create Date: 2026-12-12 05:45:33.346333
+Revises:
+Create Date: 2026-12-12
 """
 
 from collections.abc import Sequence
@@ -24,8 +24,8 @@ def upgrade() -> None:
     sa.Column('prefix', sa.String(length=16), nullable=False),
     sa.Column('key_hash', sa.String(length=64), nullable=False),
     sa.Column('scopes', sa.JSON(), nullable=False),
-    sa.Column('created_at', protoact.store.db.UTCDateTime(timezone=True), nullable=False),
-    sa.Column('revoked_at', protoact.store.db.UTCDateTime(timezone=True), nullable=True),
+    sa.Column('created_at', sa.DateTime(timezone=True), nullable=False),
+    sa.Column('revoked_at', sa.DateTime(timezone=True), nullable=True),
     sa.Column('id', sa.Uuid(), nullable=False),
     sa.PrimaryKeyConstraint('id', name=op.f('pk_api_keys')),
     sa.UniqueConstraint('key_hash', name=op.f('uq_api_keys_key_hash'))
@@ -37,7 +37,7 @@ def upgrade() -> None:
     sa.Column('item_count', sa.Integer(), nullable=False),
     sa.Column('rejected', sa.JSON(), nullable=False),
     sa.Column('items', sa.JSON(), nullable=False),
-    sa.Column('created_at', protoact.store.db.UTCDateTime(timezone=True), nullable=False),
+    sa.Column('created_at', sa.DateTime(timezone=True), nullable=False),
     sa.Column('created_by', sa.Uuid(), nullable=True),
     sa.Column('id', sa.Uuid(), nullable=False),
     sa.PrimaryKeyConstraint('id', name=op.f('pk_batches'))
@@ -51,8 +51,8 @@ def upgrade() -> None:
     sa.Column('attempts', sa.Integer(), nullable=False),
     sa.Column('last_error', sa.Text(), nullable=True),
     sa.Column('last_status_code', sa.Integer(), nullable=True),
-    sa.Column('created_at', protoact.store.db.UTCDateTime(timezone=True), nullable=False),
-    sa.Column('delivered_at', protoact.store.db.UTCDateTime(timezone=True), nullable=True),
+    sa.Column('created_at', sa.DateTime(timezone=True), nullable=False),
+    sa.Column('delivered_at', sa.DateTime(timezone=True), nullable=True),
     sa.Column('id', sa.Uuid(), nullable=False),
     sa.PrimaryKeyConstraint('id', name=op.f('pk_callback_deliveries'))
     )
@@ -62,8 +62,8 @@ def upgrade() -> None:
     op.create_table('integrations',
     sa.Column('name', sa.String(length=200), nullable=False),
     sa.Column('secret', sa.String(length=200), nullable=False),
-    sa.Column('created_at', protoact.store.db.UTCDateTime(timezone=True), nullable=False),
-    sa.Column('revoked_at', protoact.store.db.UTCDateTime(timezone=True), nullable=True),
+    sa.Column('created_at', sa.DateTime(timezone=True), nullable=False),
+    sa.Column('revoked_at', sa.DateTime(timezone=True), nullable=True),
     sa.Column('id', sa.Uuid(), nullable=False),
     sa.PrimaryKeyConstraint('id', name=op.f('pk_integrations')),
     sa.UniqueConstraint('name', name=op.f('uq_integrations_name'))
@@ -75,7 +75,7 @@ def upgrade() -> None:
     sa.Column('text_sha256', sa.String(length=64), nullable=False),
     sa.Column('metadata', sa.JSON(), nullable=False),
     sa.Column('callback_url', sa.String(length=2000), nullable=True),
-    sa.Column('created_at', protoact.store.db.UTCDateTime(timezone=True), nullable=False),
+    sa.Column('created_at', sa.DateTime(timezone=True), nullable=False),
     sa.Column('created_by', sa.Uuid(), nullable=True),
     sa.Column('id', sa.Uuid(), nullable=False),
     sa.PrimaryKeyConstraint('id', name=op.f('pk_protocols')),
@@ -95,9 +95,9 @@ def upgrade() -> None:
     sa.Column('progress', sa.JSON(), nullable=True),
     sa.Column('result_table', sa.JSON(), nullable=True),
     sa.Column('error', sa.JSON(), nullable=True),
-    sa.Column('created_at', protoact.store.db.UTCDateTime(timezone=True), nullable=False),
-    sa.Column('updated_at', protoact.store.db.UTCDateTime(timezone=True), nullable=False),
-    sa.Column('finished_at', protoact.store.db.UTCDateTime(timezone=True), nullable=True),
+    sa.Column('created_at', sa.DateTime(timezone=True), nullable=False),
+    sa.Column('updated_at', sa.DateTime(timezone=True), nullable=False),
+    sa.Column('finished_at', sa.DateTime(timezone=True), nullable=True),
     sa.Column('id', sa.Uuid(), nullable=False),
     sa.PrimaryKeyConstraint('id', name=op.f('pk_sim_evaluations'))
     )
@@ -117,10 +117,10 @@ def upgrade() -> None:
     sa.Column('timings', sa.JSON(), nullable=False),
     sa.Column('claim_token', sa.String(length=64), nullable=True),
     sa.Column('attempts', sa.Integer(), nullable=False),
-    sa.Column('created_at', protoact.store.db.UTCDateTime(timezone=True), nullable=False),
-    sa.Column('started_at', protoact.store.db.UTCDateTime(timezone=True), nullable=True),
-    sa.Column('finished_at', protoact.store.db.UTCDateTime(timezone=True), nullable=True),
-    sa.Column('heartbeat_at', protoact.store.db.UTCDateTime(timezone=True), nullable=False),
+    sa.Column('created_at', sa.DateTime(timezone=True), nullable=False),
+    sa.Column('started_at', sa.DateTime(timezone=True), nullable=True),
+    sa.Column('finished_at', sa.DateTime(timezone=True), nullable=True),
+    sa.Column('heartbeat_at', sa.DateTime(timezone=True), nullable=False),
     sa.Column('id', sa.Uuid(), nullable=False),
     sa.ForeignKeyConstraint(['batch_id'], ['batches.id'], name=op.f('fk_parses_batch_id_batches'), ondelete='SET NULL'),
     sa.ForeignKeyConstraint(['protocol_id'], ['protocols.id'], name=op.f('fk_parses_protocol_id_protocols'), ondelete='CASCADE'),
@@ -136,7 +136,7 @@ def upgrade() -> None:
     sa.Column('delivery_id', sa.String(length=200), nullable=False),
     sa.Column('parse_id', sa.Uuid(), nullable=True),
     sa.Column('revision_id', sa.Uuid(), nullable=True),
-    sa.Column('received_at', protoact.store.db.UTCDateTime(timezone=True), nullable=False),
+    sa.Column('received_at', sa.DateTime(timezone=True), nullable=False),
     sa.Column('id', sa.Uuid(), nullable=False),
     sa.ForeignKeyConstraint(['integration_id'], ['integrations.id'], name=op.f('fk_webhook_deliveries_integration_id_integrations'), ondelete='CASCADE'),
     sa.PrimaryKeyConstraint('id', name=op.f('pk_webhook_deliveries')),
@@ -148,7 +148,7 @@ def upgrade() -> None:
     sa.Column('ground_truth', sa.JSON(), nullable=False),
     sa.Column('summary', sa.JSON(), nullable=False),
     sa.Column('details', sa.JSON(), nullable=False),
-    sa.Column('created_at', protoact.store.db.UTCDateTime(timezone=True), nullable=False),
+    sa.Column('created_at', sa.DateTime(timezone=True), nullable=False),
     sa.Column('id', sa.Uuid(), nullable=False),
     sa.ForeignKeyConstraint(['parse_id'], ['parses.id'], name=op.f('fk_evaluations_parse_id_parses'), ondelete='CASCADE'),
     sa.PrimaryKeyConstraint('id', name=op.f('pk_evaluations'))
@@ -163,7 +163,7 @@ def upgrade() -> None:
     sa.Column('kind', sa.String(length=40), nullable=False),
     sa.Column('stage', sa.String(length=30), nullable=True),
     sa.Column('detail', sa.JSON(), nullable=True),
-    sa.Column('created_at', protoact.store.db.UTCDateTime(timezone=True), nullable=False),
+    sa.Column('created_at', sa.DateTime(timezone=True), nullable=False),
     sa.ForeignKeyConstraint(['parse_id'], ['parses.id'], name=op.f('fk_job_events_parse_id_parses'), ondelete='CASCADE'),
     sa.PrimaryKeyConstraint('id', name=op.f('pk_job_events'))
     )
@@ -187,9 +187,9 @@ def upgrade() -> None:
     sa.Column('validation', sa.JSON(), nullable=True),
     sa.Column('stage_info', sa.JSON(), nullable=False),
     sa.Column('claim_token', sa.String(length=64), nullable=True),
-    sa.Column('created_at', protoact.store.db.UTCDateTime(timezone=True), nullable=False),
-    sa.Column('finished_at', protoact.store.db.UTCDateTime(timezone=True), nullable=True),
-    sa.Column('heartbeat_at', protoact.store.db.UTCDateTime(timezone=True), nullable=False),
+    sa.Column('created_at', sa.DateTime(timezone=True), nullable=False),
+    sa.Column('finished_at', sa.DateTime(timezone=True), nullable=True),
+    sa.Column('heartbeat_at', sa.DateTime(timezone=True), nullable=False),
     sa.Column('id', sa.Uuid(), nullable=False),
     sa.ForeignKeyConstraint(['parse_id'], ['parses.id'], name=op.f('fk_revisions_parse_id_parses'), ondelete='CASCADE'),
     sa.PrimaryKeyConstraint('id', name=op.f('pk_revisions')),

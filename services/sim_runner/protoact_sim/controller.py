@@ -34,8 +34,8 @@ def orientation_error(target: np.ndarray, current: np.ndarray) -> np.ndarray:
     mujoco.mju_mat2Quat(qt, target.reshape(9))
     mujoco.mju_mat2Quat(qc, current.reshape(9))
     err = np.zeros(3)
-    mujoco.mju_subQuat(err, qt, qc)
-    return err
+    mujoco.mju_subQuat(err, qt, qc)  # expressed in the current (local) frame
+    return current @ err
 
 
 class Ik:

@@ -68,7 +68,7 @@ def _common_reset(env: "WetLabEnv", rng, *, lid: float = 0.0, dish: np.ndarray |
     rack = env.model.body("tube_rack").pos
     env.set_free("tube", [rack[0], rack[1], 0.05])
     env.set_joint("lid_hinge", lid)
-    env.set_joint("door_hinge", -2.8)
+    env.set_joint("door_hinge", -3.05)
     env.set_free("dish", dish if dish is not None else _place_dish_on_shelf(env, rng),
                  yaw=rng.uniform(-np.pi, np.pi))
 

@@ -197,10 +197,10 @@ class KnowledgeBase:
         paths = [Path(p) for p in paths]
         if not paths:
             raise InputError("no paths given")
+        splitter = make_splitter(self.chunk_size, self.chunk_overlap)
         documents: list[KBDocument] = []
         for p in paths:
             documents.extend(documents_from_path(p))
-        splitter = make_splitter(self.chunk_size, self.chunk_overlap)
 
         existing = {e.id: e for e in self._entries().values()}
         report = AddReport()

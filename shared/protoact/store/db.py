@@ -89,21 +89,38 @@ def make_engine(url: str, *, echo: bool = False, pool_size: int = 10) -> Engine:
 class UnitOfWork:
     """One transaction. Use as a context manager; leaving without `commit()` rolls back."""
 
-    def __init__(self, session: Session):
+    def __init__(self, session: Session, dispatch: Callable[[Any], Any] | None = None):
         self.session = session
+        self.dispatch = dispatch
         self._after_commit: list[Callable[[], Any]] = []
 
     def after_commit(self, fn: Callable[[], Any]) -> None:
         self._after_commit.append(fn)
 
     def commit(self) -> None:
+        from protoact.store import outbox
+
+        self.session.flush()
+        tasks = outbox.take(self.session)
         self.session.commit()
         hooks, self._after_commit = self._after_commit, []
+        if tasks and self.dispatch is None:
+            raise RuntimeError("tasks were enqueued but this unit of work has no dispatcher")
+        for task in tasks:
+            try:
+                self.dispatch(task)
+            except Exception:  # the row is committed; the sweep re-enqueues it
+                import logging
+
+                logging.getLogger("protoact.store").exception("enqueue of %s failed after commit", task.name)
         for fn in hooks:
             fn()
 
     def rollback(self) -> None:
+        from protoact.store import outbox
+
         self._after_commit = []
+        outbox.discard(self.session)
         self.session.rollback()
 
     def close(self) -> None:
@@ -130,8 +147,8 @@ class Database:
     def from_settings(cls, settings: Any) -> Database:
         return cls(settings.database_url, echo=settings.database_echo, pool_size=settings.database_pool_size)
 
-    def unit_of_work(self) -> UnitOfWork:
-        return UnitOfWork(self.sessionmaker())
+    def unit_of_work(self, dispatch: Callable[[Any], Any] | None = None) -> UnitOfWork:
+        return UnitOfWork(self.sessionmaker(), dispatch)
 
     def ping(self) -> None:
         from sqlalchemy import text

@@ -76,8 +76,8 @@
       <geom name="incubator_shelf" type="box" size="0.11 0.13 0.005" pos="0 0 0.085" material="steel"/>
       <site name="shelf_center" pos="-0.02 0 0.09" size="0.005" group="4"/>
       <body name="incubator_door" pos="-0.12 0.14 0.21">
-        <joint name="door_hinge" type="hinge" axis="0 0 1" range="-2.9 0" damping="0.5" armature="0.01"/>
-        <geom name="door" type="box" size="0.005 0.14 0.21" pos="-0.006 -0.14 0" material="white_plastic" mass="1.0"/>
+        <joint name="door_hinge" type="hinge" axis="0 0 1" range="-3.1 0" damping="0.5" armature="0.01"/>
+        <geom name="door" type="box" size="0.005 0.14 0.2" pos="-0.006 -0.14 0.005" material="white_plastic" mass="1.0"/>
         <geom name="door_handle" type="capsule" fromto="-0.03 -0.25 -0.05 -0.03 -0.25 0.05" size="0.008" material="steel" mass="0.02"/>
       </body>
     </body>
