@@ -106,7 +106,7 @@ def plan_task(task: str, ik: Ik, q: np.ndarray, env_state: np.ndarray) -> Plan:
     elif task in ("dish_takeout", "dish_place"):
         lift = 0.04 if task == "dish_takeout" else 0.05
         g = dish + [0, 0, DISH_GRASP_DZ]
-        plan.to(g + [0, 0, 0.10], R_DOWN, OPEN, 1.8).to(g, secs=1.0).to(grip=CLOSED, secs=0.6)
+        plan.to(g + [0, 0, 0.05 if task == 'dish_takeout' else 0.10], R_DOWN, OPEN, 1.8).to(g, secs=1.0).to(grip=CLOSED, secs=0.6)
         plan.to(g + [0, 0, lift], secs=0.7)
         target = np.array([goal[0], goal[1], goal[2] + DISH_GRASP_DZ])
         plan.to(target + [0, 0, lift], secs=2.2).to(target + [0, 0, 0.002], secs=0.9).to(grip=OPEN, secs=0.5)

@@ -73,12 +73,13 @@ class KnowledgeBase:
     """A Chroma-backed store of annotated examples. Cheap to construct; opens the store lazily."""
 
     def __init__(self, path: Path | str, *, collection: str = "protoact_examples", chunk_size: int = 1200,
-                 chunk_overlap: int = 150, embedding: Any = None) -> None:
+                 chunk_overlap: int = 150, embedding: Any = None, batch_size: int | None = None) -> None:
         self.path = Path(path).expanduser()
         self.collection_name = collection
         self.chunk_size = chunk_size
         self.chunk_overlap = chunk_overlap
         self._embedding = embedding
+        self.batch_size = batch_size  # None: the largest batch the Chroma client accepts
         self._collection: Any = None
 
     @classmethod
@@ -245,7 +246,7 @@ class KnowledgeBase:
         collection = self._open()
         written: list[str] = []
         try:
-            batch = max(1, int(collection._client.get_max_batch_size()))
+            batch = max(1, int(self.batch_size or collection._client.get_max_batch_size()))
             for start in range(0, len(ids), batch):
                 end = start + batch
                 collection.add(ids=list(ids[start:end]), documents=list(texts[start:end]),

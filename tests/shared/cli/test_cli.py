@@ -91,3 +91,36 @@ def test_bench_scores_ground_truth_against_itself_and_zeroes_missing(data_root, 
 def test_bench_on_missing_folder_is_a_clean_error(tmp_path):
     proc = protoact("bench", "--data", tmp_path / "nope", "--pred-dir", tmp_path, "--out", tmp_path / "o")
     assert proc.returncode == 2 and "folder not found" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_parse_prints_y0_y1_notes_and_a_valid_program(data_root, tmp_path):
+    from protoact.action_space import validate_program
+
+    folder = data_root / "biop2e" / "dev" / "osteoclasts"
+    out = tmp_path / "parse.txt"
+    proc = protoact("parse", folder / "original_protocol.txt", "--notes", folder / "protocol_specific_notes.txt",
+                    "--no-rag", "--format", "both", "--out", out, check=True)
+    text = out.read_text()
+    assert "# Y0 (ProtoRAG)" in text and "# Y1 (RefineChecker)" in text and "# Notes" in text
+    program = json.loads(text.split("# Action program (ActSchema)\n", 1)[1])
+    assert validate_program(program) == []
+    assert "parsed in" in proc.stderr
+    as_json = json.loads(protoact("parse", folder / "original_protocol.txt", "--no-rag", "--format", "json", check=True).stdout)
+    assert as_json["stages"]
+
+
+@pytest.mark.parametrize(("content", "message"), [
+    (b"", "file is empty"), (b"\x00\x01\x02binary", "binary file"), (b"caf\xe9", "not UTF-8"),
+])
+def test_parse_rejects_unusable_protocol_files(tmp_path, content, message):
+    f = tmp_path / "protocol.txt"
+    f.write_bytes(content)
+    proc = protoact("parse", f, "--no-rag")
+    assert proc.returncode == 2 and message in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_parse_of_text_without_steps_is_a_clear_error(tmp_path):
+    f = tmp_path / "protocol.txt"
+    f.write_text("The weather was lovely and nobody went to the lab.", encoding="utf-8")
+    proc = protoact("parse", f, "--no-rag")
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr and proc.stderr.startswith("error:")

@@ -97,12 +97,17 @@ def first_container(text: str) -> str | None:
     return found[0][1] if found else None
 
 
+_BETWEEN = re.compile(r"^\s*(?:(?:the|a|an|each|every|another|its|their|all|well|wells|of|one|two|new)\s+)*$", re.I)
+
+
 def container_after(text: str, words: tuple[str, ...]) -> str | None:
-    """The first container that follows one of `words` (e.g. "into", "to")."""
+    """The container directly governed by one of `words` ("into the new culture dish" -> "new
+    culture dish"); only determiners may stand between the word and the noun phrase."""
     pattern = re.compile(r"\b(?:" + "|".join(re.escape(w) for w in words) + r")\b", re.I)
+    found = containers(text)
     for m in pattern.finditer(text):
-        for start, phrase in containers(text):
-            if start >= m.end() and not re.search(r"[.;]", text[m.end():start]):
+        for start, phrase in found:
+            if start >= m.end() and _BETWEEN.match(text[m.end():start]):
                 return phrase
     return None
 
@@ -113,6 +118,9 @@ def devices(text: str) -> list[tuple[int, str]]:
         word = m.group(0).lower()
         if word == CENTRIFUGE and re.match(r"\s*tubes?\b", text[m.end():]):
             continue  # "centrifuge tube" is a container
+        before = re.search(r"([\w-]+)\s+$", text[max(0, m.start() - 40):m.start()])
+        if before and re.match(r"^(?:[\w]+-(?:controlled|regulated|temperature)|thermostatic|orbital|rotary|heated|constant-temperature|shaking)$", before.group(1), re.I):
+            word = f"{before.group(1).lower()} {word}"
         out.append((m.start(), word))
     return out
 
@@ -146,7 +154,7 @@ def clean_name(phrase: str) -> str:
 
 
 _LIQUID_END = re.compile(
-    r"\s+(?:and|to|into|in|onto|from|using|with a|with the|by|for|so|until|dropwise|slowly|then|before|after|"
+    r"\s+(?:and|to|into|in|onto|from|using|with a|with the|by|for|so|until|dropwise|slowly|then|before|after|per|each|"
     r"which|that|at)\b|[,.;:()]|$", re.I)
 
 

@@ -259,6 +259,11 @@ def rule_incubator(sub: Sub, state: MapperState) -> list[Action] | None:
     if re.search(r"\b(?:start|switch on|turn on|begin)\b", low) and not re.search(r"\b(?:place|put|remove)\b", low):
         state.running_device = "incubator"
         return [{"action": "start_device", "device": "incubator"}]
+    if re.search(r"^(?:\w+\s+){0,2}?(?:move|carry|bring)\b", low) and re.search(r"from the incubator", low):
+        obj = lx.first_container(sub.text) or state.vessel or "culture dish"
+        state.touch(obj)
+        state.locations[obj] = WORKSPACE
+        return [{"action": "transfer", "object": obj, "source": "incubator", "target": WORKSPACE}]
     if re.search(r"\b(?:remove|take|retrieve|lift)\b", low) and re.search(r"\bfrom\b|\bout\b", low):
         obj = lx.first_container(sub.text) or state.vessel or "culture flask"
         state.touch(obj)
@@ -437,7 +442,7 @@ def rule_dilution(sub: Sub, state: MapperState) -> list[Action] | None:
     low = sub.low
     symbolic = re.search(r"\b[vx]\s*ml\b", low) is not None
     dilute_word = re.search(r"\bdilut", low) is not None
-    if not (symbolic or dilute_word) or _has(sub, r"serial|gradient|seed|each well"):
+    if not (symbolic or dilute_word) or _has(sub, r"serial|gradient|\bseed(?:ed)?\s+(?:it|them|the|\d|an?|all|v)\b|each well"):
         return None
     if symbolic and re.search(r"cell suspension|suspension of", low) and not dilute_word:
         return None  # aspirating V mL of the suspension itself (a transfer / seed)
@@ -448,15 +453,16 @@ def rule_dilution(sub: Sub, state: MapperState) -> list[Action] | None:
         diluent = lx.clean_name(m.group(1)) if m else "culture medium"
     action: Action = {"action": "cell_dilution", "target": target, "diluent": diluent}
     density = q.find_density(sub.text) or q.find_density(sub.monitor)
-    if density:
-        action["density"] = density
+    # rule dilution_symbolic_density: a dilution whose target density the protocol leaves unstated
+    # still is a cell_dilution (the density is then the symbolic "target density")
+    action["density"] = density or "target density"
     state.touch(target)
     return [action]
 
 
 def rule_seed(sub: Sub, state: MapperState) -> list[Action] | None:
     low = sub.low
-    if not (re.search(r"\bseed", low) or (re.search(r"\b(?:each|every) well\b", low) and re.search(r"suspension|cells", low))):
+    if not (re.search(r"\bseed(?:ed|s)?\s+(?:it|them|the|\d|an?|all|v|into|onto|in)\b|\bseeding (?:the|of|into)\b", low) or (re.search(r"\b(?:each|every) well\b", low) and re.search(r"suspension|cells", low))):
         return None
     plate = None
     for _, name in lx.containers(sub.text):
@@ -628,6 +634,9 @@ def _split_items(text: str) -> list[str]:
     for part in parts:
         part = lx.clean_name(part)
         part = re.sub(r"^(?:an?|the)\s+", "", part, flags=re.I)
+        first = part.split(" ", 1)[0]
+        if len(first) > 1 and first[0].isupper() and first[1:].islower():
+            part = part[0].lower() + part[1:]
         if part:
             items.append(part)
     return items
@@ -695,8 +704,11 @@ def map_monitor(text: str, running: str | None) -> list[dict[str, str]]:
         sentence = sentence.strip()
         if not sentence:
             continue
-        # "X has been removed ... ; Y is available" inside one sentence
-        parts = re.split(r",\s*(?:and\s+)?(?=[^,]*\b(?:is|are) (?:available|prepared|ready)\b)", sentence)
+        # "X has been removed ..., and Y is available" inside one sentence
+        parts = [sentence]
+        m = re.search(r",\s*(?:and\s+)?(?=[^,]*\b(?:is|are) (?:available|prepared|ready)\b)", sentence)
+        if m and re.search(r"\b(?:has|have|been|is|are|was|were)\b", sentence[: m.start()]):
+            parts = [sentence[: m.start()], sentence[m.end():]]
         for part in parts:
             part = part.strip(" ,.")
             if not part:

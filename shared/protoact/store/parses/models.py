@@ -54,7 +54,7 @@ class Parse(IdMixin, Base):
     finished_at: Mapped[datetime | None]
     heartbeat_at: Mapped[datetime] = mapped_column(default=utcnow)
 
-    protocol = relationship("Protocol", lazy="joined")
+    protocol = relationship("Protocol", lazy="select")
 
 
 class RevisionKind(StrEnum):

@@ -69,15 +69,15 @@
     <!-- incubator: open-front box facing the robot (-x), shelf inside, door hinged on its +y edge -->
     <body name="incubator" pos="0.64 0.02 0" childclass="lab">
       <geom type="box" size="0.12 0.14 0.005" pos="0 0 0.005" material="white_plastic"/>
-      <geom type="box" size="0.12 0.14 0.005" pos="0 0 0.415" material="white_plastic"/>
-      <geom type="box" size="0.005 0.14 0.21" pos="0.115 0 0.21" material="white_plastic"/>
-      <geom type="box" size="0.12 0.005 0.21" pos="0 0.135 0.21" material="white_plastic"/>
-      <geom type="box" size="0.12 0.005 0.21" pos="0 -0.135 0.21" material="white_plastic"/>
+      <geom type="box" size="0.12 0.14 0.005" pos="0 0 0.475" material="white_plastic"/>
+      <geom type="box" size="0.005 0.14 0.24" pos="0.115 0 0.24" material="white_plastic"/>
+      <geom type="box" size="0.12 0.005 0.24" pos="0 0.135 0.24" material="white_plastic"/>
+      <geom type="box" size="0.12 0.005 0.24" pos="0 -0.135 0.24" material="white_plastic"/>
       <geom name="incubator_shelf" type="box" size="0.11 0.13 0.005" pos="0 0 0.085" material="steel"/>
       <site name="shelf_center" pos="-0.02 0 0.09" size="0.005" group="4"/>
-      <body name="incubator_door" pos="-0.12 0.14 0.21">
+      <body name="incubator_door" pos="-0.12 0.14 0.24">
         <joint name="door_hinge" type="hinge" axis="0 0 1" range="-3.1 0" damping="0.5" armature="0.01"/>
-        <geom name="door" type="box" size="0.005 0.14 0.2" pos="-0.006 -0.14 0.005" material="white_plastic" mass="1.0"/>
+        <geom name="door" type="box" size="0.005 0.14 0.23" pos="-0.006 -0.14 0.005" material="white_plastic" mass="1.0"/>
         <geom name="door_handle" type="capsule" fromto="-0.03 -0.25 -0.05 -0.03 -0.25 0.05" size="0.008" material="steel" mass="0.02"/>
       </body>
     </body>

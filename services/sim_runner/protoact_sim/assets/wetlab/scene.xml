@@ -24,7 +24,7 @@
   <worldbody>
     <light name="ceiling" pos="0.3 0 2.0" dir="0 0 -1" directional="true" castshadow="false" diffuse="0.6 0.6 0.6"/>
     <geom name="floor" type="plane" size="3 3 0.05" pos="0 0 -0.8" material="floor" contype="1" conaffinity="3"/>
-    <camera name="front" pos="-0.30 0 0.80" mode="targetbody" target="view_target" fovy="60"/>
+    <camera name="front" pos="0.05 -0.60 0.85" mode="targetbody" target="view_target" fovy="58"/>
   </worldbody>
 
   <keyframe>

@@ -1,0 +1,90 @@
+"""The one error format: every failure becomes an RFC 9457 problem-details body built by
+`ProtoActError.to_problem()`, through the single `problem_response` function."""
+
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+from fastapi import Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from starlette.exceptions import HTTPException as StarletteHTTPException
+
+from protoact.errors import (
+    Conflict,
+    Forbidden,
+    InputError,
+    NotFound,
+    PayloadTooLarge,
+    ProtoActError,
+    Unauthorized,
+    Unavailable,
+)
+
+log = logging.getLogger("protoact.api")
+PROBLEM_JSON = "application/problem+json"
+
+
+class UnsupportedMediaType(InputError):
+    code = "unsupported_media_type"
+    status = 415
+    title = "Unsupported media type"
+
+
+class MethodNotAllowed(ProtoActError):
+    code = "method_not_allowed"
+    status = 405
+    title = "Method not allowed"
+
+
+_BY_STATUS: dict[int, type[ProtoActError]] = {400: InputError, 401: Unauthorized, 403: Forbidden, 404: NotFound,
+                                              405: MethodNotAllowed, 409: Conflict, 413: PayloadTooLarge,
+                                              415: UnsupportedMediaType, 422: InputError, 503: Unavailable}
+
+
+def _pointer(loc: tuple[Any, ...]) -> str:
+    parts = list(loc[1:]) if loc and loc[0] in ("body", "query", "path", "header") else list(loc)
+    prefix = "" if not loc or loc[0] == "body" else f"#{loc[0]}:"
+    return prefix + "".join("/" + str(p).replace("~", "~0").replace("/", "~1") for p in parts)
+
+
+def validation_errors(errors: list[dict[str, Any]]) -> InputError:
+    details = []
+    for e in errors:
+        loc = tuple(e.get("loc") or ())
+        if e.get("type") == "json_invalid":
+            ctx = e.get("ctx") or {}
+            details.append({"pointer": "", "message": f"malformed JSON: {ctx.get('error', e.get('msg'))}",
+                            "type": "json_invalid", "position": loc[1] if len(loc) > 1 else None})
+        else:
+            details.append({"pointer": _pointer(loc), "message": e.get("msg"), "type": e.get("type")})
+    summary = "; ".join(f"{d['pointer'] or '/'}: {d['message']}" for d in details[:5])
+    return InputError(f"request validation failed: {summary}", details=details)
+
+
+def to_protoact_error(exc: BaseException) -> ProtoActError:
+    if isinstance(exc, ProtoActError):
+        return exc
+    if isinstance(exc, RequestValidationError):
+        return validation_errors(list(exc.errors()))
+    if isinstance(exc, StarletteHTTPException):
+        cls = _BY_STATUS.get(exc.status_code, ProtoActError)
+        err = cls(str(exc.detail))
+        if cls is ProtoActError:
+            err.status = exc.status_code
+        return err
+    log.exception("unhandled error", exc_info=exc)
+    return ProtoActError("internal error; see the server log")
+
+
+def problem_response(exc: BaseException, instance: str | None = None) -> JSONResponse:
+    err = to_protoact_error(exc)
+    headers = {"WWW-Authenticate": 'Bearer realm="protoact"'} if err.status == 401 else None
+    return JSONResponse(err.to_problem(instance=instance), status_code=err.status, media_type=PROBLEM_JSON,
+                        headers=headers)
+
+
+async def problem_handler(request: Request, exc: Exception) -> JSONResponse:
+    """The single exception handler (registered for every exception type the app can raise)."""
+    return problem_response(exc, instance=request.url.path)

@@ -1,0 +1,112 @@
+from __future__ import annotations
+
+import hashlib
+import json
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Header, Response, status
+from fastapi.responses import JSONResponse
+
+from protoact.store.parses.service import ParseService, revision_diffs
+from protoact.store.protocols.service import ProtocolService
+from protoact_api.deps import Lims, Reader, Reviewer, Settings, UoW
+from protoact_api.parses.schemas import (
+    EventOut,
+    ParseAccepted,
+    ParseCreate,
+    ParseOut,
+    RevisionCreate,
+    RevisionOut,
+)
+
+router = APIRouter(tags=["parses"])
+
+
+def _service(uow: Any, settings: Any) -> ParseService:
+    return ParseService(uow.session, stale_after_s=settings.stale_after_s)
+
+
+@router.post("/v1/protocols/{protocol_id}/parses", status_code=status.HTTP_202_ACCEPTED,
+             response_model=ParseAccepted)
+def create_parse(protocol_id: str, body: ParseCreate, uow: UoW, settings: Settings, principal: Lims,
+                 response: Response) -> ParseAccepted:
+    protocol = ProtocolService(uow.session).get(protocol_id)
+    parse = _service(uow, settings).create(protocol, backend=body.backend, options=body.options.model_dump(),
+                                           notes=body.notes)
+    uow.commit()
+    location = f"/v1/parses/{parse.id}"
+    response.headers["Location"] = location
+    return ParseAccepted(id=parse.id, status=parse.status, location=location)
+
+
+@router.get("/v1/protocols/{protocol_id}/parses", response_model=list[ParseOut])
+def list_protocol_parses(protocol_id: str, uow: UoW, settings: Settings, principal: Reader) -> list[ParseOut]:
+    from protoact.store.parses.repository import ParseRepository
+
+    protocol = ProtocolService(uow.session).get(protocol_id)
+    parses = ParseRepository(uow.session).list_for_protocol(protocol.id)
+    current = _service(uow, settings).current_revisions([p.id for p in parses])
+    return [ParseOut.of(p, current.get(p.id)) for p in parses]
+
+
+@router.get("/v1/parses/{parse_id}", response_model=ParseOut)
+def get_parse(parse_id: str, uow: UoW, settings: Settings, principal: Reader) -> ParseOut:
+    svc = _service(uow, settings)
+    parse = svc.get(parse_id)
+    return ParseOut.of(parse, svc.current_revision(parse))
+
+
+@router.get("/v1/parses/{parse_id}/program", responses={200: {"content": {"application/json": {}}},
+                                                        304: {"description": "Not modified (If-None-Match)"}})
+def get_program(parse_id: str, uow: UoW, settings: Settings, principal: Reader,
+                if_none_match: Annotated[str | None, Header()] = None) -> Response:
+    from protoact.errors import Conflict
+
+    svc = _service(uow, settings)
+    parse = svc.get(parse_id)
+    rev = svc.current_revision(parse)
+    if rev is None or rev.program is None:
+        raise Conflict(f"parse {parse.id} has no program yet (status {parse.status})")
+    body = json.dumps(rev.program, ensure_ascii=False, separators=(",", ":"), sort_keys=True).encode("utf-8")
+    etag = f'"{hashlib.sha256(body).hexdigest()[:32]}"'
+    headers = {"ETag": etag, "X-ProtoAct-Revision": str(rev.number), "Cache-Control": "no-cache"}
+    if if_none_match and etag in [t.strip() for t in if_none_match.split(",")]:
+        return Response(status_code=304, headers=headers)
+    return Response(content=body, media_type="application/json", headers=headers)
+
+
+@router.get("/v1/parses/{parse_id}/revisions", response_model=list[RevisionOut])
+def list_revisions(parse_id: str, uow: UoW, settings: Settings, principal: Reader) -> list[RevisionOut]:
+    svc = _service(uow, settings)
+    revisions = svc.revisions(svc.get(parse_id))
+    return [RevisionOut.of(r, d) for r, d in zip(revisions, revision_diffs(revisions), strict=True)]
+
+
+@router.get("/v1/parses/{parse_id}/revisions/{number}", response_model=RevisionOut)
+def get_revision(parse_id: str, number: int, uow: UoW, settings: Settings, principal: Reader) -> RevisionOut:
+    svc = _service(uow, settings)
+    return RevisionOut.of(svc.get_revision(svc.get(parse_id), number))
+
+
+@router.post("/v1/parses/{parse_id}/revisions", response_model=RevisionOut, status_code=status.HTTP_201_CREATED,
+             responses={202: {"description": "An edited Y1: queued for ActSchema"}})
+def create_revision(parse_id: str, body: RevisionCreate, uow: UoW, settings: Settings,
+                    principal: Reviewer) -> JSONResponse:
+    svc = _service(uow, settings)
+    parse = svc.get(parse_id)
+    if body.program is not None:
+        rev = svc.add_edited_program(parse, program=body.program, author=body.author, notes=body.notes)
+        code = status.HTTP_201_CREATED
+    else:
+        rev = svc.add_edited_y1(parse, y1=body.y1 or "", author=body.author, notes=body.notes)
+        code = status.HTTP_202_ACCEPTED
+    uow.commit()
+    location = f"/v1/parses/{parse.id}/revisions/{rev.number}"
+    return JSONResponse(RevisionOut.of(rev).model_dump(mode="json"), status_code=code, headers={"Location": location})
+
+
+@router.get("/v1/parses/{parse_id}/events", response_model=list[EventOut])
+def list_events(parse_id: str, uow: UoW, settings: Settings, principal: Reader) -> list[EventOut]:
+    svc = _service(uow, settings)
+    return [EventOut(kind=e.kind, stage=e.stage, revision_id=e.revision_id, detail=e.detail, created_at=e.created_at)
+            for e in svc.events(svc.get(parse_id))]

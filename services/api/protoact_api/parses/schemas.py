@@ -1,0 +1,116 @@
+from __future__ import annotations
+
+import uuid
+from datetime import datetime
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+
+class ParseOptions(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    use_rag: bool = Field(default=True, description="Retrieve examples from the knowledge base (ProtoRAG)")
+    top_k: int = Field(default=5, ge=0, le=50)
+    allow_invalid: bool = Field(default=False, description="Keep a program that violates the action space "
+                                                           "(reported in `validation`) instead of failing")
+
+
+class ParseCreate(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    backend: Literal["rules", "openai"] = "rules"
+    options: ParseOptions = Field(default_factory=ParseOptions)
+    notes: str | None = Field(default=None, max_length=100_000, description="Reviewer notes U for RefineChecker")
+
+
+class ParseAccepted(BaseModel):
+    id: uuid.UUID
+    status: str
+    location: str
+
+
+class ParseOut(BaseModel):
+    id: uuid.UUID
+    protocol_id: uuid.UUID
+    batch_id: uuid.UUID | None
+    status: Literal["queued", "running", "succeeded", "failed"]
+    stage: str | None = Field(description="While running: the stage running or next to run")
+    error: dict[str, Any] | None = Field(description="Why it failed (problem details, with the stage)")
+    backend: str
+    model: str | None
+    options: dict[str, Any]
+    notes: str | None
+    y0: str | None
+    y1: str | None
+    program: dict[str, Any] | None
+    validation: dict[str, Any] | None
+    revision: int | None = Field(description="The revision that y1/program come from")
+    timings: dict[str, Any]
+    attempts: int
+    created_at: datetime
+    started_at: datetime | None
+    finished_at: datetime | None
+
+    @classmethod
+    def of(cls, p: Any, rev: Any) -> ParseOut:
+        rag = p.rag_result or {}
+        y1 = rev.y1 if rev else ((p.refine_result or {}).get("y1") if p.refine_result else None)
+        return cls(id=p.id, protocol_id=p.protocol_id, batch_id=p.batch_id, status=p.status, stage=p.stage,
+                   error=p.error, backend=p.backend, model=p.model, options=p.options, notes=p.notes,
+                   y0=rag.get("y0"), y1=y1, program=rev.program if rev else None,
+                   validation=rev.validation if rev else None, revision=rev.number if rev else None,
+                   timings=p.timings or {}, attempts=p.attempts, created_at=p.created_at, started_at=p.started_at,
+                   finished_at=p.finished_at)
+
+
+class RevisionCreate(BaseModel):
+    """A reviewer's own edit: exactly one of `y1` (re-mapped by ActSchema) or `program` (validated)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    author: str = Field(min_length=1, max_length=200)
+    notes: str | None = Field(default=None, max_length=100_000)
+    y1: str | None = Field(default=None, max_length=1_000_000)
+    program: dict[str, Any] | None = None
+
+    @model_validator(mode="after")
+    def _one(self) -> RevisionCreate:
+        if (self.y1 is None) == (self.program is None):
+            raise ValueError("give exactly one of `y1` or `program`")
+        return self
+
+
+class RevisionOut(BaseModel):
+    id: uuid.UUID
+    parse_id: uuid.UUID
+    number: int
+    kind: str
+    author: str | None
+    notes: str | None
+    status: str
+    stage: str | None
+    error: dict[str, Any] | None
+    base_number: int | None
+    note_outcomes: list[dict[str, Any]] | None
+    y1: str | None
+    program: dict[str, Any] | None
+    validation: dict[str, Any] | None
+    diff: dict[str, Any] | None = None
+    created_at: datetime
+    finished_at: datetime | None
+
+    @classmethod
+    def of(cls, r: Any, diff: dict[str, Any] | None = None) -> RevisionOut:
+        return cls(id=r.id, parse_id=r.parse_id, number=r.number, kind=r.kind, author=r.author, notes=r.notes,
+                   status=r.status, stage=r.stage, error=r.error, base_number=r.base_number,
+                   note_outcomes=r.note_outcomes, y1=r.y1, program=r.program, validation=r.validation, diff=diff,
+                   created_at=r.created_at, finished_at=r.finished_at)
+
+
+class EventOut(BaseModel):
+    kind: str
+    stage: str | None
+    revision_id: uuid.UUID | None
+    detail: dict[str, Any] | None
+    created_at: datetime

@@ -1,0 +1,46 @@
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Annotated
+
+from fastapi import APIRouter, Query, Response, status
+
+from protoact.store.protocols.service import ProtocolService
+from protoact_api.deps import Lims, Reader, Settings, UoW
+from protoact_api.pagination import Page, Paginated
+from protoact_api.protocols.schemas import ProtocolCreate, ProtocolOut
+
+router = APIRouter(prefix="/v1/protocols", tags=["protocols"])
+
+
+@router.post("", status_code=status.HTTP_201_CREATED, response_model=ProtocolOut,
+             responses={200: {"description": "Same (external_id, text) seen before: the existing protocol"}})
+def create_protocol(body: ProtocolCreate, uow: UoW, settings: Settings, principal: Lims,
+                    response: Response) -> ProtocolOut:
+    row, created = ProtocolService(uow.session).create(
+        external_id=body.external_id, title=body.title, text=body.text, metadata=body.metadata,
+        callback_url=str(body.callback_url) if body.callback_url else None, max_bytes=settings.max_protocol_bytes)
+    uow.commit()
+    response.headers["Location"] = f"/v1/protocols/{row.id}"
+    if not created:
+        response.status_code = status.HTTP_200_OK
+    return ProtocolOut.of(row)
+
+
+@router.get("", response_model=Paginated[ProtocolOut])
+def list_protocols(uow: UoW, principal: Reader, page: Page,
+                   external_id: Annotated[str | None, Query(max_length=200)] = None,
+                   title: Annotated[str | None, Query(max_length=200, description="substring, case-insensitive")] = None,
+                   created_after: datetime | None = None,
+                   created_before: datetime | None = None) -> Paginated[ProtocolOut]:
+    rows, total = ProtocolService(uow.session).list(external_id=external_id, title_contains=title,
+                                                    created_after=created_after, created_before=created_before,
+                                                    limit=page.limit, offset=page.offset)
+    nxt = page.offset + page.limit
+    return Paginated[ProtocolOut](items=[ProtocolOut.of(r) for r in rows], total=total, limit=page.limit,
+                                  offset=page.offset, next_offset=nxt if nxt < total else None)
+
+
+@router.get("/{protocol_id}", response_model=ProtocolOut)
+def get_protocol(protocol_id: str, uow: UoW, principal: Reader) -> ProtocolOut:
+    return ProtocolOut.of(ProtocolService(uow.session).get(protocol_id), with_text=True)

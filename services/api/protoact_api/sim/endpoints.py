@@ -1,0 +1,23 @@
+from __future__ import annotations
+
+from fastapi import APIRouter, Response, status
+
+from protoact.store.sim.service import SimService
+from protoact_api.deps import Lims, Reader, UoW
+from protoact_api.sim.schemas import SimEvaluationCreate, SimEvaluationOut
+
+router = APIRouter(prefix="/v1/sim/evaluations", tags=["simulation"])
+
+
+@router.post("", status_code=status.HTTP_202_ACCEPTED, response_model=SimEvaluationOut)
+def create_sim_evaluation(body: SimEvaluationCreate, uow: UoW, principal: Lims, response: Response) -> SimEvaluationOut:
+    row = SimService(uow.session).create(policy_server_url=str(body.policy_server_url), tasks=body.tasks,
+                                         episodes=body.episodes, seed=body.seed)
+    uow.commit()
+    response.headers["Location"] = f"/v1/sim/evaluations/{row.id}"
+    return SimEvaluationOut.of(row)
+
+
+@router.get("/{sim_id}", response_model=SimEvaluationOut)
+def get_sim_evaluation(sim_id: str, uow: UoW, principal: Reader) -> SimEvaluationOut:
+    return SimEvaluationOut.of(SimService(uow.session).get(sim_id))

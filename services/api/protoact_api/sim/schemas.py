@@ -1,0 +1,37 @@
+from __future__ import annotations
+
+import uuid
+from datetime import datetime
+from typing import Any
+
+from pydantic import AnyHttpUrl, BaseModel, ConfigDict, Field
+
+
+class SimEvaluationCreate(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    policy_server_url: AnyHttpUrl
+    tasks: list[str] = Field(min_length=1, max_length=50)
+    episodes: int = Field(ge=1, le=10_000)
+    seed: int = 0
+
+
+class SimEvaluationOut(BaseModel):
+    id: uuid.UUID
+    status: str
+    policy_server_url: str
+    tasks: list[str]
+    episodes: int
+    seed: int
+    remote_id: str | None
+    progress: dict[str, Any] | None
+    table: dict[str, Any] | None
+    error: dict[str, Any] | None
+    created_at: datetime
+    finished_at: datetime | None
+
+    @classmethod
+    def of(cls, r: Any) -> SimEvaluationOut:
+        return cls(id=r.id, status=r.status, policy_server_url=r.policy_server_url, tasks=r.tasks, episodes=r.episodes,
+                   seed=r.seed, remote_id=r.remote_id, progress=r.progress, table=r.table, error=r.error,
+                   created_at=r.created_at, finished_at=r.finished_at)

@@ -1,0 +1,141 @@
+"""`protoact-sim` command line: demo, train, serve, eval, runner, program."""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, help="ProtoAct sim_runner")
+
+
+def _fail(msg: str) -> None:
+    typer.echo(f"error: {msg}", err=True)
+    raise typer.Exit(2)
+
+
+def _guard(fn):
+    from .errors import SimError
+
+    try:
+        return fn()
+    except SimError as exc:
+        _fail(str(exc))
+    except FileExistsError as exc:
+        _fail(f"output exists: {exc}")
+
+
+@app.command()
+def demo(task: str = typer.Option(..., help="task name or 'all'"),
+         episodes: int = typer.Option(30, min=1),
+         out: Path = typer.Option(..., help="dataset folder (must not exist)"),
+         repo_id: str = typer.Option("protoact/sim_demos"),
+         seed: int = 0,
+         augment: bool = typer.Option(True, help="odd episodes get lighting + execution-speed augmentation"),
+         image_size: int = typer.Option(96)):
+    """Collect scripted demonstrations as a LeRobot dataset."""
+    from .dataset import collect_demos
+
+    if out.exists():
+        _fail(f"{out} already exists; choose a new dataset folder")
+    rep = _guard(lambda: collect_demos(task, episodes, out, repo_id, seed, augment, image_size))
+    typer.echo(json.dumps({"dataset": str(out), "repo_id": repo_id, "kept": rep.kept,
+                           "dropped_augmented": rep.dropped_augmented, "dropped_plain": rep.dropped_plain,
+                           "frames": rep.frames}, indent=2))
+
+
+@app.command()
+def train(dataset: Path = typer.Option(...), policy: str = typer.Option("act", help="act | diffusion"),
+          steps: int = typer.Option(2000, min=1), out: Path = typer.Option(...),
+          batch_size: int = 8, num_workers: int = 2, device: Optional[str] = None,
+          lr: Optional[float] = None):
+    """Train with LeRobot's own training code."""
+    from .settings import get_settings
+    from .train import train as run_train
+
+    dev = device or get_settings().resolve_device()
+    ckpt = _guard(lambda: run_train(dataset, policy, steps, out, dev, batch_size, num_workers, lr=lr))
+    typer.echo(f"checkpoint: {ckpt}")
+
+
+@app.command()
+def serve(policy: str = typer.Option(..., help="checkpoint folder, folder of per-task checkpoints, or 'scripted'"),
+          host: str = "127.0.0.1", port: int = 8100, device: Optional[str] = None):
+    """Start the policy server."""
+    from .server import serve as run
+
+    _guard(lambda: run(policy, host, port, device))
+
+
+@app.command("eval")
+def eval_cmd(server: str = typer.Option(..., help="policy server URL, e.g. http://127.0.0.1:8100"),
+             task: str = typer.Option("all"), episodes: int = typer.Option(100, min=1), seed: int = 0,
+             out: Path = typer.Option(Path("sim_eval"), help="results folder (table, results.json, videos)"),
+             videos: int = typer.Option(1, help="videos per task"), fmt: str = typer.Option("msgpack")):
+    """Run the simulator client against a policy server and write a per-task success table."""
+    from . import wire
+    from .client import PolicyClient
+    from .runner import evaluate, format_table
+    from .settings import get_settings
+    from .tasks import resolve_tasks
+
+    def go():
+        resolve_tasks(task)
+        client = PolicyClient(server, get_settings().http_timeout_s, wire.JSON if fmt == "json" else wire.MSGPACK)
+        md = client.metadata()
+        res = evaluate(client, task, episodes, seed, out, videos, progress=True,
+                       image_size=_image_size(md), spec=md["observation"])
+        typer.echo(format_table(res["table"]))
+        typer.echo(f"results: {out / 'results.json'}; videos: {', '.join(res['videos']) or 'none'}")
+
+    _guard(go)
+
+
+def _image_size(md: dict) -> int:
+    for k, v in md["observation"].items():
+        if k.startswith("observation.images."):
+            return int(v["shape"][0])
+    from .settings import get_settings
+
+    return get_settings().image_size
+
+
+@app.command()
+def runner(host: str = "127.0.0.1", port: int = 8200):
+    """Start the evaluation job service used by the main API/worker."""
+    import uvicorn
+
+    from .jobs import create_app
+
+    uvicorn.run(create_app(), host=host, port=port, log_level="warning")
+
+
+@app.command()
+def program(file: Path = typer.Argument(..., help="action program JSON"), seed: int = 0,
+            video: Optional[Path] = None):
+    """Execute a parsed action program in the scene and print the step report."""
+    from .program import execute_program
+
+    def go():
+        try:
+            prog = json.loads(file.read_text())
+        except (OSError, ValueError) as exc:
+            _fail(f"cannot read action program {file}: {exc}")
+        rep = execute_program(prog, seed=seed, video=video)
+        typer.echo(json.dumps(rep, indent=2))
+
+    _guard(go)
+
+
+def main() -> None:
+    os.environ.setdefault("HF_HUB_OFFLINE", "1")
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    app()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

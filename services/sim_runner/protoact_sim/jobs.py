@@ -1,0 +1,162 @@
+"""Evaluation job service for the main API/worker (services talk over HTTP, never by import).
+
+POST /v1/evaluations      {"policy_server_url", "tasks": [...] | "all", "episodes", "seed"} -> 202 job
+GET  /v1/evaluations/{id} -> {"id", "status": queued|running|succeeded|failed, "progress", "table", "error"?}
+POST /v1/programs/execute {"program": {...}, "seed"} -> step report
+GET  /healthz
+
+Jobs run one at a time in a background thread. With PROTOACT_SIM_JOBS_DIR set, each job document
+is also written there as JSON (and read back on start), so a restart loses nothing recorded;
+a job that was queued or running when the process stopped is marked failed on start."""
+
+from __future__ import annotations
+
+import json
+import os
+import threading
+import time
+import uuid
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+from typing import Annotated, Literal, Union
+
+from fastapi import Depends, FastAPI, Request
+from fastapi.responses import JSONResponse
+from pydantic import BaseModel, Field, field_validator
+
+from .errors import NotFoundError, SimError, UnknownTaskError
+from .http_common import install_error_handlers
+from .runner import empty_row
+from .tasks import resolve_tasks
+
+
+class EvaluationRequest(BaseModel):
+    policy_server_url: str = Field(pattern=r"^https?://[^\s/]+(/.*)?$")
+    tasks: Union[list[str], Literal["all"]] = "all"
+    episodes: int = Field(10, ge=1, le=1000)
+    seed: int = 0
+    videos_per_task: int = Field(0, ge=0, le=10)
+
+    @field_validator("tasks")
+    @classmethod
+    def _known(cls, v):
+        if isinstance(v, list) and not v:
+            raise ValueError("tasks must name at least one task, or be 'all'")
+        return v
+
+
+class ProgramRequest(BaseModel):
+    program: dict
+    seed: int = 0
+
+
+class JobStore:
+    def __init__(self, folder: str | None = None):
+        self.jobs: dict[str, dict] = {}
+        self.lock = threading.Lock()
+        self.folder = Path(folder) if folder else None
+        self.pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="sim-eval")
+        if self.folder:
+            self.folder.mkdir(parents=True, exist_ok=True)
+            for f in self.folder.glob("*.json"):
+                doc = json.loads(f.read_text())
+                if doc.get("status") in ("queued", "running"):
+                    doc["status"] = "failed"
+                    doc["error"] = "the runner stopped before this evaluation finished"
+                self.jobs[doc["id"]] = doc
+                self._save(doc)
+
+    def _save(self, doc: dict) -> None:
+        if self.folder:
+            tmp = self.folder / f".{doc['id']}.tmp"
+            tmp.write_text(json.dumps(doc))
+            os.replace(tmp, self.folder / f"{doc['id']}.json")
+
+    def update(self, job_id: str, **fields) -> None:
+        with self.lock:
+            doc = self.jobs[job_id]
+            doc.update(fields)
+            doc["updated_at"] = time.time()
+            self._save(doc)
+
+    def get(self, job_id: str) -> dict:
+        with self.lock:
+            if job_id not in self.jobs:
+                raise NotFoundError(f"no evaluation with id {job_id!r}")
+            return json.loads(json.dumps(self.jobs[job_id]))
+
+    def create(self, req: EvaluationRequest, tasks: list[str]) -> dict:
+        job_id = uuid.uuid4().hex
+        doc = {"id": job_id, "status": "queued", "request": req.model_dump(), "tasks": tasks,
+               "progress": {"done": 0, "total": len(tasks) * req.episodes},
+               "table": {t: empty_row() for t in tasks}, "created_at": time.time(), "updated_at": time.time()}
+        with self.lock:
+            self.jobs[job_id] = doc
+            self._save(doc)
+        self.pool.submit(self._run, job_id, req, tasks)
+        return json.loads(json.dumps(doc))
+
+    def _run(self, job_id: str, req: EvaluationRequest, tasks: list[str]) -> None:
+        from .client import PolicyClient
+        from .runner import evaluate
+        from .settings import get_settings
+
+        self.update(job_id, status="running")
+        try:
+            client = PolicyClient(req.policy_server_url, get_settings().http_timeout_s)
+            md = client.metadata()
+            size = next((int(v["shape"][0]) for k, v in md["observation"].items()
+                         if k.startswith("observation.images.")), get_settings().image_size)
+
+            def progress(done, total, table):
+                self.update(job_id, progress={"done": done, "total": total}, table=table)
+
+            out = None
+            if req.videos_per_task and os.environ.get("PROTOACT_SIM_JOBS_DIR"):
+                out = Path(os.environ["PROTOACT_SIM_JOBS_DIR"]) / job_id
+            res = evaluate(client, tasks, req.episodes, req.seed, out, req.videos_per_task, progress=False,
+                           image_size=size, on_progress=progress, spec=md["observation"])
+            self.update(job_id, status="succeeded", table=res["table"],
+                        episodes=[{k: e[k] for k in ("task", "seed", "status", "steps", "error")}
+                                  for e in res["episodes"]], videos=res["videos"])
+        except SimError as exc:
+            self.update(job_id, status="failed", error=str(exc))
+        except Exception as exc:  # noqa: BLE001 - recorded on the job, never lost
+            self.update(job_id, status="failed", error=f"{type(exc).__name__}: {exc}")
+
+
+def create_app(jobs_dir: str | None = None) -> FastAPI:
+    app = FastAPI(title="ProtoAct sim_runner job service", version="0.1.0")
+    install_error_handlers(app)
+    app.state.store = JobStore(jobs_dir or os.environ.get("PROTOACT_SIM_JOBS_DIR"))
+
+    def store(request: Request) -> JobStore:
+        return request.app.state.store
+
+    Store = Annotated[JobStore, Depends(store)]
+
+    @app.get("/healthz")
+    def healthz():
+        return {"status": "ok"}
+
+    @app.post("/v1/evaluations", status_code=202)
+    def create_evaluation(req: EvaluationRequest, s: Store):
+        try:
+            tasks = resolve_tasks(req.tasks)
+        except UnknownTaskError as exc:
+            exc.status = 422
+            raise
+        doc = s.create(req, tasks)
+        return JSONResponse(doc, status_code=202, headers={"Location": f"/v1/evaluations/{doc['id']}"})
+
+    @app.get("/v1/evaluations/{job_id}")
+    def get_evaluation(job_id: str, s: Store):
+        return s.get(job_id)
+
+    @app.post("/v1/programs/execute")
+    def execute(req: ProgramRequest):
+        from .program import execute_program
+
+        return execute_program(req.program, seed=req.seed)
+
+    return app

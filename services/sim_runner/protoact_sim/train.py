@@ -1,0 +1,66 @@
+"""Training with LeRobot's own training code (`lerobot.scripts.lerobot_train`, LeRobot 0.4.4).
+
+No hub downloads: pretrained vision backbones are disabled, HF_HUB_OFFLINE=1."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from .errors import SimError
+
+POLICY_ARGS = {
+    # Small enough to train on CPU; the vision backbone is a ResNet18 trained from scratch.
+    "act": ["--policy.type=act", "--policy.pretrained_backbone_weights=null", "--policy.chunk_size=20",
+            "--policy.n_action_steps=10", "--policy.dim_model=256", "--policy.dim_feedforward=1024",
+            "--policy.n_encoder_layers=2", "--policy.kl_weight=10"],
+    "diffusion": ["--policy.type=diffusion", "--policy.pretrained_backbone_weights=null", "--policy.horizon=16",
+                  "--policy.n_action_steps=8", "--policy.n_obs_steps=2", "--policy.down_dims=[128,256,512]",
+                  "--policy.noise_scheduler_type=DDIM", "--policy.num_inference_steps=10",
+                  "--policy.crop_shape=[84,84]"],
+}
+
+
+def dataset_repo_id(root: Path) -> str:
+    info = root / "meta" / "info.json"
+    if not info.is_file():
+        raise SimError(f"{root} is not a LeRobot dataset (no meta/info.json)")
+    return "protoact/" + root.resolve().name
+
+
+def train_command(dataset: Path, policy: str, steps: int, out: Path, device: str, batch_size: int = 8,
+                  num_workers: int = 2, extra: list[str] | None = None, lr: float | None = None) -> list[str]:
+    if policy not in POLICY_ARGS:
+        raise SimError(f"unknown policy {policy!r}; choose one of: {', '.join(POLICY_ARGS)}")
+    dataset = Path(dataset)
+    cmd = [sys.executable, "-m", "lerobot.scripts.lerobot_train",
+           f"--dataset.repo_id={dataset_repo_id(dataset)}", f"--dataset.root={dataset}",
+           *POLICY_ARGS[policy], f"--policy.device={device}", "--policy.push_to_hub=false",
+           f"--output_dir={out}", f"--steps={steps}", f"--batch_size={batch_size}",
+           f"--num_workers={num_workers}", f"--save_freq={max(1, steps)}", f"--log_freq={max(1, min(100, steps))}",
+           "--wandb.enable=false", "--eval_freq=0", "--seed=1000"]
+    if lr is not None:
+        cmd.append(f"--policy.optimizer_lr={lr}")
+    return cmd + list(extra or [])
+
+
+def train(dataset: Path, policy: str, steps: int, out: Path, device: str, batch_size: int = 8,
+          num_workers: int = 2, extra: list[str] | None = None, lr: float | None = None) -> Path:
+    out = Path(out)
+    if out.exists() and any(out.iterdir()):
+        raise SimError(f"output folder {out} exists and is not empty")
+    if out.exists():
+        out.rmdir()
+    cmd = train_command(dataset, policy, steps, out, device, batch_size, num_workers, extra, lr)
+    env = {**os.environ, "HF_HUB_OFFLINE": "1", "WANDB_MODE": "disabled", "TOKENIZERS_PARALLELISM": "false"}
+    proc = subprocess.run(cmd, env=env)
+    if proc.returncode != 0:
+        raise SimError(f"LeRobot training failed (exit {proc.returncode}); command: {' '.join(cmd)}")
+    ckpt = out / "checkpoints" / "last" / "pretrained_model"
+    if not (ckpt / "config.json").is_file():
+        raise SimError(f"training finished but no checkpoint at {ckpt}")
+    (out / "protoact_train.json").write_text(json.dumps({"command": cmd, "checkpoint": str(ckpt)}, indent=2))
+    return ckpt

@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Set up the sim_runner environment (idempotent): system GL libraries for headless MuJoCo,
+# the venv /work/main/.venv-sim (or $SIM_VENV), torch 2.14.1 + torchvision 0.29.1 first,
+# LeRobot 0.4.4 (--no-deps, with its other dependencies from requirements-lerobot.txt),
+# then this package in editable mode.
+set -euo pipefail
+HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"     # services/sim_runner
+ROOT="$(cd "$HERE/../.." && pwd)"                          # repository root
+VENV="${SIM_VENV:-$ROOT/.venv-sim}"
+PY="${SIM_PYTHON:-python3.11}"
+
+# Headless GL for MuJoCo rendering (EGL, OSMesa fallback). Guarded: only when missing, only as root.
+if ! ldconfig -p 2>/dev/null | grep -q 'libEGL.so.1' || ! ldconfig -p 2>/dev/null | grep -q 'libOSMesa.so'; then
+  if [ "$(id -u)" = "0" ] && command -v apt-get >/dev/null; then
+    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libegl1 libosmesa6 >/dev/null
+  else
+    echo "setup_env: libegl1/libosmesa6 missing and cannot apt-get install; rendering may fail" >&2
+  fi
+fi
+
+if [ ! -x "$VENV/bin/python" ]; then
+  "$PY" -m venv "$VENV"
+fi
+PIP="$VENV/bin/pip"
+
+have() { "$VENV/bin/python" -c "import importlib.metadata as m, sys; sys.exit(0 if m.version('$1') == '$2' else 1)" 2>/dev/null; }
+
+# 1. torch first (the builds on disk), so nothing else resolves another torch.
+if ! have torch 2.14.1 || ! have torchvision 0.29.1; then
+  "$PIP" install -q torch==2.14.1 torchvision==0.29.1
+fi
+# 2. LeRobot 0.4.4's own dependencies (its torch pins excluded; see requirements-lerobot.txt),
+#    MuJoCo and the service's runtime deps; then lerobot itself without its pins.
+"$PIP" install -q -r "$HERE/requirements-lerobot.txt" "mujoco>=3.3,<5" "torch==2.14.1" "torchvision==0.29.1"
+if ! have lerobot 0.4.4; then
+  "$PIP" install -q --no-deps lerobot==0.4.4
+fi
+# 3. This service (editable) and its test tools.
+"$PIP" install -q -e "$HERE[dev]" "torch==2.14.1"
+"$VENV/bin/python" -c "import mujoco, lerobot, torch; print('sim env ok: mujoco', mujoco.__version__, 'lerobot', lerobot.__version__, 'torch', torch.__version__)"

@@ -1,0 +1,42 @@
+"""The Celery application: Redis broker and result backend, JSON only, late acks."""
+
+from __future__ import annotations
+
+from celery import Celery
+
+from protoact.store import tasknames
+from protoact_worker.settings import get_settings
+
+
+def make_app() -> Celery:
+    s = get_settings()
+    app = Celery("protoact_worker", broker=s.broker_url, backend=s.effective_result_backend)
+    app.conf.update(
+        task_serializer="json",
+        result_serializer="json",
+        accept_content=["json"],
+        result_accept_content=["json"],
+        event_serializer="json",
+        task_acks_late=True,
+        task_reject_on_worker_lost=True,
+        task_acks_on_failure_or_timeout=True,
+        worker_prefetch_multiplier=s.worker_prefetch_multiplier,
+        worker_concurrency=s.worker_concurrency,
+        task_soft_time_limit=s.task_soft_time_limit_s,
+        task_time_limit=s.task_hard_time_limit_s,
+        task_ignore_result=True,  # the SQL row is the result; nothing reads Celery results
+        result_expires=3600,
+        task_default_queue=tasknames.QUEUE,
+        broker_transport_options={"visibility_timeout": s.broker_visibility_timeout_s},
+        broker_connection_retry_on_startup=True,
+        worker_hijack_root_logger=False,
+        timezone="UTC",
+        beat_schedule={"sweep": {"task": tasknames.SWEEP, "schedule": s.sweep_interval_s}},
+        include=["protoact_worker.parses.tasks", "protoact_worker.revisions.tasks",
+                 "protoact_worker.callbacks.tasks", "protoact_worker.sim.tasks",
+                 "protoact_worker.maintenance.tasks"],
+    )
+    return app
+
+
+app = make_app()

@@ -1,0 +1,69 @@
+"""Per-process resources of a worker: the database, the pipeline backends, the retriever. Built
+lazily after the prefork fork (a connection pool must never cross a fork)."""
+
+from __future__ import annotations
+
+import logging
+import os
+import threading
+from typing import Any
+
+from protoact.store.db import Database, UnitOfWork
+from protoact_worker.settings import get_settings
+
+log = logging.getLogger("protoact.worker")
+_lock = threading.Lock()
+_state: dict[str, Any] = {}
+
+
+def _fresh() -> dict[str, Any]:
+    pid = os.getpid()
+    if _state.get("pid") != pid:
+        _state.clear()
+        _state["pid"] = pid
+    return _state
+
+
+def database() -> Database:
+    with _lock:
+        st = _fresh()
+        if "db" not in st:
+            st["db"] = Database.from_settings(get_settings())
+        return st["db"]
+
+
+def dispatch(task: Any) -> None:
+    from protoact_worker.celery_app import app
+
+    app.send_task(task.name, kwargs=task.kwargs, **task.options)
+
+
+def unit_of_work() -> UnitOfWork:
+    return database().unit_of_work(dispatch=dispatch)
+
+
+def backend(name: str) -> Any:
+    from protoact.pipeline.backends import get_backend
+
+    with _lock:
+        st = _fresh()
+        cache = st.setdefault("backends", {})
+        if name not in cache:
+            cache[name] = get_backend(name, get_settings())
+        return cache[name]
+
+
+def retriever() -> Any | None:
+    """The knowledge base when it has entries (an empty one retrieves nothing, so skip opening the
+    embedding model for it); None when disabled."""
+    settings = get_settings()
+    if not settings.kb_enabled:
+        return None
+    from protoact.kb.store import KnowledgeBase
+
+    with _lock:
+        st = _fresh()
+        if "kb" not in st:
+            st["kb"] = KnowledgeBase.from_settings(settings)
+        kb = st["kb"]
+    return kb if kb.count() > 0 else None

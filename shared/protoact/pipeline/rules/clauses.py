@@ -1,0 +1,150 @@
+"""Reading a protocol into a clause structure: initial state, numbered steps, sentences, clauses.
+
+Linear in the length of the text: every pass is a regular-expression scan or a split.
+"""
+
+from __future__ import annotations
+
+import re
+import unicodedata
+from dataclasses import dataclass, field
+
+from protoact.pipeline.rules import quantities as q
+
+_STEP_MARK = re.compile(
+    r"^\s*(?:step\s*)?(?:\(\s*(\d{1,2}|[a-zA-Z])\s*\)|(\d{1,2}|[a-zA-Z])\s*[.)](?=\s)|(\d{1,2})\s*[:：])\s*", re.I)
+_INITIAL = re.compile(r"^\s*(?:initial (?:state|condition)s?|starting (?:material|state)|materials?|prerequisites?)\s*[:：]\s*", re.I)
+_SENTENCE_END = re.compile(r"(?<=[.;!?])\s+(?=[A-Z(])")
+# Clause boundaries inside a sentence: ", and", ", then", "and then", "; ", ", followed by".
+_CLAUSE_SPLIT = re.compile(
+    r",?\s+and then\s+|,\s*then\s+|;\s+|,\s*followed by\s+|\s+then\s+|,\s+and\s+(?=[a-z]+\b)|,\s+(?=(?:add|centrifuge|discard|remove|"
+    r"resuspend|transfer|wash|rinse|incubate|culture|seed|filter|aspirate|collect|place|shake|swirl|digest|count|"
+    r"dilute|observe|measure|return|replace|cut|mince|allow|leave|let|stand)\b)|\s+and\s+(?=(?:add|centrifuge|discard|"
+    r"remove|resuspend|transfer|wash|rinse|incubate|culture|seed|filter|aspirate|collect|place|shake|gently|swirl|"
+    r"digest|count|dilute|observe|measure|read|return|replace|calculate|continue|cut|mince|allow|leave|perform)\b)", re.I)
+
+
+@dataclass(frozen=True)
+class Clause:
+    """One instruction-sized piece of a step, with the quantities found in it."""
+
+    step: str  # the step label ("1", "a", "" when unnumbered)
+    text: str
+    condition: str | None = None  # "when the cells become rounded" -> the condition text
+    volume: str | None = None
+    volumes: tuple[str, ...] = ()
+    force: str | None = None
+    speed: str | None = None
+    duration: str | None = None
+    temperature: str | None = None
+    co2: str | None = None
+    density: str | None = None
+    wavelength: str | None = None
+    mesh: str | None = None
+    size: str | None = None
+    times: int | None = None
+
+    @property
+    def low(self) -> str:
+        return self.text.lower()
+
+
+@dataclass
+class ProtocolText:
+    initial_state: str | None
+    steps: list[tuple[str, str]] = field(default_factory=list)  # (label, text)
+
+
+def normalise(text: str) -> str:
+    text = unicodedata.normalize("NFC", text).replace("\r\n", "\n").replace("\r", "\n")
+    text = text.replace("\u00a0", " ").replace("\t", " ")
+    text = text.replace("\\times", "×").replace("\\", "")
+    text = re.sub(r"\((\d[\d.\s]*[×x*]\s*10\^?\d+)\)", r"\1", text)  # "(5 × 10^5) cells/mL"
+    text = re.sub(r"[ ]{2,}", " ", text)
+    return text
+
+
+def split_protocol(text: str) -> ProtocolText:
+    """Initial-state line and numbered steps. Unnumbered paragraphs are steps too."""
+    initial: str | None = None
+    steps: list[tuple[str, str]] = []
+    current_label: str | None = None
+    current = None
+    current_lines: list[str] = []
+    auto = 0
+
+    def flush() -> None:
+        nonlocal current_lines, current_label
+        if current_lines:
+            steps.append((current_label or "", " ".join(current_lines).strip()))
+        current_lines = []
+
+    for raw in text.split("\n"):
+        line = raw.strip()
+        if not line:
+            continue
+        if initial is None and not steps and not current_lines and (m := _INITIAL.match(line)):
+            initial = line[m.end():].strip()
+            continue
+        m = _STEP_MARK.match(line)
+        if m:
+            flush()
+            current_label = m.group(1) or m.group(2) or m.group(3)
+            current_lines = [line[m.end():]]
+        else:
+            if current_lines and not line[:1].isupper():
+                current_lines.append(line)
+            else:
+                flush()
+                auto += 1
+                current_label = current_label if current_lines else str(auto)
+                current_lines = [line]
+    flush()
+    del current
+    return ProtocolText(initial_state=initial, steps=[(lab, s) for lab, s in steps if s])
+
+
+_WHEN = re.compile(r"^(?:when|once|after|until|as soon as|if)\s+(.+?),\s*(.+)$", re.I)
+# rule observable_state_condition: only a condition about the state of the cells or tissue ("when the
+# cells become rounded") is a checkpoint; "after washing", "after the final rinse", "after filtration"
+# merely sequence the steps and must not become a microscope check.
+_STATE_SUBJECT = re.compile(r"\b(?:cells?|tissues?|fragments?|particles?|pieces?|monolayer|halo|confluen\w*|clump\w*|cluster\w*|colon(?:y|ies)|sphere\w*|outgrowth)\b", re.I)
+
+
+def is_state_condition(text: str) -> bool:
+    return bool(_STATE_SUBJECT.search(text)) and not re.search(r"\b(?:cultured|incubat\w*|frozen|freezing|thaw\w*)\b.*\bfor\b", text, re.I)
+
+
+def make_clause(step: str, text: str, condition: str | None = None) -> Clause:
+    text = text.strip(" ,.;")
+    return Clause(step=step, text=text, condition=condition, volume=q.find_volume(text),
+                  volumes=tuple(q.find_volumes(text)), force=q.find_force(text), speed=q.find_speed(text),
+                  duration=q.find_duration(text), temperature=q.find_temperature(text), co2=q.find_co2(text),
+                  density=q.find_density(text), wavelength=q.find_wavelength(text), mesh=q.find_mesh(text),
+                  size=q.find_size(text), times=q.repeat_total(text))
+
+
+def split_clauses(step: str, text: str) -> list[Clause]:
+    out: list[Clause] = []
+    for sentence in _SENTENCE_END.split(text):
+        sentence = sentence.strip()
+        if not sentence:
+            continue
+        condition = None
+        m = _WHEN.match(sentence)
+        if m and not q.find_duration(m.group(1)):
+            condition, sentence = m.group(1), m.group(2)
+            if not is_state_condition(condition):
+                condition = None
+        parts = [p for p in _CLAUSE_SPLIT.split(sentence) if p and p.strip(" ,.;")]
+        for i, part in enumerate(parts):
+            out.append(make_clause(step, part, condition if i == 0 else None))
+    return out
+
+
+def read_protocol(text: str) -> tuple[str | None, list[Clause]]:
+    parsed = split_protocol(normalise(text))
+    clauses: list[Clause] = []
+    for label, body in parsed.steps:
+        clauses.extend(split_clauses(label, body))
+    return parsed.initial_state, clauses

@@ -1,0 +1,429 @@
+"""Recognising what a clause asks for: clause -> operations.
+
+Each recogniser is a small named function over one `Clause`; `OPERATION_RULES` lists them in the
+order they are tried; one clause can yield several operations ("centrifuge at 800 g for 6 min and
+discard the supernatant" is split earlier into two clauses, but "incubate at 37 °C for 30 min" gives
+one `culture`). Operations are plain data for the planner, which applies the conventions.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from protoact.pipeline.rules import lexicon as lx
+from protoact.pipeline.rules import quantities as q
+from protoact.pipeline.rules.clauses import Clause
+
+
+@dataclass
+class Op:
+    kind: str
+    clause: Clause
+    liquid: str | None = None
+    volume: str | None = None
+    vessel: str | None = None  # container acted on / source
+    target: str | None = None  # destination container
+    obj: str | None = None  # tissue or other solid
+    device: str | None = None
+    extra: dict[str, str | int | None] = field(default_factory=dict)
+
+
+OpRule = Callable[[Clause], list[Op] | None]
+
+_OF = re.compile(r"(?:\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL|L)|(?:an?\s+)?(?:equal|appropriate|same|sufficient)\s+(?:volume|amount))\s+(?:of\s+)", re.I)
+
+
+def _liquid(c: Clause, after: str | None = None) -> str | None:
+    text = c.text
+    m = _OF.search(text)
+    if m:
+        return lx.liquid_after(text, m.end())
+    if after:
+        m = re.search(after, text, re.I)
+        if m:
+            return lx.liquid_after(text, m.end())
+    return None
+
+
+def _target(c: Clause) -> str | None:
+    return lx.container_after(c.text, ("into", "to", "onto", "in", "inside"))
+
+
+def _source(c: Clause) -> str | None:
+    return lx.container_after(c.text, ("from", "in", "of"))
+
+
+def _has(c: Clause, pattern: str) -> bool:
+    return re.search(pattern, c.low) is not None
+
+
+# ------------------------------------------------------------------------------- recognisers
+
+
+def op_repeat_previous(c: Clause) -> list[Op] | None:
+    """ "Repeat the wash twice" / "repeat steps 2-3 three times"."""
+    if not _has(c, r"^(?:repeat|perform .* again)\b"):
+        return None
+    return [Op("repeat", c, extra={"times": c.times or 2})]
+
+
+def op_cut(c: Clause) -> list[Op] | None:
+    if not _has(c, r"\b(?:cut|mince|chop|dice)\b") or _has(c, r"has been|have been|was|were"):
+        return None
+    m = re.search(r"\b(?:cut|mince|chop|dice)\s+(?:the\s+)?(.+?)(?:\s+(?:into|to|with|using)\b|[,.]|$)", c.text, re.I)
+    obj = lx.clean_name(m.group(1)) if m else "tissue"
+    return [Op("cut", c, obj=obj, extra={"size": c.size or "1mm³"})]
+
+
+def op_count(c: Clause) -> list[Op] | None:
+    if not _has(c, r"\bcount(?:ing)?\b|hemocytometer|trypan"):
+        return None
+    return [Op("count", c)]
+
+
+def op_measure(c: Clause) -> list[Op] | None:
+    if not _has(c, r"absorbance|optical density|\bod\s*\d|plate reader|microplate"):
+        return None
+    return [Op("measure", c, extra={"wavelength": c.wavelength or "450nm"})]
+
+
+def op_filter(c: Clause) -> list[Op] | None:
+    if not _has(c, r"\bfilter|\bstrain\b|\bsieve|through (?:a |an |the )?\S*\s*(?:mesh|strainer|screen|sieve|filter)"):
+        return None
+    if _has(c, r"^(?:after filtration,?\s*)?(?:rinse|wash)"):
+        return None
+    tool = lx.filter_tool(c.text) or (f"{c.mesh} nylon mesh" if c.mesh else "cell strainer")
+    if c.mesh and c.mesh not in tool.replace(" ", ""):
+        tool = f"{c.mesh} {tool}"
+    target = lx.container_after(c.text, ("into", "in")) if _has(c, r"collect|into") else None
+    source = lx.container_after(c.text, ("in", "from"))
+    return [Op("filter", c, vessel=source, target=target, extra={"tool": tool})]
+
+
+def op_rinse_filter(c: Clause) -> list[Op] | None:
+    if not _has(c, r"\b(?:rinse|wash)\b") or not _has(c, r"strainer|screen|mesh|filter|sieve"):
+        return None
+    liquid = _liquid(c, r"\bwith\s+") or None
+    return [Op("rinse_filter", c, liquid=liquid, volume=c.volume)]
+
+
+def op_wash(c: Clause) -> list[Op] | None:
+    if not _has(c, r"\b(?:wash|rinse|clean)\w*\b"):
+        return None
+    if _has(c, r"has been washed|have been washed|washed and"):
+        return None
+    liquid = _liquid(c, r"\bwith\s+") or _liquid(c, r"\bin\s+")
+    if liquid and re.match(r"(?:once|twice|\d)", liquid):
+        liquid = None
+    if liquid:
+        liquid = re.sub(r"\s+(?:once|twice|thrice|\w+ times)$", "", liquid)
+        liquid = re.sub(r"^(?:\d+(?:\.\d+)?\s*(?:mL|μL)\s+of\s+)", "", liquid)
+    m = re.search(r"\b(?:wash|rinse)\w*\s+(?:the\s+)?(.+?)(?:\s+(?:with|in|using|once|twice|three|two|\d)\b|[,.]|$)", c.text, re.I)
+    washed = lx.clean_name(m.group(1)) if m else None
+    vessel = lx.first_container(c.text)
+    by_centrifuge = _has(c, r"centrifug")
+    return [Op("wash", c, liquid=liquid, volume=c.volume, vessel=vessel, obj=washed,
+               extra={"times": c.times or 1, "centrifuge": by_centrifuge})]
+
+
+def op_centrifuge(c: Clause) -> list[Op] | None:
+    if not _has(c, r"\bcentrifug(?:e|ed|ation)\b(?!\s+tubes?)|\bspin\b|\bpellet the\b"):
+        return None
+    if not (c.force or c.speed or c.duration):
+        if _has(c, r"^centrifug"):
+            return [Op("centrifuge", c, extra={"force": None, "speed": None, "time": None})]
+        return None
+    ops = []
+    if _has(c, r"\b(?:collect|transfer)\b.*\b(?:supernatant|suspension)\b"):
+        ops.extend(op_transfer_liquid(c) or [])
+    ops.append(Op("centrifuge", c, extra={"force": c.force, "speed": c.speed, "time": c.duration}))
+    return ops
+
+
+def op_discard_supernatant(c: Clause) -> list[Op] | None:
+    if not _has(c, r"supernatant") or not _has(c, r"\b(?:discard|remove|aspirate|decant|pour off)\b"):
+        return None
+    return [Op("discard_supernatant", c)]
+
+
+def op_remove_medium(c: Clause) -> list[Op] | None:
+    if not _has(c, r"\b(?:discard|remove|aspirate|decant|pour off|withdraw)\b"):
+        return None
+    if _has(c, r"supernatant"):
+        return None
+    if _has(c, r"\b(?:discard|remove)\s+(?:the\s+)?(?:\w+\s+){0,2}(?:tissue|aorta|organ|fragments|pieces|debris)\b"):
+        m = re.search(r"\b(?:discard|remove)\s+(?:the\s+)?(.+?)(?:\s+(?:from|into)\b|[,.]|$)", c.text, re.I)
+        return [Op("discard_solid", c, obj=lx.clean_name(m.group(1)) if m else "tissue", vessel=_source(c))]
+    m = re.search(r"\b(?:discard|remove|aspirate|decant|withdraw)\s+(?:off\s+)?(?:the\s+)?(.+?)(?:\s+(?:from|in)\b|[,.]|$)", c.text, re.I)
+    liquid = lx.clean_name(m.group(1)) if m else "culture medium"
+    if liquid.lower() in ("it", "them", "solution", "liquid"):
+        liquid = "solution"
+    return [Op("remove_medium", c, liquid=liquid, vessel=_source(c))]
+
+
+def op_replace_medium(c: Clause) -> list[Op] | None:
+    if not _has(c, r"\b(?:replace|change|refresh|renew)\b.*\b(?:medium|media)\b|\bmedium (?:change|replacement)\b"):
+        return None
+    return [Op("replace_medium", c, liquid=_liquid(c, r"\bwith\s+"), volume=c.volume)]
+
+
+def op_resuspend(c: Clause) -> list[Op] | None:
+    if not _has(c, r"resuspen|re-suspen|pipett\w* up and down|triturat|blow\w* (?:gently|repeatedly)"):
+        return None
+    liquid = _liquid(c) or _liquid(c, r"\bin\s+(?:fresh\s+)?")
+    if liquid and not lx.is_liquid_word(liquid):
+        liquid = None
+    ops = []
+    if liquid:
+        ops.append(Op("add", c, liquid=liquid, volume=c.volume))
+    ops.append(Op("resuspend", c))
+    return ops
+
+
+def op_dilute(c: Clause) -> list[Op] | None:
+    if not _has(c, r"\bdilut") or _has(c, r"serial|gradient"):
+        return None
+    # rule diluted_as_adjective: "add 100 μL of the test substance diluted in medium to each well" adds
+    # a ready-made solution; only diluting the cells / suspension is a cell dilution
+    if _has(c, r"\b(?:substance|compound|drug|reagent|solution)s?\s+(?:\w+\s+)?diluted\b") and not _has(c, r"\bdilute\s+(?:the\s+)?(?:cells?|cell suspension|suspension)"):
+        return None
+    liquid = _liquid(c, r"\b(?:with|in|using)\s+(?:fresh\s+)?")
+    return [Op("dilute", c, liquid=liquid, extra={"density": c.density})]
+
+
+def op_gradient(c: Clause) -> list[Op] | None:
+    if not _has(c, r"serial(?:ly)? dilut|gradient|series of concentrations"):
+        return None
+    if _has(c, r"\b(?:add|each well)\b"):
+        return None
+    return [Op("gradient_dilution", c, liquid=_liquid(c, r"\b(?:with|in)\s+"))]
+
+
+def op_seed(c: Clause) -> list[Op] | None:
+    if not _has(c, r"\b(?:seed|plate (?:the )?cells|inoculat)"):
+        return None
+    plate = None
+    for _, name in lx.containers(c.text):
+        plate = name
+    return [Op("seed", c, target=plate, volume=c.volume, extra={"density": c.density})]
+
+
+def op_store(c: Clause) -> list[Op] | None:
+    if not _has(c, r"aliquot|cryovial|cryopreservation (?:tube|vial)|freezing (?:tube|vial)|cryotube"):
+        return None
+    container = None
+    for _, name in lx.containers(c.text):
+        container = name
+    return [Op("store", c, target=container or "cryovials", volume=c.volume)]
+
+
+def op_add_to_wells(c: Clause) -> list[Op] | None:
+    if not _has(c, r"each well|every well|per well|all wells|to the wells"):
+        return None
+    if _has(c, r"\bseed"):
+        return None
+    liquid = _liquid(c) or _liquid(c, r"\badd\s+")
+    return [Op("add_to_wells", c, liquid=liquid, volume=c.volume, target=lx.first_container(c.text))]
+
+
+def op_observe(c: Clause) -> list[Op] | None:
+    if not _has(c, r"microscop|\bobserve|\bexamine|\bcheck (?:the )?cells"):
+        return None
+    return [Op("observe", c, vessel=lx.first_container(c.text))]
+
+
+def _device_of(c: Clause) -> str | None:
+    for _, name in lx.devices(c.text):
+        if name not in ("centrifuge", "incubator"):
+            return name
+    return None
+
+
+def op_device_run(c: Clause) -> list[Op] | None:
+    """ "Agitate the flask on a shaker at 37 °C and 120 rpm for 15 min", "incubate in a water bath"."""
+    device = _device_of(c)
+    if device is None:
+        return None
+    return [Op("device_run", c, device=device, vessel=lx.first_container(c.text),
+               extra={"temp": c.temperature, "speed": c.speed, "time": c.duration})]
+
+
+def op_culture(c: Clause) -> list[Op] | None:
+    """Incubation in the incubator (37 °C / CO2 / "culture"), or standing at room temperature."""
+    if not _has(c, r"\b(?:incubat\w*|cultur(?:e|ed|ing)\b|return\w* .*incubator|place\w* .*incubator|digest\w*|"
+                   r"stand|allow\w* .*to stand|leave|left|let .*sit|keep)"):
+        return None
+    if _has(c, r"culture (?:medium|media|dish|flask|plate|vessel)") and not _has(c, r"\b(?:incubat|cultur(?:e|ed|ing)\s+(?:for|at|in|the|them|it|overnight|until))|incubator|continue"):
+        return None
+    room = _has(c, r"room temperature|stand|leave|left|let .*sit|\bkeep\b") and not _has(c, r"incubator|co2|co₂|37")
+    kind = "stand" if room else "culture"
+    vessel = None
+    for _, name in lx.containers(c.text):
+        if "medium" not in name.lower():
+            vessel = name
+    return [Op(kind, c, vessel=vessel, extra={"time": c.duration, "temp": c.temperature, "co2": c.co2})]
+
+
+def op_transfer_solid(c: Clause) -> list[Op] | None:
+    if not _has(c, r"\b(?:transfer|move|place|put)\b") or _has(c, r"suspension|supernatant|liquid|mixture|medium"):
+        return None
+    if not any(re.search(rf"\b{w}\b", c.low) for w in lx.TISSUE_WORDS):
+        return None
+    m = re.search(r"\b(?:transfer|move|place|put)\s+(?:the\s+)?(.+?)(?:\s+(?:from|into|to|onto|in)\b|[,.]|$)", c.text, re.I)
+    return [Op("transfer_solid", c, obj=lx.clean_name(m.group(1)) if m else "tissue pieces", vessel=lx.container_after(c.text, ("from",)),
+               target=_target(c))]
+
+
+def op_transfer_liquid(c: Clause) -> list[Op] | None:
+    if not _has(c, r"\b(?:transfer|collect|move|pour|harvest)\b"):
+        return None
+    if not _has(c, r"suspension|supernatant|liquid|mixture|filtrate|cells|digest|contents|solution|layer|particles"):
+        return None
+    what = "supernatant" if _has(c, r"supernatant") else "cell suspension"
+    if _has(c, r"mixture"):
+        what = "mixture"
+    target = _target(c)
+    fraction = None
+    m = re.search(r"\b(one[- ]third|one[- ]half|half|a third|a quarter|one[- ]quarter|\d+/\d+)\b", c.low)
+    if m:
+        fraction = m.group(1)
+    into_liquid = re.search(r"\binto\s+(\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL))\s+of\s+", c.text)
+    if into_liquid and target is None:
+        ops = [Op("transfer_liquid", c, liquid=what, vessel=lx.container_after(c.text, ("from",)), target=None,
+                  extra={"fraction": fraction or "part", "new_vessel": True}),
+               Op("add", c, liquid=lx.liquid_after(c.text, into_liquid.end()), volume=q.find_volume(into_liquid.group(1)))]
+        if re.search(r"\bcultur", c.low[into_liquid.end():]):
+            ops.append(Op("culture", c, extra={"time": c.duration, "temp": c.temperature, "co2": c.co2}))
+        return ops
+    return [Op("transfer_liquid", c, liquid=what, vessel=lx.container_after(c.text, ("from",)), target=target,
+               volume=c.volume, extra={"fraction": fraction})]
+
+
+def op_add(c: Clause) -> list[Op] | None:
+    if not _has(c, r"\b(?:add|supplement|cover|fill|pipette|dispense|pour|immerse)\b"):
+        return None
+    liquid = _liquid(c) or _liquid(c, r"\badd\s+(?:fresh\s+|another\s+|an?\s+)?")
+    if liquid is None:
+        return None
+    liquid = re.sub(r"^(?:another|additional|more)\s+", "", liquid)
+    return [Op("add", c, liquid=liquid, volume=c.volume, target=_target(c),
+               extra={"total": bool(re.search(r"total volume|bring", c.low))})]
+
+
+_BARE_VOLUME = re.compile(r"^(?:then\s+|and\s+|another\s+|finally\s+)?\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL|L)\s+of\s+", re.I)
+
+
+def op_bare_volume(c: Clause) -> list[Op] | None:
+    """rule bare_volume_addition: a verbless clause "6 mL of complete medium" (left by "..., followed by
+    6 mL of ...") continues an addition: it is one more add of that liquid."""
+    m = _BARE_VOLUME.match(c.text)
+    if not m:
+        return None
+    liquid = lx.liquid_after(c.text, m.end())
+    if not liquid:
+        return None
+    return [Op("add", c, liquid=liquid, volume=c.volume, target=_target(c))]
+
+
+def op_shake(c: Clause) -> list[Op] | None:
+    if not _has(c, r"\b(?:shake|swirl|rock|agitate|mix gently|gently mix|tilt)\b"):
+        return None
+    return [Op("shake", c, vessel=lx.first_container(c.text))]
+
+
+OPERATION_RULES: tuple[tuple[str, OpRule], ...] = (
+    ("repeat_previous", op_repeat_previous),
+    ("cut", op_cut),
+    ("count", op_count),
+    ("measure", op_measure),
+    ("rinse_filter", op_rinse_filter),
+    ("filter", op_filter),
+    ("centrifuge", op_centrifuge),
+    ("discard_supernatant", op_discard_supernatant),
+    ("replace_medium", op_replace_medium),
+    ("wash", op_wash),
+    ("gradient_dilution", op_gradient),
+    ("dilute", op_dilute),
+    ("seed", op_seed),
+    ("store", op_store),
+    ("add_to_wells", op_add_to_wells),
+    ("transfer_first", lambda c: op_transfer_liquid(c) if _has(c, r"^(?:transfer|collect|move|pour)\b") else None),
+    ("resuspend", op_resuspend),
+    ("remove_medium", op_remove_medium),
+    ("observe", op_observe),
+    ("device_run", op_device_run),
+    ("transfer_solid", op_transfer_solid),
+    ("transfer_liquid", op_transfer_liquid),
+    ("add", op_add),
+    ("culture", op_culture),
+    ("shake", op_shake),
+    ("bare_volume", op_bare_volume),
+)
+
+
+def merge_device_settings(ops: list[Op]) -> list[Op]:
+    """ "Place the flask in a shaker and digest at 37 °C and 200 rpm for 1 h": the settings of the
+    incubation clause belong to the device run before it."""
+    out: list[Op] = []
+    for op in ops:
+        prev = out[-1] if out else None
+        if (prev is not None and prev.kind == "device_run" and op.kind in ("culture", "stand")
+                and op.clause.step == prev.clause.step and not prev.extra.get("time")):
+            for key in ("temp", "time"):
+                prev.extra[key] = prev.extra.get(key) or op.extra.get(key)
+            prev.extra["speed"] = prev.extra.get("speed") or op.clause.speed
+            continue
+        out.append(op)
+    return out
+
+
+_NOISE = re.compile(r"^(?:after|following|for|at|over)\s+[\d.\-]+\s*[a-zμ]+$|^(?:then|next|finally)$", re.I)
+
+
+def is_noise(c: Clause) -> bool:
+    """Clauses that only restate a time already given ("After 48 h")."""
+    return bool(_NOISE.match(c.text.strip()))
+
+
+def _culture_outside_liquid(c: Clause, liquid: str | None) -> list[Op] | None:
+    """rule culture_verb_not_in_liquid_name: "add 10 mL of digestion solution" names a liquid; only an
+    incubation verb outside that name ("... and incubate for 30 min") adds a culture step."""
+    if liquid and liquid.lower() in c.low:
+        rest = c.low.replace(liquid.lower(), " ")
+        if not re.search(r"\b(?:incubat\w*|cultur(?:e|ed|ing)\b|incubator|digest(?:ed|ing)?\b|stand|leave|left|let .*sit|keep)", rest):
+            return None
+    return op_culture(c)
+
+
+def merge_repeated_culture(ops: list[Op]) -> list[Op]:
+    """rule one_incubation_per_return: "Return the flask to the incubator and continue culturing" is one
+    incubation; a culture op with no settings right after another in the same step is dropped."""
+    out: list[Op] = []
+    for op in ops:
+        prev = out[-1] if out else None
+        if (prev is not None and prev.kind == "culture" and op.kind == "culture" and op.clause.step == prev.clause.step
+                and not (prev.extra.get("time") and op.extra.get("time"))):
+            for key in ("time", "temp", "co2"):
+                prev.extra[key] = prev.extra.get(key) or op.extra.get(key)
+            prev.vessel = prev.vessel or op.vessel
+            continue
+        out.append(op)
+    return out
+
+
+def recognise(c: Clause) -> tuple[list[Op], str | None]:
+    """Operations for one clause and the rule that recognised it. A clause that asks for two things
+    ("add 4 mL of trypsin and incubate at 37 °C for 30 min" after splitting is two clauses) is
+    handled by the splitter; here the first matching rule wins, except that an incubation with a
+    liquid addition in the same clause yields both."""
+    for name, rule in OPERATION_RULES:
+        ops = rule(c)
+        if ops:
+            if name == "add" and (more := _culture_outside_liquid(c, ops[0].liquid)):
+                ops = ops + more
+            elif name in ("culture",) and (more := op_add(c)):
+                ops = more + ops
+            return ops, name
+    return [], None

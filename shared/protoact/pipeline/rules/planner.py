@@ -1,0 +1,453 @@
+"""The grounding engine: operations -> blocks of monitor condition + minimal subtasks (Y0).
+
+The planner walks the operations in order with a small world state (which container holds the
+material, whether it is already in a centrifuge tube, which liquids and containers have been
+introduced) and applies the BioP2E annotation conventions, each as a named method:
+
+* centrifuging needs the suspension in a centrifuge tube (implicit transfer), runs as put / set /
+  start, waits in a monitor, then takes the tube out and discards the supernatant unless the next
+  step uses it;
+* washing is add / agitate / remove, then "Repeat Subtasks a–b for a total of N times";
+* culturing is put into the incubator / set it / start it, a wait monitor, then take it out;
+* waiting appears only in monitors; a "when <state>" condition becomes a microscope check and a
+  visual monitor;
+* diluting to a density needs trypan-blue counting first; seeding uses the word seed;
+* unstated volumes default to 2 mL;
+* each monitor lists the liquids the block uses and the containers it introduces.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+
+from protoact.ir import IntermediateParse
+from protoact.pipeline.rules import phrasing as ph
+from protoact.pipeline.rules import quantities as q
+from protoact.pipeline.rules.clauses import Clause
+from protoact.pipeline.rules.operations import Op
+
+DEFAULT_VOLUME = "2mL"
+
+
+@dataclass
+class Block:
+    conditions: list[str] = field(default_factory=list)
+    resources: list[str] = field(default_factory=list)
+    subtasks: list[str] = field(default_factory=list)
+
+
+@dataclass
+class World:
+    vessel: str = "culture dish"  # where the material is now
+    vessel_named: bool = False
+    medium: str | None = None  # the culture medium named in the initial state
+    last_liquid: str | None = None
+    in_tube: bool = False  # material is in a centrifuge tube
+    tube_count: int = 0
+    introduced: set[str] = field(default_factory=set)
+    filter_tool: str | None = None
+    counted: bool = False
+    diluted: bool = False
+    subject: str = "cells"
+    at_incubator: bool = False
+    first_vessel: str | None = None
+    mass_g: float | None = None  # tissue mass stated in the protocol ("4 g of adipose tissue")
+
+
+class Planner:
+    def __init__(self) -> None:
+        self.blocks: list[Block] = [Block()]
+        self.world = World()
+        self.subtask_count = 0
+        self.warnings: list[str] = []
+
+    # ---------------------------------------------------------------- output helpers
+    @property
+    def block(self) -> Block:
+        return self.blocks[-1]
+
+    def emit(self, text: str, liquids: tuple[str | None, ...] = (), containers: tuple[str | None, ...] = ()) -> int:
+        for liquid in liquids:
+            if liquid and liquid not in self.block.resources:
+                self.block.resources.append(liquid)
+        for container in containers:
+            if container and container.lower() not in self.world.introduced:
+                self.world.introduced.add(container.lower())
+                if container not in self.block.resources:
+                    self.block.resources.append(container)
+        self.block.subtasks.append(text)
+        self.subtask_count += 1
+        return self.subtask_count
+
+    def new_block(self, *conditions: str) -> None:
+        if not self.block.subtasks:
+            self.block.conditions.extend(c for c in conditions if c)
+            return
+        self.blocks.append(Block(conditions=[c for c in conditions if c]))
+
+    def resolve_liquid(self, liquid: str | None) -> str:
+        """A generic "culture medium" means the medium named in the initial state."""
+        if not liquid:
+            return self.world.last_liquid or self.world.medium or "culture medium"
+        low = liquid.lower()
+        if self.world.medium and re.fullmatch(r"(?:fresh |complete |the )?(?:culture )?medium|media", low):
+            return self.world.medium
+        return liquid
+
+    def resolve_container(self, name: str | None) -> str:
+        """A bare or shortened container name ("the dish") means the current vessel ("culture dish")."""
+        current = self.world.vessel
+        if not name:
+            return current
+        low, cur = name.lower(), current.lower()
+        if cur.endswith(low) or low in ("it", "them"):
+            return current
+        return name
+
+    def set_vessel(self, container: str | None) -> None:
+        if container:
+            self.world.vessel = container
+            self.world.vessel_named = True
+            self.world.in_tube = "centrifuge tube" in container.lower() or bool(re.search(r"\btube\b", container.lower()) and "centrifuge" in container.lower())
+
+    # ---------------------------------------------------------------- conventions
+    def start_from_initial_state(self, initial: str | None, first_vessel: str | None) -> None:
+        if not initial:
+            return
+        text = initial.strip().rstrip(".")
+        m = re.search(r"\b(?:cultured|grown|maintained)\s+in\s+(.+?)(?:\s+(?:in|at|until|to)\s+(?:a|an|the)\b|[,;]|$)", text, re.I)
+        if m:
+            self.world.medium = m.group(1).strip()
+        # "X are cultured in Y" -> resource "X cultured in Y"
+        item = re.sub(r"\b(?:is|are|has been|have been|was|were)\s+", "", text, count=1)
+        item = re.sub(r"^(?:a|an|the)\s+", "", item, flags=re.I)
+        self.block.resources.append(item)
+        low = text.lower()
+        if re.search(r"\bcells?\b.*\b(?:cultured|grown|maintained)\b", low) and first_vessel is not None:
+            self.set_vessel(first_vessel)
+            self.emit(ph.to_workspace(first_vessel, "incubator"))
+            self.world.introduced.add(first_vessel.lower())
+        for word in re.findall(r"\b(?:tissue|cells|pancreas|liver|lung|aorta|cartilage|bone)\b", low)[:1]:
+            self.world.subject = "tissue" if word != "cells" else "cells"
+
+    def ensure_in_centrifuge_tube(self) -> str:
+        if self.world.in_tube:
+            return self.world.vessel
+        tube = "centrifuge tube" if self.world.tube_count == 0 else "new centrifuge tube"
+        self.world.tube_count += 1
+        what = "cell suspension"
+        self.emit(ph.transfer_suspension(what, self.world.vessel, tube), containers=(tube,))
+        self.world.vessel = tube
+        self.world.in_tube = True
+        return tube
+
+    def centrifuge(self, op: Op, next_op: Op | None) -> None:
+        tube = self.ensure_in_centrifuge_tube()
+        force, speed, time = op.extra.get("force"), op.extra.get("speed"), op.extra.get("time")
+        if not (force or speed):
+            self.warnings.append(f"step {op.clause.step}: centrifugation without a force or speed; assumed 300 × g")
+        time = time or "5min"
+        self.emit(ph.put_into(tube, "centrifuge"))
+        self.emit(ph.set_centrifuge(force, speed, time))
+        self.emit(ph.start("centrifuge"))
+        self.new_block(ph.waited("cells", time, "centrifuge"))
+        self.emit(ph.take_out(tube, "centrifuge"))
+        uses_supernatant = next_op is not None and next_op.kind == "transfer_liquid" and next_op.liquid == "supernatant"
+        explicit_discard = next_op is not None and next_op.kind in ("discard_supernatant", "remove_medium")
+        if not uses_supernatant and not explicit_discard:
+            self.discard_supernatant()
+
+    def discard_supernatant(self) -> None:
+        tube = self.world.vessel
+        self.emit(ph.discard_supernatant(tube))
+        self.new_block(ph.removed("supernatant", tube))
+
+    def remove_liquid(self, liquid: str | None, vessel: str | None) -> None:
+        vessel = self.resolve_container(vessel)
+        liquid = liquid or "culture medium"
+        if re.fullmatch(r"(?:the )?(?:solution|liquid|medium|it)", liquid, re.I) and self.world.last_liquid:
+            liquid = self.world.last_liquid
+        self.set_vessel(vessel)
+        self.emit(ph.discard_liquid(liquid, vessel))
+
+    def add(self, liquid: str | None, volume: str | None, target: str | None, clause: Clause | None = None) -> None:
+        liquid = self.resolve_liquid(liquid)
+        if clause is not None and self.world.mass_g:
+            per_g = re.search(r"(\d+(?:\.\d+)?)\s*mL\s*/\s*g\b", clause.text)
+            if per_g:
+                volume = f"{float(per_g.group(1)) * self.world.mass_g:g}mL"
+            elif re.search(r"\bequal volume\b", clause.low):
+                volume = f"{self.world.mass_g:g}mL"
+        target = self.resolve_container(target)
+        self.emit(ph.add_liquid(volume or DEFAULT_VOLUME, liquid, target), liquids=(liquid,), containers=(target,))
+        self.world.last_liquid = liquid
+        self.set_vessel(target)
+
+    def wash(self, op: Op) -> None:
+        if self.world.filter_tool and re.search(r"strainer|screen|mesh|filter", op.clause.low):
+            self.rinse_filter(op.liquid, op.volume)
+            return
+        liquid = self.resolve_liquid(op.liquid) if op.liquid else (self.world.last_liquid or "PBS")
+        vessel = self.world.vessel
+        if op.vessel and op.vessel != vessel and not self.world.in_tube:
+            vessel = op.vessel
+            self.set_vessel(vessel)
+        times = int(op.extra.get("times") or 1)
+        volume = op.volume or DEFAULT_VOLUME
+        if op.extra.get("centrifuge"):
+            first = self.emit(ph.add_liquid(volume, liquid, vessel), liquids=(liquid,))
+            self.emit(ph.resuspend(vessel))
+            self.centrifuge(Op("centrifuge", op.clause, extra={"force": op.clause.force, "speed": op.clause.speed,
+                                                               "time": op.clause.duration}), None)
+            if times > 1:
+                self.emit(ph.repeat(first, self.subtask_count, times))
+            return
+        first = self.emit(ph.add_liquid(volume, liquid, vessel), liquids=(liquid,))
+        self.emit(ph.shake(vessel))
+        last = self.emit(ph.discard_liquid(liquid, vessel))
+        if times > 1:
+            self.emit(ph.repeat(first, last, times))
+        self.new_block(ph.removed(liquid, vessel))
+        self.world.last_liquid = liquid
+
+    def culture(self, op: Op, remaining: int) -> None:
+        vessel = self.resolve_container(op.vessel if op.vessel and "medium" not in op.vessel.lower() else None)
+        if op.vessel:
+            self.set_vessel(vessel)
+        temp = op.extra.get("temp") or "37℃"
+        co2 = op.extra.get("co2") or "5%"
+        self.emit(ph.put_into(vessel, "incubator"), containers=(vessel,))
+        self.emit(ph.set_incubator(str(temp), str(co2)))
+        self.emit(ph.start("incubator"))
+        time = op.extra.get("time")
+        if time:
+            self.new_block(ph.waited(self.world.subject, str(time), "incubator"))
+            self.emit(ph.take_out(vessel, "incubator"))
+
+    def stand(self, op: Op) -> None:
+        time = op.extra.get("time")
+        if time:
+            self.new_block(ph.waited(self.world.subject, str(time), None))
+
+    def device_run(self, op: Op) -> None:
+        device = op.device or "shaker"
+        vessel = op.vessel or self.world.vessel
+        if op.vessel:
+            self.set_vessel(vessel)
+        settings = []
+        for key in ("temp", "speed", "time"):
+            value = op.extra.get(key)
+            if value:
+                settings.append(ph.human_temp(str(value)) if key == "temp" else ph.human_time(str(value)) if key == "time" else str(value))
+        self.emit(ph.put_into(vessel, device), containers=(vessel,))
+        self.emit(ph.set_device(device, settings))
+        self.emit(ph.start(device))
+        time = op.extra.get("time")
+        if time:
+            self.new_block(ph.waited(self.world.subject, str(time), device))
+        self.emit(ph.take_out(vessel, device))
+
+    def filter(self, op: Op, next_ops: list[Op]) -> None:
+        tool = str(op.extra.get("tool"))
+        source = op.vessel or self.world.vessel
+        if source and "tube" in source.lower() and op.vessel is None and self.world.in_tube:
+            source = self.world.vessel
+        target = op.target or ("centrifuge tube" if self.world.tube_count == 0 else "new centrifuge tube")
+        self.world.tube_count += 1
+        self.new_block()
+        self.block.resources.append(tool)
+        self.world.introduced.add(target.lower())
+        self.block.resources.append(target)
+        self.emit(ph.install_filter(tool, target))
+        self.emit(ph.aspirate_suspension(source))
+        self.emit(ph.filter_dropwise(tool))
+        self.world.filter_tool = tool
+        self.new_block(f"Most of the cell suspension in {ph._the(source)} has been filtered.")
+        self.set_vessel(target)
+        self.world.in_tube = "tube" in target.lower()
+        rinse = next((o for o in next_ops[:2] if o.kind in ("rinse_filter",) or (o.kind == "wash" and re.search(r"strainer|screen|mesh|filter", o.clause.low))), None)
+        if rinse is None:
+            self.rinse_filter(None, None)
+
+    def rinse_filter(self, liquid: str | None, volume: str | None) -> None:
+        tool = self.world.filter_tool or "filter"
+        liquid = self.resolve_liquid(liquid) if liquid else (self.world.last_liquid or "PBS")
+        self.emit(ph.aspirate_only(volume or DEFAULT_VOLUME, liquid), liquids=(liquid,))
+        self.emit(ph.rinse_filter(tool))
+        self.new_block(f"All the filtrate has been collected in {ph._the(self.world.vessel)}.")
+
+    def observe(self, condition: str | None) -> None:
+        vessel = self.world.vessel
+        self.emit(ph.to_microscope(vessel))
+        self.emit(ph.observe(vessel))
+        if condition:
+            self.new_block(_state_sentence(condition))
+        self.emit(ph.back_to_workspace(vessel))
+
+    def count(self) -> None:
+        if self.world.counted:
+            return
+        self.new_block()
+        self.block.resources.extend(["trypan blue solution", "hemocytometer", "empty tube"])
+        for text in ph.counting(self.world.vessel):
+            self.emit(text)
+        self.world.counted = True
+
+    def dilute(self, op: Op) -> None:
+        self.count()
+        medium = self.resolve_liquid(op.liquid)
+        density = op.extra.get("density")
+        d = f" ({str(density).replace('cell/', 'cells/')})" if density else ""
+        self.new_block(f"Based on the counting result and the target density{d}, the required volume V mL of {medium} has been calculated.")
+        self.emit(ph.dilute(medium, self.world.vessel, str(density) if density else None), liquids=(medium,))
+        self.world.diluted = True
+
+    def seed(self, op: Op) -> None:
+        plate = op.target or "culture plate"
+        per_well = bool(re.search(r"well", plate + op.clause.low))
+        volume = op.volume or ("100μL" if per_well and re.search(r"96", plate) else DEFAULT_VOLUME)
+        # rule seed_at_density_dilutes: seeding "at a density of ..." needs the suspension diluted to it
+        # (after a trypan-blue count); an explicit count before does not replace the dilution
+        if not self.world.diluted and (op.extra.get("density") or re.search(r"density|cells/", op.clause.low)):
+            self.dilute(Op("dilute", op.clause, liquid=None, extra={"density": op.extra.get("density")}))
+        self.emit(ph.seed(volume, self.world.vessel, plate, per_well), containers=(plate,))
+        self.set_vessel(plate)
+
+
+_SUBJECT_VERB = re.compile(r"^(?:the\s+)?(.+?)\s+(become|becomes|are|is|reach|reaches|have|has|detach|detaches|appear|appears|show|shows|turn|turns)\b(.*)$", re.I)
+
+
+def _state_sentence(condition: str) -> str:
+    """ "the cells become rounded and detach" -> "The cells have become rounded and detached." """
+    text = condition.strip().rstrip(".")
+    text = re.sub(r"\bbecome\b", "have become", text, count=1)
+    text = re.sub(r"\bdetach\b", "detached", text)
+    return text[0].upper() + text[1:] + "."
+
+
+_MASS = re.compile(r"(?<![×x*]\s)(?<![×x*])\b(\d+(?:\.\d+)?)\s*g\s+(?:of\b|tissue\b|\w+ tissue\b)")
+
+
+def plan(initial: str | None, ops: list[Op], full_text: str = "") -> tuple[IntermediateParse, list[str]]:
+    p = Planner()
+    mass = _MASS.search(full_text)
+    if mass:
+        p.world.mass_g = float(mass.group(1))
+    first_vessel = next((o.vessel for o in ops if o.vessel), None) or next((o.target for o in ops if o.target), None)
+    p.world.first_vessel = first_vessel
+    p.start_from_initial_state(initial, first_vessel)
+    last_kind = None
+    for i, op in enumerate(ops):
+        nxt = ops[i + 1] if i + 1 < len(ops) else None
+        c = op.clause
+        if c.condition and last_kind != "observe" and op.kind not in ("observe",):
+            p.observe(c.condition)
+        k = op.kind
+        if k == "add":
+            p.add(op.liquid, op.volume, op.target, c)
+        elif k == "shake":
+            p.emit(ph.shake(p.resolve_container(op.vessel)))
+        elif k == "remove_medium":
+            p.remove_liquid(op.liquid, op.vessel)
+            if nxt is not None and nxt.kind == "wash":
+                p.new_block(ph.removed(op.liquid or "culture medium", p.world.vessel))
+        elif k == "discard_supernatant":
+            if p.block.subtasks and "supernatant" in p.block.subtasks[-1] and "waste" in p.block.subtasks[-1]:
+                continue
+            if p.block.conditions and any("supernatant has been removed" in x for x in p.block.conditions) and not p.block.subtasks:
+                continue
+            p.discard_supernatant()
+        elif k == "wash":
+            p.wash(op)
+        elif k == "centrifuge":
+            p.centrifuge(op, nxt)
+        elif k == "resuspend":
+            p.emit(ph.resuspend(p.world.vessel))
+        elif k == "transfer_liquid":
+            target = op.target or ("centrifuge tube" if p.world.tube_count == 0 else "new centrifuge tube")
+            if op.extra.get("new_vessel"):
+                target = "new " + (p.world.first_vessel or "culture dish")
+            if "centrifuge tube" in target.lower():
+                p.world.tube_count += 1
+            source = op.vessel or p.world.vessel
+            volume = op.volume if op.extra.get("fraction") is None else None
+            text = ph.transfer_suspension(op.liquid or "cell suspension", source, target, volume)
+            if op.extra.get("fraction"):
+                text = text.replace("transfer all ", "transfer V mL of ", 1)
+            p.emit(text, containers=(target,))
+            p.set_vessel(target)
+            if re.search(r"\b(?:containing|with)\b.*\b(?:\d+\s*mL|medium)\b", c.low) and op.clause.volume and target:
+                pass
+        elif k == "transfer_solid":
+            target = op.target or p.world.vessel
+            p.emit(ph.transfer_solid(op.obj or "tissue pieces", op.vessel, target), containers=(target,))
+            p.set_vessel(target)
+        elif k == "discard_solid":
+            p.emit(f"Use forceps to transfer {ph._the(op.obj or 'tissue')} from {ph._the(op.vessel or p.world.vessel)} into the waste container.")
+        elif k == "culture":
+            p.culture(op, len(ops) - i - 1)
+        elif k == "stand":
+            p.stand(op)
+        elif k == "device_run":
+            p.device_run(op)
+        elif k == "filter":
+            p.filter(op, ops[i + 1:])
+        elif k == "rinse_filter":
+            p.rinse_filter(op.liquid, op.volume)
+        elif k == "observe":
+            p.observe(c.condition)
+        elif k == "count":
+            p.count()
+            if not any(o.kind in ("dilute", "seed") for o in ops[i + 1:i + 3]):
+                p.new_block("The cell counting result has been obtained.")
+        elif k == "dilute":
+            p.dilute(op)
+        elif k == "seed":
+            p.seed(op)
+        elif k == "add_to_wells":
+            plate = op.target or p.world.vessel
+            liquid = op.liquid or "reagent"
+            p.emit(ph.add_to_wells(op.volume or DEFAULT_VOLUME, liquid, plate), liquids=(liquid,), containers=(plate,))
+            p.set_vessel(plate)
+        elif k == "measure":
+            p.emit(ph.measure(str(op.extra.get("wavelength") or "450nm"), p.world.vessel))
+        elif k == "cut":
+            p.emit(ph.cut(op.obj or "tissue", str(op.extra.get("size") or "1mm³")))
+        elif k == "store":
+            target = op.target or "cryovials"
+            p.emit(ph.store(op.volume or "1mL", p.world.vessel, target), containers=(target,))
+        elif k == "gradient_dilution":
+            p.emit(ph.gradient("test substance", op.liquid or p.resolve_liquid(None)), liquids=(op.liquid,))
+        elif k == "replace_medium":
+            liquid = p.resolve_liquid(op.liquid)
+            p.remove_liquid("culture medium", p.world.vessel)
+            p.add(liquid, op.volume, p.world.vessel)
+        elif k == "repeat":
+            times = int(op.extra.get("times") or 2)
+            n = p.subtask_count
+            if n:
+                start = max(1, n - len(p.block.subtasks) + 1)
+                p.emit(ph.repeat(start, n, times))
+        last_kind = k
+    return _assemble(p), p.warnings
+
+
+def _assemble(p: Planner) -> IntermediateParse:
+    blocks = []
+    for b in p.blocks:
+        if not b.subtasks:
+            continue
+        parts = list(b.conditions)
+        avail = ph.available(b.resources)
+        if avail:
+            parts.append(avail)
+        if not parts:
+            parts.append("The previous subtasks have been completed.")
+        blocks.append((" ".join(parts), b.subtasks))
+    if not blocks:
+        return IntermediateParse()
+    return IntermediateParse.from_lists(blocks)
+
+
+__all__ = ["plan", "Planner", "Block", "World", "Clause", "q"]

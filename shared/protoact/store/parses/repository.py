@@ -1,0 +1,138 @@
+from __future__ import annotations
+
+import uuid
+from datetime import datetime
+from typing import Any
+
+from sqlalchemy import func, or_, select, update
+from sqlalchemy.orm import Session
+
+from protoact.store.db import utcnow
+from protoact.store.parses.models import ACTIVE, JobEvent, JobStatus, Parse, Revision
+
+
+class ParseRepository:
+    def __init__(self, session: Session):
+        self.session = session
+
+    # -- parses --------------------------------------------------------------------------------
+    def get(self, parse_id: uuid.UUID) -> Parse | None:
+        return self.session.get(Parse, parse_id)
+
+    def add(self, row: Parse | Revision | JobEvent) -> None:
+        self.session.add(row)
+        self.session.flush()
+
+    def claim(self, parse_id: uuid.UUID, stage: str, token: str, stale_before: datetime) -> bool:
+        """Atomically take the parse's `stage` if nobody holds it (or its holder went stale)."""
+        now = utcnow()
+        res = self.session.execute(
+            update(Parse)
+            .where(Parse.id == parse_id, Parse.stage == stage, Parse.status.in_(ACTIVE),
+                   or_(Parse.claim_token.is_(None), Parse.heartbeat_at < stale_before))
+            .values(status=JobStatus.RUNNING.value, claim_token=token, heartbeat_at=now, attempts=Parse.attempts + 1,
+                    started_at=func.coalesce(Parse.started_at, now))
+            .execution_options(synchronize_session=False))
+        return res.rowcount == 1
+
+    def update_claimed(self, parse_id: uuid.UUID, token: str, **values: Any) -> bool:
+        """Write `values` only while we still hold the claim (a swept, re-claimed stage loses it)."""
+        res = self.session.execute(
+            update(Parse).where(Parse.id == parse_id, Parse.claim_token == token)
+            .values(heartbeat_at=utcnow(), **values).execution_options(synchronize_session=False))
+        return res.rowcount == 1
+
+    def refresh(self, row: Parse) -> Parse:
+        self.session.refresh(row)
+        return row
+
+    def stale_parses(self, stale_before: datetime, limit: int = 500) -> list[Parse]:
+        return list(self.session.scalars(
+            select(Parse).where(Parse.status.in_(ACTIVE), Parse.heartbeat_at < stale_before)
+            .order_by(Parse.heartbeat_at).limit(limit)))
+
+    def touch_if_stale(self, parse_id: uuid.UUID, stale_before: datetime) -> bool:
+        """Release a dead worker's claim so the re-enqueued task can take it; false if it moved on."""
+        res = self.session.execute(
+            update(Parse).where(Parse.id == parse_id, Parse.status.in_(ACTIVE), Parse.heartbeat_at < stale_before)
+            .values(claim_token=None, heartbeat_at=utcnow()).execution_options(synchronize_session=False))
+        return res.rowcount == 1
+
+    def list_for_batch(self, batch_id: uuid.UUID) -> list[Parse]:
+        return list(self.session.scalars(select(Parse).where(Parse.batch_id == batch_id)))
+
+    def count_by_status(self, batch_id: uuid.UUID) -> dict[str, int]:
+        rows = self.session.execute(select(Parse.status, func.count()).where(Parse.batch_id == batch_id)
+                                    .group_by(Parse.status))
+        return {status: n for status, n in rows}
+
+    def list_for_protocol(self, protocol_id: uuid.UUID) -> list[Parse]:
+        return list(self.session.scalars(select(Parse).where(Parse.protocol_id == protocol_id)
+                                         .order_by(Parse.created_at)))
+
+    # -- revisions -----------------------------------------------------------------------------
+    def get_revision(self, revision_id: uuid.UUID) -> Revision | None:
+        return self.session.get(Revision, revision_id)
+
+    def revisions(self, parse_id: uuid.UUID) -> list[Revision]:
+        return list(self.session.scalars(select(Revision).where(Revision.parse_id == parse_id)
+                                         .order_by(Revision.number)))
+
+    def latest_succeeded(self, parse_id: uuid.UUID, before_number: int | None = None) -> Revision | None:
+        q = select(Revision).where(Revision.parse_id == parse_id, Revision.status == JobStatus.SUCCEEDED.value)
+        if before_number is not None:
+            q = q.where(Revision.number < before_number)
+        return self.session.scalars(q.order_by(Revision.number.desc()).limit(1)).first()
+
+    def latest_succeeded_many(self, parse_ids: list[uuid.UUID]) -> dict[uuid.UUID, Revision]:
+        if not parse_ids:
+            return {}
+        sub = (select(Revision.parse_id, func.max(Revision.number).label("n"))
+               .where(Revision.parse_id.in_(parse_ids), Revision.status == JobStatus.SUCCEEDED.value)
+               .group_by(Revision.parse_id).subquery())
+        q = select(Revision).join(sub, (Revision.parse_id == sub.c.parse_id) & (Revision.number == sub.c.n))
+        return {r.parse_id: r for r in self.session.scalars(q)}
+
+    def next_revision_number(self, parse_id: uuid.UUID) -> int:
+        return (self.session.scalar(select(func.max(Revision.number)).where(Revision.parse_id == parse_id)) or 0) + 1
+
+    def claim_revision(self, revision_id: uuid.UUID, stage: str, token: str, stale_before: datetime) -> bool:
+        res = self.session.execute(
+            update(Revision)
+            .where(Revision.id == revision_id, Revision.stage == stage, Revision.status.in_(ACTIVE),
+                   or_(Revision.claim_token.is_(None), Revision.heartbeat_at < stale_before))
+            .values(status=JobStatus.RUNNING.value, claim_token=token, heartbeat_at=utcnow())
+            .execution_options(synchronize_session=False))
+        return res.rowcount == 1
+
+    def update_claimed_revision(self, revision_id: uuid.UUID, token: str, **values: Any) -> bool:
+        res = self.session.execute(
+            update(Revision).where(Revision.id == revision_id, Revision.claim_token == token)
+            .values(heartbeat_at=utcnow(), **values).execution_options(synchronize_session=False))
+        return res.rowcount == 1
+
+    def stale_revisions(self, stale_before: datetime, limit: int = 500) -> list[Revision]:
+        return list(self.session.scalars(
+            select(Revision).where(Revision.status.in_(ACTIVE), Revision.heartbeat_at < stale_before)
+            .order_by(Revision.heartbeat_at).limit(limit)))
+
+    def touch_revision_if_stale(self, revision_id: uuid.UUID, stale_before: datetime) -> bool:
+        res = self.session.execute(
+            update(Revision).where(Revision.id == revision_id, Revision.status.in_(ACTIVE),
+                                   Revision.heartbeat_at < stale_before)
+            .values(claim_token=None, heartbeat_at=utcnow()).execution_options(synchronize_session=False))
+        return res.rowcount == 1
+
+    # -- events --------------------------------------------------------------------------------
+    def event(self, parse_id: uuid.UUID, kind: str, *, stage: str | None = None,
+              revision_id: uuid.UUID | None = None, detail: dict[str, Any] | None = None) -> None:
+        self.session.add(JobEvent(parse_id=parse_id, kind=kind, stage=stage, revision_id=revision_id, detail=detail))
+
+    def events(self, parse_id: uuid.UUID) -> list[JobEvent]:
+        return list(self.session.scalars(select(JobEvent).where(JobEvent.parse_id == parse_id).order_by(JobEvent.id)))
+
+    def count_events(self, kind: str, parse_ids: list[uuid.UUID] | None = None) -> dict[uuid.UUID, int]:
+        q = select(JobEvent.parse_id, func.count()).where(JobEvent.kind == kind)
+        if parse_ids is not None:
+            q = q.where(JobEvent.parse_id.in_(parse_ids))
+        return {pid: n for pid, n in self.session.execute(q.group_by(JobEvent.parse_id))}

@@ -1,0 +1,348 @@
+"""Parses, their stages and their revisions. The SQL row is the job's state: a worker claims a
+stage with a conditional UPDATE, works outside any transaction, then records the result only if it
+still holds the claim. Recording chains the next stage through the outbox (sent after commit)."""
+
+from __future__ import annotations
+
+import difflib
+import json
+import secrets
+import uuid
+from dataclasses import dataclass
+from datetime import datetime, timedelta
+from typing import Any
+
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import Session
+
+from protoact.errors import Conflict, InputError, IRSyntaxError, NotFound, ValidationFailed
+from protoact.pipeline.backends import BACKENDS
+from protoact.store import outbox, tasknames
+from protoact.store.callbacks.service import CallbackService
+from protoact.store.db import utcnow
+from protoact.store.ids import parse_id as to_uuid
+from protoact.store.parses.models import ACTIVE, JobStatus, Parse, Revision, RevisionKind, Stage
+from protoact.store.parses.repository import ParseRepository
+from protoact.store.protocols.models import Protocol
+
+DEFAULT_OPTIONS = {"use_rag": True, "top_k": 5, "allow_invalid": False}
+
+
+def _ms(a: datetime | None, b: datetime | None) -> float | None:
+    return round((b - a).total_seconds() * 1000, 3) if a and b else None
+
+
+def validation_report(violations: list[dict[str, Any]]) -> dict[str, Any]:
+    return {"valid": not violations, "violations": violations}
+
+
+@dataclass
+class ClaimedStage:
+    """What a worker needs to run one stage, read while claiming (no session needed afterwards)."""
+
+    id: uuid.UUID
+    token: str
+    stage: str
+    backend: str
+    options: dict[str, Any]
+    protocol_text: str
+    notes: str | None = None
+    rag_result: dict[str, Any] | None = None
+    refine_result: dict[str, Any] | None = None
+    base_y1: str | None = None
+    base_history: list[Any] | None = None
+    y1: str | None = None
+
+
+class ParseService:
+    def __init__(self, session: Session, *, stale_after_s: float = 180.0):
+        self.session = session
+        self.repo = ParseRepository(session)
+        self.stale_after = timedelta(seconds=stale_after_s)
+
+    # -- reading -------------------------------------------------------------------------------
+    def get(self, parse_id: str | uuid.UUID) -> Parse:
+        row = self.repo.get(to_uuid(parse_id, "parse"))
+        if row is None:
+            raise NotFound(f"no parse {str(parse_id)!r}")
+        return row
+
+    def current_revision(self, parse: Parse) -> Revision | None:
+        return self.repo.latest_succeeded(parse.id)
+
+    def current_revisions(self, parse_ids: list[uuid.UUID]) -> dict[uuid.UUID, Revision]:
+        return self.repo.latest_succeeded_many(parse_ids)
+
+    def revisions(self, parse: Parse) -> list[Revision]:
+        return self.repo.revisions(parse.id)
+
+    def get_revision(self, parse: Parse, number: int) -> Revision:
+        for r in self.repo.revisions(parse.id):
+            if r.number == number:
+                return r
+        raise NotFound(f"parse {parse.id} has no revision {number}")
+
+    def events(self, parse: Parse) -> list[Any]:
+        return self.repo.events(parse.id)
+
+    # -- creating ------------------------------------------------------------------------------
+    def create(self, protocol: Protocol, *, backend: str, options: dict[str, Any] | None = None,
+               notes: str | None = None, batch_id: uuid.UUID | None = None, enqueue: bool = True) -> Parse:
+        if backend not in BACKENDS:
+            raise InputError(f"unknown backend {backend!r}; choose one of: {', '.join(BACKENDS)}",
+                             details=[{"pointer": "/backend", "message": f"one of {', '.join(BACKENDS)}"}])
+        opts = {**DEFAULT_OPTIONS, **(options or {})}
+        notes = notes if notes and notes.strip() else None
+        row = Parse(protocol_id=protocol.id, batch_id=batch_id, backend=backend, options=opts, notes=notes,
+                    status=JobStatus.QUEUED.value, stage=Stage.PROTO_RAG.value, timings={})
+        self.repo.add(row)
+        self.repo.event(row.id, "queued", stage=row.stage)
+        if enqueue:
+            outbox.enqueue(self.session, tasknames.PARSE_PROTO_RAG, parse_id=row.id)
+        return row
+
+    # -- the parse's own stages ----------------------------------------------------------------
+    def _stale_before(self) -> datetime:
+        return utcnow() - self.stale_after
+
+    def claim(self, parse_id: str | uuid.UUID, stage: str) -> ClaimedStage | None:
+        pid = uuid.UUID(str(parse_id))
+        token = secrets.token_hex(16)
+        if not self.repo.claim(pid, stage, token, self._stale_before()):
+            return None
+        row = self.repo.refresh(self.repo.get(pid))
+        self.repo.event(pid, "claimed", stage=stage, detail={"attempt": row.attempts})
+        return ClaimedStage(id=pid, token=token, stage=stage, backend=row.backend, options=dict(row.options),
+                            protocol_text=row.protocol.text, notes=row.notes, rag_result=row.rag_result,
+                            refine_result=row.refine_result)
+
+    def release(self, job: ClaimedStage, reason: str) -> bool:
+        """Give the stage back (a retry follows); the row stays `running` at that stage."""
+        ok = self.repo.update_claimed(job.id, job.token, claim_token=None)
+        if ok:
+            self.repo.event(job.id, "retry", stage=job.stage, detail={"reason": reason})
+        return ok
+
+    def _timings(self, job_id: uuid.UUID, stage: str, ms: float) -> dict[str, Any]:
+        row = self.repo.get(job_id)
+        return {**(row.timings or {}), f"{stage}_ms": round(ms, 3)}
+
+    def record_rag(self, job: ClaimedStage, result: dict[str, Any], model: str | None) -> bool:
+        next_stage = Stage.REFINE_CHECKER.value if job.notes else Stage.ACT_SCHEMA.value
+        ok = self.repo.update_claimed(job.id, job.token, rag_result=result, stage=next_stage, claim_token=None,
+                                      model=model,
+                                      timings=self._timings(job.id, job.stage, result["info"]["duration_ms"]))
+        if ok:
+            self.repo.event(job.id, "recorded", stage=job.stage)
+            outbox.enqueue(self.session, tasknames.PARSE_STAGE_TASKS[next_stage], parse_id=job.id)
+        return ok
+
+    def record_refine(self, job: ClaimedStage, result: dict[str, Any]) -> bool:
+        ok = self.repo.update_claimed(job.id, job.token, refine_result=result, stage=Stage.ACT_SCHEMA.value,
+                                      claim_token=None,
+                                      timings=self._timings(job.id, job.stage, result["info"]["duration_ms"]))
+        if ok:
+            self.repo.event(job.id, "recorded", stage=job.stage)
+            outbox.enqueue(self.session, tasknames.PARSE_ACT_SCHEMA, parse_id=job.id)
+        return ok
+
+    def record_schema(self, job: ClaimedStage, result: dict[str, Any], y1_text: str) -> Revision | None:
+        """The last stage: the parse succeeds and its revision 1 is written, exactly once."""
+        row = self.repo.get(job.id)
+        now = utcnow()
+        timings = self._timings(job.id, job.stage, result["info"]["duration_ms"])
+        timings["queue_wait_ms"] = _ms(row.created_at, row.started_at)
+        timings["total_ms"] = _ms(row.created_at, now)
+        ok = self.repo.update_claimed(job.id, job.token, schema_result=result, status=JobStatus.SUCCEEDED.value,
+                                      stage=None, claim_token=None, finished_at=now, error=None, timings=timings)
+        if not ok:
+            return None
+        refine = job.refine_result
+        history = (refine or job.rag_result or {}).get("history") or []
+        rev = Revision(parse_id=job.id, number=1, kind=RevisionKind.PIPELINE.value, author=f"pipeline:{job.backend}",
+                       notes=job.notes, status=JobStatus.SUCCEEDED.value, stage=None, y1=y1_text,
+                       note_outcomes=(refine or {}).get("notes") or [], history=history, program=result["program"],
+                       validation=validation_report(result.get("violations") or []),
+                       stage_info={"act_schema": result["info"], **({"refine_checker": refine["info"]} if refine else {})},
+                       finished_at=now)
+        self.repo.add(rev)
+        self.repo.event(job.id, "succeeded", stage=job.stage, revision_id=rev.id)
+        self.session.expire(row)
+        self._callback(row, "parse.succeeded", revision=rev)
+        return rev
+
+    def fail(self, job: ClaimedStage, problem: dict[str, Any]) -> bool:
+        now = utcnow()
+        ok = self.repo.update_claimed(job.id, job.token, status=JobStatus.FAILED.value, claim_token=None,
+                                      error={**problem, "stage": job.stage}, finished_at=now)
+        if ok:
+            self.repo.event(job.id, "failed", stage=job.stage, detail={"code": problem.get("code")})
+            row = self.repo.get(job.id)
+            self.session.expire(row)
+            self._callback(row, "parse.failed")
+        return ok
+
+    def _callback(self, parse: Parse, event: str, revision: Revision | None = None) -> None:
+        payload: dict[str, Any] = {"parse_id": str(parse.id), "protocol_id": str(parse.protocol_id),
+                                   "status": parse.status, "error": parse.error}
+        if revision is not None:
+            payload.update(revision_number=revision.number, revision_status=revision.status,
+                           revision_error=revision.error)
+        CallbackService(self.session).schedule(parse.protocol, event, payload)
+
+    # -- revisions -----------------------------------------------------------------------------
+    def _new_revision(self, parse: Parse, **fields: Any) -> Revision:
+        if parse.status != JobStatus.SUCCEEDED.value:
+            raise Conflict(f"parse {parse.id} is {parse.status}; revisions need a succeeded parse")
+        for _ in range(5):
+            number = self.repo.next_revision_number(parse.id)
+            rev = Revision(parse_id=parse.id, number=number, **fields)
+            try:
+                with self.session.begin_nested():
+                    self.repo.add(rev)
+                return rev
+            except IntegrityError:  # two revisions raced for the same number
+                continue
+        raise Conflict("could not allocate a revision number; try again")
+
+    def add_review_notes(self, parse: Parse, *, notes: str, author: str | None) -> Revision:
+        if not notes or not notes.strip():
+            raise InputError("notes are empty", details=[{"pointer": "/notes", "message": "empty"}])
+        rev = self._new_revision(parse, kind=RevisionKind.REVIEW_NOTES.value, author=author, notes=notes,
+                                 status=JobStatus.QUEUED.value, stage=Stage.REFINE_CHECKER.value, stage_info={})
+        self.repo.event(parse.id, "revision_queued", stage=rev.stage, revision_id=rev.id)
+        outbox.enqueue(self.session, tasknames.REVISION_REFINE_CHECKER, revision_id=rev.id)
+        return rev
+
+    def add_edited_y1(self, parse: Parse, *, y1: str, author: str | None, notes: str | None) -> Revision:
+        from protoact.ir import parse_ir, write_ir
+
+        try:
+            ir = parse_ir(y1, strict=True)
+        except IRSyntaxError as exc:
+            raise IRSyntaxError(exc.message.split(": ", 1)[-1] if exc.line is not None else exc.message,
+                                line=exc.line, source="/y1") from None
+        rev = self._new_revision(parse, kind=RevisionKind.EDITED_Y1.value, author=author, notes=notes,
+                                 status=JobStatus.QUEUED.value, stage=Stage.ACT_SCHEMA.value, y1=write_ir(ir),
+                                 stage_info={})
+        self.repo.event(parse.id, "revision_queued", stage=rev.stage, revision_id=rev.id)
+        outbox.enqueue(self.session, tasknames.REVISION_ACT_SCHEMA, revision_id=rev.id)
+        return rev
+
+    def add_edited_program(self, parse: Parse, *, program: dict[str, Any], author: str | None,
+                           notes: str | None) -> Revision:
+        from protoact.action_space import validate_program
+
+        violations = [v.to_dict() for v in validate_program(program)]
+        if violations:
+            raise ValidationFailed(f"the program violates the action space: {len(violations)} violation(s)",
+                                   details=[{**v, "pointer": "/program" + v["pointer"]} for v in violations])
+        base = self.repo.latest_succeeded(parse.id)
+        now = utcnow()
+        rev = self._new_revision(parse, kind=RevisionKind.EDITED_PROGRAM.value, author=author, notes=notes,
+                                 status=JobStatus.SUCCEEDED.value, stage=None, y1=base.y1 if base else None,
+                                 history=base.history if base else [], program=program,
+                                 base_number=base.number if base else None,
+                                 validation=validation_report([]), stage_info={}, finished_at=now)
+        self.repo.event(parse.id, "revision_succeeded", revision_id=rev.id)
+        self._callback(parse, "revision.succeeded", revision=rev)
+        return rev
+
+    def claim_revision(self, revision_id: str | uuid.UUID, stage: str) -> ClaimedStage | None:
+        rid = uuid.UUID(str(revision_id))
+        token = secrets.token_hex(16)
+        if not self.repo.claim_revision(rid, stage, token, self._stale_before()):
+            return None
+        rev = self.repo.get_revision(rid)
+        self.session.refresh(rev)
+        parse = self.repo.get(rev.parse_id)
+        base = self.repo.latest_succeeded(parse.id, before_number=rev.number)
+        self.repo.event(parse.id, "revision_claimed", stage=stage, revision_id=rid)
+        return ClaimedStage(id=rid, token=token, stage=stage, backend=parse.backend, options=dict(parse.options),
+                            protocol_text=parse.protocol.text, notes=rev.notes,
+                            base_y1=base.y1 if base else None, base_history=(base.history if base else None),
+                            y1=rev.y1, rag_result={"base_number": base.number if base else None})
+
+    def release_revision(self, job: ClaimedStage, reason: str) -> bool:
+        return self.repo.update_claimed_revision(job.id, job.token, claim_token=None)
+
+    def record_revision_refine(self, job: ClaimedStage, result: dict[str, Any]) -> bool:
+        ok = self.repo.update_claimed_revision(
+            job.id, job.token, y1=result["y1"], note_outcomes=result["notes"], history=result.get("history") or [],
+            stage=Stage.ACT_SCHEMA.value, claim_token=None, base_number=job.rag_result.get("base_number"),
+            stage_info={"refine_checker": result["info"]})
+        if ok:
+            outbox.enqueue(self.session, tasknames.REVISION_ACT_SCHEMA, revision_id=job.id)
+        return ok
+
+    def record_revision_schema(self, job: ClaimedStage, result: dict[str, Any]) -> bool:
+        rev = self.repo.get_revision(job.id)
+        info = {**(rev.stage_info or {}), "act_schema": result["info"]}
+        values: dict[str, Any] = {"program": result["program"], "status": JobStatus.SUCCEEDED.value, "stage": None,
+                                  "claim_token": None, "validation": validation_report(result.get("violations") or []),
+                                  "finished_at": utcnow(), "stage_info": info}
+        if rev.base_number is None and job.rag_result.get("base_number") is not None:
+            values["base_number"] = job.rag_result["base_number"]
+        if rev.history is None:
+            values["history"] = job.base_history or []
+        ok = self.repo.update_claimed_revision(job.id, job.token, **values)
+        if ok:
+            self.session.expire(rev)
+            parse = self.repo.get(rev.parse_id)
+            self.repo.event(parse.id, "revision_succeeded", stage=job.stage, revision_id=rev.id)
+            self._callback(parse, "revision.succeeded", revision=rev)
+        return ok
+
+    def fail_revision(self, job: ClaimedStage, problem: dict[str, Any]) -> bool:
+        ok = self.repo.update_claimed_revision(job.id, job.token, status=JobStatus.FAILED.value, claim_token=None,
+                                               error={**problem, "stage": job.stage}, finished_at=utcnow())
+        if ok:
+            rev = self.repo.get_revision(job.id)
+            self.session.expire(rev)
+            parse = self.repo.get(rev.parse_id)
+            self.repo.event(parse.id, "revision_failed", stage=job.stage, revision_id=rev.id,
+                            detail={"code": problem.get("code")})
+            self._callback(parse, "revision.failed", revision=rev)
+        return ok
+
+    # -- the sweep -----------------------------------------------------------------------------
+    def sweep(self) -> dict[str, int]:
+        """Re-enqueue jobs whose worker died (claimed, no record for `stale_after`) or whose enqueue was
+        lost (queued, never claimed). Safe to run anywhere, any number of times: the claim guards."""
+        before = self._stale_before()
+        n_parses = n_revisions = 0
+        for p in self.repo.stale_parses(before):
+            if p.stage and self.repo.touch_if_stale(p.id, before):
+                self.repo.event(p.id, "swept", stage=p.stage)
+                outbox.enqueue(self.session, tasknames.PARSE_STAGE_TASKS[p.stage], parse_id=p.id)
+                n_parses += 1
+        for r in self.repo.stale_revisions(before):
+            if r.stage and self.repo.touch_revision_if_stale(r.id, before):
+                self.repo.event(r.parse_id, "revision_swept", stage=r.stage, revision_id=r.id)
+                outbox.enqueue(self.session, tasknames.REVISION_STAGE_TASKS[r.stage], revision_id=r.id)
+                n_revisions += 1
+        n_callbacks = CallbackService(self.session).resend_stale(before)
+        return {"parses": n_parses, "revisions": n_revisions, "callbacks": n_callbacks}
+
+
+def revision_diffs(revisions: list[Revision]) -> list[dict[str, Any]]:
+    """Each revision against the previous succeeded one: unified diffs of Y1 and of the program."""
+    out = []
+    prev: Revision | None = None
+    for rev in revisions:
+        entry: dict[str, Any] = {"against": prev.number if prev else None, "y1": None, "program": None}
+        if prev is not None and rev.status == JobStatus.SUCCEEDED.value:
+            entry["y1"] = "".join(difflib.unified_diff(
+                (prev.y1 or "").splitlines(keepends=True), (rev.y1 or "").splitlines(keepends=True),
+                fromfile=f"revision {prev.number}/y1", tofile=f"revision {rev.number}/y1"))
+            a = json.dumps(prev.program, indent=2, sort_keys=True, ensure_ascii=False).splitlines(keepends=True)
+            b = json.dumps(rev.program, indent=2, sort_keys=True, ensure_ascii=False).splitlines(keepends=True)
+            entry["program"] = "".join(difflib.unified_diff(a, b, fromfile=f"revision {prev.number}/program",
+                                                            tofile=f"revision {rev.number}/program"))
+        out.append(entry)
+        if rev.status == JobStatus.SUCCEEDED.value:
+            prev = rev
+    return out
+
+
+__all__ = ["ACTIVE", "ClaimedStage", "ParseService", "revision_diffs", "validation_report"]

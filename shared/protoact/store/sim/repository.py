@@ -1,0 +1,25 @@
+from __future__ import annotations
+
+import uuid
+from datetime import datetime
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from protoact.store.sim.models import SimEvaluation
+
+
+class SimRepository:
+    def __init__(self, session: Session):
+        self.session = session
+
+    def add(self, row: SimEvaluation) -> None:
+        self.session.add(row)
+        self.session.flush()
+
+    def get(self, sim_id: uuid.UUID) -> SimEvaluation | None:
+        return self.session.get(SimEvaluation, sim_id)
+
+    def stale_active(self, before: datetime, limit: int = 200) -> list[SimEvaluation]:
+        return list(self.session.scalars(select(SimEvaluation).where(SimEvaluation.status.in_(("queued", "running")),
+                                                                     SimEvaluation.updated_at < before).limit(limit)))

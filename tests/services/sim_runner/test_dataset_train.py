@@ -1,0 +1,83 @@
+"""A tiny dataset recorded and loaded back with LeRobotDataset; a few ACT training steps with
+LeRobot's own training code; the checkpoint served over HTTP and evaluated; bad checkpoints."""
+
+import json
+
+import numpy as np
+import pytest
+
+from protoact_sim.client import PolicyClient
+from protoact_sim.dataset import collect_demos
+from protoact_sim.errors import PolicyLoadError
+from protoact_sim.policies import load_policy
+from protoact_sim.runner import evaluate
+from protoact_sim.server import create_app
+from protoact_sim.train import train
+
+from sim_helpers import ThreadServer, cli
+
+IMG = 64
+
+
+@pytest.fixture(scope="module")
+def tiny_dataset(tmp_path_factory):
+    root = tmp_path_factory.mktemp("ds") / "tube_demo"
+    rep = collect_demos("tube_pickup", 2, root, repo_id="protoact/tube_demo", seed=3, image_size=IMG,
+                        progress=False)
+    assert rep.kept == {"tube_pickup": 2}
+    return root
+
+
+def test_dataset_loads_with_lerobot(tiny_dataset):
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    ds = LeRobotDataset("protoact/tube_demo", root=tiny_dataset)
+    assert ds.num_episodes == 2 and ds.fps == 20
+    item = ds[0]
+    assert item["observation.images.front"].shape == (3, IMG, IMG)
+    assert item["observation.images.wrist"].shape == (3, IMG, IMG)
+    assert item["observation.state"].shape == (7,) and item["action"].shape == (7,)
+    assert item["task"].startswith("Pick up the 15 mL tube")
+    info = json.loads((tiny_dataset / "meta" / "info.json").read_text())
+    assert info["robot_type"] == "protoact_lab_arm"
+
+
+def test_failed_augmented_episodes_are_dropped(tmp_path, monkeypatch):
+    import protoact_sim.dataset as dmod
+
+    real = dmod.record_expert_episode
+
+    def flaky(env, expert, task, seed, augment, speed, **kw):
+        ok, frames = real(env, expert, task, seed, augment, speed, **kw)
+        return (ok and not augment), frames  # pretend every augmented episode failed its task
+
+    monkeypatch.setattr(dmod, "record_expert_episode", flaky)
+    rep = collect_demos("lid_open", 2, tmp_path / "d", seed=0, image_size=32, progress=False)
+    assert rep.kept == {"lid_open": 1} and rep.dropped_augmented == {"lid_open": 1}
+
+
+def test_act_trains_serves_and_evaluates(tiny_dataset, tmp_path):
+    ckpt = train(tiny_dataset, "act", 3, tmp_path / "ckpt", "cpu", batch_size=2, num_workers=0)
+    assert (ckpt / "model.safetensors").is_file()
+    policy = load_policy(str(tmp_path / "ckpt"), "cpu")
+    assert policy.policy_type == "act" and policy.chunk_size == 10
+    assert policy.spec["observation.images.front"]["shape"] == [IMG, IMG, 3]
+    with ThreadServer(create_app(policy)) as srv:
+        c = PolicyClient(srv.url)
+        md = c.metadata()
+        assert md["policy_type"] == "act"
+        res = evaluate(c, "tube_pickup", 1, progress=False, image_size=IMG, spec=md["observation"])
+    row = res["table"]["tube_pickup"]
+    assert row["episodes"] == 1 and row["error"] == 0, res["episodes"]
+    assert res["episodes"][0]["steps"] > 0
+
+
+def test_folder_that_is_not_a_policy(tmp_path):
+    with pytest.raises(PolicyLoadError, match="not a policy checkpoint"):
+        load_policy(str(tmp_path), "cpu")
+    (tmp_path / "config.json").write_text('{"hello": 1}')
+    with pytest.raises(PolicyLoadError, match="no policy 'type'"):
+        load_policy(str(tmp_path), "cpu")
+    r = cli("serve", "--policy", str(tmp_path), "--port", "1")
+    assert r.returncode == 2 and "error:" in r.stderr and "not a LeRobot policy checkpoint" in r.stderr
+    assert np.__version__  # numpy present in the sim env

@@ -1,0 +1,112 @@
+"""Action program execution and the evaluation job service used by the main API."""
+
+import time
+
+import httpx
+import pytest
+
+from protoact_sim.errors import ProgramError
+from protoact_sim.jobs import create_app
+from protoact_sim.program import execute_program
+
+from sim_helpers import ThreadServer, cli
+
+PROGRAM = {"stages": [
+    {"monitor": [{"type": "resource_ready", "prepare": "15 mL tube, centrifuge, petri dish"}],
+     "subtasks": [
+         {"action": "take_out_incubator", "object": "petri dish"},
+         {"action": "aspirate", "object": "medium", "amount": "2mL"},
+         {"action": "pick_and_place", "object": "15 mL centrifuge tube", "place": "tube rack"},
+         {"action": "put_into_centrifuge", "object": "15 mL centrifuge tube"},
+         {"action": "put_into_incubator", "object": "petri dish"}]}]}
+
+
+def test_program_report():
+    rep = execute_program(PROGRAM, seed=0)
+    status = [(s["action"], s["status"]) for s in rep["steps"]]
+    assert status == [("take_out_incubator", "succeeded"), ("aspirate", "no_sim_task"),
+                      ("pick_and_place", "succeeded"), ("put_into_centrifuge", "succeeded"),
+                      ("put_into_incubator", "succeeded")]
+    assert rep["primitives_without_sim_task"] == ["aspirate"]
+    cent = rep["steps"][3]
+    assert [r["task"] for r in cent["results"]] == ["lid_open", "lid_close"]
+
+
+def test_program_precondition_failure_is_reported():
+    prog = {"stages": [{"monitor": [], "subtasks": [{"action": "put_into_incubator", "object": "petri dish"}]}]}
+    rep = execute_program(prog)
+    assert rep["steps"][0]["status"] == "failed"
+    assert "precondition" in rep["steps"][0]["results"][0]["detail"]
+
+
+@pytest.mark.parametrize("bad", [{}, {"stages": "x"}, {"stages": [{"subtasks": [{"object": "x"}]}]}])
+def test_malformed_program(bad):
+    with pytest.raises(ProgramError):
+        execute_program(bad)
+
+
+@pytest.fixture(scope="module")
+def runner(tmp_path_factory):
+    with ThreadServer(create_app(str(tmp_path_factory.mktemp("jobs")))) as srv:
+        yield srv
+
+
+def poll(url, timeout=240):
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        doc = httpx.get(url).json()
+        if doc["status"] in ("succeeded", "failed"):
+            return doc
+        time.sleep(0.5)
+    raise AssertionError(f"job did not finish: {doc}")
+
+
+def test_evaluation_job_contract(runner, scripted_server):
+    assert httpx.get(runner.url + "/healthz").json() == {"status": "ok"}
+    r = httpx.post(runner.url + "/v1/evaluations", json={
+        "policy_server_url": scripted_server.url, "tasks": ["lid_open", "dish_takeout"], "episodes": 2, "seed": 7})
+    assert r.status_code == 202, r.text
+    job = r.json()
+    assert job["status"] in ("queued", "running") and job["progress"]["total"] == 4
+    assert r.headers["location"] == f"/v1/evaluations/{job['id']}"
+    doc = poll(runner.url + f"/v1/evaluations/{job['id']}")
+    assert doc["status"] == "succeeded", doc
+    assert doc["progress"] == {"done": 4, "total": 4}
+    for t in ("lid_open", "dish_takeout"):
+        assert doc["table"][t] == {"success": 2, "failure": 0, "error": 0, "episodes": 2, "success_rate": 1.0}
+
+
+def test_evaluation_job_bad_input(runner):
+    r = httpx.post(runner.url + "/v1/evaluations", json={"policy_server_url": "http://127.0.0.1:9", "tasks": ["x"]})
+    assert r.status_code == 422 and r.headers["content-type"] == "application/problem+json"
+    assert "unknown task" in r.json()["detail"]
+    r = httpx.post(runner.url + "/v1/evaluations", json={"policy_server_url": "not a url", "episodes": 0})
+    assert r.status_code == 422 and "episodes" in r.json()["detail"]
+    r = httpx.get(runner.url + "/v1/evaluations/nope")
+    assert r.status_code == 404 and r.json()["title"] == "Not found"
+
+
+def test_evaluation_job_with_server_down_fails_clearly(runner):
+    r = httpx.post(runner.url + "/v1/evaluations", json={"policy_server_url": "http://127.0.0.1:9", "episodes": 1})
+    doc = poll(runner.url + f"/v1/evaluations/{r.json()['id']}")
+    assert doc["status"] == "failed" and "unreachable" in doc["error"]
+
+
+def test_program_endpoint(runner):
+    prog = {"stages": [{"monitor": [], "subtasks": [{"action": "shake", "object": "flask"},
+                                                    {"action": "take_out_incubator", "object": "petri dish"}]}]}
+    r = httpx.post(runner.url + "/v1/programs/execute", json={"program": prog, "seed": 1}, timeout=120)
+    assert r.status_code == 200
+    rep = r.json()
+    assert [s["status"] for s in rep["steps"]] == ["no_sim_task", "succeeded"]
+    r = httpx.post(runner.url + "/v1/programs/execute", json={"program": {"stages": 3}})
+    assert r.status_code == 422 and "stages" in r.json()["detail"]
+
+
+def test_cli_errors_are_one_line(tmp_path):
+    r = cli("demo", "--task", "make_coffee", "--episodes", "1", "--out", str(tmp_path / "d"))
+    assert r.returncode == 2 and r.stderr.strip().startswith("error: unknown task 'make_coffee'")
+    r = cli("eval", "--server", "http://127.0.0.1:9", "--task", "lid_open", "--episodes", "1")
+    assert r.returncode == 2 and "unreachable" in r.stderr
+    r = cli("eval", "--server", "http://127.0.0.1:9", "--task", "nope", "--episodes", "1")
+    assert r.returncode == 2 and "unknown task" in r.stderr

@@ -1,0 +1,43 @@
+"""Fixtures of the knowledge-base tests: a real Chroma store in tmp_path, real MiniLM embeddings."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+os.environ.setdefault("HF_HUB_OFFLINE", "1")
+
+REPO = Path(__file__).resolve().parents[3]
+EXAMPLES = REPO / "examples"
+
+
+@pytest.fixture(scope="session")
+def examples_dir() -> Path:
+    assert (EXAMPLES / "hek293-passage-trypsin" / "original_protocol.txt").is_file(), "examples/ is incomplete"
+    return EXAMPLES
+
+
+@pytest.fixture
+def kb(tmp_path: Path):
+    from protoact.kb import KnowledgeBase
+
+    return KnowledgeBase(tmp_path / "kb")
+
+
+@pytest.fixture(scope="session")
+def plain_files(tmp_path_factory) -> Path:
+    """Annotated plain-text examples without any centrifugation (for ranking and text ingest)."""
+    root = tmp_path_factory.mktemp("plain")
+    (root / "plate_reading.txt").write_text(
+        "Original Procedure:\nAdd 10 μL of CCK-8 solution to each well of the 96-well plate and read the absorbance "
+        "at 450 nm on a microplate reader.\n\nParsing Result:\n\n"
+        "Monitor Condition: CCK-8 solution and the 96-well plate are available.\n"
+        "Subtask 1: Use the pipette to add 10 μL of CCK-8 solution to each well of the 96-well plate.\n"
+        "Subtask 2: Measure the absorbance at 450 nm using a microplate reader.\n", encoding="utf-8")
+    (root / "tissue_mincing.txt").write_text(
+        "Original Procedure:\nMince the cartilage with sterile scissors into 1 mm³ pieces in a glass petri dish.\n\n"
+        "Parsing Result:\n\nMonitor Condition: Cartilage in a glass petri dish and sterile scissors are available.\n"
+        "Subtask 1: Cut the cartilage into pieces of about 1 mm³ with the sterile scissors.\n", encoding="utf-8")
+    return root
