@@ -508,6 +508,10 @@ def rule_transfer_liquid(sub: Sub, state: MapperState) -> list[Action] | None:
         return None
     if re.search(r"\bdispense it back|back into the (?:same )?tube", low):
         return None
+    # rule measured_suspension_is_pipetting: "aspirate 4 mL of the cell suspension and add it to the
+    # flask" pipettes a measured amount (aspirate + dispense); transfer_liquid moves all (or V mL) of it
+    if re.search(r"\baspirate\s+\d+(?:\.\d+)?\s*(?:ml|μl|µl|ul)\s+of\s+(?:the\s+)?(?:\w+\s+)?(?:cell suspension|suspension|cell fluid)", low) and not re.search(r"\ball\b|\bentire\b", low):
+        return None
     if source is None:
         others = [n for _, n in found if n != target]
         source = others[0] if others else (state.vessel if state.vessel != target else state.tube) or "culture dish"
