@@ -143,7 +143,7 @@ class Worker:
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "celery", "-A", "protoact_worker.celery_app:app", "worker", "-B",
              "--schedule", str(self.root / "beat-schedule"), "-c", str(self.concurrency), "--pool", "prefork",
-             "-Q", "protoact", "-n", f"{self.name}-{self.starts}@%h", "-l", "info", "--without-gossip",
+             "-Q", "protoact,protoact.maintenance", "-n", f"{self.name}-{self.starts}@%h", "-l", "info", "--without-gossip",
              "--without-mingle"],
             env=self.env, cwd=REPO, stdout=self.log, stderr=subprocess.STDOUT, start_new_session=True)
         wait_for(lambda: b" ready." in self.log_path.read_bytes() or self._died(), timeout, f"celery worker {self.name}")

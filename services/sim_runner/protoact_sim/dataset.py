@@ -64,7 +64,10 @@ def record_expert_episode(env: WetLabEnv, expert: ScriptedPolicy, task: str, see
 
 
 def collect_demos(tasks, episodes: int, out: Path | str, repo_id: str = "protoact/sim_demos", seed: int = 0,
-                  augment: bool = True, image_size: int = 96, progress: bool = True) -> DemoReport:
+                  augment: bool = True, image_size: int = 96, progress: bool = True,
+                  max_attempts_factor: int = 2) -> DemoReport:
+    """Records `episodes` successful demonstrations per task (at most `max_attempts_factor` times as
+    many attempts); odd attempts are augmented (lighting, execution speed 0.8-1.25x)."""
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
@@ -80,11 +83,12 @@ def collect_demos(tasks, episodes: int, out: Path | str, repo_id: str = "protoac
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=len(names) * episodes, desc="demos", unit="ep")
+        bar = tqdm(desc="demos", unit="attempt")
     try:
         for t in names:
             report.kept[t] = report.dropped_augmented[t] = report.dropped_plain[t] = 0
-            for i in range(episodes):
+            i = 0
+            while report.kept[t] < episodes and i < max_attempts_factor * episodes:
                 aug = augment and i % 2 == 1
                 speed = float(rng.uniform(0.8, 1.25)) if aug else 1.0
                 ep_seed = seed * 100_003 + list(TASKS).index(t) * 10_007 + 5_000 + i
@@ -98,6 +102,9 @@ def collect_demos(tasks, episodes: int, out: Path | str, repo_id: str = "protoac
                     ds.save_episode()
                     report.kept[t] += 1
                     report.frames += len(frames)
+                    if bar is not None:
+                        bar.set_postfix_str(f"{t} kept {report.kept[t]}")
+                i += 1
                 if bar is not None:
                     bar.update(1)
     finally:

@@ -98,7 +98,13 @@ def plan_task(task: str, ik: Ik, q: np.ndarray, env_state: np.ndarray) -> Plan:
         bar0 = hinge + rot_y(th0) @ BAR_REL
         r0 = rot_y(th0) @ R_FORWARD
         approach = r0[:, 2]
-        plan.to(bar0 - 0.09 * approach, r0, OPEN, 1.8).to(bar0, secs=1.0).to(grip=CLOSED, secs=0.6)
+        pre = bar0 - 0.09 * approach
+        if task == "lid_close":  # go round the incubator's side wall: via a point in front of the lid
+            plan.to(np.array([hinge[0] - 0.15, bar0[1], pre[2]]), r0, OPEN, 1.0)
+            plan.to(pre, r0, OPEN, 0.8)
+        else:
+            plan.to(pre, r0, OPEN, 1.8)
+        plan.to(bar0, secs=1.0).to(grip=CLOSED, secs=0.6)
         _arc(plan, hinge, th0, th1, 3.0, CLOSED)
         r1 = rot_y(th1) @ R_FORWARD
         bar1 = hinge + rot_y(th1) @ BAR_REL

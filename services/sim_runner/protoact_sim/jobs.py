@@ -125,15 +125,17 @@ class JobStore:
             self.update(job_id, status="failed", error=f"{type(exc).__name__}: {exc}")
 
 
+def get_store(request: Request) -> JobStore:
+    return request.app.state.store
+
+
+Store = Annotated[JobStore, Depends(get_store)]
+
+
 def create_app(jobs_dir: str | None = None) -> FastAPI:
     app = FastAPI(title="ProtoAct sim_runner job service", version="0.1.0")
     install_error_handlers(app)
     app.state.store = JobStore(jobs_dir or os.environ.get("PROTOACT_SIM_JOBS_DIR"))
-
-    def store(request: Request) -> JobStore:
-        return request.app.state.store
-
-    Store = Annotated[JobStore, Depends(store)]
 
     @app.get("/healthz")
     def healthz():

@@ -89,7 +89,7 @@ class LeRobotPolicy:
             if key == "task":
                 continue
             arr = obs[key]
-            t = torch.from_numpy(np.ascontiguousarray(arr))
+            t = torch.from_numpy(np.array(arr, copy=True))
             if feat["dtype"] == "uint8":
                 t = t.permute(2, 0, 1).float() / 255.0
             batch[key] = t.unsqueeze(0)

@@ -16,7 +16,9 @@ POLICY_ARGS = {
     # Small enough to train on CPU; the vision backbone is a ResNet18 trained from scratch.
     "act": ["--policy.type=act", "--policy.pretrained_backbone_weights=null", "--policy.chunk_size=20",
             "--policy.n_action_steps=10", "--policy.dim_model=256", "--policy.dim_feedforward=1024",
-            "--policy.n_encoder_layers=2", "--policy.kl_weight=10"],
+            "--policy.n_encoder_layers=2", "--policy.kl_weight=10",
+            # LeRobot's ACT defaults (1e-5) assume a pretrained backbone and long runs
+            "--policy.optimizer_lr=1e-4", "--policy.optimizer_lr_backbone=1e-4"],
     "diffusion": ["--policy.type=diffusion", "--policy.pretrained_backbone_weights=null", "--policy.horizon=16",
                   "--policy.n_action_steps=8", "--policy.n_obs_steps=2", "--policy.down_dims=[128,256,512]",
                   "--policy.noise_scheduler_type=DDIM", "--policy.num_inference_steps=10",
@@ -44,6 +46,8 @@ def train_command(dataset: Path, policy: str, steps: int, out: Path, device: str
            "--wandb.enable=false", "--eval_freq=0", "--seed=1000"]
     if lr is not None:
         cmd.append(f"--policy.optimizer_lr={lr}")
+        if policy == "act":
+            cmd.append(f"--policy.optimizer_lr_backbone={lr}")
     return cmd + list(extra or [])
 
 

@@ -27,6 +27,7 @@ def make_app() -> Celery:
         task_ignore_result=True,  # the SQL row is the result; nothing reads Celery results
         result_expires=3600,
         task_default_queue=tasknames.QUEUE,
+        task_routes={tasknames.SWEEP: {"queue": tasknames.MAINTENANCE_QUEUE}},
         broker_transport_options={"visibility_timeout": s.broker_visibility_timeout_s},
         broker_connection_retry_on_startup=True,
         worker_hijack_root_logger=False,

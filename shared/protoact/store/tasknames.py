@@ -17,3 +17,4 @@ SIM_POLL = "protoact.sim.poll"
 SWEEP = "protoact.maintenance.sweep"
 
 QUEUE = "protoact"
+MAINTENANCE_QUEUE = "protoact.maintenance"  # the sweep never waits behind a long batch

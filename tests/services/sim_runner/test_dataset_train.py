@@ -53,7 +53,8 @@ def test_failed_augmented_episodes_are_dropped(tmp_path, monkeypatch):
 
     monkeypatch.setattr(dmod, "record_expert_episode", flaky)
     rep = collect_demos("lid_open", 2, tmp_path / "d", seed=0, image_size=32, progress=False)
-    assert rep.kept == {"lid_open": 1} and rep.dropped_augmented == {"lid_open": 1}
+    # attempts: 0 plain (kept), 1 augmented (dropped), 2 plain (kept)
+    assert rep.kept == {"lid_open": 2} and rep.dropped_augmented == {"lid_open": 1}
 
 
 def test_act_trains_serves_and_evaluates(tiny_dataset, tmp_path):

@@ -33,7 +33,7 @@ def test_kill_9_mid_batch_then_restart_finishes_every_item_exactly_once(pg_stack
     stack.worker.start()
     body = stack.wait_batch(batch_id, timeout=180)
     assert body["counts"]["succeeded"] == n, body["counts"]
-    assert body["counts"]["failed"] == 0
+    assert body["counts"]["failed"] == 0, [x["error"] for x in body["results"] if x["error"]]
 
     parse_ids = [uuid.UUID(x["parse_id"]) for x in body["results"]]
     with stack.app.state.database.unit_of_work() as uow:
@@ -48,4 +48,6 @@ def test_kill_9_mid_batch_then_restart_finishes_every_item_exactly_once(pg_stack
             JobEvent.parse_id.in_(parse_ids), JobEvent.kind == "swept"))
     assert all(revisions.get(p) == 1 for p in parse_ids), "a parse has no revision or more than one"
     assert all(succeeded.get(p) == 1 for p in parse_ids), "a parse succeeded more than once"
+    if killed_at["running"]:
+        assert swept >= 1, "stages held by the killed worker were recovered without the sweep?"
     print(f"killed at {killed_at}; sweeps re-enqueued {swept} stage(s)")

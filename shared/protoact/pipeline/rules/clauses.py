@@ -19,7 +19,7 @@ _SENTENCE_END = re.compile(r"(?<=[.;!?])\s+(?=[A-Z(])")
 _CLAUSE_SPLIT = re.compile(
     r",?\s+and then\s+|,\s*then\s+|;\s+|,\s*followed by\s+|\s+then\s+|,\s+and\s+(?=[a-z]+\b)|,\s+(?=(?:add|centrifuge|discard|remove|"
     r"resuspend|transfer|wash|rinse|incubate|culture|seed|filter|aspirate|collect|place|shake|swirl|digest|count|"
-    r"dilute|observe|measure|return|replace|cut|mince|allow|leave|let|stand)\b)|\s+and\s+(?=(?:add|centrifuge|discard|"
+    r"dilute|observe|measure|return|replace|cut|mince|allow|leave|let|stand|adjust)\b)|\s+and\s+(?=(?:add|centrifuge|discard|adjust|"
     r"remove|resuspend|transfer|wash|rinse|incubate|culture|seed|filter|aspirate|collect|place|shake|gently|swirl|"
     r"digest|count|dilute|observe|measure|read|return|replace|calculate|continue|cut|mince|allow|leave|perform)\b)", re.I)
 
@@ -60,6 +60,7 @@ def normalise(text: str) -> str:
     text = text.replace("\u00a0", " ").replace("\t", " ")
     text = text.replace("\\times", "×").replace("\\", "")
     text = re.sub(r"\((\d[\d.\s]*[×x*]\s*10\^?\d+)\)", r"\1", text)  # "(5 × 10^5) cells/mL"
+    text = re.sub(r"(?<=\d),(?=\d{3}\b)", "", text)  # "1,000 rpm" -> "1000 rpm"
     text = re.sub(r"[ ]{2,}", " ", text)
     return text
 
@@ -111,8 +112,11 @@ _WHEN = re.compile(r"^(?:when|once|after|until|as soon as|if)\s+(.+?),\s*(.+)$",
 _STATE_SUBJECT = re.compile(r"\b(?:cells?|tissues?|fragments?|particles?|pieces?|monolayer|halo|confluen\w*|clump\w*|cluster\w*|colon(?:y|ies)|sphere\w*|outgrowth)\b", re.I)
 
 
+_STATE_VERB = re.compile(r"\b(?:become|becomes|became|detach\w*|round\w*|reach\w*|adher\w*|attach\w*|grow\w*|grown|appear\w*|float\w*|observed|visible|spread\w*)\b", re.I)
+
+
 def is_state_condition(text: str) -> bool:
-    return bool(_STATE_SUBJECT.search(text)) and not re.search(r"\b(?:cultured|incubat\w*|frozen|freezing|thaw\w*)\b.*\bfor\b", text, re.I)
+    return bool(_STATE_SUBJECT.search(text) or _STATE_VERB.search(text)) and not re.search(r"\b(?:cultured|incubat\w*|frozen|freezing|thaw\w*)\b.*\bfor\b", text, re.I)
 
 
 def make_clause(step: str, text: str, condition: str | None = None) -> Clause:
@@ -132,6 +136,12 @@ def split_clauses(step: str, text: str) -> list[Clause]:
             continue
         condition = None
         m = _WHEN.match(sentence)
+        if m and q.find_duration(m.group(1)) and _WHEN.match(m.group(2)):
+            # rule time_then_state: "After 5 days, when the cells ..., replace ..." is a wait clause
+            # ("After 5 days") followed by a state condition on the rest
+            out.append(make_clause(step, sentence[:m.start(2)]))
+            sentence = m.group(2)
+            m = _WHEN.match(sentence)
         if m and not q.find_duration(m.group(1)):
             condition, sentence = m.group(1), m.group(2)
             if not is_state_condition(condition):

@@ -18,7 +18,8 @@ INCUBATOR = "incubator"
 # General-purpose devices (put_into_device / set_device / start_device / take_out_device).
 DEVICE_HEADS = ("shaking water bath", "water bath", "shaker", "orbital shaker", "thermostatic shaker", "oven",
                 "heating block", "thermomixer", "rotator", "mixer", "vortex mixer", "dry bath", "metal bath",
-                "hybridization oven", "refrigerator", "freezer", "ultrasonic cleaner", "sonicator")
+                "hybridization oven", "refrigerator", "freezer", "ultrasonic cleaner", "sonicator",
+                "cell-thawing device", "thawing device", "thawing instrument", "programmed freezer")
 FILTER_HEADS = ("strainer", "screen", "mesh", "filter", "sieve", "gauze")
 LIQUID_WORDS = ("medium", "media", "solution", "buffer", "pbs", "saline", "serum", "fbs", "trypsin", "edta",
                 "collagenase", "dispase", "hyaluronidase", "dnase", "enzyme", "reagent", "water", "ethanol",
@@ -155,7 +156,7 @@ def clean_name(phrase: str) -> str:
 
 _LIQUID_END = re.compile(
     r"\s+(?:and|to|into|in|onto|from|using|with a|with the|by|for|so|until|dropwise|slowly|then|before|after|per|each|"
-    r"which|that|at)\b|[,.;:()]|$", re.I)
+    r"which|that|at)\b|[,;:()]|\.(?!\d)|$", re.I)  # "0.125% collagenase": a decimal point is no end
 
 
 def liquid_after(text: str, start: int) -> str | None:

@@ -482,6 +482,10 @@ def rule_storage(sub: Sub, state: MapperState) -> list[Action] | None:
         return None
     if not _has(sub, r"suspension|cells|aliquot|dispense|transfer|distribut|split"):
         return None
+    # rule vial_as_source_is_no_storage: emptying a thawed cryovial into a tube is a transfer
+    into = _into_container(sub.text)
+    if into and not re.search(r"cryo|freez|storage|vial", into, re.I):
+        return None
     container = None
     for _, name in lx.containers(sub.text):
         if re.search(r"cryo|freez|storage|vial", name, re.I):
@@ -507,6 +511,11 @@ def rule_transfer_liquid(sub: Sub, state: MapperState) -> list[Action] | None:
     if target is None or (source is not None and target == source and len(found) < 2):
         return None
     if re.search(r"\bdispense it back|back into the (?:same )?tube", low):
+        return None
+    # rule reagent_name_is_not_a_suspension: "aspirate 3 mL of digestion buffer" adds a reagent even
+    # though its name contains a suspension-like word
+    named = re.search(r"\baspirate\s+\d+(?:\.\d+)?\s*(?:ml|μl|µl|ul)\s+of\s+(?:the\s+)?(.+?)\s+(?:from|and)\b", low)
+    if named and not re.search(r"suspension|supernatant|mixture|filtrate|cells|contents|layer|particles|cell fluid|liquid", named.group(1)):
         return None
     # rule measured_suspension_is_pipetting: "aspirate 4 mL of the cell suspension and add it to the
     # flask" pipettes a measured amount (aspirate + dispense); transfer_liquid moves all (or V mL) of it

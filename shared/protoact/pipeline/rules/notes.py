@@ -273,6 +273,8 @@ def intent_medium_replacement(note: Note, doc: Doc) -> Result:
     target_time = None
     if m and m.group(1):
         target_time = m.group(1) + {"h": "h", "hour": "h", "hours": "h", "min": "min"}.get(m.group(2), "d")
+    elif m and m.group(3):
+        target_time = m.group(3) + "d"  # "on Day 3": after 3 days of culture
     waits = [(b, mon, items) for b, (mon, items) in enumerate(doc.blocks) if any("cultured for" in s for s in mon)]
     if not waits:
         return NoteOutcome.NOT_APPLIED, [], "no culture wait found to attach the medium change to"
@@ -280,11 +282,15 @@ def intent_medium_replacement(note: Note, doc: Doc) -> Result:
     if target_time:
         chosen = next((w for w in waits if any(q.find_duration(s) == target_time for s in w[1])), None)
     if chosen is None:
+        # no wait of the stated length: a medium change already written after any wait is the evidence
+        for w in waits:
+            if _medium_change_after(doc, w[0]):
+                return NoteOutcome.ALREADY_SATISFIED, _medium_change_after(doc, w[0]), "the medium is replaced and the vessel returned to the incubator"
         chosen = waits[-1]
     b, mon, items = chosen
-    texts = " ".join(it.text for it in items).lower()
-    if "waste" in texts and "into the incubator" in texts:
-        return NoteOutcome.ALREADY_SATISFIED, items, "the medium is replaced and the vessel returned to the incubator"
+    evidence = _medium_change_after(doc, b)
+    if evidence:
+        return NoteOutcome.ALREADY_SATISFIED, evidence, "the medium is replaced and the vessel returned to the incubator"
     vessel = _vessel_of(items[0].text) if items else "culture flask"
     medium = _last_medium(doc) or "culture medium"
     new = [Item(ph.discard_liquid("culture medium", vessel), None, True),
@@ -295,6 +301,21 @@ def intent_medium_replacement(note: Note, doc: Doc) -> Result:
     insert_at = 1 if items and re.search(r"from the incubator", items[0].text) else 0
     items[insert_at:insert_at] = new
     return NoteOutcome.APPLIED, new, "added the medium change and the return to the incubator"
+
+
+def _medium_change_after(doc: Doc, b: int) -> list[Item]:
+    """Evidence of a medium change after the wait of block b: a medium discard followed by a return to
+    the incubator, within that block and the blocks up to the next culture wait."""
+    span: list[Item] = list(doc.blocks[b][1])
+    for bb in range(b + 1, len(doc.blocks)):
+        if any("cultured for" in s for s in doc.blocks[bb][0]):
+            break
+        span.extend(doc.blocks[bb][1])
+    discard = next((it for it in span if re.search(r"medium.*waste|waste.*medium", it.text, re.I)), None)
+    back = next((it for it in span if re.search(r"into the incubator", it.text, re.I)), None)
+    if discard is not None and back is not None and span.index(discard) < span.index(back):
+        return [discard, back]
+    return []
 
 
 def _last_medium(doc: Doc) -> str | None:
@@ -327,7 +348,71 @@ def intent_remove_from_incubator(note: Note, doc: Doc) -> Result:
     return NoteOutcome.NOT_APPLIED, [], "no incubation wait found"
 
 
+def _container_phrase(text: str) -> str | None:
+    from protoact.pipeline.rules import lexicon as lx
+
+    return lx.first_container(text)
+
+
+def intent_filtrate_collection(note: Note, doc: Doc) -> Result:
+    """ "The filtrate obtained through the 20 μm strainer must be collected in a 40 mL centrifuge tube":
+    the strainer is installed on that tube, and a later transfer of the filtrate into it is dropped."""
+    m = re.search(r"filtrate\b.*?\b(?:through|by|with)\s+(?:the\s+|a\s+)?(.+?)\s+must\s+be\s+collected\s+in(?:to)?\s+(?:a|an|the)\s+(.+?)[.;]?$", note.text, re.I)
+    if not m:
+        return None
+    tool_words, tube = m.group(1), m.group(2).strip()
+    size = re.search(r"(\d+)\s*(?:μm|µm|um|-mesh|mesh)", tool_words)
+    installs = [(b, i, it) for b, i, it in _find(doc, r"^Install the ") if not size or size.group(1) in it.text]
+    if not installs:
+        return NoteOutcome.NOT_APPLIED, [], "no filtration with that strainer in the parse"
+    b, i, it = installs[0]
+    if tube.lower() in it.text.lower():
+        return NoteOutcome.ALREADY_SATISFIED, [it], f"the strainer is already installed on the {tube}"
+    old_target = re.search(r" on (?:the )?(.+?)\.$", it.text)
+    if not old_target:
+        return NoteOutcome.NOT_APPLIED, [], "could not read the collecting container of that filtration"
+    old_name = old_target.group(1)
+    it.text, it.touched = it.text[: old_target.start()] + f" on the {tube}.", True
+    touched = [it]
+    # the filtrate no longer needs moving into that tube afterwards
+    for bb in range(b, min(b + 4, len(doc.blocks))):
+        mon, items = doc.blocks[bb]
+        for idx, other in enumerate(items):
+            if re.search(rf"transfer all the cell suspension from the {re.escape(old_name)} into the {re.escape(tube)}", other.text, re.I):
+                del items[idx]
+                doc.blocks[bb] = ([s.replace(f"the {old_name}", f"the {tube}") for s in mon], items)
+                return NoteOutcome.APPLIED, touched, f"installed the strainer on the {tube} and dropped the extra transfer"
+        doc.blocks[bb] = ([s.replace(f"in the {old_name}.", f"in the {tube}.") for s in mon], items)
+    return NoteOutcome.APPLIED, touched, f"installed the strainer on the {tube}"
+
+
+def intent_transfer_route(note: Note, doc: Doc) -> Result:
+    """ "X must be transferred from A into B" / "'discard X' should be parsed as a transfer from A to a
+    waste container": evidence is a transfer subtask naming B (and A); a transfer into B from the wrong
+    place gets its source corrected."""
+    m = re.search(r"\b(?:must|should)\s+be\s+(?:transferred|parsed as a transfer\b.*?\btransferred)\s+from\s+(?:the\s+|a\s+)?(.+?)\s+(?:in)?to\s+(?:the\s+|a\s+)?(.+?)[.;]?$", note.text, re.I)
+    if not m:
+        return None
+    source, target = m.group(1).strip(), m.group(2).strip()
+    key = "waste container" if "waste" in target.lower() else target
+    hits = [h for h in _find(doc, r"\btransfer\b") if key.lower() in h[2].text.lower()]
+    if not hits:
+        return NoteOutcome.NOT_APPLIED, [], f"no transfer into the {target} found to check"
+    for _, _, it in hits:
+        if source.lower() in it.text.lower():
+            return NoteOutcome.ALREADY_SATISFIED, [it], f"the transfer from the {source} into the {target} is in the parse"
+    it = hits[0][2]
+    if re.search(r" from (?:the )?[^.]+? into ", it.text):
+        it.text = re.sub(r" from (?:the )?[^.]+? into ", f" from the {source} into ", it.text, count=1)
+    else:
+        it.text = re.sub(r" into ", f" from the {source} into ", it.text, count=1)
+    it.touched = True
+    return NoteOutcome.APPLIED, [it], f"the transfer into the {target} now starts from the {source}"
+
+
 INTENTS: tuple[tuple[str, Intent], ...] = (
+    ("filtrate_collection", intent_filtrate_collection),
+    ("transfer_route", intent_transfer_route),
     ("keep_supernatant", intent_keep_supernatant),
     ("volume_value", intent_volume_value),
     ("medium_replacement", intent_medium_replacement),

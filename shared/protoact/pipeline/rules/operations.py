@@ -148,6 +148,15 @@ def op_discard_supernatant(c: Clause) -> list[Op] | None:
     return [Op("discard_supernatant", c)]
 
 
+def op_take_out(c: Clause) -> list[Op] | None:
+    """rule take_out_of_incubator: "remove the culture flask from the incubator" takes the vessel out
+    (the planner writes it once: a timed culture has already taken it out)."""
+    m = re.search(r"\b(?:remove|take)\s+(?:out\s+)?(?:the\s+)?(.+?)\s+(?:out\s+)?(?:of|from)\s+(?:the\s+)?incubator\b", c.text, re.I)
+    if not m or not lx.first_container(m.group(1)):
+        return None
+    return [Op("take_out", c, vessel=lx.first_container(m.group(1)))]
+
+
 def op_remove_medium(c: Clause) -> list[Op] | None:
     if not _has(c, r"\b(?:discard|remove|aspirate|decant|pour off|withdraw)\b"):
         return None
@@ -160,6 +169,9 @@ def op_remove_medium(c: Clause) -> list[Op] | None:
     liquid = lx.clean_name(m.group(1)) if m else "culture medium"
     if liquid.lower() in ("it", "them", "solution", "liquid"):
         liquid = "solution"
+    # rule removed_thing_is_a_container: "remove the cryovial from the tank" moves a container
+    if m and lx.first_container(liquid) and not lx.is_liquid_word(liquid):
+        return None
     return [Op("remove_medium", c, liquid=liquid, vessel=_source(c))]
 
 
@@ -183,6 +195,9 @@ def op_resuspend(c: Clause) -> list[Op] | None:
 
 
 def op_dilute(c: Clause) -> list[Op] | None:
+    # rule adjust_density_is_dilution: "adjust the cell density to 5 × 10^4 cells/mL" is a dilution
+    if _has(c, r"\badjust\w*\b.*\b(?:density|concentration)\b") and c.density:
+        return [Op("dilute", c, liquid=None, extra={"density": c.density})]
     if not _has(c, r"\bdilut") or _has(c, r"serial|gradient"):
         return None
     # rule diluted_as_adjective: "add 100 μL of the test substance diluted in medium to each well" adds
@@ -212,6 +227,11 @@ def op_seed(c: Clause) -> list[Op] | None:
 
 def op_store(c: Clause) -> list[Op] | None:
     if not _has(c, r"aliquot|cryovial|cryopreservation (?:tube|vial)|freezing (?:tube|vial)|cryotube"):
+        return None
+    # rule store_needs_aliquoting: taking a cryovial out of storage or moving vials is no aliquoting
+    if not _has(c, r"aliquot|dispens|distribut|divid|split|\b(?:into|to)\s+(?:each|every|\d+|several|the)?\s*(?:cryo|freezing|cryopreservation)"):
+        return None
+    if _has(c, r"\b(?:remove|take)\b.*\bfrom\b"):
         return None
     container = None
     for _, name in lx.containers(c.text):
@@ -250,14 +270,32 @@ def op_device_run(c: Clause) -> list[Op] | None:
                extra={"temp": c.temperature, "speed": c.speed, "time": c.duration})]
 
 
+_ALREADY_CULTURED = re.compile(r"^(?:after|once|when)\s+(?:the\s+)?(?:\w+\s+){0,3}?(?:cells?|tissues?|cultures?|\w+)\s+(?:have|has)\s+been\s+(?:cultured|incubated|grown|maintained)\b", re.I)
+
+
+_AFTER_TIME = re.compile(r"^(?:after|following)\s+(?:another\s+|an additional\s+)?[\d.\-–]+\s*(?:h|hours?|d|days?|min|minutes?)(?:\s+of\s+(?:culture|culturing|incubation))?$", re.I)
+
+
+def op_after_time(c: Clause) -> list[Op] | None:
+    """rule bare_time_ends_incubation: "After 5 days, ..." right after an open-ended incubation is the
+    length of that incubation (the planner ignores it when nothing is incubating)."""
+    if not _AFTER_TIME.match(c.text.strip()) or not c.duration:
+        return None
+    return [Op("incubated", c, extra={"time": c.duration, "bare": True})]
+
+
 def op_culture(c: Clause) -> list[Op] | None:
     """Incubation in the incubator (37 °C / CO2 / "culture"), or standing at room temperature."""
+    # rule already_cultured_is_a_wait: "After the cells have been cultured for 24 h, ..." states the
+    # end of an incubation in progress: a wait monitor and taking the vessel out, not a new incubation
+    if _ALREADY_CULTURED.search(c.text) and c.duration:
+        return [Op("incubated", c, extra={"time": c.duration})]
     if not _has(c, r"\b(?:incubat\w*|cultur(?:e|ed|ing)\b|return\w* .*incubator|place\w* .*incubator|digest\w*|"
-                   r"stand|allow\w* .*to stand|leave|left|let .*sit|keep)"):
+                   r"stand\b|allow\w* .*to stand|leave\b|left\b|let .*sit|keep\b)"):
         return None
     if _has(c, r"culture (?:medium|media|dish|flask|plate|vessel)") and not _has(c, r"\b(?:incubat|cultur(?:e|ed|ing)\s+(?:for|at|in|the|them|it|overnight|until))|incubator|continue"):
         return None
-    room = _has(c, r"room temperature|stand|leave|left|let .*sit|\bkeep\b") and not _has(c, r"incubator|co2|co₂|37")
+    room = _has(c, r"room temperature|\bstand(?:ing)?\b|\bleave\b|\bleft\b|let .*sit|\bkeep\b") and not _has(c, r"incubator|co2|co₂|37")
     kind = "stand" if room else "culture"
     vessel = None
     for _, name in lx.containers(c.text):
@@ -280,7 +318,9 @@ def op_transfer_liquid(c: Clause) -> list[Op] | None:
     if not _has(c, r"\b(?:transfer|collect|move|pour|harvest)\b"):
         return None
     if not _has(c, r"suspension|supernatant|liquid|mixture|filtrate|cells|digest|contents|solution|layer|particles"):
-        return None
+        # "transfer them to a culture dish" right after resuspending: the cells
+        if not (_has(c, r"^(?:transfer|move)\s+them\b") and _target(c)):
+            return None
     what = "supernatant" if _has(c, r"supernatant") else "cell suspension"
     if _has(c, r"mixture"):
         what = "mixture"
@@ -289,6 +329,15 @@ def op_transfer_liquid(c: Clause) -> list[Op] | None:
     m = re.search(r"\b(one[- ]third|one[- ]half|half|a third|a quarter|one[- ]quarter|\d+/\d+)\b", c.low)
     if m:
         fraction = m.group(1)
+    # rule prefilled_target: "transfer 500 μL of suspension into a culture dish containing 5 mL of
+    # medium": the medium goes into the dish first, then the suspension
+    prefilled = re.search(r"\b(?:into|to)\s+(?:an?|the)\s+(?:new\s+)?(.+?)\s+(?:containing|with|pre-?filled with)\s+(\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL))\s+of\s+", c.text)
+    if prefilled and target:
+        liquid = lx.liquid_after(c.text, prefilled.end())
+        if liquid:
+            return [Op("add", c, liquid=liquid, volume=q.find_volume(prefilled.group(2)), target=target, extra={"prefill": True}),
+                    Op("transfer_liquid", c, liquid=what, vessel=lx.container_after(c.text, ("from",)), target=target,
+                       volume=c.volume if c.volume != q.find_volume(prefilled.group(2)) else None, extra={"fraction": fraction, "prefilled": True})]
     into_liquid = re.search(r"\binto\s+(\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL))\s+of\s+", c.text)
     if into_liquid and target is None:
         ops = [Op("transfer_liquid", c, liquid=what, vessel=lx.container_after(c.text, ("from",)), target=None,
@@ -298,7 +347,14 @@ def op_transfer_liquid(c: Clause) -> list[Op] | None:
             ops.append(Op("culture", c, extra={"time": c.duration, "temp": c.temperature, "co2": c.co2}))
         return ops
     return [Op("transfer_liquid", c, liquid=what, vessel=lx.container_after(c.text, ("from",)), target=target,
-               volume=c.volume, extra={"fraction": fraction})]
+               volume=_amount_of_liquid(c), extra={"fraction": fraction})]
+
+
+def _amount_of_liquid(c: Clause) -> str | None:
+    """rule container_size_is_not_a_volume: in "into a 50 mL centrifuge tube" the volume is the tube's
+    size; only "<volume> of <liquid>" is an amount moved."""
+    m = re.search(r"(\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL))\s+of\b", c.text)
+    return q.find_volume(m.group(1)) if m else None
 
 
 def op_add(c: Clause) -> list[Op] | None:
@@ -351,12 +407,14 @@ OPERATION_RULES: tuple[tuple[str, OpRule], ...] = (
     ("add_to_wells", op_add_to_wells),
     ("transfer_first", lambda c: op_transfer_liquid(c) if _has(c, r"^(?:transfer|collect|move|pour)\b") else None),
     ("resuspend", op_resuspend),
+    ("take_out", op_take_out),
     ("remove_medium", op_remove_medium),
     ("observe", op_observe),
     ("device_run", op_device_run),
     ("transfer_solid", op_transfer_solid),
     ("transfer_liquid", op_transfer_liquid),
     ("add", op_add),
+    ("after_time", op_after_time),
     ("culture", op_culture),
     ("shake", op_shake),
     ("bare_volume", op_bare_volume),
@@ -395,6 +453,29 @@ def _culture_outside_liquid(c: Clause, liquid: str | None) -> list[Op] | None:
         if not re.search(r"\b(?:incubat\w*|cultur(?:e|ed|ing)\b|incubator|digest(?:ed|ing)?\b|stand|leave|left|let .*sit|keep)", rest):
             return None
     return op_culture(c)
+
+
+_DAY = re.compile(r"\bon\s+day\s+(\d+)\b", re.I)
+
+
+def split_culture_at_medium_change(ops: list[Op]) -> list[Op]:
+    """rule medium_change_within_culture: "culture for 5 days; replace the medium on Day 3" is a
+    3-day culture, the medium change, then a 2-day culture (the vessel goes back into the incubator)."""
+    out: list[Op] = []
+    for i, op in enumerate(ops):
+        out.append(op)
+        if op.kind != "culture" or not str(op.extra.get("time") or "").endswith("d"):
+            continue
+        nxt = ops[i + 1] if i + 1 < len(ops) else None
+        if nxt is None or nxt.kind != "replace_medium" or not (m := _DAY.search(nxt.clause.text)):
+            continue
+        total, day = float(str(op.extra["time"])[:-1]), int(m.group(1))
+        if not 0 < day < total:
+            continue
+        op.extra["time"] = f"{day}d"
+        rest = Op("culture", nxt.clause, vessel=op.vessel, extra={**op.extra, "time": f"{total - day:g}d"})
+        ops.insert(i + 2, rest)
+    return out
 
 
 def merge_repeated_culture(ops: list[Op]) -> list[Op]:

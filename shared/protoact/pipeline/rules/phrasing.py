@@ -57,6 +57,9 @@ def discard_supernatant(container: str) -> str:
 
 
 def transfer_suspension(what: str, source: str, target: str, volume: str | None = None) -> str:
+    if volume and volume[:1].isdigit():
+        # a measured amount is pipetted (aspirate + dispense), not a whole-suspension transfer
+        return f"Use a pipette to aspirate {human_volume(volume)} of {_the(what)} from {_the(source)} and dispense it into {_the(target)}."
     amount = f"{human_volume(volume)} of " if volume else "all "
     return f"Use a pipette to transfer {amount}{_the(what)} from {_the(source)} into {_the(target)}."
 
@@ -89,6 +92,10 @@ def start(device: str) -> str:
 
 def take_out(container: str, device: str) -> str:
     return f"Remove {_the(container)} from {_the(device)} and place it in the workspace."
+
+
+def take_out_to_microscope(container: str) -> str:
+    return f"Remove {_the(container)} from the incubator and place it in the microscopic observation area."
 
 
 def to_microscope(container: str) -> str:

@@ -221,9 +221,17 @@ class Planner:
         self.emit(ph.set_incubator(str(temp), str(co2)))
         self.emit(ph.start("incubator"))
         time = op.extra.get("time")
+        self.world.at_incubator = not time
         if time:
             self.new_block(ph.waited(self.world.subject, str(time), "incubator"))
             self.emit(ph.take_out(vessel, "incubator"))
+
+    def incubated(self, op: Op) -> None:
+        """The culture already in the incubator has run its time: wait, then take the vessel out."""
+        vessel = self.world.vessel
+        self.new_block(ph.waited(self.world.subject, str(op.extra.get("time")), "incubator"))
+        self.emit(ph.take_out(vessel, "incubator"), containers=(vessel,))
+        self.world.at_incubator = False
 
     def stand(self, op: Op) -> None:
         time = op.extra.get("time")
@@ -241,11 +249,13 @@ class Planner:
             if value:
                 settings.append(ph.human_temp(str(value)) if key == "temp" else ph.human_time(str(value)) if key == "time" else str(value))
         self.emit(ph.put_into(vessel, device), containers=(vessel,))
-        self.emit(ph.set_device(device, settings))
+        # rule device_presets: a device with no stated setting is only started (its program is preset)
+        if settings:
+            self.emit(ph.set_device(device, settings))
         self.emit(ph.start(device))
         time = op.extra.get("time")
-        if time:
-            self.new_block(ph.waited(self.world.subject, str(time), device))
+        # rule device_run_ends_with_wait: every run waits (time, or the end of its cycle) and takes out
+        self.new_block(ph.waited(self.world.subject, str(time), device) if time else f"The {device} cycle has been completed.")
         self.emit(ph.take_out(vessel, device))
 
     def filter(self, op: Op, next_ops: list[Op]) -> None:
@@ -279,7 +289,12 @@ class Planner:
 
     def observe(self, condition: str | None) -> None:
         vessel = self.world.vessel
-        self.emit(ph.to_microscope(vessel))
+        # rule incubator_to_microscope: a vessel just taken out of the incubator goes straight to the
+        # microscope observation area in one subtask
+        if self.block.subtasks and self.block.subtasks[-1] == ph.take_out(vessel, "incubator"):
+            self.block.subtasks[-1] = ph.take_out_to_microscope(vessel)
+        else:
+            self.emit(ph.to_microscope(vessel))
         self.emit(ph.observe(vessel))
         if condition:
             self.new_block(_state_sentence(condition))
@@ -338,6 +353,7 @@ def plan(initial: str | None, ops: list[Op], full_text: str = "") -> tuple[Inter
     p.world.first_vessel = first_vessel
     p.start_from_initial_state(initial, first_vessel)
     last_kind = None
+    last_op: Op | None = None
     for i, op in enumerate(ops):
         nxt = ops[i + 1] if i + 1 < len(ops) else None
         c = op.clause
@@ -345,7 +361,10 @@ def plan(initial: str | None, ops: list[Op], full_text: str = "") -> tuple[Inter
             p.observe(c.condition)
         k = op.kind
         if k == "add":
+            holder = p.world.vessel, p.world.in_tube
             p.add(op.liquid, op.volume, op.target, c)
+            if op.extra.get("prefill"):  # the suspension is still where it was
+                p.world.vessel, p.world.in_tube = holder
         elif k == "shake":
             p.emit(ph.shake(p.resolve_container(op.vessel)))
         elif k == "remove_medium":
@@ -389,6 +408,17 @@ def plan(initial: str | None, ops: list[Op], full_text: str = "") -> tuple[Inter
             p.culture(op, len(ops) - i - 1)
         elif k == "stand":
             p.stand(op)
+        elif k == "take_out":
+            vessel = p.resolve_container(op.vessel)
+            done = any(t.startswith(f"Remove {ph._the(vessel)} from the incubator") for t in p.block.subtasks[-2:])
+            if p.world.at_incubator and not done:
+                p.emit(ph.take_out(vessel, "incubator"))
+                p.world.at_incubator = False
+        elif k == "incubated":
+            if op.extra.get("bare") and not p.world.at_incubator:
+                pass  # "After 48 h" restating a wait already written
+            elif not (last_op is not None and last_op.kind == "culture" and last_op.extra.get("time")):
+                p.incubated(op)
         elif k == "device_run":
             p.device_run(op)
         elif k == "filter":
@@ -420,6 +450,11 @@ def plan(initial: str | None, ops: list[Op], full_text: str = "") -> tuple[Inter
         elif k == "gradient_dilution":
             p.emit(ph.gradient("test substance", op.liquid or p.resolve_liquid(None)), liquids=(op.liquid,))
         elif k == "replace_medium":
+            # rule medium_change_after_time: "replace the medium after 24 h" (with no culture of that
+            # length written before) means: culture for 24 h, take the vessel out, then change it
+            after = re.search(r"\bafter\s+(\d+(?:\.\d+)?\s*(?:h|hours?|d|days?))\b", c.text, re.I)
+            if after and not (last_op is not None and last_op.kind in ("culture", "incubated") and last_op.extra.get("time")):
+                p.culture(Op("culture", c, extra={"time": q.find_duration(after.group(1))}), 0)
             liquid = p.resolve_liquid(op.liquid)
             p.remove_liquid("culture medium", p.world.vessel)
             p.add(liquid, op.volume, p.world.vessel)
@@ -430,6 +465,7 @@ def plan(initial: str | None, ops: list[Op], full_text: str = "") -> tuple[Inter
                 start = max(1, n - len(p.block.subtasks) + 1)
                 p.emit(ph.repeat(start, n, times))
         last_kind = k
+        last_op = op
     return _assemble(p), p.warnings
 
 

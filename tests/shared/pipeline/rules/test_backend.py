@@ -128,9 +128,9 @@ def test_dev_mean_scores_stay_above_floor(backend):
     """Regression floor a little below the figures reached (see rules/NOTES.md)."""
     require_data()
     m = _mean_scores(backend, with_notes=True)
-    assert m["action_f1"] >= 0.88
-    assert m["monitor_f1"] >= 0.85
-    assert m["action_param_f1"] >= 0.89
-    assert m["action_bleu"] >= 0.80
-    assert m["monitor_bleu"] >= 0.68
-    assert m["ldn"] <= 0.25
+    assert m["action_f1"] >= 0.955
+    assert m["monitor_f1"] >= 0.935
+    assert m["action_param_f1"] >= 0.96
+    assert m["action_bleu"] >= 0.83
+    assert m["monitor_bleu"] >= 0.725
+    assert m["ldn"] <= 0.095

@@ -44,3 +44,46 @@ def test_volume_note_rewrites_volume_and_repeat_numbers_survive_insertions():
     texts = [s.text for _, s in y1.iter_subtasks()]
     assert any("aspirate 6 mL of MEM medium" in t for t in texts)
     assert "Repeat Subtasks 1–3" in texts[3]
+
+
+def test_medium_replacement_on_day_n_already_written_is_satisfied_not_duplicated():
+    from protoact.ir import write_ir
+    from protoact.pipeline.rules import RulesBackend
+    from protoact.pipeline.types import Note
+
+    b = RulesBackend()
+    y0, _, hist = b.parse("1. Seed the cells into a T25 flask and culture them at 37°C with 5% CO₂ for 6 days. "
+                          "Replace the culture medium on Day 2.", [])
+    note = Note(1, "The culture medium must be replaced on Day 2, and the flask returned to the incubator.")
+    y1, accounts, _, _ = b.refine(y0, [note], hist, "")
+    assert accounts[0].outcome == "already_satisfied" and accounts[0].subtasks
+    assert write_ir(y1) == write_ir(y0)
+
+
+def _refine(protocol: str, note_text: str):
+    from protoact.ir import write_ir
+    from protoact.pipeline.rules import RulesBackend
+    from protoact.pipeline.types import Note
+
+    b = RulesBackend()
+    y0, _, hist = b.parse(protocol, [])
+    y1, accounts, _, _ = b.refine(y0, [Note(1, note_text)], hist, protocol)
+    return write_ir(y0), write_ir(y1), accounts[0]
+
+
+def test_filtrate_collection_note_moves_the_strainer_and_drops_the_extra_transfer():
+    y0, y1, acc = _refine("1. Filter the cell suspension through a 30 μm strainer. Transfer the filtrate into a 15 mL centrifuge tube. "
+                          "Centrifuge at 300 × g for 5 min.",
+                          "The filtrate obtained through the 30 μm strainer must be collected in a 15 mL centrifuge tube.")
+    assert acc.outcome == "applied" and acc.subtasks
+    assert "on the 15 mL centrifuge tube." in y1
+    assert "into the 15 mL centrifuge tube" not in y1.split("Install")[1].split("Place")[0] or y1.count("transfer all") < y0.count("transfer all")
+
+
+def test_transfer_route_note_evidence_or_source_fix():
+    protocol = "1. Cut the tissue into 1 mm³ pieces. Transfer the tissue pieces into a 15 mL tube. Add 2 mL of trypsin."
+    y0, y1, acc = _refine(protocol, "The tissue pieces must be transferred from the glass dish into the 15 mL tube.")
+    assert acc.outcome == "applied" and "from the glass dish into the 15 mL tube" in y1
+    y0, y1, acc = _refine(protocol.replace("Transfer the tissue pieces into", "Transfer the tissue pieces from the glass dish into"),
+                          "The tissue pieces must be transferred from the glass dish into the 15 mL tube.")
+    assert acc.outcome == "already_satisfied" and acc.subtasks and y0 == y1

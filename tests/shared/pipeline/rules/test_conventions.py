@@ -1,0 +1,157 @@
+"""Convention rules added in the second round, each on synthetic protocol text."""
+
+from protoact.action_space import validate_program
+from protoact.ir import parse_ir, write_ir
+from protoact.pipeline.rules import RulesBackend
+from protoact.pipeline.rules.clauses import is_state_condition, split_clauses
+from protoact.pipeline.rules.mapper import ir_to_program
+
+
+
+def y0_text(protocol: str) -> str:
+    y0, _, _ = RulesBackend().parse(protocol, [])
+    return write_ir(y0)
+
+
+def actions(protocol: str) -> list[str]:
+    program, _, _ = ir_to_program(parse_ir(y0_text(protocol)))
+    assert validate_program(program) == []
+    return [a["action"] for s in program["stages"] for a in s["subtasks"]]
+
+
+def test_observable_state_condition_only():
+    assert is_state_condition("the fibroblasts become rounded")
+    assert not is_state_condition("rinsing")
+    assert not is_state_condition("the final rinse")
+    assert split_clauses("1", "After rinsing, add 5 mL of HBSS.")[0].condition is None
+    assert split_clauses("1", "When the fibroblasts detach, add 5 mL of HBSS.")[0].condition == "the fibroblasts detach"
+    acts = actions("1. Wash the T25 flask with HBSS. After rinsing, add 5 mL of collagenase solution to the T25 flask.")
+    assert "microscopic_observe" not in acts
+
+
+def test_liquid_named_digestion_is_not_an_incubation():
+    acts = actions("1. Add 3 mL of enzyme digestion buffer to the T25 flask and digest at room temperature for 20 min.")
+    assert acts == ["aspirate", "dispense"]
+    text = y0_text("1. Add 3 mL of enzyme digestion buffer to the T25 flask and digest at room temperature for 20 min.")
+    assert "incubator" not in text
+
+
+def test_bare_volume_clause_continues_an_addition():
+    acts = actions("1. Add 1 mL of MEM to the T25 flask, followed by 3 mL of HBSS.")
+    assert acts == ["aspirate", "dispense", "aspirate", "dispense"]
+
+
+def test_return_and_continue_culturing_is_one_incubation():
+    acts = actions("1. Add 2 mL of MEM to the T75 flask. Return the T75 flask to the incubator and continue culturing.")
+    assert acts.count("put_into_incubator") == 1
+
+
+def test_seed_at_density_after_explicit_count_still_dilutes():
+    acts = actions("1. Centrifuge at 300 × g for 5 min. 2. Count the cells using trypan blue. "
+                   "Seed the cells into a T25 flask at a density of 2×10^5 cells/mL.")
+    assert acts.count("count_cells_trypan_blue") == 1
+    assert acts.index("cell_dilution") < acts.index("cell_seed")
+
+
+def test_dilution_without_stated_density_is_kept():
+    acts = actions("1. Centrifuge at 300 × g for 5 min, discard the supernatant. 2. Resuspend and dilute the cells in MEM. "
+                   "Seed 100 μL into each well of a 96-well plate.")
+    assert "cell_dilution" in acts
+
+
+def test_substance_diluted_in_medium_is_an_addition_to_wells():
+    acts = actions("1. Add 50 μL of the drug diluted in MEM to each well of the 96-well plate.")
+    assert acts == ["add_reagent_to_plate"]
+
+
+def test_measured_suspension_is_aspirate_dispense_and_container_size_is_no_volume():
+    acts = actions("1. Centrifuge at 300 × g for 5 min, discard the supernatant, resuspend the cells in 3 mL of MEM. "
+                   "Transfer 1 mL of the cell suspension into a T25 flask.")
+    assert acts[-2:] == ["aspirate", "dispense"]
+    acts = actions("1. Transfer the cell suspension into a 15 mL centrifuge tube.")
+    assert acts[-1] == "transfer_liquid"
+
+
+def test_prefilled_target_gets_its_medium_first():
+    acts = actions("1. Centrifuge at 300 × g for 5 min, discard the supernatant, resuspend the cells in 3 mL of MEM. "
+                   "Transfer 1 mL of the cell suspension into a T25 flask containing 4 mL of MEM.")
+    assert acts[-4:] == ["aspirate", "dispense", "aspirate", "dispense"]
+    text = y0_text("1. Transfer 1 mL of the cell suspension into a T25 flask containing 4 mL of MEM.")
+    assert text.index("4 mL of MEM") < text.index("1 mL of the cell suspension")
+
+
+def test_already_cultured_is_a_wait_and_take_out():
+    text = y0_text("1. After the fibroblasts have been cultured for 48 h, observe them under a microscope.")
+    assert "Place the culture dish into the incubator" not in text
+    assert "cultured for 48 h" in text
+    acts = actions("1. After the fibroblasts have been cultured for 48 h, observe them under a microscope.")
+    assert acts[:2] == ["take_out_incubator", "transfer"] or "take_out_incubator" in acts
+
+
+def test_time_then_state_condition_and_bare_time_ends_open_incubation():
+    text = y0_text("1. Add 3 mL of MEM to the T25 flask and culture in an incubator. "
+                   "After 4 days, when the fibroblasts reach confluence, replace the culture medium.")
+    assert "The cells have been cultured for 4 days." in text or "cultured for 4 days" in text
+    assert "Remove the T25 flask from the incubator and place it in the microscopic observation area." in text
+    acts = actions("1. Add 3 mL of MEM to the T25 flask and culture in an incubator. "
+                   "After 4 days, when the fibroblasts reach confluence, replace the culture medium.")
+    assert acts.index("take_out_incubator") < acts.index("microscopic_observe") < acts.index("discard_medium")
+
+
+def test_thousands_separator_and_decimal_concentration():
+    text = y0_text("1. Add 0.25% dispase solution to the T25 flask. Centrifuge at 1,200 rpm for 5 min.")
+    assert "0.25% dispase solution" in text
+    assert "1200" in text
+
+
+def test_medium_change_on_day_n_splits_the_culture():
+    acts = actions("1. Seed the cells into a T25 flask and culture them at 37°C with 5% CO₂ for 6 days. "
+                   "Replace the culture medium on Day 2.")
+    assert acts.count("put_into_incubator") == 2 and acts.count("take_out_incubator") == 2
+    text = y0_text("1. Seed the cells into a T25 flask and culture them at 37°C with 5% CO₂ for 6 days. "
+                   "Replace the culture medium on Day 2.")
+    assert "cultured for 2 days" in text and "cultured for 4 days" in text
+
+
+def test_adjust_density_is_a_dilution_with_counting():
+    acts = actions("1. Centrifuge at 300 × g for 5 min. Discard the supernatant and adjust the cell density to 3 × 10^5 cells/mL.")
+    assert acts[-2:] == ["count_cells_trypan_blue", "cell_dilution"]
+
+
+def test_take_out_written_once_after_a_timed_culture():
+    acts = actions("1. Culture the T25 flask at 37°C with 5% CO₂ for 12 h. After culture, remove the T25 flask "
+                   "from the incubator and allow it to stand for 2 h. Discard the culture medium.")
+    assert acts.count("take_out_incubator") == 1 and acts.count("put_into_incubator") == 1
+
+
+def test_medium_change_after_time_cultures_first():
+    acts = actions("1. Seed the cells into a T25 flask. Replace the culture medium after 24 h and continue culturing the cells.")
+    assert acts[acts.index("cell_seed") + 1:] == ["put_into_incubator", "set_incubator", "start_device", "take_out_incubator",
+                                                 "discard_medium", "aspirate", "dispense",
+                                                 "put_into_incubator", "set_incubator", "start_device"]
+
+
+def test_preset_device_is_started_waited_and_emptied():
+    text = y0_text("1. Remove the cryovial from the liquid-nitrogen tank and place it in a cell-thawing device. "
+                   "After the thawing cycle is complete, centrifuge the cells at 300 × g for 5 min.")
+    assert "Set the cell-thawing device" not in text
+    assert "The cell-thawing device cycle has been completed." in text
+    acts = actions("1. Remove the cryovial from the liquid-nitrogen tank and place it in a cell-thawing device. "
+                   "After the thawing cycle is complete, centrifuge the cells at 300 × g for 5 min.")
+    assert acts[:5] == ["put_into_device", "start_device", "take_out_device", "transfer_liquid", "put_into_centrifuge"]
+    assert "cell_storage" not in acts
+
+
+def test_aliquoting_into_cryovials_is_storage():
+    acts = actions("1. Centrifuge at 300 × g for 5 min, discard the supernatant, resuspend the cells in 2 mL of freezing medium "
+                   "and aliquot 1 mL into each cryovial.")
+    assert acts[-1] == "cell_storage"
+
+
+def test_transfer_them_into_prefilled_dish():
+    acts = actions("1. Centrifuge at 300 × g for 5 min, discard the supernatant. Resuspend the cells in 1 mL of MEM and "
+                   "transfer them to a culture dish containing 4 mL of MEM.")
+    assert acts[-3:] == ["aspirate", "dispense", "transfer_liquid"]
+    text = y0_text("1. Centrifuge at 300 × g for 5 min, discard the supernatant. Resuspend the cells in 1 mL of MEM and "
+                   "transfer them to a culture dish containing 4 mL of MEM.")
+    assert "from the centrifuge tube into the culture dish" in text
