@@ -13,7 +13,7 @@ from typing import Any
 
 import pytest
 
-from service_servers import REPO, Postgres, Redis, Worker, missing_binaries
+from service_servers import REPO, Postgres, Redis, Worker, alembic_config, missing_binaries
 
 FAST_JOB_SETTINGS = {
     # Short limits so that a killed worker's stages are swept within seconds.
@@ -29,14 +29,6 @@ FAST_JOB_SETTINGS = {
     "PROTOACT_CALLBACK_SECRET": "test-callback-secret",
     "PROTOACT_SIM_POLL_INTERVAL_S": "0.3",
 }
-
-
-def alembic_config(url: str) -> Any:
-    from alembic.config import Config
-
-    cfg = Config(str(REPO / "alembic.ini"))
-    cfg.attributes["url"] = url
-    return cfg
 
 
 @pytest.fixture(scope="session")

@@ -171,3 +171,61 @@ class Worker:
 
     def logs(self) -> str:
         return "\n".join(p.read_text(errors="replace") for p in sorted(self.root.glob("worker-*.log")))
+
+
+def alembic_config(url: str):
+    from alembic.config import Config
+
+    cfg = Config(str(REPO / "alembic.ini"))
+    cfg.attributes["url"] = url
+    return cfg
+
+
+class LoopbackHTTPServer:
+    """A small real HTTP server on 127.0.0.1 (a thread); `handler(method, path, headers, body)`
+    returns (status, json body). Stands in for a remote party (a LIMS callback receiver, sim_runner)."""
+
+    def __init__(self, handler):
+        import threading
+        from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+
+        outer = self
+        self.handler = handler
+        self.requests: list[dict] = []
+
+        class H(BaseHTTPRequestHandler):
+            def _do(self):
+                import json
+
+                n = int(self.headers.get("Content-Length") or 0)
+                body = self.rfile.read(n) if n else b""
+                req = {"method": self.command, "path": self.path, "headers": dict(self.headers), "body": body}
+                outer.requests.append(req)
+                status, payload = outer.handler(req)
+                raw = json.dumps(payload).encode()
+                self.send_response(status)
+                self.send_header("Content-Type", "application/json")
+                self.send_header("Content-Length", str(len(raw)))
+                self.end_headers()
+                self.wfile.write(raw)
+
+            do_GET = do_POST = _do
+
+            def log_message(self, *args):
+                pass
+
+        self.server = ThreadingHTTPServer(("127.0.0.1", 0), H)
+        self.port = self.server.server_address[1]
+        self.thread = threading.Thread(target=self.server.serve_forever, daemon=True)
+
+    @property
+    def url(self) -> str:
+        return f"http://127.0.0.1:{self.port}"
+
+    def __enter__(self):
+        self.thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self.server.shutdown()
+        self.server.server_close()

@@ -3,7 +3,6 @@ import json
 
 import jsonschema
 import pytest
-
 from protoact.action_space import load_action_space, load_program_lenient, validate_program
 from protoact.action_space.json_schema import action_program_json_schema, render_json_schema
 from protoact.action_space.models import ActionProgram

@@ -46,9 +46,8 @@ def test_ablation_marks_inert_switches_instead_of_numbers():
 
 
 def test_bench_cli_ablation_writes_the_table(data_root, tmp_path):
-    from typer.testing import CliRunner
-
     from protoact.cli.main import app
+    from typer.testing import CliRunner
 
     data = _two_protocols(data_root, tmp_path)
     out = tmp_path / "out"

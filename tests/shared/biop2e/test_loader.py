@@ -1,5 +1,4 @@
 import pytest
-
 from protoact.biop2e import ANNOTATION_FILE, find_protocol_dirs, load_dataset, load_protocol_folder
 from protoact.errors import InputFileError
 
@@ -43,5 +42,5 @@ def test_missing_or_empty_folders(tmp_path):
         load_dataset(tmp_path)
     (tmp_path / "p").mkdir()
     (tmp_path / "p" / "original_protocol.txt").write_text("x", encoding="utf-8")
-    with pytest.raises(InputFileError, match="missing action_function_annotation.json"):
+    with pytest.raises(InputFileError, match=r"missing action_function_annotation\.json"):
         load_dataset(tmp_path, require=(ANNOTATION_FILE,))

@@ -1,5 +1,4 @@
 import pytest
-
 from protoact.errors import IRSyntaxError
 from protoact.ir import IntermediateParse, parse_ir, write_ir
 

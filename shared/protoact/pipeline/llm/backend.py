@@ -183,8 +183,10 @@ class OpenAIBackend:
             except TransientBackendError:
                 raise
             except BackendError as exc:
-                status = (exc.details or {}).get("status") if isinstance(exc.details, dict) else None
-                if self.structured_mode == "auto" and status in FORM_REFUSED_STATUS and i + 1 < len(order):
+                details = exc.details if isinstance(exc.details, dict) else {}
+                status = details.get("status")
+                refused_form = status in FORM_REFUSED_STATUS or details.get("form_refused")
+                if self.structured_mode == "auto" and refused_form and i + 1 < len(order):
                     refused.append(f"{mode} ({status})")
                     continue
                 raise

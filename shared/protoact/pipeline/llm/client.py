@@ -11,6 +11,7 @@ with the project's retry policy and error mapping.
 from __future__ import annotations
 
 import random
+import re
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -19,6 +20,10 @@ from protoact.errors import BackendError, ConfigurationError, TransientBackendEr
 from protoact.pipeline.types import Message
 
 TRANSIENT_STATUS = {408, 409, 425, 429, 500, 502, 503, 504}
+# Some servers answer a request form they do not support with a 5xx (llama-cpp-python: 500 with a
+# validation error for response_format type "json_schema"). Retrying cannot help; the caller may
+# fall back to another form.
+_FORM_REFUSAL = re.compile(r"response_format|tool_choice|json_schema|literal_error|validation error", re.I)
 
 
 @dataclass
@@ -132,9 +137,10 @@ class ChatClient:
                 break
             except Exception as exc:
                 transient, status = self._classify(exc)
-                if not transient:
+                form_refused = status is not None and bool(_FORM_REFUSAL.search(str(exc)))
+                if not transient or form_refused:
                     raise BackendError(f"LLM endpoint {self.base_url} refused the request ({status or 'no status'}): "
-                                       f"{_short(exc)}", details={"status": status}) from exc
+                                       f"{_short(exc)}", details={"status": status, "form_refused": form_refused}) from exc
                 if attempt > self.max_retries:
                     raise TransientBackendError(
                         f"LLM endpoint {self.base_url} still failing after {attempt} attempt(s): {_short(exc)}",
