@@ -5,12 +5,20 @@
 # private instances on free loopback ports.
 set -euo pipefail
 
+# Usage: scripts/setup_services.sh [redis] [postgres]   (default: both)
+want=("$@"); [ ${#want[@]} -eq 0 ] && want=(redis postgres)
 need=()
-command -v redis-server >/dev/null 2>&1 || need+=(redis-server)
-[ -x /usr/lib/postgresql/15/bin/postgres ] && [ -x /usr/lib/postgresql/15/bin/initdb ] || need+=(postgresql-15)
+for w in "${want[@]}"; do
+  case "$w" in
+    redis) command -v redis-server >/dev/null 2>&1 || need+=(redis-server) ;;
+    postgres) { [ -x /usr/lib/postgresql/15/bin/postgres ] && [ -x /usr/lib/postgresql/15/bin/initdb ]; } \
+                || need+=(postgresql-15) ;;
+    *) echo "setup_services: unknown component $w (redis|postgres)" >&2; exit 2 ;;
+  esac
+done
 
 if [ ${#need[@]} -eq 0 ]; then
-  echo "setup_services: redis-server and postgresql-15 already installed"
+  echo "setup_services: ${want[*]} already installed"
   exit 0
 fi
 
@@ -27,7 +35,11 @@ if [ ! -e /usr/sbin/policy-rc.d ]; then
   trap '$SUDO rm -f /usr/sbin/policy-rc.d' EXIT
 fi
 $SUDO apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null
-command -v redis-server >/dev/null
-[ -x /usr/lib/postgresql/15/bin/postgres ]
-id postgres >/dev/null 2>&1 || { echo "setup_services: no postgres user after install" >&2; exit 1; }
+for pkg in "${need[@]}"; do
+  case "$pkg" in
+    redis-server) command -v redis-server >/dev/null ;;
+    postgresql-15) [ -x /usr/lib/postgresql/15/bin/postgres ]
+                   id postgres >/dev/null 2>&1 || { echo "setup_services: no postgres user after install" >&2; exit 1; } ;;
+  esac
+done
 echo "setup_services: done"

@@ -170,7 +170,7 @@ def main() -> None:
                 if isinstance(v, dict):
                     print(f"  {k}: " + ", ".join(f"{kk}={vv:.3f}" for kk, vv in v.items()))
                 else:
-                    print(f"  {k}: {v:,.1f}" if isinstance(v, float) else f"  {k}: {v}")
+                    print(f"  {k}: {v:,.4g}" if isinstance(v, float) else f"  {k}: {v}")
         else:
             print(f"{section}: {vals}")
     if a.json:

@@ -52,13 +52,14 @@ def demo(task: str = typer.Option(..., help="task name or 'all'"),
 def train(dataset: Path = typer.Option(...), policy: str = typer.Option("act", help="act | diffusion"),
           steps: int = typer.Option(2000, min=1), out: Path = typer.Option(...),
           batch_size: int = 8, num_workers: int = 2, device: Optional[str] = None,
-          lr: Optional[float] = None):
+          lr: Optional[float] = None,
+          inputs: str = typer.Option("all", help="all: cameras + state; state: joint + environment state only")):
     """Train with LeRobot's own training code."""
     from .settings import get_settings
     from .train import train as run_train
 
     dev = device or get_settings().resolve_device()
-    ckpt = _guard(lambda: run_train(dataset, policy, steps, out, dev, batch_size, num_workers, lr=lr))
+    ckpt = _guard(lambda: run_train(dataset, policy, steps, out, dev, batch_size, num_workers, lr=lr, inputs=inputs))
     typer.echo(f"checkpoint: {ckpt}")
 
 

@@ -51,13 +51,41 @@ def train_command(dataset: Path, policy: str, steps: int, out: Path, device: str
     return cmd + list(extra or [])
 
 
+def state_only_dataset(dataset: Path, dest: Path) -> Path:
+    """A copy of `dataset` without the camera features, made with LeRobot's own dataset tools
+    (`lerobot.datasets.dataset_tools.remove_feature`): the policy then sees joint state and
+    environment state (object poses) only."""
+    os.environ.setdefault("HF_HUB_OFFLINE", "1")
+    from lerobot.datasets.dataset_tools import remove_feature
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    src = LeRobotDataset(dataset_repo_id(dataset), root=dataset)
+    cams = [k for k in src.meta.features if k.startswith("observation.images.")]
+    if not cams:
+        return dataset
+    remove_feature(src, cams, output_dir=dest, repo_id="protoact/" + dest.name)
+    return dest
+
+
 def train(dataset: Path, policy: str, steps: int, out: Path, device: str, batch_size: int = 8,
-          num_workers: int = 2, extra: list[str] | None = None, lr: float | None = None) -> Path:
+          num_workers: int = 2, extra: list[str] | None = None, lr: float | None = None,
+          inputs: str = "all") -> Path:
+    """`inputs`: "all" (cameras + joint state + environment state) or "state" (no cameras)."""
     out = Path(out)
+    if inputs not in ("all", "state"):
+        raise SimError(f"inputs must be 'all' or 'state', not {inputs!r}")
     if out.exists() and any(out.iterdir()):
         raise SimError(f"output folder {out} exists and is not empty")
     if out.exists():
         out.rmdir()
+    if inputs == "state":
+        dataset_repo_id(Path(dataset))
+        derived = out.parent / f"{out.name}_state_only_dataset"
+        if derived.exists():
+            import shutil
+
+            shutil.rmtree(derived)
+        dataset = state_only_dataset(Path(dataset), derived)
     cmd = train_command(dataset, policy, steps, out, device, batch_size, num_workers, extra, lr)
     env = {**os.environ, "HF_HUB_OFFLINE": "1", "WANDB_MODE": "disabled", "TOKENIZERS_PARALLELISM": "false"}
     proc = subprocess.run(cmd, env=env)

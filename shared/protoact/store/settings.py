@@ -37,7 +37,7 @@ class StoreSettings(ProtoActSettings):
     callback_max_attempts: int = 8
     callback_backoff_s: float = 2.0
     # sim_runner
-    sim_runner_url: str = "http://127.0.0.1:8100"
+    sim_runner_url: str = "http://127.0.0.1:8200"
     sim_poll_interval_s: float = 5.0
     sim_timeout_s: float = 6 * 3600.0
     # Pipeline defaults

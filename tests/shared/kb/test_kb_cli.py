@@ -8,9 +8,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from typer.testing import CliRunner
-
 from protoact.cli.kb import app
+from typer.testing import CliRunner
 
 runner = CliRunner()
 

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import shutil
+from itertools import pairwise
 from pathlib import Path
 
 import pytest
-
 from protoact.errors import BackendError, InputError, InputFileError, NotFound
 from protoact.kb import KnowledgeBase
 from protoact.kb.embedding import EMBEDDING_DIM, MiniLMEmbedding
@@ -90,12 +90,12 @@ def test_failed_ingest_leaves_kb_unchanged(kb: KnowledgeBase, examples_dir: Path
     before = kb.list()
     binary = tmp_path / "blob.txt"
     binary.write_bytes(b"\x00\x01binary")
-    with pytest.raises(InputFileError, match="blob.txt"):
+    with pytest.raises(InputFileError, match=r"blob\.txt"):
         kb.add([examples_dir / "hek293-passage-trypsin", binary])
     half = tmp_path / "half-folder"
     half.mkdir()
     (half / "original_protocol.txt").write_text("Centrifuge at 300 g.\n", encoding="utf-8")
-    with pytest.raises(InputFileError, match="monitor_subtask_annotation.txt"):
+    with pytest.raises(InputFileError, match=r"monitor_subtask_annotation\.txt"):
         kb.add([examples_dir / "pbmc-isolation-ficoll", half])
     bad_ir = tmp_path / "bad-ir"
     shutil.copytree(examples_dir / "pbmc-isolation-ficoll", bad_ir)
@@ -144,7 +144,7 @@ def test_chunking_parameters(tmp_path: Path, examples_dir: Path) -> None:
     texts = [r.text for r in sorted(fine.search("HEK293 trypsin", 100), key=lambda r: r.metadata["chunk"])]
     assert len(texts) == f["chunks"]
     assert max(len(t) for t in texts) <= 300
-    shared = sum(1 for a, b in zip(texts, texts[1:], strict=False) if any(a.endswith(b[:n]) for n in range(15, 81)))
+    shared = sum(1 for a, b in pairwise(texts) if any(a.endswith(b[:n]) for n in range(15, 81)))
     assert shared >= 1  # neighbouring chunks overlap
     for size, overlap in ((10, 0), (300, 300), (300, -1)):
         with pytest.raises(InputError):

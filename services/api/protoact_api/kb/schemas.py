@@ -19,7 +19,8 @@ class ExampleUpload(BaseModel):
     @model_validator(mode="after")
     def _shape(self) -> ExampleUpload:
         pair = self.protocol_text is not None and self.annotation is not None
-        if pair == (self.text is not None):
+        alone = self.text is not None and self.protocol_text is None and self.annotation is None
+        if pair == alone or (pair and self.text is not None):
             raise ValueError("give `protocol_text` and `annotation`, or `text` alone")
         return self
 

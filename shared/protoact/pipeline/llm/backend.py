@@ -21,7 +21,7 @@ from __future__ import annotations
 import json
 import re
 from collections.abc import Callable
-from typing import Any
+from typing import Any, ClassVar
 
 from protoact.action_space import ActionSpace, load_action_space, validate_program
 from protoact.config import ProtoActSettings, get_settings
@@ -60,7 +60,7 @@ def _msg(role: str, content: str) -> Message:
 
 class OpenAIBackend:
     name = "openai"
-    ablation_support = {"rag": True, "refine": True, "schema": True}
+    ablation_support: ClassVar[dict[str, bool]] = {"rag": True, "refine": True, "schema": True}
 
     def __init__(self, client: ChatClient, *, space: ActionSpace | None = None, structured_mode: str = "auto",
                  repair_rounds: int = 2, max_tokens: int | None = None,
@@ -134,7 +134,7 @@ class OpenAIBackend:
                 problem = "the answer was cut off at the token limit"
             else:
                 try:
-                    return parse_ir(cut(reply.content), strict=False), reply, attempt
+                    return parse_ir(cut(reply.content).strip(), strict=False), reply, attempt
                 except IRSyntaxError as exc:
                     problem = str(exc)
             turns += [_msg("assistant", reply.content), _msg("user", render("repair_parse", error=problem))]

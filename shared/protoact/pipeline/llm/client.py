@@ -107,28 +107,32 @@ class ChatClient:
         self.max_retries = max(0, int(max_retries))
         self.retry_base_s = retry_base_s
         self.retry_cap_s = retry_cap_s
+        self.max_tokens = max_tokens
         from langchain_openai import ChatOpenAI
 
         # Retries are ours (counted, bounded, mapped to project errors), not the SDK's.
         self._llm = ChatOpenAI(base_url=base_url, model=model, api_key=api_key or "not-needed",
-                               timeout=timeout_s, max_retries=0, temperature=temperature,
-                               max_tokens=max_tokens)
+                               timeout=timeout_s, max_retries=0, temperature=temperature)
 
     def chat(self, messages: list[Message], *, response_format: dict[str, Any] | None = None,
              tools: list[dict[str, Any]] | None = None, tool_choice: Any = None,
              max_tokens: int | None = None) -> ChatReply:
         lc_messages = _to_langchain(messages)
         kwargs: dict[str, Any] = {}
+        # Sent through extra_body so that they reach the server exactly as written: llama.cpp's
+        # {"type": "json_object", "schema": ...} is not an OpenAI-SDK type, and LangChain renames
+        # max_tokens to max_completion_tokens, which llama.cpp and other compatible servers ignore.
+        extra: dict[str, Any] = {}
         if response_format is not None:
-            # Sent through extra_body so that the payload reaches the server exactly as written
-            # (llama.cpp's {"type": "json_object", "schema": ...} is not an OpenAI-SDK type).
-            kwargs["extra_body"] = {"response_format": response_format}
+            extra["response_format"] = response_format
+        if (max_tokens or self.max_tokens) is not None:
+            extra["max_tokens"] = max_tokens or self.max_tokens
+        if extra:
+            kwargs["extra_body"] = extra
         if tools is not None:
             kwargs["tools"] = tools
         if tool_choice is not None:
             kwargs["tool_choice"] = tool_choice
-        if max_tokens is not None:
-            kwargs["max_tokens"] = max_tokens
         attempt = 0
         while True:
             attempt += 1

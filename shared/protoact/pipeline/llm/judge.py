@@ -25,9 +25,9 @@ JUDGE_SCHEMA: dict[str, Any] = {
     "required": ["score", "advantages", "main_problems", "summary"],
     "properties": {
         "score": {"type": "number", "enum": SCORES},
-        "advantages": {"type": "array", "items": {"type": "string"}},
-        "main_problems": {"type": "array", "items": {"type": "string"}},
-        "summary": {"type": "string"},
+        "advantages": {"type": "array", "maxItems": 6, "items": {"type": "string", "maxLength": 240}},
+        "main_problems": {"type": "array", "maxItems": 6, "items": {"type": "string", "maxLength": 240}},
+        "summary": {"type": "string", "minLength": 1, "maxLength": 400},
     },
 }
 

@@ -61,8 +61,14 @@ def normalise(text: str) -> str:
     text = text.replace("\\times", "×").replace("\\", "")
     text = re.sub(r"\((\d[\d.\s]*[×x*]\s*10\^?\d+)\)", r"\1", text)  # "(5 × 10^5) cells/mL"
     text = re.sub(r"(?<=\d),(?=\d{3}\b)", "", text)  # "1,000 rpm" -> "1000 rpm"
+    # rule number_word_duration: "for three days" is "for 3 days"
+    text = _NUMBER_WORD_TIME.sub(lambda m: str(_NUMBER_WORDS[m.group(1).lower()]) + " ", text)
     text = re.sub(r"[ ]{2,}", " ", text)
     return text
+
+
+_NUMBER_WORDS = {w: i for i, w in enumerate("zero one two three four five six seven eight nine ten eleven twelve".split())}
+_NUMBER_WORD_TIME = re.compile(r"\b(" + "|".join(list(_NUMBER_WORDS)[1:]) + r")\s+(?=(?:h|hours?|days?|min|minutes?|weeks?|seconds?)\b)", re.I)
 
 
 def split_protocol(text: str) -> ProtocolText:
@@ -119,6 +125,9 @@ def is_state_condition(text: str) -> bool:
     return bool(_STATE_SUBJECT.search(text) or _STATE_VERB.search(text)) and not re.search(r"\b(?:cultured|incubat\w*|frozen|freezing|thaw\w*)\b.*\bfor\b", text, re.I)
 
 
+_PROCEED_IF = re.compile(r"(?:^|,\s*)(?:then\s+)?(?:proceed|continue|go on)\b[^,]*?\bif\s+(.+)$", re.I)
+
+
 def make_clause(step: str, text: str, condition: str | None = None) -> Clause:
     text = text.strip(" ,.;")
     return Clause(step=step, text=text, condition=condition, volume=q.find_volume(text),
@@ -147,6 +156,16 @@ def split_clauses(step: str, text: str) -> list[Clause]:
             if not is_state_condition(condition):
                 condition = None
         parts = [p for p in _CLAUSE_SPLIT.split(sentence) if p and p.strip(" ,.;")]
+        # rule proceed_if_state: "..., proceed with the following steps if the cells are observed to be
+        # suspended" makes the stated cell state the checkpoint of an observation
+        for i, part in enumerate(parts):
+            pm = _PROCEED_IF.search(part.strip(" ,.;:"))
+            if pm and is_state_condition(pm.group(1)):
+                head = part.strip(" ,.;:")[: pm.start()].strip(" ,")
+                before = parts[:i] + ([head] if head else [])
+                out.extend(make_clause(step, x, condition if j == 0 else None) for j, x in enumerate(before))
+                parts, condition = ["observe the cells"] + parts[i + 1:], pm.group(1)
+                break
         for i, part in enumerate(parts):
             out.append(make_clause(step, part, condition if i == 0 else None))
     return out

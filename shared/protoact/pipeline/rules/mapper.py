@@ -281,6 +281,24 @@ _DEVICE_SETTING = {"temp": q.find_temperature, "time": q.find_duration, "speed":
                    "force": q.find_force, "CO2": q.find_co2, "wavelength": q.find_wavelength}
 
 
+_BETWEEN = re.compile(r"^(?:take|remove|retrieve)\s+(?:all\s+)?(?:the\s+)?(.+?)\s+from\s+(?:the\s+|an?\s+)?(.+?)\s+and\s+(?:immediately\s+)?"
+                      r"(?:transfer|move|place|put)\s+(?:it|them)\s+(?:to|into|in)\s+(?:the\s+|an?\s+)?(.+?)\.?$", re.I)
+
+
+def rule_container_between_places(sub: Sub, state: MapperState) -> list[Action] | None:
+    """ "Take the cryovial from the storage tank and transfer it to the thawing device": one move of a
+    container from one place to another (not the workspace, which the device rules handle)."""
+    m = _BETWEEN.match(sub.text.strip())
+    if not m or re.search(r"work ?(?:space|area|bench)|observation area|microscope|waste", m.group(3), re.I):
+        return None
+    if re.search(r"suspension|supernatant|medium|solution|pellet", m.group(1), re.I):
+        return None
+    obj, source, target = lx.clean_name(m.group(1)), lx.clean_name(m.group(2)), lx.clean_name(m.group(3))
+    state.locations[obj] = target
+    state.touch(obj)
+    return [{"action": "transfer", "object": obj, "source": source, "target": target}]
+
+
 def rule_general_device(sub: Sub, state: MapperState) -> list[Action] | None:
     """Shakers, water baths and other devices: put into / set / start / take out."""
     device = None
@@ -601,6 +619,7 @@ SUBTASK_RULES: tuple[tuple[str, Rule], ...] = (
     ("rinse_filter", rule_rinse_filter),
     ("centrifuge", rule_centrifuge),
     ("incubator", rule_incubator),
+    ("container_between_places", rule_container_between_places),
     ("general_device", rule_general_device),
     ("measure", rule_measure),
     ("microscope", rule_microscope),
@@ -697,6 +716,22 @@ def monitor_wait(sentence: str, running: str | None) -> dict[str, str] | None:
     return monitor
 
 
+_DEVICE_STATE = re.compile(r"^(?:the\s+)?(.+?)\s+(?:has been|is)\s+(preheated|pre-warmed|prewarmed|precooled|pre-cooled)$|"
+                           r"^(?:the\s+)?(.+?)\s+cycle\s+has\s+(?:been\s+)?completed$", re.I)
+
+
+def monitor_device_state(sentence: str) -> dict[str, str] | None:
+    """rule device_state_monitor: a device (not the centrifuge or incubator, whose runs are waits) that
+    must be preheated, or whose preset cycle has ended: "The thawing device has been preheated." """
+    m = _DEVICE_STATE.match(sentence.strip().rstrip("."))
+    if not m:
+        return None
+    device = lx.clean_name(m.group(1) or m.group(3))
+    if re.search(r"centrifug|incubator", device, re.I) or device.lower() not in {n.lower() for _, n in lx.devices(device)}:
+        return None
+    return {"type": "device_state", "device": device, "state": "finished" if m.group(3) else m.group(2).lower()}
+
+
 def _concise_observation(sentence: str) -> str:
     s = sentence.strip().rstrip(".")
     s = re.sub(r"^(?:it is observed that|observation shows that|inverted microscopy shows that|microscopic observation shows that)\s+", "", s, flags=re.I)
@@ -725,6 +760,9 @@ def map_monitor(text: str, running: str | None) -> list[dict[str, str]]:
         for part in parts:
             part = part.strip(" ,.")
             if not part:
+                continue
+            if (m := monitor_device_state(part)) is not None:
+                firsts.append(m)
                 continue
             if (m := monitor_wait(part, running)) is not None:
                 firsts.append(m)

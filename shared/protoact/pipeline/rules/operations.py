@@ -200,6 +200,9 @@ def op_dilute(c: Clause) -> list[Op] | None:
         return [Op("dilute", c, liquid=None, extra={"density": c.density})]
     if not _has(c, r"\bdilut") or _has(c, r"serial|gradient"):
         return None
+    # rule dilution_as_noun: "add 100 μL of each dilution to the wells" adds a ready-made dilution
+    if _has(c, r"\bof\s+(?:each|every|the)\s+dilutions?\b"):
+        return None
     # rule diluted_as_adjective: "add 100 μL of the test substance diluted in medium to each well" adds
     # a ready-made solution; only diluting the cells / suspension is a cell dilution
     if _has(c, r"\b(?:substance|compound|drug|reagent|solution)s?\s+(?:\w+\s+)?diluted\b") and not _has(c, r"\bdilute\s+(?:the\s+)?(?:cells?|cell suspension|suspension)"):
@@ -245,6 +248,8 @@ def op_add_to_wells(c: Clause) -> list[Op] | None:
     if _has(c, r"\bseed"):
         return None
     liquid = _liquid(c) or _liquid(c, r"\badd\s+")
+    if liquid and q.find_volume(liquid) and not re.search(r"[A-Za-z]{3,}", re.sub(r"\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL)", "", liquid)):
+        liquid = None  # rule bare_volume_to_wells: "add 100 μL to each well" names no liquid
     return [Op("add_to_wells", c, liquid=liquid, volume=c.volume, target=lx.first_container(c.text))]
 
 
@@ -270,10 +275,10 @@ def op_device_run(c: Clause) -> list[Op] | None:
                extra={"temp": c.temperature, "speed": c.speed, "time": c.duration})]
 
 
-_ALREADY_CULTURED = re.compile(r"^(?:after|once|when)\s+(?:the\s+)?(?:\w+\s+){0,3}?(?:cells?|tissues?|cultures?|\w+)\s+(?:have|has)\s+been\s+(?:cultured|incubated|grown|maintained)\b", re.I)
+_ALREADY_CULTURED = re.compile(r"^(?:after|once|when)\s+(?:the\s+)?(?:[\w-]+\s+){0,3}?(?:cells?|tissues?|cultures?|\w+)\s+(?:have|has)\s+been\s+(?:cultured|incubated|grown|maintained)\b", re.I)
 
 
-_AFTER_TIME = re.compile(r"^(?:after|following)\s+(?:another\s+|an additional\s+)?[\d.\-–]+\s*(?:h|hours?|d|days?|min|minutes?)(?:\s+of\s+(?:culture|culturing|incubation))?$", re.I)
+_AFTER_TIME = re.compile(r"^(?:after|following)\s+(?:another\s+|an additional\s+)?[\d.\-–]+\s*(?:h|hours?|d|days?|min|minutes?)(?:\s+of\s+(?:culture|culturing|incubation|freezing|storage|cryopreservation))?$", re.I)
 
 
 def op_after_time(c: Clause) -> list[Op] | None:
@@ -282,6 +287,22 @@ def op_after_time(c: Clause) -> list[Op] | None:
     if not _AFTER_TIME.match(c.text.strip()) or not c.duration:
         return None
     return [Op("incubated", c, extra={"time": c.duration, "bare": True})]
+
+
+# rule containers_to_storage: "transfer them to a liquid-nitrogen storage tank" moves the containers
+# (not their contents) into a cold-storage place
+_TO_STORAGE = re.compile(r"^(?:(after\s+[^,]+?),\s*)?(?:then\s+)?(?:transfer|move|place|put)\s+(?:them|it)\s+(?:to|into|in)\s+(?:an?\s+|the\s+)?"
+                         r"((?:[\w°℃-]+\s+){0,3}?(?:storage\s+tank|tank|dewar))\b", re.I)
+
+
+def op_to_storage(c: Clause) -> list[Op] | None:
+    m = _TO_STORAGE.match(c.text.strip())
+    if not m or _has(c, r"suspension|supernatant|liquid(?![- ]nitrogen)|medium|solution"):
+        return None
+    ops = [Op("to_storage", c, target=lx.clean_name(m.group(2)))]
+    if m.group(1) and (t := q.find_duration(m.group(1))):  # "After 6 h of freezing, move them to ..."
+        ops.insert(0, Op("incubated", c, extra={"time": t, "bare": True}))
+    return ops
 
 
 def op_culture(c: Clause) -> list[Op] | None:
@@ -405,6 +426,7 @@ OPERATION_RULES: tuple[tuple[str, OpRule], ...] = (
     ("seed", op_seed),
     ("store", op_store),
     ("add_to_wells", op_add_to_wells),
+    ("to_storage", op_to_storage),
     ("transfer_first", lambda c: op_transfer_liquid(c) if _has(c, r"^(?:transfer|collect|move|pour)\b") else None),
     ("resuspend", op_resuspend),
     ("take_out", op_take_out),

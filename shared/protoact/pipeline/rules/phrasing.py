@@ -94,6 +94,18 @@ def take_out(container: str, device: str) -> str:
     return f"Remove {_the(container)} from {_the(device)} and place it in the workspace."
 
 
+def move_between(container: str, source: str, target: str, remove: bool = False) -> str:
+    """A container carried from one place (a storage tank, a freezer) to another in one move."""
+    if remove:
+        return f"Remove {_the(container)} from {_the(source)} and transfer {'them' if container.endswith('s') else 'it'} to {_the(target)}."
+    return f"Take {_the(container)} from {_the(source)} and transfer {'them' if container.endswith('s') else 'it'} to {_the(target)}."
+
+
+def stored(container: str, device: str, time: str) -> str:
+    has = "have" if container.endswith("s") else "has"
+    return f"The {container} {has} been stored in {_the(device)} for {human_time(time)}."
+
+
 def take_out_to_microscope(container: str) -> str:
     return f"Remove {_the(container)} from the incubator and place it in the microscopic observation area."
 

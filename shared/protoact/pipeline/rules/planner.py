@@ -22,6 +22,7 @@ import re
 from dataclasses import dataclass, field
 
 from protoact.ir import IntermediateParse
+from protoact.pipeline.rules import lexicon as lx
 from protoact.pipeline.rules import phrasing as ph
 from protoact.pipeline.rules import quantities as q
 from protoact.pipeline.rules.clauses import Clause
@@ -238,25 +239,57 @@ class Planner:
         if time:
             self.new_block(ph.waited(self.world.subject, str(time), None))
 
-    def device_run(self, op: Op) -> None:
+    def device_run(self, op: Op, nxt: Op | None = None) -> None:
         device = op.device or "shaker"
         vessel = op.vessel or self.world.vessel
         if op.vessel:
             self.set_vessel(vessel)
+        # rule preheated_device: "place it in a preheated thawing device" -> a device-state checkpoint
+        if re.search(r"\b(?:pre-?heated|pre-?warmed)\s+(?:[\w-]+\s+){0,2}?" + re.escape(device), op.clause.low):
+            self.new_block(f"The {device} has been preheated.")
+        storage = bool(_STORAGE.search(device))
+        time = op.extra.get("time")
+        if storage and not time and nxt is not None and nxt.kind == "incubated" and nxt.extra.get("bare"):
+            time = nxt.extra.get("time")  # "After 12 h of freezing" is how long it stays in storage
+            nxt.extra["consumed"] = True
         settings = []
         for key in ("temp", "speed", "time"):
             value = op.extra.get(key)
             if value:
                 settings.append(ph.human_temp(str(value)) if key == "temp" else ph.human_time(str(value)) if key == "time" else str(value))
-        self.emit(ph.put_into(vessel, device), containers=(vessel,))
+        # rule container_between_places: "remove the vial from the storage tank and place it in the
+        # device" is one move of the container from one place to the other
+        src = re.search(r"\bremove\s+(?:the\s+)?[\w-]+(?:\s+[\w-]+)?\s+from\s+(?:the\s+|an?\s+)?((?:[\w-]+\s+){0,3}?(?:tank|dewar|freezer|refrigerator|fridge|box|rack))\b", op.clause.low)
+        if src and not self.block.subtasks:
+            self.emit(ph.move_between(vessel, lx.clean_name(src.group(1)), device), containers=(vessel,))
+        else:
+            self.emit(ph.put_into(vessel, device), containers=(vessel,))
         # rule device_presets: a device with no stated setting is only started (its program is preset)
         if settings:
             self.emit(ph.set_device(device, settings))
+        if storage:
+            # rule storage_is_not_started: a freezer or refrigerator holds things; it is not run, and the
+            # wait is the storage time
+            if time:
+                self.new_block(ph.stored(vessel, device, str(time)))
+                self.emit(ph.take_out(vessel, device))
+            else:
+                self.new_block()
+            return
         self.emit(ph.start(device))
-        time = op.extra.get("time")
         # rule device_run_ends_with_wait: every run waits (time, or the end of its cycle) and takes out
         self.new_block(ph.waited(self.world.subject, str(time), device) if time else f"The {device} cycle has been completed.")
         self.emit(ph.take_out(vessel, device))
+
+    def to_storage(self, op: Op) -> None:
+        place = op.target or "liquid-nitrogen storage tank"
+        vessel = self.world.vessel
+        last = self.block.subtasks[-1] if self.block.subtasks else ""
+        m = re.match(r"^Remove (?:the )?(.+?) from (?:the )?(.+?) and place it in the workspace\.$", last)
+        if m:
+            self.block.subtasks[-1] = ph.move_between(m.group(1), m.group(2), place, remove=True)
+        else:
+            self.emit(ph.move_between(vessel, "workspace", place))
 
     def filter(self, op: Op, next_ops: list[Op]) -> None:
         tool = str(op.extra.get("tool"))
@@ -328,6 +361,9 @@ class Planner:
             self.dilute(Op("dilute", op.clause, liquid=None, extra={"density": op.extra.get("density")}))
         self.emit(ph.seed(volume, self.world.vessel, plate, per_well), containers=(plate,))
         self.set_vessel(plate)
+
+
+_STORAGE = re.compile(r"^(?!program)(?:[\w-]+\s+)*?(?:freezer|refrigerator|fridge)$", re.I)
 
 
 _SUBJECT_VERB = re.compile(r"^(?:the\s+)?(.+?)\s+(become|becomes|are|is|reach|reaches|have|has|detach|detaches|appear|appears|show|shows|turn|turns)\b(.*)$", re.I)
@@ -415,18 +451,25 @@ def plan(initial: str | None, ops: list[Op], full_text: str = "") -> tuple[Inter
                 p.emit(ph.take_out(vessel, "incubator"))
                 p.world.at_incubator = False
         elif k == "incubated":
-            if op.extra.get("bare") and not p.world.at_incubator:
+            if op.extra.get("consumed"):
+                pass
+            elif op.extra.get("bare") and not p.world.at_incubator:
                 pass  # "After 48 h" restating a wait already written
             elif not (last_op is not None and last_op.kind == "culture" and last_op.extra.get("time")):
                 p.incubated(op)
         elif k == "device_run":
-            p.device_run(op)
+            p.device_run(op, nxt)
+        elif k == "to_storage":
+            p.to_storage(op)
         elif k == "filter":
             p.filter(op, ops[i + 1:])
         elif k == "rinse_filter":
             p.rinse_filter(op.liquid, op.volume)
         elif k == "observe":
-            p.observe(c.condition)
+            # rule observation_then_condition: "observe them. If clustering is present, ..." -- the
+            # observed state is the next block's checkpoint
+            cond = c.condition or (nxt.clause.condition if nxt is not None and nxt.clause.condition else None)
+            p.observe(cond)
         elif k == "count":
             p.count()
             if not any(o.kind in ("dilute", "seed") for o in ops[i + 1:i + 3]):
@@ -437,7 +480,8 @@ def plan(initial: str | None, ops: list[Op], full_text: str = "") -> tuple[Inter
             p.seed(op)
         elif k == "add_to_wells":
             plate = op.target or p.world.vessel
-            liquid = op.liquid or "reagent"
+            # a bare volume added to wells after the cells were diluted is the cell suspension
+            liquid = op.liquid or ("cell suspension" if p.world.diluted else "reagent")
             p.emit(ph.add_to_wells(op.volume or DEFAULT_VOLUME, liquid, plate), liquids=(liquid,), containers=(plate,))
             p.set_vessel(plate)
         elif k == "measure":

@@ -11,7 +11,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from llm_test_servers import free_port, start_llama_server  # noqa: E402
+from llm_test_servers import free_port, start_llama_server
 
 
 @pytest.fixture(scope="session")

@@ -111,11 +111,11 @@ def test_gold_y1_maps_to_valid_programs(backend):
             assert validate_program(program) == [], d.name
 
 
-def _mean_scores(backend, with_notes: bool) -> dict[str, float]:
+def _mean_scores(backend, with_notes: bool, split: str = "dev") -> dict[str, float]:
     from protoact.metrics import score_program
 
     rows = []
-    for d in biop2e_dirs("dev"):
+    for d in biop2e_dirs(split):
         protocol = (d / "original_protocol.txt").read_text(encoding="utf-8")
         notes = (d / "protocol_specific_notes.txt").read_text(encoding="utf-8") if with_notes else None
         result = run_pipeline(protocol, notes, backend=backend)
@@ -134,3 +134,15 @@ def test_dev_mean_scores_stay_above_floor(backend):
     assert m["action_bleu"] >= 0.83
     assert m["monitor_bleu"] >= 0.725
     assert m["ldn"] <= 0.095
+
+
+def test_kb_mean_scores_stay_above_floor(backend):
+    """The held-out kb split (never used as input) has its own floor, a little below round 3."""
+    require_data()
+    m = _mean_scores(backend, with_notes=True, split="kb")
+    assert m["action_f1"] >= 0.935
+    assert m["monitor_f1"] >= 0.855
+    assert m["action_param_f1"] >= 0.94
+    assert m["action_bleu"] >= 0.74
+    assert m["monitor_bleu"] >= 0.715
+    assert m["ldn"] <= 0.14

@@ -155,3 +155,66 @@ def test_transfer_them_into_prefilled_dish():
     text = y0_text("1. Centrifuge at 300 × g for 5 min, discard the supernatant. Resuspend the cells in 1 mL of MEM and "
                    "transfer them to a culture dish containing 4 mL of MEM.")
     assert "from the centrifuge tube into the culture dish" in text
+
+
+# ---------------------------------------------------------------- round 3 (generalisation)
+
+
+def monitors(protocol: str) -> list[dict]:
+    program, _, _ = ir_to_program(parse_ir(y0_text(protocol)))
+    assert validate_program(program) == []
+    return [m for s in program["stages"] for m in s["monitor"]]
+
+
+def test_storage_is_not_started_and_waits_for_storage_time():
+    text = ("1. Dispense 1 mL of the cell suspension into each cryovial. Place the cryovials in a -20°C freezer. "
+            "After 6 h of freezing, move them to a liquid-nitrogen storage tank.")
+    acts = actions(text)
+    assert "start_device" not in acts
+    assert acts[-1] == "transfer"
+    waits = [m for m in monitors(text) if m["type"] == "wait_time"]
+    assert waits and waits[-1]["time"] == "6h"
+    program, _, _ = ir_to_program(parse_ir(y0_text(text)))
+    last = program["stages"][-1]["subtasks"][-1]
+    assert last["source"] == "freezer" and "tank" in last["target"]
+
+
+def test_preheated_device_is_a_device_state():
+    text = ("1. Take the cryovial out of the liquid-nitrogen storage tank and place it in a preheated cell-thawing device. "
+            "2. After the thawing cycle is complete, centrifuge the cells at 300 × g for 5 min.")
+    mons = monitors(text)
+    states = [m for m in mons if m["type"] == "device_state"]
+    assert states and states[0]["state"] == "preheated" and states[0]["device"] == "cell-thawing device"
+    assert any(m.get("state") == "finished" for m in states)
+
+
+def test_container_moved_between_places_is_one_transfer():
+    text = "1. Remove the cryovial from the liquid-nitrogen storage tank and immediately place it in a cell-thawing device."
+    program, _, _ = ir_to_program(parse_ir(y0_text(text)))
+    first = program["stages"][0]["subtasks"][0]
+    assert first["action"] == "transfer" and "tank" in first["source"] and first["target"] == "cell-thawing device"
+
+
+def test_observation_then_condition_opens_a_state_block():
+    text = ("1. After the cells have been cultured for 2 days, observe them under a microscope. If extensive cell clumping is "
+            "present, centrifuge the cells at 300 × g for 5 min and discard the supernatant.")
+    out = y0_text(text)
+    assert "Extensive cell clumping is present." in out
+    assert any(m["type"] == "visual_state" and "clumping" in m["observe"] for m in monitors(text))
+
+
+def test_proceed_if_state_and_number_word_duration():
+    text = ("After the cells have been cultured for two days, proceed with the following steps if the cells are observed to be "
+            "evenly suspended:\na. Centrifuge the cells at 300 × g for 5 min.")
+    mons = monitors(text)
+    assert mons[0]["type"] == "wait_time" and mons[0]["time"] == "2d"
+    assert any(m["type"] == "visual_state" and "suspended" in m["observe"] for m in mons)
+
+
+def test_bare_volume_to_wells_and_dilution_as_noun():
+    text = ("1. Dilute the cells to 1 × 10^5 cells/mL with RPMI medium, and add 100 μL to each well of a 96-well plate. "
+            "2. Add 100 μL of each dilution to the wells of the 96-well plate.")
+    out = y0_text(text)
+    assert "100 μL of 100 μL" not in out
+    assert "100 μL of the cell suspension" in out or "100 μL of cell suspension" in out
+    assert out.count("V mL") <= 2  # only the cell dilution computes V
