@@ -84,7 +84,7 @@ services:
     depends_on:
       redis: {condition: service_healthy}
     healthcheck:
-      test: ["CMD-SHELL", "python -c \"import os,time,sys; p='/tmp/celerybeat-schedule'; sys.exit(0 if os.path.exists(p) and time.time()-os.path.getmtime(p) < 300 else 1)\""]
+      test: ["CMD-SHELL", "python -c \"import os, redis; redis.Redis.from_url(os.environ['PROTOACT_BROKER_URL']).ping()\""]
       interval: 30s
       timeout: 5s
       retries: 5

@@ -1,15 +1,20 @@
 """Benchmark of the `rules` backend over BioP2E.
 
 Prints per-stage p50/p95 wall time (warm), peak traced memory, and the dev/kb mean metrics with and
-without notes, plus ActSchema alone on the gold Y1 annotations.
+without notes, with and without references, plus ActSchema alone on the gold Y1 annotations.
 
-    .venv/bin/python benchmarks/bench_rules.py [--repeat 20] [--no-rag]
+References come from real knowledge bases built in a temporary folder (protoact.kb, offline MiniLM):
+dev retrieves from the 5 kb protocols (the `protoact bench --data dev --kb kb` setup); each kb
+protocol retrieves leave-one-out from dev + the other 4 kb protocols (never itself). `--no-rag` skips
+the knowledge bases and the with-references rows.
+
+    .venv/bin/python benchmarks/bench_rules.py [--repeat 20] [--no-rag] [--top-k 5]
 """
 
 from __future__ import annotations
 
 import argparse
-import statistics
+import tempfile
 import time
 import tracemalloc
 from pathlib import Path
@@ -34,9 +39,27 @@ def _gold(d: Path) -> dict:
     return getattr(loaded, "program", loaded)
 
 
-def _kb_references() -> list[Reference]:
-    return [Reference(id=d.name, source=str(d), text=(d / "monitor_subtask_annotation.txt").read_text(encoding="utf-8"))
-            for d in _dirs("kb")]
+class LeaveOneOut:
+    """A retriever over `kb` that never returns chunks of the example at `skip` (the protocol itself)."""
+
+    def __init__(self, kb, skip: Path):
+        self.kb, self.skip = kb, skip.resolve()
+
+    def search(self, text: str, k: int) -> list[Reference]:
+        got = self.kb.search(text, k + 400)
+        return [r for r in got if Path(str(r.metadata.get("source", ""))).resolve() != self.skip][:k]
+
+
+def _retrievers(tmp: Path) -> dict[str, object]:
+    """split -> function(protocol dir) -> retriever."""
+    from protoact.kb import KnowledgeBase
+
+    root = get_settings().data_root / "biop2e"
+    kb_only = KnowledgeBase(tmp / "kb_only")
+    kb_only.add([root / "kb"])
+    everything = KnowledgeBase(tmp / "dev_and_kb")
+    everything.add([root / "dev", root / "kb"])
+    return {"dev": lambda d: kb_only, "kb": lambda d: LeaveOneOut(everything, d)}
 
 
 def _pct(values: list[float], p: float) -> float:
@@ -44,17 +67,20 @@ def _pct(values: list[float], p: float) -> float:
     return values[min(len(values) - 1, int(round(p * (len(values) - 1))))]
 
 
-def timings(backend: RulesBackend, repeat: int, refs: list[Reference]) -> None:
+def timings(backend: RulesBackend, repeat: int, retrievers: dict | None, top_k: int) -> None:
     stages: dict[str, list[float]] = {"parse": [], "refine": [], "to_program": []}
     dirs = _dirs("dev")
+    # retrieved once beforehand: the parse timing is the backend's, not Chroma's
+    refs_for = {d: (retrievers["dev"](d).search((d / "original_protocol.txt").read_text(encoding="utf-8"), top_k)
+                    if retrievers else []) for d in dirs}
     for d in dirs:  # warm-up
-        backend.parse((d / "original_protocol.txt").read_text(encoding="utf-8"), refs)
+        backend.parse((d / "original_protocol.txt").read_text(encoding="utf-8"), refs_for[d])
     for _ in range(repeat):
         for d in dirs:
             protocol = (d / "original_protocol.txt").read_text(encoding="utf-8")
             notes = parse_notes((d / "protocol_specific_notes.txt").read_text(encoding="utf-8"))
             t0 = time.perf_counter()
-            y0, _, hist = backend.parse(protocol, refs)
+            y0, _, hist = backend.parse(protocol, refs_for[d])
             t1 = time.perf_counter()
             y1, _, _, _ = backend.refine(y0, notes, hist, protocol)
             t2 = time.perf_counter()
@@ -63,7 +89,7 @@ def timings(backend: RulesBackend, repeat: int, refs: list[Reference]) -> None:
             stages["parse"].append((t1 - t0) * 1000)
             stages["refine"].append((t2 - t1) * 1000)
             stages["to_program"].append((t3 - t2) * 1000)
-    print(f"timings over {len(dirs)} dev protocols x {repeat} (warm):")
+    print(f"timings over {len(dirs)} dev protocols x {repeat} (warm, {'with' if retrievers else 'without'} references):")
     for name, vals in stages.items():
         print(f"  {name:11s} p50 {_pct(vals, 0.5):7.2f} ms   p95 {_pct(vals, 0.95):7.2f} ms")
     tracemalloc.start()
@@ -80,20 +106,24 @@ def timings(backend: RulesBackend, repeat: int, refs: list[Reference]) -> None:
     print(f"  0.9 MB protocol: parse {time.perf_counter() - t0:.2f} s, {y0.subtask_count} subtasks")
 
 
-def scores(backend: RulesBackend, refs: list[Reference]) -> None:
+def scores(backend: RulesBackend, retrievers: dict | None, top_k: int) -> None:
     for split in ("dev", "kb"):
         for with_notes in (True, False):
-            rows = {}
-            invalid = 0
-            for d in _dirs(split):
-                protocol = (d / "original_protocol.txt").read_text(encoding="utf-8")
-                notes = (d / "protocol_specific_notes.txt").read_text(encoding="utf-8") if with_notes else None
-                # kb protocols are scored without themselves in the references
-                use = [r for r in refs if r.id != d.name]
-                result = run_pipeline(protocol, notes, backend=backend, retriever=_Static(use) if use else None)
-                invalid += bool(validate_program(result.schema.program))
-                rows[d.name] = score_program(_gold(d), result.schema.program, scibert=False).summary()
-            _print(f"{split} full pipeline {'with' if with_notes else 'without'} notes", rows, invalid)
+            for with_refs in ((False, True) if retrievers else (False,)):
+                rows = {}
+                invalid = 0
+                renames = 0
+                for d in _dirs(split):
+                    protocol = (d / "original_protocol.txt").read_text(encoding="utf-8")
+                    notes = (d / "protocol_specific_notes.txt").read_text(encoding="utf-8") if with_notes else None
+                    retriever = retrievers[split](d) if with_refs else None
+                    result = run_pipeline(protocol, notes, backend=backend, retriever=retriever, top_k=top_k)
+                    invalid += bool(validate_program(result.schema.program))
+                    renames += int(result.rag.info.extra.get("exemplar_renames", 0))
+                    rows[d.name] = score_program(_gold(d), result.schema.program, scibert=False).summary()
+                refs_label = ("with references" + (" (leave-one-out)" if split == "kb" else "") +
+                              f", {renames} renames") if with_refs else "without references"
+                _print(f"{split} full pipeline {'with' if with_notes else 'without'} notes, {refs_label}", rows, invalid)
         rows = {}
         invalid = 0
         for d in _dirs(split):
@@ -102,14 +132,6 @@ def scores(backend: RulesBackend, refs: list[Reference]) -> None:
             invalid += bool(validate_program(program))
             rows[d.name] = score_program(_gold(d), program, scibert=False).summary()
         _print(f"{split} ActSchema on gold Y1", rows, invalid)
-
-
-class _Static:
-    def __init__(self, refs: list[Reference]):
-        self.refs = refs
-
-    def search(self, text: str, k: int) -> list[Reference]:
-        return self.refs[:k]
 
 
 def _print(title: str, rows: dict, invalid: int) -> None:
@@ -122,13 +144,15 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=20)
     ap.add_argument("--no-rag", action="store_true")
+    ap.add_argument("--top-k", type=int, default=5)
     args = ap.parse_args()
     if not _dirs("dev"):
         raise SystemExit(f"BioP2E not found under {get_settings().data_root}/biop2e")
     backend = RulesBackend()
-    refs = [] if args.no_rag else _kb_references()
-    timings(backend, args.repeat, refs)
-    scores(backend, refs)
+    with tempfile.TemporaryDirectory(prefix="bench_rules_kb_") as tmp:
+        retrievers = None if args.no_rag else _retrievers(Path(tmp))
+        timings(backend, args.repeat, retrievers, args.top_k)
+        scores(backend, retrievers, args.top_k)
 
 
 if __name__ == "__main__":

@@ -1,19 +1,19 @@
 #!/usr/bin/env bash
-# Long run (not CI): scripted demos -> one LeRobot policy per task -> evaluation over HTTP beside
+# Long run (not CI; INPUTS=all trains on the cameras too, ~3 s/step on 2 CPU cores): scripted demos -> one LeRobot policy per task -> evaluation over HTTP beside
 # the scripted expert. Usage: WORK=/tmp/sim_work STEPS=2000 DEMOS=30 EPISODES=100 POLICY=act \
 #   bash benchmarks/sim/train_eval.sh [task ...]
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 BIN="${SIM_VENV:-$ROOT/.venv-sim}/bin"
 WORK="${WORK:-/tmp/sim_work}"; STEPS="${STEPS:-2000}"; DEMOS="${DEMOS:-30}"; EPISODES="${EPISODES:-100}"
-POLICY="${POLICY:-act}"; BATCH="${BATCH:-8}"
+POLICY="${POLICY:-act}"; BATCH="${BATCH:-32}"; INPUTS="${INPUTS:-state}"  # state: no cameras (CPU-feasible)
 TASKS=("$@"); [ ${#TASKS[@]} -eq 0 ] && TASKS=(tube_pickup lid_open lid_close dish_takeout dish_place)
 export MUJOCO_GL="${MUJOCO_GL:-egl}" HF_HUB_OFFLINE=1
 mkdir -p "$WORK/demos" "$WORK/ckpt_$POLICY"
 for t in "${TASKS[@]}"; do
   [ -d "$WORK/demos/$t" ] || "$BIN/protoact-sim" demo --task "$t" --episodes "$DEMOS" --out "$WORK/demos/$t" --repo-id "protoact/$t" --seed 1
   [ -d "$WORK/ckpt_$POLICY/$t" ] || "$BIN/protoact-sim" train --dataset "$WORK/demos/$t" --policy "$POLICY" \
-      --steps "$STEPS" --batch-size "$BATCH" --num-workers 1 --out "$WORK/ckpt_$POLICY/$t"
+      --steps "$STEPS" --batch-size "$BATCH" --num-workers 0 --inputs "$INPUTS" --out "$WORK/ckpt_$POLICY/$t"
 done
 PORT="${PORT:-8177}"
 "$BIN/protoact-sim" serve --policy "$WORK/ckpt_$POLICY" --port "$PORT" & SRV=$!

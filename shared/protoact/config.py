@@ -8,7 +8,7 @@ from __future__ import annotations
 from functools import lru_cache
 from pathlib import Path
 
-from pydantic import Field
+from pydantic import AliasChoices, Field
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 PACKAGE_DIR = Path(__file__).resolve().parent
@@ -18,7 +18,7 @@ PROJECT_ROOT = PACKAGE_DIR.parent.parent
 
 
 class ProtoActSettings(BaseSettings):
-    model_config = SettingsConfigDict(env_prefix="PROTOACT_", env_file=".env", extra="ignore")
+    model_config = SettingsConfigDict(env_prefix="PROTOACT_", env_file=".env", extra="ignore", populate_by_name=True)
 
     schemas_dir: Path = Field(default=PROJECT_ROOT / "schemas", description="Folder holding action_space.yaml")
     data_root: Path = Field(default=PROJECT_ROOT.parent / "shared", description="The team's read-only data folder")
@@ -33,13 +33,17 @@ class ProtoActSettings(BaseSettings):
     retrieval_top_k: int = 5
 
     # LLM backend (any OpenAI-compatible endpoint)
-    llm_base_url: str | None = None
-    llm_model: str | None = None
-    llm_api_key: str | None = None
+    # The usual OpenAI variables are honoured too, so existing client setups work unchanged.
+    llm_base_url: str | None = Field(default=None, validation_alias=AliasChoices("PROTOACT_LLM_BASE_URL", "OPENAI_BASE_URL"))
+    llm_model: str | None = Field(default=None, validation_alias=AliasChoices("PROTOACT_LLM_MODEL", "OPENAI_MODEL"))
+    llm_api_key: str | None = Field(default=None, validation_alias=AliasChoices("PROTOACT_LLM_API_KEY", "OPENAI_API_KEY"))
     llm_timeout_s: float = 120.0
     llm_max_retries: int = 4
     llm_repair_rounds: int = 2
     llm_temperature: float = 0.0
+    llm_structured_output: str = Field(
+        default="auto", description="auto | json_schema | json_object_schema | tool_call | json_object")
+    llm_max_tokens: int | None = None
 
     @property
     def action_space_path(self) -> Path:

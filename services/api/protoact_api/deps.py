@@ -16,15 +16,16 @@ from protoact_api.queue import TaskQueue
 from protoact_api.settings import ApiSettings
 
 
-def get_settings_dep(request: Request) -> ApiSettings:
+# Trivial dependencies are `async` so that FastAPI does not hop to the thread pool for them.
+async def get_settings_dep(request: Request) -> ApiSettings:
     return request.app.state.settings
 
 
-def get_database(request: Request) -> Database:
+async def get_database(request: Request) -> Database:
     return request.app.state.database
 
 
-def get_queue(request: Request) -> TaskQueue:
+async def get_queue(request: Request) -> TaskQueue:
     return request.app.state.queue
 
 
@@ -69,8 +70,10 @@ class KeyCache:
             self._d.clear()
 
 
-def get_principal(request: Request, db: DB, authorization: Annotated[str | None, Header()] = None,
-                  x_api_key: Annotated[str | None, Header()] = None) -> Principal:
+async def get_principal(request: Request, db: DB, authorization: Annotated[str | None, Header()] = None,
+                        x_api_key: Annotated[str | None, Header()] = None) -> Principal:
+    from starlette.concurrency import run_in_threadpool
+
     key = x_api_key
     if not key and authorization and authorization.lower().startswith("bearer "):
         key = authorization[7:].strip()
@@ -79,14 +82,18 @@ def get_principal(request: Request, db: DB, authorization: Annotated[str | None,
         hit = cache.get(hash_key(key))
         if hit is not None:
             return hit
-    with db.unit_of_work() as uow:
-        principal = AuthService(uow.session).authenticate(key)
+
+    def lookup() -> Principal:
+        with db.unit_of_work() as uow:
+            return AuthService(uow.session).authenticate(key)
+
+    principal = await run_in_threadpool(lookup)
     cache.put(hash_key(key), principal)
     return principal
 
 
 def scoped(*scopes: str):
-    def dependency(principal: Annotated[Principal, Depends(get_principal)]) -> Principal:
+    async def dependency(principal: Annotated[Principal, Depends(get_principal)]) -> Principal:
         principal.require(*scopes)
         return principal
 

@@ -100,7 +100,7 @@ class LeRobotPolicy:
                 from lerobot.policies.utils import populate_queues
                 from lerobot.utils.constants import OBS_IMAGES
 
-                b = dict(batch)
+                b = {k: v for k, v in batch.items() if k.startswith("observation.") and v is not None}
                 if self.policy.config.image_features:
                     b[OBS_IMAGES] = torch.stack([b[k] for k in self.policy.config.image_features], dim=-4)
                 self.policy._queues = populate_queues(self.policy._queues, b)

@@ -9,7 +9,7 @@ from protoact.store.settings import StoreSettings
 
 class WorkerSettings(StoreSettings):
     worker_concurrency: int = 2
-    worker_prefetch_multiplier: int = 1
+    worker_prefetch_multiplier: int = 4
     kb_enabled: bool = True
 
 

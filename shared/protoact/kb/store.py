@@ -14,6 +14,7 @@ REST service can expose it as is.
 from __future__ import annotations
 
 import threading
+import time
 from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, field
 from datetime import UTC, datetime
@@ -189,13 +190,11 @@ class KnowledgeBase:
 
     # -- changes -----------------------------------------------------------------------------
 
-    def add(self, paths: Iterable[Path | str]) -> AddReport:
+    def add(self, paths: Iterable[Path | str] | Path | str) -> AddReport:
         """Add every example under `paths`. All inputs are read, chunked and embedded before anything
         is written; a failure at any point leaves the knowledge base as it was."""
-        import time
-
         started = time.perf_counter()
-        paths = [Path(p) for p in paths]
+        paths = [Path(paths)] if isinstance(paths, str | Path) else [Path(p) for p in paths]
         if not paths:
             raise InputError("no paths given")
         splitter = make_splitter(self.chunk_size, self.chunk_overlap)

@@ -6,10 +6,11 @@ from typing import Annotated, Any
 
 from fastapi import APIRouter, Header, Response, status
 from fastapi.responses import JSONResponse
+from starlette.concurrency import run_in_threadpool
 
 from protoact.store.parses.service import ParseService, revision_diffs
 from protoact.store.protocols.service import ProtocolService
-from protoact_api.deps import Lims, Reader, Reviewer, Settings, UoW
+from protoact_api.deps import DB, Lims, Queue, Reader, Reviewer, Settings, UoW
 from protoact_api.parses.schemas import (
     EventOut,
     ParseAccepted,
@@ -50,10 +51,15 @@ def list_protocol_parses(protocol_id: str, uow: UoW, settings: Settings, princip
 
 
 @router.get("/v1/parses/{parse_id}", response_model=ParseOut)
-def get_parse(parse_id: str, uow: UoW, settings: Settings, principal: Reader) -> ParseOut:
-    svc = _service(uow, settings)
-    parse = svc.get(parse_id)
-    return ParseOut.of(parse, svc.current_revision(parse))
+async def get_parse(parse_id: str, db: DB, settings: Settings, principal: Reader) -> Response:
+    # The hot polling endpoint: one thread-pool hop for the whole DB read, serialised once.
+    def read() -> bytes:
+        with db.unit_of_work() as uow:
+            svc = _service(uow, settings)
+            parse = svc.get(parse_id)
+            return ParseOut.of(parse, svc.current_revision(parse)).model_dump_json().encode("utf-8")
+
+    return Response(content=await run_in_threadpool(read), media_type="application/json")
 
 
 @router.get("/v1/parses/{parse_id}/program", responses={200: {"content": {"application/json": {}}},

@@ -4,9 +4,10 @@ from datetime import datetime
 from typing import Annotated
 
 from fastapi import APIRouter, Query, Response, status
+from starlette.concurrency import run_in_threadpool
 
 from protoact.store.protocols.service import ProtocolService
-from protoact_api.deps import Lims, Reader, Settings, UoW
+from protoact_api.deps import DB, Lims, Queue, Reader, Settings, UoW
 from protoact_api.pagination import Page, Paginated
 from protoact_api.protocols.schemas import ProtocolCreate, ProtocolOut
 
@@ -15,16 +16,20 @@ router = APIRouter(prefix="/v1/protocols", tags=["protocols"])
 
 @router.post("", status_code=status.HTTP_201_CREATED, response_model=ProtocolOut,
              responses={200: {"description": "Same (external_id, text) seen before: the existing protocol"}})
-def create_protocol(body: ProtocolCreate, uow: UoW, settings: Settings, principal: Lims,
-                    response: Response) -> ProtocolOut:
-    row, created = ProtocolService(uow.session).create(
-        external_id=body.external_id, title=body.title, text=body.text, metadata=body.metadata,
-        callback_url=str(body.callback_url) if body.callback_url else None, max_bytes=settings.max_protocol_bytes)
-    uow.commit()
-    response.headers["Location"] = f"/v1/protocols/{row.id}"
-    if not created:
-        response.status_code = status.HTTP_200_OK
-    return ProtocolOut.of(row)
+async def create_protocol(body: ProtocolCreate, db: DB, queue: Queue, settings: Settings,
+                          principal: Lims) -> Response:
+    def write() -> tuple[bytes, str, bool]:
+        with db.unit_of_work(dispatch=queue.dispatch) as uow:
+            row, created = ProtocolService(uow.session).create(
+                external_id=body.external_id, title=body.title, text=body.text, metadata=body.metadata,
+                callback_url=str(body.callback_url) if body.callback_url else None,
+                max_bytes=settings.max_protocol_bytes)
+            uow.commit()
+            return ProtocolOut.of(row).model_dump_json().encode("utf-8"), str(row.id), created
+
+    content, pid, created = await run_in_threadpool(write)
+    return Response(content=content, media_type="application/json", headers={"Location": f"/v1/protocols/{pid}"},
+                    status_code=status.HTTP_201_CREATED if created else status.HTTP_200_OK)
 
 
 @router.get("", response_model=Paginated[ProtocolOut])

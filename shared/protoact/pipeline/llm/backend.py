@@ -83,9 +83,9 @@ class OpenAIBackend:
                             temperature=s.llm_temperature)
         kwargs: dict[str, Any] = {
             "space": load_action_space(s.action_space_path),
-            "structured_mode": getattr(s, "llm_structured_output", None) or "auto",
+            "structured_mode": s.llm_structured_output or "auto",
             "repair_rounds": s.llm_repair_rounds,
-            "max_tokens": getattr(s, "llm_max_tokens", None),
+            "max_tokens": s.llm_max_tokens,
         }
         kwargs.update(overrides)
         return cls(client, **kwargs)
@@ -213,7 +213,7 @@ class OpenAIBackend:
         canonical = write_ir(y0)
         if history and history[-1].get("role") == "assistant":
             try:
-                if parse_ir(history[-1].get("content", ""), strict=False) == y0:
+                if parse_ir(_parse_part(history[-1].get("content", "")).strip(), strict=False) == y0:
                     return list(history)
             except IRSyntaxError:
                 pass

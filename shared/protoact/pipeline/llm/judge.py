@@ -8,6 +8,7 @@ junk (no JSON, a score off the scale, missing fields) goes back to the model for
 
 from __future__ import annotations
 
+import time
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -89,6 +90,7 @@ def judge_parse(protocol_text: str, parse_text: str, *, backend: OpenAIBackend |
         raise InputError("the protocol text is empty")
     if not parse_text or not parse_text.strip():
         raise InputError("the parse text is empty")
+    started = time.perf_counter()
     backend = backend or OpenAIBackend.from_settings(settings)
     usage = Usage()
     messages = [{"role": "system", "content": render("judge_system")},
@@ -103,7 +105,8 @@ def judge_parse(protocol_text: str, parse_text: str, *, backend: OpenAIBackend |
         raise BackendError(f"the judge model ({backend.model}) gave no usable verdict in {rounds + 1} tries; "
                            f"last problem: {'; '.join(problems)}")
     score, advantages, main_problems, summary = _verdict(value)
-    info = StageInfo(stage="judge", backend=backend.name, model=backend.model, prompt_tokens=usage.prompt_tokens,
+    info = StageInfo(stage="judge", backend=backend.name, model=backend.model,
+                     duration_ms=(time.perf_counter() - started) * 1000, prompt_tokens=usage.prompt_tokens,
                      completion_tokens=usage.completion_tokens, warnings=list(usage.notes),
                      extra={"calls": usage.calls, "retries": usage.retries, "repair_rounds": rounds,
                             "structured_mode": mode})

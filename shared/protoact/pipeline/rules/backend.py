@@ -33,31 +33,20 @@ class RulesBackend:
 
     name = "rules"
     model: str | None = None
-    # References are accepted but not yet used (exemplars.py is a stub), so --no-rag changes nothing.
-    ablation_support = {"rag": False, "refine": True, "schema": False}
+    # References: object naming learned from the retrieved annotated examples (exemplars.py).
+    ablation_support = {"rag": True, "refine": True, "schema": False}
 
     # ------------------------------------------------------------------ ProtoRAG
     def parse(self, protocol: str, references: list[Reference]) -> tuple[IntermediateParse, StageInfo, list[Message]]:
         started = time.perf_counter()
         text = _check_text(protocol)
         info = StageInfo(stage="proto_rag", backend=self.name)
-        initial, clauses = read_protocol(text)
-        ops = []
-        unrecognised = []
-        for clause in clauses:
-            found, _rule = recognise(clause)
-            if found:
-                ops.extend(found)
-            elif not is_noise(clause):
-                unrecognised.append(clause.text)
-        ops = split_culture_at_medium_change(merge_repeated_culture(merge_device_settings(ops)))
-        if not ops:
-            raise NoRecognisableSteps("no recognisable protocol steps (no pipetting, centrifugation, incubation, "
-                                      "washing, seeding or other laboratory operation found)")
-        lexicon = exemplars.lexicon_from(references) if references else None
-        y0, warnings = plan(initial, ops, text)
-        if lexicon:
-            y0 = exemplars.apply_names(y0, lexicon)
+        y0, warnings, counts, unrecognised = _rules_y0(text)
+        if references:
+            lexicon = exemplars.lexicon_from(references, _plain_y0, _program)
+            y0, renamed = exemplars.apply_names(y0, lexicon, _program)
+            info.extra["exemplar_renames"] = len(renamed)
+            warnings = warnings + renamed
         if not y0.blocks:
             raise NoRecognisableSteps("the recognised operations produced no subtasks")
         info.warnings.extend(warnings)
@@ -65,7 +54,7 @@ class RulesBackend:
             info.warnings.append(f"clause not recognised, left out: {t[:100]!r}")
         if len(unrecognised) > 20:
             info.warnings.append(f"... and {len(unrecognised) - 20} more unrecognised clauses")
-        info.extra.update({"clauses": len(clauses), "operations": len(ops), "unrecognised_clauses": len(unrecognised),
+        info.extra.update({"clauses": counts[0], "operations": counts[1], "unrecognised_clauses": len(unrecognised),
                            "references_used": len(references), "parse_ms": (time.perf_counter() - started) * 1000})
         history: list[Message] = [{"role": "user", "content": text[:20000]},
                                   {"role": "assistant", "content": "(rules backend Y0)"}]
@@ -100,6 +89,33 @@ class RulesBackend:
         info.warnings.extend(warnings)
         info.extra.update(stats)
         return program, info
+
+
+def _rules_y0(text: str) -> tuple[IntermediateParse, list[str], tuple[int, int], list[str]]:
+    """(Y0, warnings, (clauses, operations), unrecognised clause texts) from the rules alone."""
+    initial, clauses = read_protocol(text)
+    ops = []
+    unrecognised = []
+    for clause in clauses:
+        found, _rule = recognise(clause)
+        if found:
+            ops.extend(found)
+        elif not is_noise(clause):
+            unrecognised.append(clause.text)
+    ops = split_culture_at_medium_change(merge_repeated_culture(merge_device_settings(ops)))
+    if not ops:
+        raise NoRecognisableSteps("no recognisable protocol steps (no pipetting, centrifugation, incubation, "
+                                  "washing, seeding or other laboratory operation found)")
+    y0, warnings = plan(initial, ops, text)
+    return y0, warnings, (len(clauses), len(ops)), unrecognised
+
+
+def _plain_y0(text: str) -> IntermediateParse:
+    return _rules_y0(text)[0]
+
+
+def _program(ir: IntermediateParse) -> dict[str, Any]:
+    return ir_to_program(ir)[0]
 
 
 def _check_text(protocol: Any) -> str:

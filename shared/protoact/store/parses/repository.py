@@ -23,8 +23,9 @@ class ParseRepository:
         self.session.add(row)
         self.session.flush()
 
-    def claim(self, parse_id: uuid.UUID, stage: str, token: str, stale_before: datetime) -> bool:
-        """Atomically take the parse's `stage` if nobody holds it (or its holder went stale)."""
+    def claim(self, parse_id: uuid.UUID, stage: str, token: str, stale_before: datetime) -> Any | None:
+        """Atomically take the parse's `stage` if nobody holds it (or its holder went stale).
+        Returns the columns a worker needs (UPDATE ... RETURNING: one round trip), or None."""
         now = utcnow()
         res = self.session.execute(
             update(Parse)
@@ -32,8 +33,15 @@ class ParseRepository:
                    or_(Parse.claim_token.is_(None), Parse.heartbeat_at < stale_before))
             .values(status=JobStatus.RUNNING.value, claim_token=token, heartbeat_at=now, attempts=Parse.attempts + 1,
                     started_at=func.coalesce(Parse.started_at, now))
+            .returning(Parse.backend, Parse.options, Parse.notes, Parse.rag_result, Parse.refine_result,
+                       Parse.attempts, Parse.timings, Parse.protocol_id, Parse.created_at, Parse.started_at)
             .execution_options(synchronize_session=False))
-        return res.rowcount == 1
+        return res.first()
+
+    def protocol_text(self, protocol_id: uuid.UUID) -> str:
+        from protoact.store.protocols.models import Protocol
+
+        return self.session.scalar(select(Protocol.text).where(Protocol.id == protocol_id))
 
     def update_claimed(self, parse_id: uuid.UUID, token: str, **values: Any) -> bool:
         """Write `values` only while we still hold the claim (a swept, re-claimed stage loses it)."""

@@ -52,6 +52,9 @@ class ClaimedStage:
     base_y1: str | None = None
     base_history: list[Any] | None = None
     y1: str | None = None
+    timings: dict[str, Any] | None = None
+    created_at: datetime | None = None
+    started_at: datetime | None = None
 
 
 class ParseService:
@@ -108,13 +111,13 @@ class ParseService:
     def claim(self, parse_id: str | uuid.UUID, stage: str) -> ClaimedStage | None:
         pid = uuid.UUID(str(parse_id))
         token = secrets.token_hex(16)
-        if not self.repo.claim(pid, stage, token, self._stale_before()):
+        row = self.repo.claim(pid, stage, token, self._stale_before())
+        if row is None:
             return None
-        row = self.repo.refresh(self.repo.get(pid))
-        self.repo.event(pid, "claimed", stage=stage, detail={"attempt": row.attempts})
         return ClaimedStage(id=pid, token=token, stage=stage, backend=row.backend, options=dict(row.options),
-                            protocol_text=row.protocol.text, notes=row.notes, rag_result=row.rag_result,
-                            refine_result=row.refine_result)
+                            protocol_text=self.repo.protocol_text(row.protocol_id), notes=row.notes,
+                            rag_result=row.rag_result, refine_result=row.refine_result, timings=dict(row.timings or {}),
+                            created_at=row.created_at, started_at=row.started_at)
 
     def release(self, job: ClaimedStage, reason: str) -> bool:
         """Give the stage back (a retry follows); the row stays `running` at that stage."""
@@ -123,15 +126,14 @@ class ParseService:
             self.repo.event(job.id, "retry", stage=job.stage, detail={"reason": reason})
         return ok
 
-    def _timings(self, job_id: uuid.UUID, stage: str, ms: float) -> dict[str, Any]:
-        row = self.repo.get(job_id)
-        return {**(row.timings or {}), f"{stage}_ms": round(ms, 3)}
+    def _timings(self, job: ClaimedStage, ms: float) -> dict[str, Any]:
+        return {**(job.timings or {}), f"{job.stage}_ms": round(ms, 3)}
 
     def record_rag(self, job: ClaimedStage, result: dict[str, Any], model: str | None) -> bool:
         next_stage = Stage.REFINE_CHECKER.value if job.notes else Stage.ACT_SCHEMA.value
         ok = self.repo.update_claimed(job.id, job.token, rag_result=result, stage=next_stage, claim_token=None,
                                       model=model,
-                                      timings=self._timings(job.id, job.stage, result["info"]["duration_ms"]))
+                                      timings=self._timings(job, result["info"]["duration_ms"]))
         if ok:
             self.repo.event(job.id, "recorded", stage=job.stage)
             outbox.enqueue(self.session, tasknames.PARSE_STAGE_TASKS[next_stage], parse_id=job.id)
@@ -140,7 +142,7 @@ class ParseService:
     def record_refine(self, job: ClaimedStage, result: dict[str, Any]) -> bool:
         ok = self.repo.update_claimed(job.id, job.token, refine_result=result, stage=Stage.ACT_SCHEMA.value,
                                       claim_token=None,
-                                      timings=self._timings(job.id, job.stage, result["info"]["duration_ms"]))
+                                      timings=self._timings(job, result["info"]["duration_ms"]))
         if ok:
             self.repo.event(job.id, "recorded", stage=job.stage)
             outbox.enqueue(self.session, tasknames.PARSE_ACT_SCHEMA, parse_id=job.id)
@@ -148,11 +150,10 @@ class ParseService:
 
     def record_schema(self, job: ClaimedStage, result: dict[str, Any], y1_text: str) -> Revision | None:
         """The last stage: the parse succeeds and its revision 1 is written, exactly once."""
-        row = self.repo.get(job.id)
         now = utcnow()
-        timings = self._timings(job.id, job.stage, result["info"]["duration_ms"])
-        timings["queue_wait_ms"] = _ms(row.created_at, row.started_at)
-        timings["total_ms"] = _ms(row.created_at, now)
+        timings = self._timings(job, result["info"]["duration_ms"])
+        timings["queue_wait_ms"] = _ms(job.created_at, job.started_at)
+        timings["total_ms"] = _ms(job.created_at, now)
         ok = self.repo.update_claimed(job.id, job.token, schema_result=result, status=JobStatus.SUCCEEDED.value,
                                       stage=None, claim_token=None, finished_at=now, error=None, timings=timings)
         if not ok:
@@ -167,8 +168,7 @@ class ParseService:
                        finished_at=now)
         self.repo.add(rev)
         self.repo.event(job.id, "succeeded", stage=job.stage, revision_id=rev.id)
-        self.session.expire(row)
-        self._callback(row, "parse.succeeded", revision=rev)
+        self._callback(self.repo.get(job.id), "parse.succeeded", revision=rev)
         return rev
 
     def fail(self, job: ClaimedStage, problem: dict[str, Any]) -> bool:

@@ -109,6 +109,13 @@ def test_recorded_refine_checker_returns_y1_and_note_accounts() -> None:
                         3: (NoteOutcome.NOT_APPLIED, [])}
     assert result.notes[2].reason == "the model gave no account of this note"
     assert result.history[-1]["role"] == "assistant" and result.history[-1]["content"].startswith(Y1)
+    # a second round of notes continues the same conversation
+    with ScriptedProxy(script=[reply(completion(Y1 + '\n\n[{"note": 1, "outcome": "already_satisfied"}]'))]) as proxy:
+        second = refine_checker(result.y1, "1. Keep the tube.", result.history, backend=backend_for(proxy),
+                                protocol=PROTOCOL)
+        sent = proxy.requests[0]["messages"]
+    assert sent[:len(result.history)] == result.history and len(sent) == len(result.history) + 1
+    assert second.notes[0].outcome == NoteOutcome.ALREADY_SATISFIED
 
 
 def test_recorded_refine_without_account_reports_not_applied() -> None:
