@@ -142,6 +142,9 @@ class Database:
         self.url = url
         self.engine = make_engine(url, echo=echo, pool_size=pool_size)
         self.sessionmaker = sessionmaker(self.engine, expire_on_commit=False, autoflush=False)
+        # Reads that need no transaction (hot polling endpoints): no BEGIN/ROLLBACK round trips.
+        self.read_sessionmaker = sessionmaker(self.engine.execution_options(isolation_level="AUTOCOMMIT"),
+                                              expire_on_commit=False, autoflush=False)
 
     @classmethod
     def from_settings(cls, settings: Any) -> Database:
@@ -149,6 +152,10 @@ class Database:
 
     def unit_of_work(self, dispatch: Callable[[Any], Any] | None = None) -> UnitOfWork:
         return UnitOfWork(self.sessionmaker(), dispatch)
+
+    def read_only(self) -> UnitOfWork:
+        """A unit of work for single-statement reads (autocommit; never commit through it)."""
+        return UnitOfWork(self.read_sessionmaker())
 
     def ping(self) -> None:
         from sqlalchemy import text

@@ -82,3 +82,26 @@ def test_folder_that_is_not_a_policy(tmp_path):
     r = cli("serve", "--policy", str(tmp_path), "--port", "1")
     assert r.returncode == 2 and "error:" in r.stderr and "not a LeRobot policy checkpoint" in r.stderr
     assert np.__version__  # numpy present in the sim env
+
+
+def test_state_only_act_and_diffusion_paths(tiny_dataset, tmp_path):
+    """`--inputs state` (derived dataset without cameras via LeRobot's dataset tools) and the
+    Diffusion policy: a couple of training steps each, then one chunk through the server."""
+    from protoact_sim.tasks import WetLabEnv
+
+    env = WetLabEnv("tube_pickup", image_size=IMG)
+    obs = env.reset(seed=0)
+    env.close()
+    ckpt = train(tiny_dataset, "act", 2, tmp_path / "act_state", "cpu", batch_size=4, num_workers=0, inputs="state")
+    pol = load_policy(str(ckpt), "cpu")
+    assert not any(k.startswith("observation.images.") for k in pol.spec)
+    ckpt = train(tiny_dataset, "diffusion", 2, tmp_path / "diff", "cpu", batch_size=2, num_workers=0)
+    diff = load_policy(str(ckpt), "cpu")
+    assert diff.policy_type == "diffusion" and diff.chunk_size == 8
+    for p in (pol, diff):
+        with ThreadServer(create_app(p)) as srv:
+            c = PolicyClient(srv.url)
+            c.reset("tube_pickup")
+            send = {k: v for k, v in obs.items() if k in c.metadata()["observation"]}
+            acts = c.infer(send)
+            assert acts.shape == (p.chunk_size, 7) and np.all(np.isfinite(acts))

@@ -54,10 +54,9 @@ def list_protocol_parses(protocol_id: str, uow: UoW, settings: Settings, princip
 async def get_parse(parse_id: str, db: DB, settings: Settings, principal: Reader) -> Response:
     # The hot polling endpoint: one thread-pool hop for the whole DB read, serialised once.
     def read() -> bytes:
-        with db.unit_of_work() as uow:
-            svc = _service(uow, settings)
-            parse = svc.get(parse_id)
-            return ParseOut.of(parse, svc.current_revision(parse)).model_dump_json().encode("utf-8")
+        with db.read_only() as uow:
+            parse, rev = _service(uow, settings).get_with_current(parse_id)
+            return ParseOut.of(parse, rev).model_dump_json().encode("utf-8")
 
     return Response(content=await run_in_threadpool(read), media_type="application/json")
 

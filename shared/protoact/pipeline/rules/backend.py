@@ -1,6 +1,7 @@
 """The `rules` backend: offline, deterministic, no LLM.
 
-parse:      protocol -> clauses (`clauses.py`) -> operations (`operations.py`) -> Y0 (`planner.py`)
+parse:      protocol -> clauses (`clauses.py`) -> operations (`operations.py`) -> Y0 (`planner.py`);
+            references rename objects the retrieved examples annotate differently (`exemplars.py`)
 refine:     Y0 + reviewer notes -> Y1 (`notes.py`), one account per note
 to_program: Y1 TEXT -> action program (`mapper.py`), valid against the action space
 """
@@ -46,7 +47,7 @@ class RulesBackend:
             lexicon = exemplars.lexicon_from(references, _plain_y0, _program)
             y0, renamed = exemplars.apply_names(y0, lexicon, _program)
             info.extra["exemplar_renames"] = len(renamed)
-            warnings = warnings + renamed
+            warnings = [*warnings, *renamed]
         if not y0.blocks:
             raise NoRecognisableSteps("the recognised operations produced no subtasks")
         info.warnings.extend(warnings)

@@ -131,7 +131,7 @@ def lexicon_from(references: list[Reference], parse: Parse, to_program: Program)
     """rules wording -> annotated wording, learned from the retrieved examples (see the module doc)."""
     votes: dict[str, Counter[str]] = defaultdict(Counter)
     for protocol, ir_text, program in _examples(references):
-        for u, v in _example_pairs(protocol, ir_text, json.dumps(program) if program else "", parse, to_program):
+        for u, v in _cached_pairs(protocol, ir_text, json.dumps(program) if program else "", parse, to_program):
             votes[u][v] += 1
     lexicon = {}
     for u, counts in votes.items():
@@ -171,11 +171,6 @@ def _all_names(program: dict[str, Any]) -> set[str]:
     return out
 
 
-def _example_pairs(protocol: str, ir_text: str, program_json: str, parse: Parse, to_program: Program
-                   ) -> tuple[tuple[str, str], ...]:
-    return _cached_pairs(protocol, ir_text, program_json, parse, to_program)
-
-
 _ARTICLE = re.compile(r"^(?:the|a|an|new|another|original|each|all)\s+")
 
 
@@ -184,10 +179,8 @@ def _plausible(u: str, v: str) -> bool:
     differences ("centrifuge tube" vs "new centrifuge tube") and context phrases ("cells in ...")."""
     if _ARTICLE.sub("", u) == _ARTICLE.sub("", v) or _ARTICLE.match(v):
         return False
-    if len(v) > 60 or re.search(r"\b(?:in|with|containing|at|from|per)\b", v) and not re.search(
-            r"\b(?:in|with|containing|at|from|per)\b", u):
-        return False
-    return True
+    context = r"\b(?:in|with|containing|at|from|per)\b"
+    return len(v) <= 60 and not (re.search(context, v) and not re.search(context, u))
 
 
 # ------------------------------------------------------------------ applying it

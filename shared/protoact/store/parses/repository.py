@@ -19,6 +19,16 @@ class ParseRepository:
     def get(self, parse_id: uuid.UUID) -> Parse | None:
         return self.session.get(Parse, parse_id)
 
+    def get_with_current(self, parse_id: uuid.UUID) -> tuple[Parse, Revision | None] | None:
+        """The parse and its latest succeeded revision, in one statement."""
+        latest = (select(func.max(Revision.number)).where(Revision.parse_id == Parse.id,
+                                                         Revision.status == JobStatus.SUCCEEDED.value)
+                  .correlate(Parse).scalar_subquery())
+        q = (select(Parse, Revision).outerjoin(Revision, (Revision.parse_id == Parse.id) & (Revision.number == latest))
+             .where(Parse.id == parse_id))
+        row = self.session.execute(q).first()
+        return (row[0], row[1]) if row else None
+
     def add(self, row: Parse | Revision | JobEvent) -> None:
         self.session.add(row)
         self.session.flush()

@@ -70,6 +70,12 @@ class ParseService:
             raise NotFound(f"no parse {str(parse_id)!r}")
         return row
 
+    def get_with_current(self, parse_id: str | uuid.UUID) -> tuple[Parse, Revision | None]:
+        found = self.repo.get_with_current(to_uuid(parse_id, "parse"))
+        if found is None:
+            raise NotFound(f"no parse {str(parse_id)!r}")
+        return found
+
     def current_revision(self, parse: Parse) -> Revision | None:
         return self.repo.latest_succeeded(parse.id)
 

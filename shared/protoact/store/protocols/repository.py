@@ -29,6 +29,20 @@ class ProtocolRepository:
         self.session.add(row)
         self.session.flush()
 
+    def insert_if_absent(self, values: dict) -> uuid.UUID | None:
+        """INSERT ... ON CONFLICT (external_id, text_sha256) DO NOTHING RETURNING id: one round trip;
+        None when that identity exists already."""
+        dialect = self.session.get_bind().dialect.name
+        if dialect == "postgresql":
+            from sqlalchemy.dialects.postgresql import insert
+        elif dialect == "sqlite":
+            from sqlalchemy.dialects.sqlite import insert
+        else:  # pragma: no cover - other databases take the portable path in the service
+            raise NotImplementedError(dialect)
+        stmt = (insert(Protocol).values(**values)
+                .on_conflict_do_nothing(index_elements=["external_id", "text_sha256"]).returning(Protocol.id))
+        return self.session.execute(stmt).scalar()
+
     def list(self, *, external_id: str | None = None, title_contains: str | None = None,
              created_after: datetime | None = None, created_before: datetime | None = None,
              limit: int = 50, offset: int = 0) -> tuple[list[Protocol], int]:

@@ -46,6 +46,20 @@ class ProtocolService:
         Returns (row, created)."""
         check_text(text, max_bytes=max_bytes, pointer=f"{pointer}/text")
         digest = text_hash(text)
+        if self.session.get_bind().dialect.name in ("postgresql", "sqlite"):
+            from protoact.store.db import new_id, utcnow
+
+            values = {"id": new_id(), "external_id": external_id, "title": title, "text": text,
+                      "text_sha256": digest, "meta": metadata or {}, "callback_url": callback_url,
+                      "created_at": utcnow(), "created_by": created_by}
+            if self.repo.insert_if_absent(values) is not None:
+                from sqlalchemy.orm import make_transient_to_detached
+
+                row = Protocol(**values)  # the row as inserted, attached without another SELECT
+                make_transient_to_detached(row)
+                self.session.add(row)
+                return row, True
+            return self.repo.by_identity(external_id, digest), False
         existing = self.repo.by_identity(external_id, digest)
         if existing is not None:
             return existing, False

@@ -6,7 +6,6 @@ import json
 from pathlib import Path
 
 import pytest
-
 from protoact.action_space import validate_program
 from protoact.ir import parse_ir, write_ir
 from protoact.pipeline.rules import exemplars
