@@ -5,7 +5,8 @@ without notes, with and without references, plus ActSchema alone on the gold Y1 
 
 References come from real knowledge bases built in a temporary folder (protoact.kb, offline MiniLM):
 dev retrieves from the 5 kb protocols (the `protoact bench --data dev --kb kb` setup); each kb
-protocol retrieves leave-one-out from dev + the other 4 kb protocols (never itself). `--no-rag` skips
+protocol retrieves leave-one-out from dev + the other 4 kb protocols (never itself); the project's
+examples (third split, `examples/`) retrieve from dev + kb. `--no-rag` skips
 the knowledge bases and the with-references rows.
 
     .venv/bin/python benchmarks/bench_rules.py [--repeat 20] [--no-rag] [--top-k 5]
@@ -29,8 +30,12 @@ from protoact.pipeline.rules import RulesBackend
 KEYS = ("action_f1", "monitor_f1", "action_param_f1", "monitor_param_f1", "action_bleu", "monitor_bleu", "ldn")
 
 
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+
+
 def _dirs(split: str) -> list[Path]:
-    root = get_settings().data_root / "biop2e" / split
+    """BioP2E dev / kb, or "examples": the project's own annotated examples (never seen by the rules)."""
+    root = EXAMPLES if split == "examples" else get_settings().data_root / "biop2e" / split
     return sorted(p for p in root.iterdir() if p.is_dir()) if root.is_dir() else []
 
 
@@ -59,7 +64,7 @@ def _retrievers(tmp: Path) -> dict[str, object]:
     kb_only.add([root / "kb"])
     everything = KnowledgeBase(tmp / "dev_and_kb")
     everything.add([root / "dev", root / "kb"])
-    return {"dev": lambda d: kb_only, "kb": lambda d: LeaveOneOut(everything, d)}
+    return {"dev": lambda d: kb_only, "kb": lambda d: LeaveOneOut(everything, d), "examples": lambda d: everything}
 
 
 def _pct(values: list[float], p: float) -> float:
@@ -107,7 +112,7 @@ def timings(backend: RulesBackend, repeat: int, retrievers: dict | None, top_k: 
 
 
 def scores(backend: RulesBackend, retrievers: dict | None, top_k: int) -> None:
-    for split in ("dev", "kb"):
+    for split in ("dev", "kb", "examples"):
         for with_notes in (True, False):
             for with_refs in ((False, True) if retrievers else (False,)):
                 rows = {}

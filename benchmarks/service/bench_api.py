@@ -57,7 +57,7 @@ def start_uvicorn(target: str, port: int, env: dict[str, str], factory: bool, lo
            "--log-level", "warning"]
     if factory:
         cmd.append("--factory")
-    proc = subprocess.Popen(cmd, env=env, cwd=env.get("BENCH_CWD", str(REPO)), stdout=open(log, "wb"),
+    proc = subprocess.Popen(cmd, env=env, cwd=env.get("BENCH_CWD", str(REPO)), stdout=open(log, "wb"),  # noqa: SIM115
                             stderr=subprocess.STDOUT, start_new_session=True)
     import httpx
 
@@ -101,9 +101,9 @@ async def load(url: str, *, method: str, seconds: float, concurrency: int, heade
 def wait_batch(client, batch_id: str, timeout: float) -> dict:
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        body = client.get(f"/v1/batches/{batch_id}").json()
+        body = client.get(f"/v1/batches/{batch_id}", params={"results": "false"}).json()
         if body["done"]:
-            return body
+            return client.get(f"/v1/batches/{batch_id}").json()
         time.sleep(0.25)
     raise TimeoutError(f"batch {batch_id} not done: {body['counts']}")
 
@@ -183,7 +183,7 @@ def main() -> int:
     (tmp / "bare_app.py").write_text(BARE_APP)
     results: dict = {"db": args.db, "cores": os.cpu_count(), "concurrency": args.concurrency}
     procs: list[subprocess.Popen] = []
-    worker = Worker(env, name="bench", concurrency=args.worker_concurrency)
+    worker = Worker(env, name="bench", concurrency=args.worker_concurrency, loglevel="warning")
     try:
         api_port, bare_port = free_port(), free_port()
         procs.append(start_uvicorn("protoact_api.app:app_factory", api_port, env, True, tmp / "api.log"))
@@ -228,8 +228,11 @@ def main() -> int:
             if isinstance(r, dict) and "p50_ms" in r:
                 print(f"{name:20s} {r['rps']:8.0f} req/s  p50 {r['p50_ms']:6.1f} ms  p99 {r['p99_ms']:6.1f} ms"
                       f"  ({r['requests']} requests, {r['errors']} errors, rounds {r['rounds_rps']})")
-        print(f"GET /v1/parses/{{id}} vs bare: {http['ratio_get_vs_bare']:.2f}x;"
-              f" POST /v1/protocols vs bare: {http['ratio_post_vs_bare']:.2f}x (target >= 0.5)")
+        if any(runs.values()):
+            print(f"GET /v1/parses/{{id}} vs bare: {http['ratio_get_vs_bare']:.2f}x;"
+                  f" POST /v1/protocols vs bare: {http['ratio_post_vs_bare']:.2f}x (target >= 0.5)")
+        else:
+            results.pop("http")
 
         if args.only == "http":
             args.batch = args.kill_batch = 0
@@ -238,6 +241,8 @@ def main() -> int:
             batch_texts = [texts[i % len(texts)] + f"\n(run {i})" for i in range(args.batch)]
             items = [{"external_id": f"batch-{uuid.uuid4().hex}", "title": str(i), "text": t}
                      for i, t in enumerate(batch_texts)]
+            # The machine is shared: run the in-process baseline before and after, and take the mean.
+            before = in_process_loop(batch_texts, db_url)
             t0 = time.perf_counter()
             r = api.post("/v1/batches", json={"items": items, "options": {"use_rag": False}})
             r.raise_for_status()
@@ -245,9 +250,11 @@ def main() -> int:
             body = wait_batch(api, r.json()["id"], timeout=1800)
             celery_s = time.perf_counter() - t0
             assert body["counts"]["succeeded"] == args.batch, body["counts"]
-            inproc = in_process_loop(batch_texts, db_url)
+            after = in_process_loop(batch_texts, db_url)
+            inproc = {k: (before[k] + after[k]) / 2 for k in before}
+            inproc["runs"] = {"before": before, "after": after}
             results["batch"] = {"items": args.batch, "worker_concurrency": args.worker_concurrency,
-                                "celery_wall_s": celery_s, "submit_s": submit_s, **inproc,
+                                "celery_wall_s": celery_s, "submit_s": submit_s, "in_process": inproc,
                                 "overhead_vs_pipeline_only": celery_s / inproc["pipeline_only_s"] - 1,
                                 "overhead_vs_pipeline_and_store": celery_s / inproc["pipeline_and_store_s"] - 1}
             b = results["batch"]
@@ -264,7 +271,7 @@ def main() -> int:
             bid = r.json()["id"]
             kills = 0
             for _ in range(2):
-                wait_for(lambda: api.get(f"/v1/batches/{bid}").json()["counts"]["succeeded"] >= (kills + 1) * args.kill_batch // 4,
+                wait_for(lambda k=kills: api.get(f"/v1/batches/{bid}", params={"results": "false"}).json()["counts"]["succeeded"] >= (k + 1) * args.kill_batch // 4,
                          300, "progress before kill", interval=0.05)
                 worker.kill9()
                 kills += 1

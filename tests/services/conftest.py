@@ -12,7 +12,6 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-
 from service_servers import REPO, Postgres, Redis, Worker, alembic_config, missing_binaries
 
 FAST_JOB_SETTINGS = {
@@ -57,7 +56,6 @@ class Stack:
 
     def __init__(self, kind: str, db_url: str, broker_url: str, tmp: Path, sim_runner_url: str = "http://127.0.0.1:9"):
         from fastapi.testclient import TestClient
-
         from protoact_api.app import create_app
         from protoact_api.settings import ApiSettings
 
@@ -142,9 +140,9 @@ class Stack:
     def wait_batch(self, batch_id: str, timeout: float = 120) -> dict[str, Any]:
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
-            body = self.client.get(f"/v1/batches/{batch_id}", headers=self.lims).json()
+            body = self.client.get(f"/v1/batches/{batch_id}", params={"results": "false"}, headers=self.lims).json()
             if body["done"]:
-                return body
+                return self.client.get(f"/v1/batches/{batch_id}", headers=self.lims).json()
             time.sleep(0.25)
         raise AssertionError(f"batch not done after {timeout}s: {body['counts']}\n{self.worker.logs()[-4000:]}")
 

@@ -125,7 +125,8 @@ class Redis:
 class Worker:
     """A real `celery worker` (prefork, with the beat scheduler embedded for the sweep)."""
 
-    def __init__(self, env: dict[str, str], name: str, concurrency: int = 2):
+    def __init__(self, env: dict[str, str], name: str, concurrency: int = 2, loglevel: str = "info"):
+        self.loglevel = loglevel
         self.env = env
         self.name = name
         self.concurrency = concurrency
@@ -143,13 +144,24 @@ class Worker:
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "celery", "-A", "protoact_worker.celery_app:app", "worker", "-B",
              "--schedule", str(self.root / "beat-schedule"), "-c", str(self.concurrency), "--pool", "prefork",
-             "-Q", "protoact,protoact.maintenance", "-n", f"{self.name}-{self.starts}@%h", "-l", "info", "--without-gossip",
+             "-Q", "protoact,protoact.maintenance", "-n", f"{self.name}-{self.starts}@%h", "-l", self.loglevel, "--without-gossip",
              "--without-mingle"],
             env=self.env, cwd=REPO, stdout=self.log, stderr=subprocess.STDOUT, start_new_session=True)
-        wait_for(lambda: b" ready." in self.log_path.read_bytes() or self._died(), timeout, f"celery worker {self.name}")
+        wait_for(lambda: self._ready() or self._died(), timeout, f"celery worker {self.name}")
         if self._died():
             raise RuntimeError(f"celery worker exited: {self.log_path.read_text()[-3000:]}")
         return self
+
+    def _ready(self) -> bool:
+        if b" ready." in self.log_path.read_bytes():
+            return True
+        if self.loglevel.lower() == "info":
+            return False
+        # Quieter log levels do not print the ready line: ask the node itself.
+        out = subprocess.run([sys.executable, "-m", "celery", "-A", "protoact_worker.celery_app:app", "inspect", "ping",
+                              "-d", f"{self.name}-{self.starts}@{socket.gethostname()}", "--timeout", "1"],
+                             env=self.env, cwd=REPO, capture_output=True, text=True)
+        return out.returncode == 0 and "pong" in out.stdout
 
     def _died(self) -> bool:
         return self.proc is not None and self.proc.poll() is not None

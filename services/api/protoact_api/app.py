@@ -9,10 +9,10 @@ from typing import Any
 
 from fastapi import FastAPI
 from fastapi.exceptions import RequestValidationError
-from starlette.exceptions import HTTPException as StarletteHTTPException
-
 from protoact.errors import ProtoActError
 from protoact.store.db import Database
+from starlette.exceptions import HTTPException as StarletteHTTPException
+
 from protoact_api.deps import KeyCache
 from protoact_api.errors import problem_handler
 from protoact_api.middleware import MetricsMiddleware, RequestGuardMiddleware

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from protoact.errors import ProtoActError
+
 from protoact_api.settings import get_settings
 
 REPO_ROOT = Path(__file__).resolve().parents[3]

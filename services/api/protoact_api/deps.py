@@ -9,9 +9,9 @@ from collections.abc import Iterator
 from typing import Annotated
 
 from fastapi import Depends, Header, Request
-
 from protoact.store.auth.service import AuthService, Principal, hash_key
 from protoact.store.db import Database, UnitOfWork
+
 from protoact_api.queue import TaskQueue
 from protoact_api.settings import ApiSettings
 

@@ -9,8 +9,6 @@ from typing import Any
 from fastapi import Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
-from starlette.exceptions import HTTPException as StarletteHTTPException
-
 from protoact.errors import (
     Conflict,
     Forbidden,
@@ -21,6 +19,7 @@ from protoact.errors import (
     Unauthorized,
     Unavailable,
 )
+from starlette.exceptions import HTTPException as StarletteHTTPException
 
 log = logging.getLogger("protoact.api")
 PROBLEM_JSON = "application/problem+json"

@@ -7,9 +7,9 @@ import time
 from typing import Any
 
 from prometheus_client import Counter, Histogram
+from protoact.errors import PayloadTooLarge
 from starlette.exceptions import HTTPException
 
-from protoact.errors import PayloadTooLarge
 from protoact_api.errors import UnsupportedMediaType, problem_response
 
 REQUESTS = Counter("protoact_http_requests_total", "HTTP requests", ["method", "route", "status"])

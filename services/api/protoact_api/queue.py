@@ -5,7 +5,6 @@ from __future__ import annotations
 from typing import Any
 
 from celery import Celery
-
 from protoact.store import tasknames
 from protoact.store.outbox import OutgoingTask
 

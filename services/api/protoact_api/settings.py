@@ -5,9 +5,8 @@ from __future__ import annotations
 from functools import lru_cache
 from pathlib import Path
 
-from pydantic import Field
-
 from protoact.store.settings import StoreSettings
+from pydantic import Field
 
 
 class ApiSettings(StoreSettings):

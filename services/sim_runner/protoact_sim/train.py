@@ -22,8 +22,21 @@ POLICY_ARGS = {
     "diffusion": ["--policy.type=diffusion", "--policy.pretrained_backbone_weights=null", "--policy.horizon=16",
                   "--policy.n_action_steps=8", "--policy.n_obs_steps=2", "--policy.down_dims=[128,256,512]",
                   "--policy.noise_scheduler_type=DDIM", "--policy.num_inference_steps=10",
-                  "--policy.crop_shape=[84,84]"],
+                  ],  # crop_shape is set from the dataset's image size (7/8 of it)
 }
+
+
+# Without cameras the inputs are a few state tokens: a smaller transformer and no VAE (the
+# scripted demonstrations are unimodal) train several times faster on CPU.
+STATE_ONLY_ARGS = {
+    "act": ["--policy.dim_model=128", "--policy.dim_feedforward=512", "--policy.use_vae=false"],
+    "diffusion": [],
+}
+
+
+def _merge(args: list[str], overrides: list[str]) -> list[str]:
+    keys = {o.split("=", 1)[0] for o in overrides}
+    return [a for a in args if a.split("=", 1)[0] not in keys] + overrides
 
 
 def dataset_repo_id(root: Path) -> str:
@@ -34,13 +47,21 @@ def dataset_repo_id(root: Path) -> str:
 
 
 def train_command(dataset: Path, policy: str, steps: int, out: Path, device: str, batch_size: int = 8,
-                  num_workers: int = 2, extra: list[str] | None = None, lr: float | None = None) -> list[str]:
+                  num_workers: int = 2, extra: list[str] | None = None, lr: float | None = None,
+                  state_only: bool = False) -> list[str]:
     if policy not in POLICY_ARGS:
         raise SimError(f"unknown policy {policy!r}; choose one of: {', '.join(POLICY_ARGS)}")
     dataset = Path(dataset)
+    args = list(POLICY_ARGS[policy])
+    if policy == "diffusion":
+        info = json.loads((dataset / "meta" / "info.json").read_text())
+        sizes = [f["shape"][0] for k, f in info["features"].items() if k.startswith("observation.images.")]
+        if sizes:
+            c = int(min(sizes) * 7 // 8)
+            args.append(f"--policy.crop_shape=[{c},{c}]")
     cmd = [sys.executable, "-m", "lerobot.scripts.lerobot_train",
            f"--dataset.repo_id={dataset_repo_id(dataset)}", f"--dataset.root={dataset}",
-           *POLICY_ARGS[policy], f"--policy.device={device}", "--policy.push_to_hub=false",
+           *_merge(args, STATE_ONLY_ARGS[policy] if state_only else []), f"--policy.device={device}", "--policy.push_to_hub=false",
            f"--output_dir={out}", f"--steps={steps}", f"--batch_size={batch_size}",
            f"--num_workers={num_workers}", f"--save_freq={max(1, steps)}", f"--log_freq={max(1, min(100, steps))}",
            "--wandb.enable=false", "--eval_freq=0", "--seed=1000"]
@@ -86,7 +107,8 @@ def train(dataset: Path, policy: str, steps: int, out: Path, device: str, batch_
 
             shutil.rmtree(derived)
         dataset = state_only_dataset(Path(dataset), derived)
-    cmd = train_command(dataset, policy, steps, out, device, batch_size, num_workers, extra, lr)
+    cmd = train_command(dataset, policy, steps, out, device, batch_size, num_workers, extra, lr,
+                        state_only=inputs == "state")
     env = {**os.environ, "HF_HUB_OFFLINE": "1", "WANDB_MODE": "disabled", "TOKENIZERS_PARALLELISM": "false"}
     proc = subprocess.run(cmd, env=env)
     if proc.returncode != 0:

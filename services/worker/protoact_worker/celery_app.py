@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 from celery import Celery
-
 from protoact.store import tasknames
+
 from protoact_worker.settings import get_settings
 
 

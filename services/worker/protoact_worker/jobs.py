@@ -11,9 +11,9 @@ from collections.abc import Callable
 from typing import Any
 
 from celery.exceptions import SoftTimeLimitExceeded
-
 from protoact.errors import ProtoActError, TransientBackendError
 from protoact.store.parses.service import ClaimedStage, ParseService
+
 from protoact_worker import runtime
 from protoact_worker.settings import get_settings
 

@@ -9,6 +9,7 @@ import threading
 from typing import Any
 
 from protoact.store.db import Database, UnitOfWork
+
 from protoact_worker.settings import get_settings
 
 log = logging.getLogger("protoact.worker")

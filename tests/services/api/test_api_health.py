@@ -10,11 +10,11 @@ def test_healthz_readyz_metrics(stack):
     text = stack.client.get("/metrics").text
     assert 'protoact_http_requests_total{method="GET",route="/v1/protocols",status="200"}' in text
     assert "protoact_http_request_duration_seconds_bucket" in text
+    assert "# TYPE protoact_jobs gauge" in text
 
 
 def test_readyz_reports_a_dead_broker(pg_stack):
     from fastapi.testclient import TestClient
-
     from protoact_api.app import create_app
 
     settings = pg_stack.settings.model_copy(update={"broker_url": "redis://127.0.0.1:1/0"})

@@ -7,9 +7,8 @@ import pytest
 from alembic import command
 from alembic.autogenerate import compare_metadata
 from alembic.migration import MigrationContext
-from sqlalchemy import create_engine, inspect
-
 from protoact.store.models import metadata
+from sqlalchemy import create_engine, inspect
 
 
 @pytest.fixture(params=["sqlite", "postgresql"])

@@ -56,16 +56,15 @@ def test_auth_401_and_403(pg_stack, protocol_text):
     _problem(s.client.post("/v1/protocols", json=body, headers=s.reviewer), 403)
     _problem(s.client.post("/v1/admin/api-keys", json={"name": "x", "scopes": ["lims"]}, headers=s.lims), 403)
     # Keys are stored hashed, never as given.
-    from sqlalchemy import select
-
     from protoact.store.auth.models import ApiKey
+    from sqlalchemy import select
 
     with s.app.state.database.unit_of_work() as uow:
         hashes = list(uow.session.scalars(select(ApiKey.key_hash)))
     assert s.lims_key not in hashes and all(len(h) == 64 for h in hashes)
     # A revoked key stops working.
     key = s.create_key("temp", ["lims"])
-    kid = [k for k in s.client.get("/v1/admin/api-keys", headers=s.admin).json() if k["name"] == "temp"][0]["id"]
+    kid = next(k for k in s.client.get("/v1/admin/api-keys", headers=s.admin).json() if k["name"] == "temp")["id"]
     assert s.client.delete(f"/v1/admin/api-keys/{kid}", headers=s.admin).status_code == 200
     _problem(s.client.get("/v1/protocols", headers=s.h(key)), 401)
 

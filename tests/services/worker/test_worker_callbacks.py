@@ -6,9 +6,8 @@ from __future__ import annotations
 import json
 import time
 
-from service_servers import LoopbackHTTPServer
-
 from protoact.store.auth.service import verify_signature
+from service_servers import LoopbackHTTPServer
 
 
 def test_signed_callback_retried_until_accepted_on_loopback_receiver(pg_stack, protocol_text):

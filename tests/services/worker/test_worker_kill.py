@@ -6,9 +6,8 @@ from __future__ import annotations
 import time
 import uuid
 
-from sqlalchemy import func, select
-
 from protoact.store.parses.models import JobEvent, Revision
+from sqlalchemy import func, select
 
 
 def test_kill_9_mid_batch_then_restart_finishes_every_item_exactly_once(pg_stack, example_texts):

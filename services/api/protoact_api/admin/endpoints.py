@@ -6,12 +6,12 @@ import uuid
 from datetime import datetime
 
 from fastapi import APIRouter, Request, status
-from pydantic import BaseModel, ConfigDict, Field
-
 from protoact.errors import NotFound
 from protoact.store.auth.repository import AuthRepository
 from protoact.store.auth.service import AuthService
 from protoact.store.ids import parse_id
+from pydantic import BaseModel, ConfigDict, Field
+
 from protoact_api.deps import Admin, UoW
 
 router = APIRouter(prefix="/v1/admin", tags=["admin"])

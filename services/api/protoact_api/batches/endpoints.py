@@ -1,9 +1,11 @@
 from __future__ import annotations
 
-from fastapi import APIRouter, Response, status
+from typing import Annotated
 
+from fastapi import APIRouter, Query, Response, status
 from protoact.errors import PayloadTooLarge
 from protoact.store.batches.service import BatchService
+
 from protoact_api.batches.schemas import BatchAccepted, BatchCreate, BatchOut
 from protoact_api.deps import Lims, Reader, Settings, UoW
 
@@ -27,8 +29,9 @@ def create_batch(body: BatchCreate, uow: UoW, settings: Settings, principal: Lim
 
 
 @router.get("/{batch_id}", response_model=BatchOut)
-def get_batch(batch_id: str, uow: UoW, settings: Settings, principal: Reader) -> BatchOut:
+def get_batch(batch_id: str, uow: UoW, settings: Settings, principal: Reader,
+              results: Annotated[bool, Query(description="false: counts only (cheap to poll)")] = True) -> BatchOut:
     svc = BatchService(uow.session, stale_after_s=settings.stale_after_s)
     batch = svc.get(batch_id)
     return BatchOut(id=batch.id, name=batch.name, backend=batch.backend, item_count=batch.item_count,
-                    created_at=batch.created_at, **svc.summary(batch))
+                    created_at=batch.created_at, **svc.summary(batch, with_results=results))

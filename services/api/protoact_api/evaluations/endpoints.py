@@ -1,8 +1,8 @@
 from __future__ import annotations
 
 from fastapi import APIRouter, Response, status
-
 from protoact.store.evaluations.service import EvaluationService
+
 from protoact_api.deps import Lims, Reader, UoW
 from protoact_api.evaluations.schemas import EvaluationCreate, EvaluationOut
 

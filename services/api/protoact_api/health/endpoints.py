@@ -38,6 +38,24 @@ async def readyz(request: Request) -> JSONResponse:
     return JSONResponse({"status": "ready" if ok else "unavailable", "checks": checks}, status_code=200 if ok else 503)
 
 
+def _job_gauges(request: Request) -> bytes:
+    """Jobs by state, read from SQL (the source of truth) at scrape time."""
+    from sqlalchemy import func, select
+
+    from protoact.store.parses.models import Parse, Revision
+
+    lines = ["# HELP protoact_jobs Parses and revisions by status (from the database).", "# TYPE protoact_jobs gauge"]
+    try:
+        with request.app.state.database.read_only() as uow:
+            for kind, model in (("parse", Parse), ("revision", Revision)):
+                for status, n in uow.session.execute(select(model.status, func.count()).group_by(model.status)):
+                    lines.append(f'protoact_jobs{{kind="{kind}",status="{status}"}} {n}')
+    except Exception:  # metrics must not fail because the database does; /readyz reports that
+        return b""
+    return ("\n".join(lines) + "\n").encode()
+
+
 @router.get("/metrics", include_in_schema=False)
-async def metrics() -> Response:
-    return Response(generate_latest(), media_type=CONTENT_TYPE_LATEST)
+async def metrics(request: Request) -> Response:
+    jobs = await run_in_threadpool(_job_gauges, request)
+    return Response(generate_latest() + jobs, media_type=CONTENT_TYPE_LATEST)

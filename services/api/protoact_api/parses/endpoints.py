@@ -6,11 +6,11 @@ from typing import Annotated, Any
 
 from fastapi import APIRouter, Header, Response, status
 from fastapi.responses import JSONResponse
-from starlette.concurrency import run_in_threadpool
-
 from protoact.store.parses.service import ParseService, revision_diffs
 from protoact.store.protocols.service import ProtocolService
-from protoact_api.deps import DB, Lims, Queue, Reader, Reviewer, Settings, UoW
+from starlette.concurrency import run_in_threadpool
+
+from protoact_api.deps import DB, Lims, Reader, Reviewer, Settings, UoW
 from protoact_api.parses.schemas import (
     EventOut,
     ParseAccepted,

@@ -4,9 +4,9 @@ from datetime import datetime
 from typing import Annotated
 
 from fastapi import APIRouter, Query, Response, status
+from protoact.store.protocols.service import ProtocolService
 from starlette.concurrency import run_in_threadpool
 
-from protoact.store.protocols.service import ProtocolService
 from protoact_api.deps import DB, Lims, Queue, Reader, Settings, UoW
 from protoact_api.pagination import Page, Paginated
 from protoact_api.protocols.schemas import ProtocolCreate, ProtocolOut

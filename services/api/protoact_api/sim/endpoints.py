@@ -1,8 +1,8 @@
 from __future__ import annotations
 
 from fastapi import APIRouter, Response, status
-
 from protoact.store.sim.service import SimService
+
 from protoact_api.deps import Lims, Reader, UoW
 from protoact_api.sim.schemas import SimEvaluationCreate, SimEvaluationOut
 

@@ -8,9 +8,9 @@ from typing import Annotated
 
 from fastapi import APIRouter, Header, Request
 from fastapi.responses import JSONResponse
+from protoact.store.webhooks.service import WebhookService
 from pydantic import ValidationError
 
-from protoact.store.webhooks.service import WebhookService
 from protoact_api.deps import Settings, UoW
 from protoact_api.errors import validation_errors
 from protoact_api.webhooks.schemas import ReviewNotes, WebhookAck

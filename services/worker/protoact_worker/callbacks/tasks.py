@@ -8,9 +8,9 @@ import logging
 from typing import Any
 
 import httpx
-
 from protoact.store import tasknames
 from protoact.store.callbacks.service import CallbackService, signed_request
+
 from protoact_worker import runtime
 from protoact_worker.celery_app import app
 from protoact_worker.settings import get_settings

@@ -11,6 +11,7 @@ from protoact.store import tasknames
 from protoact.store.db import utcnow
 from protoact.store.parses.service import ParseService
 from protoact.store.sim.service import SimService
+
 from protoact_worker import runtime
 from protoact_worker.celery_app import app
 from protoact_worker.settings import get_settings

@@ -10,6 +10,7 @@ from protoact.pipeline import ProtoRAGResult, act_schema, proto_rag, refine_chec
 from protoact.store import tasknames
 from protoact.store.parses.models import Stage
 from protoact.store.parses.service import ClaimedStage
+
 from protoact_worker import runtime
 from protoact_worker.celery_app import app
 from protoact_worker.jobs import TASK_OPTIONS, run_stage

@@ -11,6 +11,7 @@ from protoact.pipeline import act_schema, refine_checker
 from protoact.store import tasknames
 from protoact.store.parses.models import Stage
 from protoact.store.parses.service import ClaimedStage
+
 from protoact_worker import runtime
 from protoact_worker.celery_app import app
 from protoact_worker.jobs import TASK_OPTIONS, run_stage

@@ -8,10 +8,10 @@ from datetime import timedelta
 from typing import Any
 
 import httpx
-
 from protoact.store import tasknames
 from protoact.store.db import utcnow
 from protoact.store.sim.service import TERMINAL, SimService
+
 from protoact_worker import runtime
 from protoact_worker.celery_app import app
 from protoact_worker.settings import get_settings

@@ -17,7 +17,7 @@ from protoact.ir import IntermediateParse
 from protoact.pipeline.rules import exemplars, notes as notes_mod
 from protoact.pipeline.rules.clauses import read_protocol
 from protoact.pipeline.rules.mapper import ir_to_program
-from protoact.pipeline.rules.operations import is_noise, merge_device_settings, merge_repeated_culture, recognise, split_culture_at_medium_change
+from protoact.pipeline.rules.operations import is_noise, merge_aspirate_then_transfer, merge_device_settings, merge_repeated_culture, recognise, split_culture_at_medium_change
 from protoact.pipeline.rules.planner import plan
 from protoact.pipeline.types import Message, Note, NoteAccount, Reference, StageInfo
 
@@ -103,7 +103,7 @@ def _rules_y0(text: str) -> tuple[IntermediateParse, list[str], tuple[int, int],
             ops.extend(found)
         elif not is_noise(clause):
             unrecognised.append(clause.text)
-    ops = split_culture_at_medium_change(merge_repeated_culture(merge_device_settings(ops)))
+    ops = split_culture_at_medium_change(merge_repeated_culture(merge_device_settings(merge_aspirate_then_transfer(ops))))
     if not ops:
         raise NoRecognisableSteps("no recognisable protocol steps (no pipetting, centrifugation, incubation, "
                                   "washing, seeding or other laboratory operation found)")

@@ -19,9 +19,11 @@ _SENTENCE_END = re.compile(r"(?<=[.;!?])\s+(?=[A-Z(])")
 _CLAUSE_SPLIT = re.compile(
     r",?\s+and then\s+|,\s*then\s+|;\s+|,\s*followed by\s+|\s+then\s+|,\s+and\s+(?=[a-z]+\b)|,\s+(?=(?:add|centrifuge|discard|remove|"
     r"resuspend|transfer|wash|rinse|incubate|culture|seed|filter|aspirate|collect|place|shake|swirl|digest|count|"
-    r"dilute|observe|measure|return|replace|cut|mince|allow|leave|let|stand|adjust)\b)|\s+and\s+(?=(?:add|centrifuge|discard|adjust|"
+    r"dilute|observe|measure|return|replace|cut|mince|allow|leave|let|stand|adjust|layer|stop)\b)|\s+and\s+(?=(?:add|centrifuge|discard|adjust|"
     r"remove|resuspend|transfer|wash|rinse|incubate|culture|seed|filter|aspirate|collect|place|shake|gently|swirl|"
-    r"digest|count|dilute|observe|measure|read|return|replace|calculate|continue|cut|mince|allow|leave|perform)\b)", re.I)
+    r"digest|count|dilute|observe|measure|read|return|replace|calculate|continue|cut|mince|allow|leave|perform|layer)\b)"
+    # rule adverb_then_verb: "... and slowly layer the blood on top" is a new clause
+    r"|\s+and\s+(?=(?:slowly|carefully|gently)\s+(?:layer|overlay|add|transfer|pipette|dispense|pour|collect)\b)", re.I)
 
 
 @dataclass(frozen=True)
@@ -125,6 +127,9 @@ def is_state_condition(text: str) -> bool:
     return bool(_STATE_SUBJECT.search(text) or _STATE_VERB.search(text)) and not re.search(r"\b(?:cultured|incubat\w*|frozen|freezing|thaw\w*)\b.*\bfor\b", text, re.I)
 
 
+_CYCLE_HEADER = re.compile(r"^(?:wash|rinse)\w*(?:\s+(?:the|them|it|cells?|pellet|cell pellet|[\w-]+\s+cells))*\s*[:：]\s*", re.I)
+
+
 _PROCEED_IF = re.compile(r"(?:^|,\s*)(?:then\s+)?(?:proceed|continue|go on)\b[^,]*?\bif\s+(.+)$", re.I)
 
 
@@ -155,6 +160,13 @@ def split_clauses(step: str, text: str) -> list[Clause]:
             condition, sentence = m.group(1), m.group(2)
             if not is_state_condition(condition):
                 condition = None
+        # rule cycle_header: "Wash the cells: add 10 mL of PBS, resuspend, centrifuge ..." -- the words
+        # before the colon name the cycle the following clauses spell out; they are no step of their own
+        hm = _CYCLE_HEADER.match(sentence)
+        header = None
+        if hm and _CLAUSE_SPLIT.search(sentence[hm.end():]):
+            header, sentence = sentence[:hm.end()].strip(" :"), sentence[hm.end():]
+            out.append(make_clause(step, "cycle start: " + header))
         parts = [p for p in _CLAUSE_SPLIT.split(sentence) if p and p.strip(" ,.;")]
         # rule proceed_if_state: "..., proceed with the following steps if the cells are observed to be
         # suspended" makes the stated cell state the checkpoint of an observation

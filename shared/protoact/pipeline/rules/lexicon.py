@@ -159,12 +159,25 @@ _LIQUID_END = re.compile(
     r"which|that|at)\b|[,;:()]|\.(?!\d)|$", re.I)  # "0.125% collagenase": a decimal point is no end
 
 
+_VERBS = frozenset("""add centrifuge discard remove resuspend transfer wash rinse incubate culture seed filter aspirate
+collect place shake swirl digest count dilute observe measure return replace mix pipette stand leave allow let incubated
+then gently slowly carefully immediately""".split())
+
+
 def liquid_after(text: str, start: int) -> str | None:
     """The liquid named from `start` up to the next clause break ("DMEM supplemented with 10% FBS")."""
     rest = text[start:]
     # allow "containing"/"supplemented with" inside a liquid's name
     m = _LIQUID_END.search(rest)
     name = rest[: m.start()] if m else rest
+    # rule paired_ingredients: "PBS without calcium and magnesium", "medium with penicillin and
+    # streptomycin" -- a name ending in "with(out) X" continues over "and Y" (Y no verb)
+    while m and re.search(r"\b(?:with|without|free of)\s+[\w%.-]+$", name) and (
+            pm := re.match(r"\s+and\s+([a-z][\w-]*)\b", rest[m.start():])) and pm.group(1).lower() not in _VERBS:
+        end = m.start() + pm.end()
+        m2 = _LIQUID_END.search(rest, end)
+        name = rest[: m2.start()] if m2 else rest
+        m = m2
     # "F12 culture medium containing 20% FBS and add it" -> keep up to "and"
     name = _clean_phrase(name)
     return name or None

@@ -459,7 +459,8 @@ def rule_dilution(sub: Sub, state: MapperState) -> list[Action] | None:
     """Adding a calculated volume (V mL) of medium to a suspension, or "dilute ... to <density>"."""
     low = sub.low
     symbolic = re.search(r"\b[vx]\s*ml\b", low) is not None
-    dilute_word = re.search(r"\bdilut", low) is not None
+    # rule diluted_as_adjective: "transfer the diluted blood", "the diluted suspension" names a liquid
+    dilute_word = re.search(r"\bdilut(?!ed\s+(?!to\b|with\b|in\b|using\b))", low) is not None
     if not (symbolic or dilute_word) or _has(sub, r"serial|gradient|\bseed(?:ed)?\s+(?:it|them|the|\d|an?|all|v)\b|each well"):
         return None
     if symbolic and re.search(r"cell suspension|suspension of", low) and not dilute_word:
@@ -519,7 +520,10 @@ def rule_storage(sub: Sub, state: MapperState) -> list[Action] | None:
 def rule_transfer_liquid(sub: Sub, state: MapperState) -> list[Action] | None:
     """Moving a cell suspension / supernatant / all the liquid from one container to another."""
     low = sub.low
-    if not _has(sub, r"suspension|supernatant|all (?:the )?liquid|the liquid|mixture|filtrate|digest|cells|contents|upper layer|particles"):
+    # rule whole_liquid_transfer: "transfer all the diluted blood", "the white cell layer / ring" are
+    # liquids moved whole, whatever their name
+    if not _has(sub, r"suspension|supernatant|all (?:the )?liquid|the liquid|mixture|filtrate|digest|cells|contents|upper layer|particles|"
+                     r"\btransfer all (?:the )?[a-z]|\b(?:cell )?(?:layer|ring|band|interphase)\b"):
         return None
     if not re.search(r"\b(?:transfer|move|pour|dispense|add|collect|put|place|pipette)\b", low):
         return None

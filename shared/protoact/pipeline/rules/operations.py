@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 from protoact.pipeline.rules import lexicon as lx
 from protoact.pipeline.rules import quantities as q
-from protoact.pipeline.rules.clauses import Clause
+from protoact.pipeline.rules.clauses import Clause, is_state_condition
 
 
 @dataclass
@@ -67,6 +67,28 @@ def op_repeat_previous(c: Clause) -> list[Op] | None:
     if not _has(c, r"^(?:repeat|perform .* again)\b"):
         return None
     return [Op("repeat", c, extra={"times": c.times or 2})]
+
+
+def op_cycle_start(c: Clause) -> list[Op] | None:
+    """rule cycle_header (clauses.py): the named cycle ("Wash the cells: ...") starts here."""
+    if not c.text.startswith("cycle start: "):
+        return None
+    return [Op("cycle_start", c)]
+
+
+_COUNT_MODIFIER = re.compile(
+    r"^(?:(?:wash|rinse)\w*(?:\s+(?:the\s+)?(?:cells?|pellet|them))?|repeat(?:\s+(?:this|the)\s+(?:wash(?:ing)?|rinse|cycle|procedure|step))?|"
+    r"perform\s+(?:this|the)\s+(?:wash(?:ing)?|rinse|cycle|procedure)|do\s+this|(?:the\s+)?(?:wash(?:ing)?|rinse|cycle)\s+(?:is|was)\s+(?:repeated|performed|done))"
+    r"\s+(?:(?:a\s+)?total\s+of\s+)?(?:once|twice|thrice|(?:one|two|three|four|five|six|[1-6])\s*(?:times|x)|x\s?[1-6])"
+    r"(?:\s+in\s+total|\s+altogether|\s+overall)?$", re.I)
+
+
+def op_count_modifier(c: Clause) -> list[Op] | None:
+    """rule count_modifier: a sentence that only states how often ("Wash twice in total.", "Repeat 3x.",
+    "The wash is performed three times") sets the total of the cycle before it; it names no liquid."""
+    if not _COUNT_MODIFIER.match(c.text.strip(" .")) or not c.times:
+        return None
+    return [Op("repeat", c, extra={"times": c.times, "cycle": True})]
 
 
 def op_cut(c: Clause) -> list[Op] | None:
@@ -182,7 +204,7 @@ def op_replace_medium(c: Clause) -> list[Op] | None:
 
 
 def op_resuspend(c: Clause) -> list[Op] | None:
-    if not _has(c, r"resuspen|re-suspen|pipett\w* up and down|triturat|blow\w* (?:gently|repeatedly)"):
+    if not _has(c, r"resuspen|re-suspen|pipett\w* up and down|triturat|blow\w* (?:gently|repeatedly)|\bmix\w*\b.*\bby (?:gentle |repeated )?pipett|pipett\w* (?:gently |repeatedly )?to mix"):
         return None
     liquid = _liquid(c) or _liquid(c, r"\bin\s+(?:fresh\s+)?")
     if liquid and not lx.is_liquid_word(liquid):
@@ -200,6 +222,9 @@ def op_dilute(c: Clause) -> list[Op] | None:
         return [Op("dilute", c, liquid=None, extra={"density": c.density})]
     if not _has(c, r"\bdilut") or _has(c, r"serial|gradient"):
         return None
+    # rule diluted_as_adjective (2): "the diluted blood" / "the diluted suspension" names what was diluted
+    if not _has(c, r"\bdilut(?:e|es|ing|ion)\b|\bdiluted\s+(?:to|with|in|using|by|\d)"):
+        return None
     # rule dilution_as_noun: "add 100 μL of each dilution to the wells" adds a ready-made dilution
     if _has(c, r"\bof\s+(?:each|every|the)\s+dilutions?\b"):
         return None
@@ -208,6 +233,14 @@ def op_dilute(c: Clause) -> list[Op] | None:
     if _has(c, r"\b(?:substance|compound|drug|reagent|solution)s?\s+(?:\w+\s+)?diluted\b") and not _has(c, r"\bdilute\s+(?:the\s+)?(?:cells?|cell suspension|suspension)"):
         return None
     liquid = _liquid(c, r"\b(?:with|in|using)\s+(?:fresh\s+)?")
+    # rule no_density_dilution: "Dilute the blood with 5 mL of PBS (and mix gently)" states an amount and
+    # no target density: a plain addition of that amount (+ the mixing asked for), no count
+    if not c.density and c.volume and liquid and not _has(c, r"\bdensity|concentration|cells?\s*/"):
+        liquid = re.sub(r"^\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL)\s+of\s+", "", liquid)
+        ops = [Op("add", c, liquid=liquid, volume=c.volume)]
+        if _has(c, r"\bmix\w*|\bswirl|\binvert"):
+            ops.append(Op("shake", c))
+        return ops
     return [Op("dilute", c, liquid=liquid, extra={"density": c.density})]
 
 
@@ -318,11 +351,15 @@ def op_culture(c: Clause) -> list[Op] | None:
         return None
     room = _has(c, r"room temperature|\bstand(?:ing)?\b|\bleave\b|\bleft\b|let .*sit|\bkeep\b") and not _has(c, r"incubator|co2|co₂|37")
     kind = "stand" if room else "culture"
+    # rule until_state_is_checked: "incubate ... for 2 min until the cells round up and detach" ends with
+    # taking the vessel out and checking that state under the microscope
+    until = re.search(r"\buntil\s+(.+)$", c.text, re.I)
+    until_state = until.group(1) if until and c.duration and is_state_condition(until.group(1)) else None
     vessel = None
     for _, name in lx.containers(c.text):
         if "medium" not in name.lower():
             vessel = name
-    return [Op(kind, c, vessel=vessel, extra={"time": c.duration, "temp": c.temperature, "co2": c.co2})]
+    return [Op(kind, c, vessel=vessel, extra={"time": c.duration, "temp": c.temperature, "co2": c.co2, "until": until_state})]
 
 
 def op_transfer_solid(c: Clause) -> list[Op] | None:
@@ -340,7 +377,7 @@ def op_transfer_liquid(c: Clause) -> list[Op] | None:
         return None
     if not _has(c, r"suspension|supernatant|liquid|mixture|filtrate|cells|digest|contents|solution|layer|particles"):
         # "transfer them to a culture dish" right after resuspending: the cells
-        if not (_has(c, r"^(?:transfer|move)\s+them\b") and _target(c)):
+        if not (_has(c, r"^(?:transfer|move)\s+(?:them|it)\b") and _target(c)):
             return None
     what = "supernatant" if _has(c, r"supernatant") else "cell suspension"
     if _has(c, r"mixture"):
@@ -348,11 +385,17 @@ def op_transfer_liquid(c: Clause) -> list[Op] | None:
     target = _target(c)
     fraction = None
     m = re.search(r"\b(one[- ]third|one[- ]half|half|a third|a quarter|one[- ]quarter|\d+/\d+)\b", c.low)
-    if m:
+    # rule ordinal_is_no_fraction: "into a third 15 mL centrifuge tube" names a container
+    if m and not _ORDINAL_CONTAINER.match(c.text[m.end():]):
         fraction = m.group(1)
+    # rule layer_is_the_liquid: "collect the white ring of mononuclear cells at the interface" moves
+    # that layer (it names what is moved)
+    lm = _LAYER.search(c.text)
+    if lm and what == "cell suspension":
+        what = lx.clean_name(lm.group(1))
     # rule prefilled_target: "transfer 500 μL of suspension into a culture dish containing 5 mL of
     # medium": the medium goes into the dish first, then the suspension
-    prefilled = re.search(r"\b(?:into|to)\s+(?:an?|the)\s+(?:new\s+)?(.+?)\s+(?:containing|with|pre-?filled with)\s+(\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL))\s+of\s+", c.text)
+    prefilled = re.search(r"\b(?:into|to)\s+(?:an?|the)\s+(?:new\s+)?(.+?)\s+(?:containing|holding|with|pre-?filled with)\s+(\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL))\s+of\s+", c.text)
     if prefilled and target:
         liquid = lx.liquid_after(c.text, prefilled.end())
         if liquid:
@@ -371,6 +414,11 @@ def op_transfer_liquid(c: Clause) -> list[Op] | None:
                volume=_amount_of_liquid(c), extra={"fraction": fraction})]
 
 
+_ORDINAL_CONTAINER = re.compile(r"\s+(?:\d+(?:\.\d+)?\s*(?:mL|ml)\s+)?(?:[\w-]+\s+){0,2}?(?:tube|flask|dish|plate|vial|bottle|beaker)s?\b", re.I)
+_LAYER = re.compile(r"\b(?:collect|harvest|aspirate|transfer|remove|take|pipette off)\s+(?:off\s+)?(?:the\s+)?((?:[\w-]+\s+){0,4}?(?:ring|layer|band|interphase)"
+                    r"(?:\s+of\s+(?:[\w-]+\s+){0,2}?cells?)?)", re.I)
+
+
 def _amount_of_liquid(c: Clause) -> str | None:
     """rule container_size_is_not_a_volume: in "into a 50 mL centrifuge tube" the volume is the tube's
     size; only "<volume> of <liquid>" is an amount moved."""
@@ -379,8 +427,10 @@ def _amount_of_liquid(c: Clause) -> str | None:
 
 
 def op_add(c: Clause) -> list[Op] | None:
-    if not _has(c, r"\b(?:add|supplement|cover|fill|pipette|dispense|pour|immerse)\b"):
-        return None
+    if not _has(c, r"\b(?:add|added|supplement|cover|fill|pipette|dispense|pour|immerse)\b"):
+        # rule measured_liquid_put: "Put / place 5 mL of Ficoll-Paque into a tube" adds that liquid
+        if not (_has(c, r"^(?:put|place|load)\b") and _OF.search(c.text)):
+            return None
     liquid = _liquid(c) or _liquid(c, r"\badd\s+(?:fresh\s+|another\s+|an?\s+)?")
     if liquid is None:
         return None
@@ -404,6 +454,29 @@ def op_bare_volume(c: Clause) -> list[Op] | None:
     return [Op("add", c, liquid=liquid, volume=c.volume, target=_target(c))]
 
 
+def op_stop_digestion(c: Clause) -> list[Op] | None:
+    """rule stop_digestion_is_addition: "Stop / neutralise the digestion (trypsin) with 4 mL of medium"
+    adds that liquid to the vessel being digested; it is no incubation."""
+    if not _has(c, r"\b(?:stop|terminate|neutrali[sz]e|quench|inactivate)\w*\b"):
+        return None
+    liquid = _liquid(c) or _liquid(c, r"\b(?:with|using|by adding)\s+(?:fresh\s+|an?\s+)?")
+    if not liquid:
+        return None
+    return [Op("add", c, liquid=liquid, volume=c.volume)]
+
+
+def op_layer(c: Clause) -> list[Op] | None:
+    """rule layer_onto: "slowly layer the diluted blood on top of it" moves the named liquid from where it
+    is onto the liquid just put into the other container (a transfer, not a dilution)."""
+    m = re.search(r"^(?:(?:then|slowly|carefully|gently)\s+)*(?:layer|overlay)\s+(?:the\s+)?(.+?)\s+(?:on\s+top|onto|over|on)\b", c.text.strip(), re.I)
+    if not m:
+        return None
+    what = lx.clean_name(m.group(1))
+    if what.lower() in ("it", "them", "suspension"):
+        what = "cell suspension"
+    return [Op("transfer_liquid", c, liquid=what, target=lx.container_after(c.text, ("onto", "into")), extra={"layer": True})]
+
+
 def op_shake(c: Clause) -> list[Op] | None:
     if not _has(c, r"\b(?:shake|swirl|rock|agitate|mix gently|gently mix|tilt)\b"):
         return None
@@ -411,7 +484,10 @@ def op_shake(c: Clause) -> list[Op] | None:
 
 
 OPERATION_RULES: tuple[tuple[str, OpRule], ...] = (
+    ("cycle_start", op_cycle_start),
+    ("count_modifier", op_count_modifier),
     ("repeat_previous", op_repeat_previous),
+    ("layer", op_layer),
     ("cut", op_cut),
     ("count", op_count),
     ("measure", op_measure),
@@ -436,6 +512,7 @@ OPERATION_RULES: tuple[tuple[str, OpRule], ...] = (
     ("transfer_solid", op_transfer_solid),
     ("transfer_liquid", op_transfer_liquid),
     ("add", op_add),
+    ("stop_digestion", op_stop_digestion),
     ("after_time", op_after_time),
     ("culture", op_culture),
     ("shake", op_shake),
@@ -497,6 +574,21 @@ def split_culture_at_medium_change(ops: list[Op]) -> list[Op]:
         op.extra["time"] = f"{day}d"
         rest = Op("culture", nxt.clause, vessel=op.vessel, extra={**op.extra, "time": f"{total - day:g}d"})
         ops.insert(i + 2, rest)
+    return out
+
+
+def merge_aspirate_then_transfer(ops: list[Op]) -> list[Op]:
+    """rule aspirate_then_transfer: "Aspirate the buffy coat layer and transfer it into a new tube" is
+    one transfer of what was aspirated (the removal clause names it, the next clause the target)."""
+    out: list[Op] = []
+    for op in ops:
+        prev = out[-1] if out else None
+        if (prev is not None and prev.kind == "remove_medium" and op.kind == "transfer_liquid" and op.target
+                and op.clause.step == prev.clause.step and re.match(r"^(?:then\s+)?(?:transfer|move|pipette|put)\s+(?:it|them)\b", op.clause.text.strip(), re.I)):
+            what = re.sub(r"\s+(?:at|on|near|above|below)\s+(?:the\s+)?[\w/ -]+$", "", prev.liquid or "") or op.liquid
+            out[-1] = Op("transfer_liquid", op.clause, liquid=what, vessel=prev.vessel, target=op.target, extra=dict(op.extra))
+            continue
+        out.append(op)
     return out
 
 

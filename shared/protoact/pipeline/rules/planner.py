@@ -54,6 +54,9 @@ class World:
     at_incubator: bool = False
     first_vessel: str | None = None
     mass_g: float | None = None  # tissue mass stated in the protocol ("4 g of adipose tissue")
+    prev_vessel: str | None = None  # where the material was before a liquid went into another container
+    cycle_first: int | None = None  # first subtask of a named cycle ("Wash the cells: ...")
+    step_first: dict[str, int] = field(default_factory=dict)  # step label -> its first subtask number
 
 
 class Planner:
@@ -104,6 +107,11 @@ class Planner:
         low, cur = name.lower(), current.lower()
         if cur.endswith(low) or low in ("it", "them"):
             return current
+        # rule container_words_subset: "the new flask" is the current "new T25 flask" (same head noun,
+        # every word of the short name in the current one)
+        words, cur_words = low.split(), cur.split()
+        if words and cur_words and words[-1] == cur_words[-1] and set(words) <= set(cur_words):
+            return current
         return name
 
     def set_vessel(self, container: str | None) -> None:
@@ -118,14 +126,32 @@ class Planner:
             return
         text = initial.strip().rstrip(".")
         m = re.search(r"\b(?:cultured|grown|maintained)\s+in\s+(.+?)(?:\s+(?:in|at|until|to)\s+(?:a|an|the)\b|[,;]|$)", text, re.I)
-        if m:
+        if m and not lx.first_container(m.group(1)):
             self.world.medium = m.group(1).strip()
+        else:
+            # rule initial_medium: the liquid named after "in" ("grow in a T25 flask in DMEM supplemented
+            # with 10% FBS and have reached ...") is the culture medium
+            for im in re.finditer(r"\bin\s+(?:\d+(?:\.\d+)?\s*(?:mL|ml|μL)\s+of\s+)?", text):
+                name = lx.liquid_after(text, im.end())
+                if name and lx.is_liquid_word(name) and not lx.first_container(name):
+                    self.world.medium = name
+                    break
         # "X are cultured in Y" -> resource "X cultured in Y"
         item = re.sub(r"\b(?:is|are|has been|have been|was|were)\s+", "", text, count=1)
         item = re.sub(r"^(?:a|an|the)\s+", "", item, flags=re.I)
         self.block.resources.append(item)
         low = text.lower()
-        if re.search(r"\bcells?\b.*\b(?:cultured|grown|maintained)\b", low) and first_vessel is not None:
+        # rule initial_container: the vessel the initial state names ("held in a 15 mL centrifuge tube")
+        # holds the material; it is the current container from the start (no invented culture dish)
+        named = lx.first_container(text)
+        if named:
+            first_vessel = named
+            self.set_vessel(named)
+            self.world.introduced.add(named.lower())
+            self.world.first_vessel = named
+            if self.world.in_tube:
+                self.world.tube_count = 1
+        if re.search(r"\bcells?\b.*\b(?:cultured|grown|grow|grows|growing|maintained)\b", low) and first_vessel is not None:
             self.set_vessel(first_vessel)
             self.emit(ph.to_workspace(first_vessel, "incubator"))
             self.world.introduced.add(first_vessel.lower())
@@ -155,6 +181,9 @@ class Planner:
         self.new_block(ph.waited("cells", time, "centrifuge"))
         self.emit(ph.take_out(tube, "centrifuge"))
         uses_supernatant = next_op is not None and next_op.kind == "transfer_liquid" and next_op.liquid == "supernatant"
+        # rule layer_kept: a density-gradient run is followed by collecting a layer, not by discarding
+        if next_op is not None and next_op.kind == "transfer_liquid" and next_op.liquid and re.search(r"\b(?:ring|layer|band|interphase)\b", next_op.liquid):
+            uses_supernatant = True
         explicit_discard = next_op is not None and next_op.kind in ("discard_supernatant", "remove_medium")
         if not uses_supernatant and not explicit_discard:
             self.discard_supernatant()
@@ -181,6 +210,8 @@ class Planner:
             elif re.search(r"\bequal volume\b", clause.low):
                 volume = f"{self.world.mass_g:g}mL"
         target = self.resolve_container(target)
+        if target != self.world.vessel:
+            self.world.prev_vessel = self.world.vessel
         self.emit(ph.add_liquid(volume or DEFAULT_VOLUME, liquid, target), liquids=(liquid,), containers=(target,))
         self.world.last_liquid = liquid
         self.set_vessel(target)
@@ -226,6 +257,8 @@ class Planner:
         if time:
             self.new_block(ph.waited(self.world.subject, str(time), "incubator"))
             self.emit(ph.take_out(vessel, "incubator"))
+            if op.extra.get("until"):
+                self.observe(str(op.extra["until"]))
 
     def incubated(self, op: Op) -> None:
         """The culture already in the incubator has run its time: wait, then take the vessel out."""
@@ -373,6 +406,7 @@ def _state_sentence(condition: str) -> str:
     """ "the cells become rounded and detach" -> "The cells have become rounded and detached." """
     text = condition.strip().rstrip(".")
     text = re.sub(r"\bbecome\b", "have become", text, count=1)
+    text = re.sub(r"\bround up\b", "have rounded up", text, count=1)
     text = re.sub(r"\bdetach\b", "detached", text)
     return text[0].upper() + text[1:] + "."
 
@@ -393,12 +427,18 @@ def plan(initial: str | None, ops: list[Op], full_text: str = "") -> tuple[Inter
     for i, op in enumerate(ops):
         nxt = ops[i + 1] if i + 1 < len(ops) else None
         c = op.clause
+        p.world.step_first.setdefault(c.step, p.subtask_count + 1)
         if c.condition and last_kind != "observe" and op.kind not in ("observe",):
             p.observe(c.condition)
         k = op.kind
         if k == "add":
             holder = p.world.vessel, p.world.in_tube
             p.add(op.liquid, op.volume, op.target, c)
+            # rule spread_dissociation_reagent: trypsin added onto an adherent layer is swirled over it
+            # before the digestion (unless the protocol mixes it itself)
+            if (re.search(r"\b(?:trypsin|accutase|tryple)\b", str(op.liquid), re.I) and re.search(r"\b(?:flask|dish|plate)\b", p.world.vessel)
+                    and not (nxt is not None and nxt.kind in ("shake", "resuspend"))):
+                p.emit(ph.shake(p.world.vessel))
             if op.extra.get("prefill"):  # the suspension is still where it was
                 p.world.vessel, p.world.in_tube = holder
         elif k == "shake":
@@ -419,6 +459,13 @@ def plan(initial: str | None, ops: list[Op], full_text: str = "") -> tuple[Inter
             p.centrifuge(op, nxt)
         elif k == "resuspend":
             p.emit(ph.resuspend(p.world.vessel))
+        elif k == "cycle_start":
+            p.world.cycle_first = p.subtask_count + 1
+        elif k == "transfer_liquid" and op.extra.get("layer"):
+            source = p.world.prev_vessel or p.world.vessel
+            target = p.resolve_container(op.target) if op.target else p.world.vessel
+            p.emit(ph.transfer_suspension(op.liquid or "cell suspension", source, target), containers=(target,))
+            p.set_vessel(target)
         elif k == "transfer_liquid":
             target = op.target or ("centrifuge tube" if p.world.tube_count == 0 else "new centrifuge tube")
             if op.extra.get("new_vessel"):
@@ -502,6 +549,26 @@ def plan(initial: str | None, ops: list[Op], full_text: str = "") -> tuple[Inter
             liquid = p.resolve_liquid(op.liquid)
             p.remove_liquid("culture medium", p.world.vessel)
             p.add(liquid, op.volume, p.world.vessel)
+        elif k == "repeat" and op.extra.get("cycle"):
+            # rule count_modifier: the whole cycle before (the named cycle, else this step's subtasks,
+            # else the previous step's) is done that many times in total
+            n, times = p.subtask_count, int(op.extra.get("times") or 2)
+            first = p.world.cycle_first
+            if first is None:
+                first = p.world.step_first.get(c.step, n + 1)
+                if first > n:  # the count stands alone in its step: the step before
+                    prev = [v for lab, v in p.world.step_first.items() if lab != c.step and v <= n]
+                    first = max(prev) if prev else 1
+            p.world.cycle_first = None
+            if n and times > 1 and first <= n:
+                pending = None
+                if len(p.blocks) > 1 and not p.block.subtasks:
+                    # the cycle ended by opening a monitor-only block ("supernatant removed"): the repeat
+                    # belongs to the cycle's last block, the monitor comes after it
+                    pending = p.blocks.pop()
+                p.emit(ph.repeat(first, n, times))
+                if pending is not None:
+                    p.blocks.append(pending)
         elif k == "repeat":
             times = int(op.extra.get("times") or 2)
             n = p.subtask_count

@@ -68,11 +68,14 @@ class BatchService:
             raise NotFound(f"no batch {str(batch_id)!r}")
         return row
 
-    def summary(self, batch: Batch) -> dict[str, Any]:
+    def summary(self, batch: Batch, *, with_results: bool = True) -> dict[str, Any]:
         repo = ParseRepository(self.session)
         counts = {s: 0 for s in STATES}
         counts.update(repo.count_by_status(batch.id))
         counts["rejected"] = len(batch.rejected or [])
+        done = counts["succeeded"] + counts["failed"] + counts["rejected"]
+        if not with_results:
+            return {"counts": counts, "done": done == batch.item_count, "results": [], "rejected": batch.rejected or []}
         parses = {p.id: p for p in repo.list_for_batch(batch.id)}
         current = repo.latest_succeeded_many(list(parses))
         results = []

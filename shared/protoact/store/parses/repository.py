@@ -48,10 +48,12 @@ class ParseRepository:
             .execution_options(synchronize_session=False))
         return res.first()
 
-    def protocol_text(self, protocol_id: uuid.UUID) -> str:
+    def protocol_text(self, protocol_id: uuid.UUID) -> tuple[str, str | None]:
+        """(text, callback_url) of a protocol."""
         from protoact.store.protocols.models import Protocol
 
-        return self.session.scalar(select(Protocol.text).where(Protocol.id == protocol_id))
+        row = self.session.execute(select(Protocol.text, Protocol.callback_url).where(Protocol.id == protocol_id)).one()
+        return row[0], row[1]
 
     def update_claimed(self, parse_id: uuid.UUID, token: str, **values: Any) -> bool:
         """Write `values` only while we still hold the claim (a swept, re-claimed stage loses it)."""

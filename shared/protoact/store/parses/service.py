@@ -55,6 +55,7 @@ class ClaimedStage:
     timings: dict[str, Any] | None = None
     created_at: datetime | None = None
     started_at: datetime | None = None
+    callback_url: str | None = None
 
 
 class ParseService:
@@ -120,8 +121,9 @@ class ParseService:
         row = self.repo.claim(pid, stage, token, self._stale_before())
         if row is None:
             return None
+        text, callback_url = self.repo.protocol_text(row.protocol_id)
         return ClaimedStage(id=pid, token=token, stage=stage, backend=row.backend, options=dict(row.options),
-                            protocol_text=self.repo.protocol_text(row.protocol_id), notes=row.notes,
+                            protocol_text=text, callback_url=callback_url, notes=row.notes,
                             rag_result=row.rag_result, refine_result=row.refine_result, timings=dict(row.timings or {}),
                             created_at=row.created_at, started_at=row.started_at)
 
@@ -174,7 +176,8 @@ class ParseService:
                        finished_at=now)
         self.repo.add(rev)
         self.repo.event(job.id, "succeeded", stage=job.stage, revision_id=rev.id)
-        self._callback(self.repo.get(job.id), "parse.succeeded", revision=rev)
+        if job.callback_url:  # skip loading the rows when nobody is to be called back
+            self._callback(self.repo.get(job.id), "parse.succeeded", revision=rev)
         return rev
 
     def fail(self, job: ClaimedStage, problem: dict[str, Any]) -> bool:

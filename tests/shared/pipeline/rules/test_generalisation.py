@@ -1,0 +1,163 @@
+"""Round-5 rules (generalisation to unseen wording), each on made-up protocol text in varied styles:
+imperative and passive, numbered and prose, rpm / × g / g, min / minutes, °C / ℃, twice / 3x."""
+
+import re
+
+from protoact.action_space import validate_program
+from protoact.ir import parse_ir, write_ir
+from protoact.pipeline.rules import RulesBackend
+from protoact.pipeline.rules.mapper import ir_to_program
+
+
+def y0_text(protocol: str) -> str:
+    y0, _, _ = RulesBackend().parse(protocol, [])
+    text = write_ir(y0)
+    assert write_ir(parse_ir(text)) == text  # Y0 round-trips
+    return text
+
+
+def program(protocol: str) -> list[dict]:
+    prog, _, _ = ir_to_program(parse_ir(y0_text(protocol)))
+    assert validate_program(prog) == []
+    return [a for s in prog["stages"] for a in s["subtasks"]]
+
+
+def actions(protocol: str) -> list[str]:
+    return [a["action"] for a in program(protocol)]
+
+
+# ---------------------------------------------------------------- no-density dilution
+def test_dilution_with_an_amount_and_no_density_is_an_addition():
+    text = y0_text("Initial state: 3 mL of bone marrow aspirate is held in a 50 mL centrifuge tube.\n"
+                   "1. Dilute the aspirate with 3 mL of HBSS and mix gently.")
+    assert "trypan" not in text and "V mL" not in text
+    assert "culture dish" not in text  # the initial state's tube is the vessel
+    acts = program("Initial state: 3 mL of bone marrow aspirate is held in a 50 mL centrifuge tube.\n"
+                   "1. Dilute the aspirate with 3 mL of HBSS and mix gently.")
+    assert [a["action"] for a in acts] == ["aspirate", "dispense", "shake"]
+    assert acts[0]["object"] == "HBSS" and acts[0]["amount"] == "3mL"
+    assert acts[1]["place"] == "50 mL centrifuge tube"
+
+
+def test_dilution_to_a_density_still_counts_first():
+    acts = actions("Initial state: K562 cells are suspended in 10 mL of RPMI 1640 in a 15 mL centrifuge tube.\n"
+                   "Dilute the cells with RPMI 1640 to 2×10^5 cells/mL.")
+    assert acts.index("count_cells_trypan_blue") < acts.index("cell_dilution")
+
+
+def test_the_diluted_liquid_is_no_new_dilution():
+    text = y0_text("1. The blood was diluted with 4 mL of saline.\n2. Seed 100 μL of the diluted suspension into each well of a 96-well plate.")
+    assert text.count("V mL") == 0
+    assert "seed 100 μL" in text
+
+
+# ---------------------------------------------------------------- layering and collecting a layer
+def test_layering_adds_to_the_new_tube_then_moves_the_liquid_onto_it():
+    acts = program("Initial state: 4 mL of diluted cord blood is held in a 15 mL centrifuge tube.\n"
+                   "1. Pipette 3 mL of Percoll into a new 15 mL centrifuge tube, then carefully layer the cord blood onto it.")
+    assert [a["action"] for a in acts] == ["aspirate", "dispense", "transfer_liquid"]
+    assert acts[1]["place"] == "new 15 mL centrifuge tube"
+    assert acts[2]["source"] == "15 mL centrifuge tube" and acts[2]["target"] == "new 15 mL centrifuge tube"
+
+
+def test_put_a_measured_liquid_is_an_addition():
+    assert actions("1. Put 2 mL of Histopaque into a sterile 15 mL tube.") == ["aspirate", "dispense"]
+
+
+def test_collecting_a_layer_is_one_transfer_into_the_ordinal_tube():
+    text = y0_text("Initial state: Diluted blood is held in a 50 mL centrifuge tube.\n"
+                   "1. Spin at 800g for 20 minutes.\n"
+                   "2. Aspirate the buffy coat layer at the interface and transfer it into a third 50 mL tube.")
+    assert "V mL" not in text  # "a third 50 mL tube" is no fraction
+    assert "supernatant" not in text  # the layer is kept, nothing is discarded
+    acts = program("Initial state: Diluted blood is held in a 50 mL centrifuge tube.\n"
+                   "1. Spin at 800g for 20 minutes.\n"
+                   "2. Aspirate the buffy coat layer at the interface and transfer it into a third 50 mL tube.")
+    names = [a["action"] for a in acts]
+    assert names[-1] == "transfer_liquid" and names.count("transfer_liquid") == 1
+    assert acts[-1]["target"] == "third 50 mL tube"
+    assert next(a for a in acts if a["action"] == "set_centrifuge")["force"] == "800g"
+
+
+# ---------------------------------------------------------------- count modifiers
+def test_count_sentence_repeats_the_named_cycle():
+    protocol = ("Initial state: Monocytes are held in a 15 mL centrifuge tube.\n"
+                "1. Rinse the cells: add 5 mL of HBSS, resuspend, centrifuge at 1200 rpm for 5 minutes and discard the supernatant. Repeat 3x.")
+    text = y0_text(protocol)
+    assert not re.search(r"\b(?:total|repeat 3x)\b", text.split("Repeat Subtasks")[0], re.I)
+    m = re.search(r"Repeat Subtasks (\d+)–(\d+) for a total of three times", text)
+    assert m
+    first = re.search(rf"Subtask {m.group(1)}: (.+)", text).group(1)
+    last = re.search(rf"Subtask {m.group(2)}: (.+)", text).group(1)
+    assert "5 mL of HBSS" in first and "supernatant" in last
+    acts = program(protocol)
+    assert next(a for a in acts if a["action"] == "set_centrifuge")["speed"] == "1200r/min"
+    assert [a["action"] for a in acts].count("resuspension") == 1
+
+
+def test_count_in_its_own_numbered_step_repeats_the_step_before():
+    protocol = ("Initial state: Lymphocytes are held in a 15 mL centrifuge tube.\n"
+                "1. Add 10 mL of PBS, resuspend, centrifuge at 300 × g for 8 min and discard the supernatant.\n"
+                "2. Wash twice in total.")
+    text = y0_text(protocol)
+    assert "Total is available" not in text and "of total" not in text
+    assert re.search(r"Repeat Subtasks 1–\d+ for a total of two times", text)
+
+
+def test_passive_wash_with_count():
+    text = y0_text("Initial state: Fibroblasts are cultured in MEM in a T25 flask.\n"
+                   "The spent medium was removed. The cells were washed twice with PBS.")
+    assert re.search(r"aspirate 2 mL of PBS and dispense it into the T25 flask", text)
+    assert "for a total of two times" in text
+
+
+def test_2x_wash_with_volume():
+    protocol = "Initial state: Fibroblasts are cultured in MEM in a T25 flask.\n1. Wash the monolayer 2x with 3 mL of DPBS."
+    assert "Repeat Subtasks 1–3 for a total of two times." in y0_text(protocol)
+    acts = program(protocol)
+    assert [a["action"] for a in acts][:4] == ["aspirate", "dispense", "shake", "discard_medium"]
+    assert acts[0]["object"] == "DPBS" and acts[0]["amount"] == "3mL"
+
+
+# ---------------------------------------------------------------- stop digestion / until a state
+def test_stop_digestion_is_an_addition_not_an_incubation():
+    text = y0_text("Initial state: MRC-5 cells are cultured in MEM supplemented with 10% FBS in a T75 flask.\n"
+                   "1. Add 2 mL of trypsin-EDTA and incubate at 37℃ for 3 minutes until the cells detach.\n"
+                   "2. Neutralise the trypsin with 6 mL of complete medium.")
+    assert text.count("Place the T75 flask into the incubator.") == 1
+    assert "aspirate 6 mL of MEM supplemented with 10% FBS and dispense it into the T75 flask" in text
+    acts = actions("Initial state: MRC-5 cells are cultured in MEM supplemented with 10% FBS in a T75 flask.\n"
+                   "1. Add 2 mL of trypsin-EDTA and incubate at 37℃ for 3 minutes until the cells detach.\n"
+                   "2. Neutralise the trypsin with 6 mL of complete medium.")
+    # the incubation "until" a state ends with a microscope check before the medium goes in
+    assert acts.index("microscopic_observe") < len(acts) - 2
+
+
+def test_container_short_name_is_the_current_one():
+    text = y0_text("Initial state: HepG2 cells grow in a T75 flask in MEM with 5% FBS.\n"
+                   "Remove the medium from the flask. Transfer 1 mL of the suspension into a new T25 flask holding 4 mL of MEM. "
+                   "Return the new flask to the incubator.")
+    assert "the flask" not in text.replace("T75 flask", "").replace("T25 flask", "")
+    assert "new flask" not in text
+    assert "aspirate 4 mL of MEM and dispense it into the new T25 flask" in text
+
+
+def test_mix_by_pipetting_is_a_resuspension():
+    acts = actions("Initial state: Cells are resuspended in 5 mL of medium in a 15 mL centrifuge tube.\n"
+                   "Mix the suspension by pipetting and count the cells with trypan blue.")
+    assert acts[:2] == ["resuspension", "count_cells_trypan_blue"]
+
+
+def test_trypsin_is_swirled_over_the_layer_and_prose_style_reads_the_same():
+    prose = ("Initial state: A549 cells grow in a 60 mm dish in F-12K medium.\n"
+             "The medium is aspirated from the dish. 1 mL of 0.05% trypsin was added and the dish was incubated at 37 °C "
+             "for 5 min until the cells detached. Neutralize the trypsin with 4 mL of F-12K medium.")
+    acts = actions(prose)
+    i = acts.index("dispense")
+    assert acts[i + 1] == "shake"  # spread the trypsin
+    assert acts.count("put_into_incubator") == 1 and "microscopic_observe" in acts
+
+
+def test_paired_ingredients_stay_in_the_liquid_name():
+    text = y0_text("Initial state: Cells are cultured in DMEM in a T75 flask.\n1. Rinse the flask with 5 mL of DPBS without calcium and magnesium.")
+    assert "5 mL of DPBS without calcium and magnesium" in text
