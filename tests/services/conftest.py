@@ -197,3 +197,13 @@ def protocol_text() -> str:
 def example_texts() -> list[str]:
     texts = [p.read_text(encoding="utf-8") for p in sorted((REPO / "examples").glob("*/original_protocol.txt"))]
     return texts or [PROTOCOL]
+
+
+_MINE = (str(REPO / "tests" / "services" / "api"), str(REPO / "tests" / "services" / "worker"))
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Everything under tests/services/{api,worker} needs the real servers: mark it `services`."""
+    for item in items:
+        if str(item.path).startswith(_MINE):
+            item.add_marker(pytest.mark.services)
