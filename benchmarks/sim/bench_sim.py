@@ -111,6 +111,13 @@ def bench_latency(image_size: int, n: int = 300) -> dict:
         pol.infer(send)
         lat.append((time.perf_counter() - t0) * 1000)
     res["in_process_ms"] = {"p50": pct(lat, 50), "p99": pct(lat, 99)}
+    plan = []
+    for _ in range(10):  # the scripted expert plans (IK over the whole trajectory) on its first call
+        pol.reset("lid_open")
+        t0 = time.perf_counter()
+        pol.infer(send)
+        plan.append((time.perf_counter() - t0) * 1000)
+    res["in_process_first_call_with_planning_ms"] = {"p50": pct(plan, 50), "p99": pct(plan, 99)}
     port = free_port()
     proc = subprocess.Popen([sys.executable, "-m", "protoact_sim.cli", "serve", "--policy", "scripted",
                              "--port", str(port)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

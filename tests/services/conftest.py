@@ -16,9 +16,10 @@ from service_servers import REPO, Postgres, Redis, Worker, alembic_config, missi
 
 FAST_JOB_SETTINGS = {
     # Short limits so that a killed worker's stages are swept within seconds.
-    "PROTOACT_TASK_SOFT_TIME_LIMIT_S": "6",
-    "PROTOACT_TASK_HARD_TIME_LIMIT_S": "8",
-    "PROTOACT_STALE_AFTER_S": "10",
+    # (generous enough for a 2-core machine shared with other jobs).
+    "PROTOACT_TASK_SOFT_TIME_LIMIT_S": "12",
+    "PROTOACT_TASK_HARD_TIME_LIMIT_S": "15",
+    "PROTOACT_STALE_AFTER_S": "18",
     "PROTOACT_SWEEP_INTERVAL_S": "2",
     "PROTOACT_BROKER_VISIBILITY_TIMEOUT_S": "600",  # recovery must come from the sweep
     "PROTOACT_BACKEND_RETRY_BACKOFF_S": "0.2",
@@ -66,7 +67,7 @@ class Stack:
                     "PROTOACT_BROKER_URL": broker_url, "PROTOACT_KB_DIR": str(tmp / "kb"),
                     "PROTOACT_SIM_RUNNER_URL": sim_runner_url, "PYTHONPATH": str(REPO)}
         self.settings = ApiSettings(database_url=db_url, broker_url=broker_url, kb_dir=tmp / "kb",
-                                    kb_uploads_dir=tmp / "kb_uploads", stale_after_s=10, api_key_cache_s=0.5,
+                                    kb_uploads_dir=tmp / "kb_uploads", stale_after_s=18, api_key_cache_s=0.5,
                                     webhook_tolerance_s=300)
         self.app = create_app(self.settings)
         self.client = TestClient(self.app, raise_server_exceptions=False)

@@ -13,10 +13,18 @@ REPO = Path(__file__).resolve().parents[3]
 EXAMPLES = REPO / "examples"
 
 
+# A fixed corpus of three bundled examples, so that adding examples to the project does not change
+# what these tests expect.
+CORPUS = ("hek293-passage-trypsin", "hela-seeding-96-well", "pbmc-isolation-ficoll")
+
+
 @pytest.fixture(scope="session")
-def examples_dir() -> Path:
-    assert (EXAMPLES / "hek293-passage-trypsin" / "original_protocol.txt").is_file(), "examples/ is incomplete"
-    return EXAMPLES
+def examples_dir(tmp_path_factory) -> Path:
+    root = tmp_path_factory.mktemp("examples")
+    for slug in CORPUS:
+        assert (EXAMPLES / slug / "original_protocol.txt").is_file(), f"examples/{slug} is missing"
+        (root / slug).symlink_to(EXAMPLES / slug, target_is_directory=True)
+    return root
 
 
 @pytest.fixture

@@ -59,10 +59,13 @@ class ClaimedStage:
 
 
 class ParseService:
-    def __init__(self, session: Session, *, stale_after_s: float = 180.0):
+    def __init__(self, session: Session, *, stale_after_s: float = 180.0, max_attempts: int = 30):
         self.session = session
         self.repo = ParseRepository(session)
         self.stale_after = timedelta(seconds=stale_after_s)
+        # Claims over all stages, retries and sweeps; past this a parse that keeps killing its worker
+        # (hard time limit, OOM) is failed instead of being re-run forever.
+        self.max_attempts = max_attempts
 
     # -- reading -------------------------------------------------------------------------------
     def get(self, parse_id: str | uuid.UUID) -> Parse:
@@ -122,6 +125,14 @@ class ParseService:
         if row is None:
             return None
         text, callback_url = self.repo.protocol_text(row.protocol_id)
+        if row.attempts > self.max_attempts:
+            job = ClaimedStage(id=pid, token=token, stage=stage, backend=row.backend, options={}, protocol_text="",
+                               callback_url=callback_url)
+            self.fail(job, {"type": "https://protoact.dev/problems/too-many-attempts", "title": "Gave up",
+                            "status": 500, "code": "too_many_attempts",
+                            "detail": f"stage {stage} was claimed {row.attempts} times without finishing "
+                                      "(the worker was lost or killed each time)"})
+            return None
         return ClaimedStage(id=pid, token=token, stage=stage, backend=row.backend, options=dict(row.options),
                             protocol_text=text, callback_url=callback_url, notes=row.notes,
                             rag_result=row.rag_result, refine_result=row.refine_result, timings=dict(row.timings or {}),

@@ -182,7 +182,9 @@ def test_recorded_run_pipeline_with_the_knowledge_base(tmp_path: Path) -> None:
     from protoact.kb import KnowledgeBase
 
     kb = KnowledgeBase(tmp_path / "kb")
-    kb.add([Path(__file__).resolve().parents[4] / "examples"])
+    examples = Path(__file__).resolve().parents[4] / "examples"
+    # a fixed corpus, so that adding bundled examples does not change the expected ranking
+    kb.add([examples / slug for slug in ("hek293-passage-trypsin", "hela-seeding-96-well", "pbmc-isolation-ficoll")])
     account = [{"note": n, "outcome": "applied", "subtasks": [5], "reason": "done"} for n in (1, 2, 3)]
     script = [reply(completion(Y0)), reply(completion(f"{Y1}\n\n{json.dumps(account)}")),
               reply(completion(json.dumps(PROGRAM)))]
