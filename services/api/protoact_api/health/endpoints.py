@@ -40,9 +40,8 @@ async def readyz(request: Request) -> JSONResponse:
 
 def _job_gauges(request: Request) -> bytes:
     """Jobs by state, read from SQL (the source of truth) at scrape time."""
-    from sqlalchemy import func, select
-
     from protoact.store.parses.models import Parse, Revision
+    from sqlalchemy import func, select
 
     lines = ["# HELP protoact_jobs Parses and revisions by status (from the database).", "# TYPE protoact_jobs gauge"]
     try:
