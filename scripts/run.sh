@@ -1,15 +1,11 @@
 #!/usr/bin/env bash
-# The main job on embedded defaults, on a fresh machine: set up, then parse a bundled example
-# protocol (with its reviewer notes) into Y0, Y1 and a validated action program, and score it
-# against the example's own annotation.
+# The main job on embedded defaults, on a fresh machine: set up, then start the ProtoAct stack
+# (API on http://127.0.0.1:8000 with docs at /docs, a Celery worker, SQLite, a local Chroma
+# knowledge base of the bundled examples, and a Redis broker this script provides), send a bundled
+# example protocol through the REST API, print the resulting program, and keep serving until
+# interrupted (Ctrl-C). See scripts/stack.sh for its settings.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 export HF_HUB_OFFLINE=1 TRANSFORMERS_OFFLINE=1 ANONYMIZED_TELEMETRY=False
-example=${1:-$(ls -d examples/*/ | head -1)}
-example=${example%/}
-mkdir -p out
-echo "== parsing $example/original_protocol.txt ==" >&2
-.venv/bin/protoact parse "$example/original_protocol.txt" --notes "$example/protocol_specific_notes.txt" \
-  --format both --out "out/$(basename "$example").txt"
-cat "out/$(basename "$example").txt"
+exec bash scripts/stack.sh "$@"

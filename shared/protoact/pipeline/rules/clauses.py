@@ -14,7 +14,7 @@ from protoact.pipeline.rules import quantities as q
 _STEP_MARK = re.compile(
     r"^\s*(?:step\s*)?(?:\(\s*(\d{1,2}|[a-zA-Z])\s*\)|(\d{1,2}|[a-zA-Z])\s*[.)](?=\s)|(\d{1,2})\s*[:：])\s*", re.I)
 _INITIAL = re.compile(r"^\s*(?:initial (?:state|condition)s?|starting (?:material|state)|materials?|prerequisites?)\s*[:：]\s*", re.I)
-_SENTENCE_END = re.compile(r"(?<=[.;!?])\s+(?=[A-Z(])")
+_SENTENCE_END = re.compile(r"(?<=[.;!?])\s+(?=[A-Z(]|\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL)\s+of\b)")
 # Clause boundaries inside a sentence: ", and", ", then", "and then", "; ", ", followed by".
 _CLAUSE_SPLIT = re.compile(
     r",?\s+and then\s+|,\s*then\s+|;\s+|,\s*followed by\s+|\s+then\s+|,\s+and\s+(?=[a-z]+\b)|,\s+(?=(?:add|centrifuge|discard|remove|"
@@ -65,7 +65,72 @@ def normalise(text: str) -> str:
     text = re.sub(r"(?<=\d),(?=\d{3}\b)", "", text)  # "1,000 rpm" -> "1000 rpm"
     # rule number_word_duration: "for three days" is "for 3 days"
     text = _NUMBER_WORD_TIME.sub(lambda m: str(_NUMBER_WORDS[m.group(1).lower()]) + " ", text)
+    text = expand_shorthand(text)
     text = re.sub(r"[ ]{2,}", " ", text)
+    return text
+
+
+# ----------------------------------------------------------------- round 6: terse lab shorthand
+# rule terse_shorthand: bench notes write "RT", "o/n", "sup.", "susp.", "w/", "w/o", "calc.", "A450",
+# "100 μL/well", "DMEM + 10% FBS", "5 mL DMEM" (no "of") and "Five millilitres"; each is rewritten to
+# the long form the other rules read. Only unambiguous forms are touched (word-bounded, case-sensitive
+# where the short form is also a word).
+_SHORTHAND = (
+    (re.compile(r"\bRT\b"), "room temperature"),
+    (re.compile(r"\bo/n\b", re.I), "overnight"),
+    (re.compile(r"\bw/o(?=\s)"), "without"),
+    (re.compile(r"\bw/(?=\s)"), "with"),
+    (re.compile(r"\b(?:approx\.|~)\s*(?=\d)"), "about "),
+)
+_ABBREV_DOT = {"sup": "supernatant", "supt": "supernatant", "supn": "supernatant", "susp": "suspension",
+               "calc": "calculate", "soln": "solution", "approx": "approximately", "conc": "concentration",
+               "temp": "temperature", "vol": "volume", "centr": "centrifuge"}
+_ABBREV_RE = re.compile(r"\b(" + "|".join(_ABBREV_DOT) + r")\.")
+_ABSORBANCE = re.compile(r"\b(?P<verb>(?i:read|measure|record|determine|detect)\w*|at)\s+(?:the\s+)?A\s?(?P<a>\d{3})(?:\s?nm)?\b"
+                         r"|\bOD\s?(?P<od>\d{3})(?:\s?nm)?\b|\bA(?P<nm>\d{3})\s?nm\b")
+_PER_WELL = re.compile(r"\s*/\s*well\b", re.I)
+_PLUS_SUPPLEMENT = re.compile(r"(?<=[A-Za-z0-9)])\s*\+\s*(?=\d+(?:\.\d+)?\s*%\s*[A-Za-z])")
+_NUMBER_WORD_VOLUME = re.compile(r"\b(one|two|three|four|five|six|seven|eight|nine|ten|twelve|fifteen|twenty|\d+(?:\.\d+)?)\s+"
+                                 r"(millilit(?:re|er)s?|microlit(?:re|er)s?)\b", re.I)
+_MORE_NUMBERS = {"fifteen": 15, "twenty": 20}
+# "5 mL DMEM" / "10 μL CCK-8": a volume straight before a liquid name (capitalised or a liquid word)
+# and not before a container ("15 mL centrifuge tube", "50 mL tube")
+_VOLUME_NO_OF = re.compile(r"(\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL))\s+(?!of\b)(?=([A-Za-z][\w/.-]*)((?:\s+[\w/%.-]+){0,3}))")
+_CONTAINER_AFTER = re.compile(r"\b(?:tubes?|flasks?|dish(?:es)?|plates?|vials?|bottles?|beakers?|cryovials?|bags?|wells?|"
+                              r"reservoirs?|syringes?|pipettes?|conical|centrifuge|falcon|eppendorf)\b", re.I)
+_LIQUIDISH = re.compile(r"^(?:[A-Z][\w/.-]*|medium|media|buffer|saline|serum|trypsin|water|ethanol|fresh|complete|culture|pbs|"
+                        r"the|ice-cold|cold|warm|pre-?warmed)$")
+
+
+_LIQUID_NOUN = re.compile(r"\b(?:drug|compound|substance|reagent|solution|dilutions?|stain|dye|inhibitor|antibod\w+|suspension|mixture|"
+                          r"medium|media|buffer|serum|trypsin|collagenase|enzyme|water|ethanol|pbs)\b", re.I)
+
+
+def _volume_of(m: re.Match[str]) -> str:
+    word, after = m.group(2), m.group(3) or ""
+    after = re.split(r"\b(?:per|each|into|to|in|on|onto|from|for|at|and|with)\b|[,;(]", after)[0]
+    if _CONTAINER_AFTER.search(word + " " + after) or not (_LIQUIDISH.match(word) or _LIQUID_NOUN.search(word + " " + after)):
+        return m.group(0)
+    return m.group(1) + " of "
+
+
+def _number_volume(m: re.Match[str]) -> str:
+    n = m.group(1).lower()
+    value = _NUMBER_WORDS.get(n, _MORE_NUMBERS.get(n)) if not n[0].isdigit() else m.group(1)
+    unit = "mL" if m.group(2).lower().startswith("milli") else "μL"
+    return f"{value} {unit}"
+
+
+def expand_shorthand(text: str) -> str:
+    for pattern, repl in _SHORTHAND:
+        text = pattern.sub(repl, text)
+    text = _ABBREV_RE.sub(lambda m: _ABBREV_DOT[m.group(1)] + ("." if re.match(r"\s+[A-Z0-9(]|\s*(?:\n|$)", m.string[m.end():]) else ""), text)
+    text = _ABSORBANCE.sub(lambda m: (m.group("verb") + " " if m.group("verb") and m.group("verb") != "at" else "")
+                           + f"the absorbance at {m.group('a') or m.group('od') or m.group('nm')} nm", text)
+    text = _PER_WELL.sub(" per well", text)
+    text = _PLUS_SUPPLEMENT.sub(" supplemented with ", text)
+    text = _NUMBER_WORD_VOLUME.sub(_number_volume, text)
+    text = _VOLUME_NO_OF.sub(_volume_of, text)
     return text
 
 
@@ -133,6 +198,121 @@ _CYCLE_HEADER = re.compile(r"^(?:wash|rinse)\w*(?:\s+(?:the|them|it|cells?|pelle
 _PROCEED_IF = re.compile(r"(?:^|,\s*)(?:then\s+)?(?:proceed|continue|go on)\b[^,]*?\bif\s+(.+)$", re.I)
 
 
+# ----------------------------------------------------------------- round 6: passive voice and prose
+# rule passive_to_imperative: "The cells were pelleted at 300 x g", "the pellet was taken up in 10 mL of
+# medium", "the supernatant is poured off" say the same as the imperative ("centrifuge the cells ...",
+# "resuspend the pellet in ...", "pour off the supernatant"); the clause is rewritten so one set of
+# recognisers reads both. Participle -> imperative verb (phrasal participles first).
+_PARTICIPLES = {
+    "taken up": "resuspend", "picked up": "resuspend", "poured off": "pour off", "decanted off": "discard", "drawn off": "aspirate",
+    "passed": "filter", "strained": "filter", "filtered": "filter", "sieved": "filter",
+    "spun down": "centrifuge", "spun": "centrifuge", "pelleted": "centrifuge", "centrifuged": "centrifuge",
+    "removed": "remove", "discarded": "discard", "aspirated": "aspirate", "decanted": "discard",
+    "collected": "collect", "harvested": "harvest", "transferred": "transfer", "moved": "move", "placed": "place",
+    "returned": "return", "resuspended": "resuspend", "re-suspended": "resuspend", "suspended": "resuspend",
+    "washed": "wash", "rinsed": "rinse", "added": "add", "dispensed": "dispense", "aliquoted": "aliquot",
+    "counted": "count", "seeded": "seed", "plated": "seed", "cultured": "culture", "incubated": "incubate",
+    "digested": "digest", "minced": "mince", "chopped": "chop", "diced": "dice", "cut": "cut",
+    "diluted": "dilute", "mixed": "mix", "triturated": "triturate", "shaken": "shake", "swirled": "swirl",
+    "inspected": "observe", "examined": "examine", "checked": "check", "observed": "observe", "viewed": "observe",
+    "measured": "measure", "read": "measure", "stored": "store", "frozen": "freeze", "thawed": "thaw",
+    "stopped": "stop", "neutralised": "neutralise", "neutralized": "neutralise", "quenched": "quench",
+    "layered": "layer", "overlaid": "overlay", "replaced": "replace", "changed": "change", "refreshed": "refresh",
+    "stained": "stain", "loaded": "load", "filled": "fill", "covered": "cover", "kept": "keep", "left": "leave",
+    "maintained": "culture", "grown": "culture", "put": "put", "agitated": "agitate",
+}
+_PART_ALT = "|".join(sorted((re.escape(k).replace(r"\ ", r"\s+") for k in _PARTICIPLES), key=len, reverse=True))
+_BE = r"(?:was|were|is|are|got|gets|get)"
+_ADV = r"(?:(?:then|first|again|subsequently|immediately|gently|carefully|slowly|briefly|thoroughly|finally|also|next|quickly|further|once|twice|thrice)\s+)*"
+_PASSIVE = re.compile(r"^(?P<pre>(?:then|next|finally|first|subsequently|afterwards)\s+)?(?P<subj>(?!(?:after|when|once|if|until|as|before|while)\b)"
+                      r"(?:[^\s,;]+\s+){0,12}?)" + _BE + r"\s+(?P<adv>" + _ADV + r")(?P<part>" + _PART_ALT + r")\b(?!\s+(?:to be|as|by the time)\b)(?P<rest>.*)$", re.I)
+# an elided subject after a split ("... and was spun at 300 × g", "..., seeded into a new dish")
+_ELIDED = re.compile(r"^(?:then\s+)?(?:" + _BE + r"\s+)?(?P<adv>" + _ADV + r")(?P<part>" + "|".join(
+    sorted((re.escape(k).replace(r"\ ", r"\s+") for k in _PARTICIPLES if k.split()[0].endswith(("ed", "un", "en"))), key=len, reverse=True))
+    + r")\b(?P<rest>.*)$", re.I)
+_ELIDED_NEEDS_BE = re.compile(r"^(?:then\s+)?" + _BE + r"\s+", re.I)
+_KEEP_ADVERB = re.compile(r"\b(?:once|twice|thrice|gently|carefully|slowly|briefly|thoroughly)\b", re.I)
+
+
+def _imperative(part: str, subj: str, adv: str, rest: str) -> str:
+    verb = _PARTICIPLES[re.sub(r"\s+", " ", part.lower())]
+    kept = " ".join(w for w in adv.split() if _KEEP_ADVERB.match(w))
+    subj = re.sub(r"^(The|A|An|All|Both|Each)\b", lambda m: m.group(1).lower(), subj.strip())
+    return " ".join(x for x in (verb, subj, kept, rest.strip()) if x)
+
+
+def passive_to_imperative(text: str) -> str:
+    """rule passive_to_imperative (see _PARTICIPLES): one clause, passive -> imperative; else unchanged."""
+    t = text.strip()
+    # rule brought_to_density: "the suspension was brought / adjusted to 2 × 10^5 cells/mL" dilutes
+    m = re.match(r"^(?P<subj>(?:[^\s,;]+\s+){0,6}?)" + _BE + r"\s+(?:then\s+)?(?:brought|adjusted|diluted)\s+(?:up\s+)?to\s+(?P<rest>.*)$", t, re.I)
+    if m and q.find_density(m.group("rest")):
+        return f"dilute {m.group('subj').strip()} to {m.group('rest')}".replace("  ", " ")
+    m = _PASSIVE.match(t)
+    if m and m.group("subj").strip():
+        pre = (m.group("pre") or "").strip()
+        out = _imperative(m.group("part"), m.group("subj"), m.group("adv"), m.group("rest"))
+        return (pre + " " + out).strip() if pre.lower() in ("then", "finally", "next") else out
+    m = _ELIDED.match(t)
+    if m and (_ELIDED_NEEDS_BE.match(t) or not re.match(r"^(?:cut|put|read|left|kept)\b", t, re.I)):
+        return _imperative(m.group("part"), "", m.group("adv"), m.group("rest"))
+    return text
+
+
+# rule passive_coordination: prose chains passive verbs: "... was collected into a tube and was spun at
+# 300 × g, after which the supernatant was discarded", "taken up in 4 mL of medium, seeded into a dish,
+# and cultured at 37 °C" -- each participle (with or without its auxiliary) starts a clause
+_UNAMBIGUOUS = [k for k in _PARTICIPLES if k not in ("cut", "put", "read", "left", "kept")]
+_UNAMB_ALT = "|".join(sorted((re.escape(k).replace(r"\ ", r"\s+") for k in _UNAMBIGUOUS), key=len, reverse=True))
+_PASSIVE_SPLIT = re.compile(
+    # "... and was spun at", "..., and cultured at", "..., seeded into"
+    r",?\s+and\s+(?=" + _BE + r"\s+" + _ADV + r"(?:" + _PART_ALT + r")\b)|,\s*after which\s+|,\s*whereupon\s+|"
+    r",\s+(?:and\s+)?(?=(?:then\s+)?" + _ADV + r"(?:" + _UNAMB_ALT + r")\s+(?:into|in|at|to|with|for|onto|on|through|from|off|under|by|overnight|again|twice|once|down)\b)|"
+    # "..., and the supernatant is poured off", "... and 8 mL of the diluted suspension was seeded"
+    r"(?:,\s+and\s+|\s+and\s+|,\s+)(?=(?:(?!that\b|which\b|who\b|and\b)[^\s,;]+\s+){1,9}?" + _BE + r"\s+" + _ADV + r"(?:" + _PART_ALT + r")\b)", re.I)
+# rule purpose_clause_dropped: "... so that cells caught in the mesh are not lost" gives a reason, no step
+_PURPOSE = re.compile(r",?\s+(?:so that|so as to|in order to|to ensure|to make sure|to avoid|to prevent|to collect any|so no)\b.*$", re.I)
+# rule finding_is_observed_state: "The culture was found to be dense, with ..." / "the cells appeared
+# rounded" right after an inspection is what the inspection showed: the checkpoint of that observation
+_FINDING = re.compile(r"^(?:the\s+)?(?P<subj>(?:[\w-]+\s+){0,3}?(?:cells?|culture|monolayer|tissue|pellet))\s+(?:was|were|is|are)\s+"
+                      r"(?:found|seen|observed|confirmed|noted|judged|shown)\s+to\s+(?:be\s+|have\s+)?(?P<state>.+)$", re.I)
+# rule each_wash_spells_the_cycle: "The pellet is washed twice with 5 mL of PBS; in each wash the cells are
+# resuspended ..., spun ..., and the supernatant is removed" -- the count sentence names the liquid, the
+# "in each wash" sentence the cycle
+_EACH_WASH = re.compile(r"^(?P<head>.*?\b(?:wash|rinse)\w*\b.*?)[;:]\s*(?:in|during|for)\s+each\s+(?:wash|rinse|cycle|round)\s*,?\s*(?P<body>.+)$", re.I)
+
+
+def _each_wash(sentence: str) -> str | None:
+    m = _EACH_WASH.match(sentence)
+    if not m:
+        return None
+    head = passive_to_imperative(m.group("head").strip(" ,;"))
+    times = q.repeat_total(head)
+    vol = q.find_volume(head)
+    lm = re.search(r"\b(?:with|in)\s+((?:\d+(?:\.\d+)?\s*(?:mL|μL)\s+of\s+)?.+)$", head, re.I)
+    liquid = lx_liquid(lm.group(1)) if lm else None
+    if not liquid:
+        return None
+    amount = liquid if re.match(r"\d", liquid) or not vol else f"{vol[:-2]} {vol[-2:]} of {liquid}"
+    body = m.group("body").strip()
+    out = f"Wash the cells: add {amount}, {body}"
+    if times and times > 1:
+        out += f". Wash {times} times in total"
+    return out
+
+
+def _passive_split(sentence: str) -> list[str]:
+    """Split only where a passive clause starts (the first piece may be active: "Spin, and the pellet is ...")."""
+    if not re.search(r"\b" + _BE + r"\s+" + _ADV + r"(?:" + _PART_ALT + r")\b", sentence, re.I) and not _ELIDED.match(sentence.strip()):
+        return [sentence]
+    return [p for p in _PASSIVE_SPLIT.split(sentence) if p and p.strip(" ,.;")]
+
+
+def lx_liquid(text: str) -> str | None:
+    text = re.sub(r"\s+(?:once|twice|thrice|\d+\s*times|\w+\s+times)\b.*$", "", text.strip(" .,;"))
+    return text or None
+
+
 def make_clause(step: str, text: str, condition: str | None = None) -> Clause:
     text = text.strip(" ,.;")
     return Clause(step=step, text=text, condition=condition, volume=q.find_volume(text),
@@ -144,10 +324,20 @@ def make_clause(step: str, text: str, condition: str | None = None) -> Clause:
 
 def split_clauses(step: str, text: str) -> list[Clause]:
     out: list[Clause] = []
+    sentences = []
     for sentence in _SENTENCE_END.split(text):
-        sentence = sentence.strip()
+        ew = _each_wash(sentence.strip())
+        sentences.extend(_SENTENCE_END.split(ew + ".") if ew else [sentence])
+    for sentence in sentences:
+        sentence = _PURPOSE.sub("", sentence.strip().rstrip(".")).strip()
         if not sentence:
             continue
+        fm = _FINDING.match(sentence.strip(" ."))
+        if fm and out and re.search(r"microscop|observ|inspect|examin|check", out[-1].low):
+            prev = out[-1]
+            out[-1] = make_clause(prev.step, prev.text, prev.condition or f"the {fm.group('subj')} {'are' if fm.group('subj').endswith('s') else 'is'} {fm.group('state')}")
+            continue
+        sentence = re.sub(r"\b(" + _BE + r")\s+then\s+", r"\1 ", sentence, flags=re.I)
         condition = None
         m = _WHEN.match(sentence)
         if m and q.find_duration(m.group(1)) and _WHEN.match(m.group(2)):
@@ -167,7 +357,7 @@ def split_clauses(step: str, text: str) -> list[Clause]:
         if hm and _CLAUSE_SPLIT.search(sentence[hm.end():]):
             header, sentence = sentence[:hm.end()].strip(" :"), sentence[hm.end():]
             out.append(make_clause(step, "cycle start: " + header))
-        parts = [p for p in _CLAUSE_SPLIT.split(sentence) if p and p.strip(" ,.;")]
+        parts = [passive_to_imperative(x) for p in _passive_split(sentence) for x in _CLAUSE_SPLIT.split(p) if x and x.strip(" ,.;")]
         # rule proceed_if_state: "..., proceed with the following steps if the cells are observed to be
         # suspended" makes the stated cell state the checkpoint of an observation
         for i, part in enumerate(parts):

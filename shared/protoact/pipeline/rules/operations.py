@@ -228,6 +228,9 @@ def op_dilute(c: Clause) -> list[Op] | None:
     # rule dilution_as_noun: "add 100 μL of each dilution to the wells" adds a ready-made dilution
     if _has(c, r"\bof\s+(?:each|every|the)\s+dilutions?\b"):
         return None
+    # rule dilution_as_noun (2): "add 100 μL of drug dilution per well" adds a ready-made dilution
+    if _has(c, r"^(?:then\s+)?(?:add|dispense|pipette|transfer)\b.*\bdilutions?\b") and not _has(c, r"\bdilute\b"):
+        return None
     # rule diluted_as_adjective: "add 100 μL of the test substance diluted in medium to each well" adds
     # a ready-made solution; only diluting the cells / suspension is a cell dilution
     if _has(c, r"\b(?:substance|compound|drug|reagent|solution)s?\s+(?:\w+\s+)?diluted\b") and not _has(c, r"\bdilute\s+(?:the\s+)?(?:cells?|cell suspension|suspension)"):
