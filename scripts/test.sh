@@ -23,7 +23,7 @@ rc=$?
 if [[ -x services/sim_runner/scripts/setup_env.sh && -d tests/services/sim_runner ]]; then
   echo "== sim_runner suite ==" >&2
   if bash services/sim_runner/scripts/setup_env.sh; then
-    MUJOCO_GL=${MUJOCO_GL:-egl} .venv-sim/bin/python -m pytest tests/services/sim_runner
+    MUJOCO_GL=${MUJOCO_GL:-egl} .venv-sim/bin/python -m pytest --confcutdir=tests/services/sim_runner tests/services/sim_runner
     [[ $? -ne 0 ]] && status=1
   else
     echo "sim_runner environment setup failed" >&2

@@ -247,7 +247,8 @@ def passive_to_imperative(text: str) -> str:
     # rule brought_to_density: "the suspension was brought / adjusted to 2 × 10^5 cells/mL" dilutes
     m = re.match(r"^(?P<subj>(?:[^\s,;]+\s+){0,6}?)" + _BE + r"\s+(?:then\s+)?(?:brought|adjusted|diluted)\s+(?:up\s+)?to\s+(?P<rest>.*)$", t, re.I)
     if m and q.find_density(m.group("rest")):
-        return f"dilute {m.group('subj').strip()} to {m.group('rest')}".replace("  ", " ")
+        subj = re.sub(r"^(The|A|An|All|Both|Each)\b", lambda x: x.group(1).lower(), m.group("subj").strip())
+        return f"dilute {subj} to {m.group('rest')}".replace("  ", " ")
     m = _PASSIVE.match(t)
     if m and m.group("subj").strip():
         pre = (m.group("pre") or "").strip()
@@ -294,7 +295,8 @@ def _each_wash(sentence: str) -> str | None:
     if not liquid:
         return None
     amount = liquid if re.match(r"\d", liquid) or not vol else f"{vol[:-2]} {vol[-2:]} of {liquid}"
-    body = m.group("body").strip()
+    # the body's "in the PBS" is the liquid the head just named: no second addition
+    body = re.sub(r"\s+in\s+the\s+(?:same\s+)?" + re.escape(liquid.split()[-1]) + r"\b", "", m.group("body").strip(), flags=re.I)
     out = f"Wash the cells: add {amount}, {body}"
     if times and times > 1:
         out += f". Wash {times} times in total"

@@ -116,11 +116,18 @@ def op_filter(c: Clause) -> list[Op] | None:
         return None
     if _has(c, r"^(?:after filtration,?\s*)?(?:rinse|wash)"):
         return None
-    tool = lx.filter_tool(c.text) or (f"{c.mesh} nylon mesh" if c.mesh else "cell strainer")
+    # rule strainer_named_after_through: "filter the suspension through a 70 μm cell strainer sitting on a
+    # 50 mL tube" -- the tool is the phrase after "through" (not the verb), the tube it sits on the target
+    thr = re.search(r"\bthrough\s+", c.text, re.I)
+    tool = (lx.filter_tool(c.text[thr.end():]) if thr else None) or lx.filter_tool(re.sub(r"^\s*filter\w*\s+", "", c.text, flags=re.I)) \
+        or (f"{c.mesh} nylon mesh" if c.mesh else "cell strainer")
     if c.mesh and c.mesh not in tool.replace(" ", ""):
         tool = f"{c.mesh} {tool}"
     target = lx.container_after(c.text, ("into", "in")) if _has(c, r"collect|into") else None
-    source = lx.container_after(c.text, ("in", "from"))
+    sits = re.search(r"\b(?:sitting|placed|mounted|set|resting|fitted)\s+(?:on(?:\s+top\s+of)?|onto|over|in)\s+", c.text, re.I)
+    if target is None and sits:
+        target = lx.first_container(c.text[sits.end():])
+    source = lx.container_after(c.text[: sits.start()] if sits else c.text, ("in", "from"))
     return [Op("filter", c, vessel=source, target=target, extra={"tool": tool})]
 
 
@@ -370,7 +377,7 @@ def op_transfer_solid(c: Clause) -> list[Op] | None:
         return None
     if not any(re.search(rf"\b{w}\b", c.low) for w in lx.TISSUE_WORDS):
         return None
-    m = re.search(r"\b(?:transfer|move|place|put)\s+(?:the\s+)?(.+?)(?:\s+(?:from|into|to|onto|in)\b|[,.]|$)", c.text, re.I)
+    m = re.search(r"\b(?:transfer|move|place|put)\s+(?:the\s+)?(.+?)(?:\s+(?:from|into|to|onto|in|with|using|by)\b|[,.]|$)", c.text, re.I)
     return [Op("transfer_solid", c, obj=lx.clean_name(m.group(1)) if m else "tissue pieces", vessel=lx.container_after(c.text, ("from",)),
                target=_target(c))]
 
