@@ -204,7 +204,7 @@ _PROCEED_IF = re.compile(r"(?:^|,\s*)(?:then\s+)?(?:proceed|continue|go on)\b[^,
 # "resuspend the pellet in ...", "pour off the supernatant"); the clause is rewritten so one set of
 # recognisers reads both. Participle -> imperative verb (phrasal participles first).
 _PARTICIPLES = {
-    "taken up": "resuspend", "picked up": "resuspend", "poured off": "pour off", "decanted off": "discard", "drawn off": "aspirate",
+    "taken up": "resuspend", "taken out": "take", "poured": "pour", "pipetted": "pipette", "withdrawn": "aspirate", "picked up": "resuspend", "poured off": "pour off", "decanted off": "discard", "drawn off": "aspirate",
     "passed": "filter", "strained": "filter", "filtered": "filter", "sieved": "filter",
     "spun down": "centrifuge", "spun": "centrifuge", "pelleted": "centrifuge", "centrifuged": "centrifuge",
     "removed": "remove", "discarded": "discard", "aspirated": "aspirate", "decanted": "discard",
@@ -223,7 +223,7 @@ _PARTICIPLES = {
 }
 _PART_ALT = "|".join(sorted((re.escape(k).replace(r"\ ", r"\s+") for k in _PARTICIPLES), key=len, reverse=True))
 _BE = r"(?:was|were|is|are|got|gets|get)"
-_ADV = r"(?:(?:then|first|again|subsequently|immediately|gently|carefully|slowly|briefly|thoroughly|finally|also|next|quickly|further|once|twice|thrice)\s+)*"
+_ADV = r"(?:(?:then|first|again|subsequently|immediately|gently|carefully|slowly|briefly|thoroughly|finally|also|next|quickly|further|once|twice|thrice|[a-z]{3,}ly)\s+)*"
 _PASSIVE = re.compile(r"^(?P<pre>(?:then|next|finally|first|subsequently|afterwards)\s+)?(?P<subj>(?!(?:after|when|once|if|until|as|before|while)\b)"
                       r"(?:[^\s,;]+\s+){0,12}?)" + _BE + r"\s+(?P<adv>" + _ADV + r")(?P<part>" + _PART_ALT + r")\b(?!\s+(?:to be|as|by the time)\b)(?P<rest>.*)$", re.I)
 # an elided subject after a split ("... and was spun at 300 × g", "..., seeded into a new dish")
@@ -235,7 +235,10 @@ _KEEP_ADVERB = re.compile(r"\b(?:once|twice|thrice|gently|carefully|slowly|brief
 
 
 def _imperative(part: str, subj: str, adv: str, rest: str) -> str:
-    verb = _PARTICIPLES[re.sub(r"\s+", " ", part.lower())]
+    part = re.sub(r"\s+", " ", part.lower())
+    verb = _PARTICIPLES[part]
+    if part == "taken out":  # "the flask was taken out of the incubator" -> "take the flask out of ..."
+        rest = "out " + rest.strip()
     kept = " ".join(w for w in adv.split() if _KEEP_ADVERB.match(w))
     subj = re.sub(r"^(The|A|An|All|Both|Each)\b", lambda m: m.group(1).lower(), subj.strip())
     return " ".join(x for x in (verb, subj, kept, rest.strip()) if x)
@@ -272,7 +275,7 @@ _PASSIVE_SPLIT = re.compile(
     # "..., and the supernatant is poured off", "... and 8 mL of the diluted suspension was seeded"
     r"(?:,\s+and\s+|\s+and\s+|,\s+)(?=(?:(?!that\b|which\b|who\b|and\b)[^\s,;]+\s+){1,9}?" + _BE + r"\s+" + _ADV + r"(?:" + _PART_ALT + r")\b)", re.I)
 # rule purpose_clause_dropped: "... so that cells caught in the mesh are not lost" gives a reason, no step
-_PURPOSE = re.compile(r",?\s+(?:so that|so as to|in order to|to ensure|to make sure|to avoid|to prevent|to collect any|so no)\b.*$", re.I)
+_PURPOSE = re.compile(r",?\s+(?:so that|so as to|in order to|to ensure|to make sure|to avoid|to prevent|to collect any|so no)\b.*?(?=,?\s*(?:and\s+)?then\s+|;|$)", re.I)
 # rule finding_is_observed_state: "The culture was found to be dense, with ..." / "the cells appeared
 # rounded" right after an inspection is what the inspection showed: the checkpoint of that observation
 _FINDING = re.compile(r"^(?:the\s+)?(?P<subj>(?:[\w-]+\s+){0,3}?(?:cells?|culture|monolayer|tissue|pellet))\s+(?:was|were|is|are)\s+"

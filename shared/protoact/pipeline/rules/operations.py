@@ -243,6 +243,9 @@ def op_dilute(c: Clause) -> list[Op] | None:
     if _has(c, r"\b(?:substance|compound|drug|reagent|solution)s?\s+(?:\w+\s+)?diluted\b") and not _has(c, r"\bdilute\s+(?:the\s+)?(?:cells?|cell suspension|suspension)"):
         return None
     liquid = _liquid(c, r"\b(?:with|in|using)\s+(?:fresh\s+)?")
+    # rule same_liquid_is_the_last_one: "with the same medium" is the liquid used last (the planner's)
+    if _has(c, r"\b(?:with|in|using)\s+the\s+same\s+(?:medium|media|solution|buffer)\b"):
+        liquid = None
     # rule no_density_dilution: "Dilute the blood with 5 mL of PBS (and mix gently)" states an amount and
     # no target density: a plain addition of that amount (+ the mixing asked for), no count
     if not c.density and c.volume and liquid and not _has(c, r"\bdensity|concentration|cells?\s*/"):

@@ -57,6 +57,8 @@ class World:
     prev_vessel: str | None = None  # where the material was before a liquid went into another container
     cycle_first: int | None = None  # first subtask of a named cycle ("Wash the cells: ...")
     step_first: dict[str, int] = field(default_factory=dict)  # step label -> its first subtask number
+    last_volume: str | None = None
+    resuspended_in: str | None = None  # volume the cells were last taken up in (rule seed_whole_resuspension)
 
 
 class Planner:
@@ -214,6 +216,7 @@ class Planner:
             self.world.prev_vessel = self.world.vessel
         self.emit(ph.add_liquid(volume or DEFAULT_VOLUME, liquid, target), liquids=(liquid,), containers=(target,))
         self.world.last_liquid = liquid
+        self.world.last_volume, self.world.resuspended_in = volume, None
         self.set_vessel(target)
 
     def wash(self, op: Op) -> None:
@@ -274,7 +277,9 @@ class Planner:
 
     def device_run(self, op: Op, nxt: Op | None = None) -> None:
         device = op.device or "shaker"
-        vessel = op.vessel or self.world.vessel
+        # rule container_words_subset (devices): "digest the flask in a shaking water bath" is the current
+        # "25 mL conical flask"
+        vessel = self.resolve_container(op.vessel) if op.vessel else self.world.vessel
         if op.vessel:
             self.set_vessel(vessel)
         # rule preheated_device: "place it in a preheated thawing device" -> a device-state checkpoint
@@ -357,7 +362,8 @@ class Planner:
         vessel = self.world.vessel
         # rule incubator_to_microscope: a vessel just taken out of the incubator goes straight to the
         # microscope observation area in one subtask
-        if self.block.subtasks and self.block.subtasks[-1] == ph.take_out(vessel, "incubator"):
+        # (round 6: also when the initial state's vessel was just moved out of the incubator)
+        if self.block.subtasks and self.block.subtasks[-1] in (ph.take_out(vessel, "incubator"), ph.to_workspace(vessel, "incubator")):
             self.block.subtasks[-1] = ph.take_out_to_microscope(vessel)
         else:
             self.emit(ph.to_microscope(vessel))
@@ -387,7 +393,10 @@ class Planner:
     def seed(self, op: Op) -> None:
         plate = op.target or "culture plate"
         per_well = bool(re.search(r"well", plate + op.clause.low))
-        volume = op.volume or ("100μL" if per_well and re.search(r"96", plate) else DEFAULT_VOLUME)
+        # rule seed_whole_resuspension: "taken up in 4 mL of medium, seeded into a new dish" seeds the
+        # whole resuspension (no per-well seeding, no dilution in between)
+        whole = self.world.resuspended_in if not per_well and not self.world.diluted else None
+        volume = op.volume or ("100μL" if per_well and re.search(r"96", plate) else whole or DEFAULT_VOLUME)
         # rule seed_at_density_dilutes: seeding "at a density of ..." needs the suspension diluted to it
         # (after a trypan-blue count); an explicit count before does not replace the dilution
         if not self.world.diluted and (op.extra.get("density") or re.search(r"density|cells/", op.clause.low)):
@@ -459,6 +468,7 @@ def plan(initial: str | None, ops: list[Op], full_text: str = "") -> tuple[Inter
             p.centrifuge(op, nxt)
         elif k == "resuspend":
             p.emit(ph.resuspend(p.world.vessel))
+            p.world.resuspended_in = p.world.last_volume
         elif k == "cycle_start":
             p.world.cycle_first = p.subtask_count + 1
         elif k == "transfer_liquid" and op.extra.get("layer"):

@@ -161,3 +161,151 @@ def test_trypsin_is_swirled_over_the_layer_and_prose_style_reads_the_same():
 def test_paired_ingredients_stay_in_the_liquid_name():
     text = y0_text("Initial state: Cells are cultured in DMEM in a T75 flask.\n1. Rinse the flask with 5 mL of DPBS without calcium and magnesium.")
     assert "5 mL of DPBS without calcium and magnesium" in text
+
+
+# ================================================================ round 6 (passive, shorthand, prose)
+from protoact.pipeline.rules.clauses import normalise, passive_to_imperative, read_protocol  # noqa: E402
+
+
+def clause_texts(protocol: str) -> list[str]:
+    return [c.text for c in read_protocol(protocol)[1]]
+
+
+# ---------------------------------------------------------------- passive_to_imperative
+def test_passive_pelleted_is_a_centrifugation():
+    assert passive_to_imperative("The cells were pelleted at 250 x g for 4 min") == "centrifuge the cells at 250 x g for 4 min"
+    acts = actions("Initial state: U937 cells are suspended in 12 mL of RPMI 1640 in a 15 mL centrifuge tube.\n"
+                   "1. The cells were pelleted at 250 x g for 4 min.")
+    assert acts[:3] == ["put_into_centrifuge", "set_centrifuge", "start_device"]
+
+
+def test_passive_phrasal_verbs_and_adverbs():
+    assert passive_to_imperative("the pellet was then taken up in 3 mL of IMDM") == "resuspend the pellet in 3 mL of IMDM"
+    assert passive_to_imperative("the supernatant is poured off") == "pour off the supernatant"
+    assert passive_to_imperative("the tissue was finely minced with a scalpel") == "mince the tissue with a scalpel"
+    assert passive_to_imperative("The monolayer was gently rinsed twice with HBSS") == "rinse the monolayer gently twice with HBSS"
+    # conditions and findings stay as they are
+    assert passive_to_imperative("after the cells were washed") == "after the cells were washed"
+
+
+def test_passive_coordination_splits_each_verb():
+    texts = clause_texts("2. The whole suspension was poured into a 15 mL centrifuge tube and was spun at 200 × g for "
+                         "6 min, after which the supernatant was aspirated.")
+    assert texts == ["pour the whole suspension into a 15 mL centrifuge tube", "centrifuge at 200 × g for 6 min",
+                     "aspirate the supernatant"]
+    texts = clause_texts("4. Finally the cells are taken up in 3 mL of IMDM, plated into a 6-well plate, and cultured at 37 °C.")
+    assert texts == ["Finally resuspend the cells in 3 mL of IMDM", "seed into a 6-well plate", "culture at 37 °C"]
+
+
+def test_passive_protocol_gives_the_same_program_as_the_imperative():
+    passive = ("Initial state: K562 cells are suspended in 8 mL of RPMI 1640 in a T25 flask.\n"
+               "1. The cell suspension was transferred to a 15 mL centrifuge tube and was centrifuged at 300 × g for 5 min, "
+               "after which the supernatant was discarded.\n"
+               "2. The pellet was resuspended in 4 mL of RPMI 1640.")
+    active = ("Initial state: K562 cells are suspended in 8 mL of RPMI 1640 in a T25 flask.\n"
+              "1. Transfer the cell suspension to a 15 mL centrifuge tube, centrifuge at 300 × g for 5 min and discard the supernatant.\n"
+              "2. Resuspend the pellet in 4 mL of RPMI 1640.")
+    assert actions(passive) == actions(active)
+
+
+def test_brought_to_a_density_is_a_dilution():
+    text = y0_text("Initial state: NK-92 cells are suspended in 6 mL of alpha-MEM in a 15 mL centrifuge tube.\n"
+                   "1. The suspension was brought to 3 × 10^5 cells/mL with the same medium.")
+    assert "V mL" in text and "trypan blue" in text.lower()
+    assert "V mL of alpha-MEM" in text  # "the same medium" is the medium used last
+
+
+# ---------------------------------------------------------------- finding_is_observed_state
+def test_finding_after_inspection_is_the_checkpoint():
+    text = y0_text("Initial state: THP-1 cells are grown in a T25 flask in RPMI 1640 in an incubator.\n"
+                   "1. The flask was taken out of the incubator and the cells were examined under a microscope. "
+                   "The cells were found to be round and free-floating.")
+    assert "Monitor Condition: The cells are round and free-floating." in text
+    assert text.count("incubator") <= 3  # no invented incubation from the finding
+    assert "Remove the T25 flask from the incubator and place it in the microscopic observation area." in text
+
+
+# ---------------------------------------------------------------- terse_shorthand
+def test_terse_shorthand_is_expanded():
+    out = normalise("Spin 800 rpm, 3 min, RT. Discard sup. Take up in 2 mL RPMI + 5% FCS w/ pen/strep. "
+                    "Incubate o/n. Add 20 μL MTT/well. Read A570; calc. % viability.")
+    assert "room temperature" in out and "Discard supernatant." in out
+    assert "2 mL of RPMI supplemented with 5% FCS with pen/strep" in out
+    assert "overnight" in out and "20 μL of MTT per well" in out
+    assert "Read the absorbance at 570 nm" in out and "calculate % viability" in out
+
+
+def test_shorthand_leaves_cell_lines_and_container_sizes_alone():
+    out = normalise("A431 cells in a 50 mL tube; add 5 mL PBS to a 15 mL centrifuge tube. The OD600 was noted.")
+    assert out.startswith("A431 cells in a 50 mL tube")
+    assert "5 mL of PBS to a 15 mL centrifuge tube" in out
+    assert "the absorbance at 600 nm" in out
+
+
+def test_terse_protocol_reads_like_the_long_one():
+    acts = program("Initial state: MCF-7 cells, ~4 mL susp. in DMEM + 10% FBS in a 15 mL centrifuge tube, RT.\n"
+                   "1. Spin 1200 rpm, 4 min. Discard sup.\n"
+                   "2. Resuspend pellet in 3 mL DMEM + 10% FBS.\n"
+                   "3. Add 15 μL WST-1/well. Read A440.")
+    names = [a["action"] for a in acts]
+    assert names[:5] == ["put_into_centrifuge", "set_centrifuge", "start_device", "take_out_centrifuge", "discard_supernatant"]
+    assert "dispense" in names and "measure_cell_viability" in names and any(a.get("object") == "DMEM supplemented with 10% FBS" for a in acts)
+    assert not any("sup" == str(a.get("object")) for a in acts)
+
+
+def test_added_drug_dilution_is_no_cell_dilution():
+    acts = actions("Initial state: cells are attached in a 96-well plate.\n"
+                   "1. Remove medium from wells; add 50 μL compound dilution/well.")
+    assert "cell_dilution" not in acts and "count_cells_trypan_blue" not in acts
+
+
+# ---------------------------------------------------------------- prose rules
+def test_each_wash_spells_the_cycle():
+    text = y0_text("Initial state: A cell pellet is in a 15 mL centrifuge tube.\n"
+                   "The pellet is then washed three times with 4 mL of HBSS; in each wash the cells are resuspended in the HBSS, "
+                   "centrifuged at 250 × g for 4 min, and the supernatant is removed.")
+    assert "aspirate 4 mL of HBSS" in text
+    assert text.count("HBSS and dispense") == 1  # "in the HBSS" is no second addition
+    assert re.search(r"Repeat Subtasks \d+–\d+ for a total of three times", text)
+
+
+def test_purpose_clause_is_no_step_but_the_next_instruction_stays():
+    texts = clause_texts("3. Rinse the mesh with 2 mL of PBS so that no cells are lost, then incubate the tube at 37 °C for 10 min.")
+    assert texts == ["Rinse the mesh with 2 mL of PBS", "incubate the tube at 37 °C for 10 min"]
+
+
+def test_strainer_after_through_and_the_tube_it_sits_on():
+    acts = program("Initial state: A digested liver suspension is in a 25 mL conical flask.\n"
+                   "The suspension is passed through a 100 μm nylon strainer sitting on a 50 mL centrifuge tube.")
+    flt = next(a for a in acts if a["action"] == "filter_cell_suspension")
+    assert flt["filter_tool"] == "100μm nylon strainer"  # the tool after "through", not the verb "passed"/"filter"
+    assert flt["source"] == "25 mL conical flask" and flt["target"] == "50 mL centrifuge tube"
+
+
+def test_digestion_in_a_shaking_water_bath_with_a_short_container_name():
+    text = y0_text("Initial state: Minced spleen fragments are in a 10 mL glass flask.\n"
+                   "Four millilitres of 0.2% collagenase I are added, and the flask is digested in a shaking water bath at 37 °C for 20 min.")
+    assert "aspirate 4 mL of 0.2% collagenase I and dispense it into the 10 mL glass flask" in text
+    assert "Place the 10 mL glass flask into the shaking water bath." in text
+    assert "37°C and 20 min" in text
+
+
+def test_mincing_then_moving_fragments_with_forceps():
+    acts = program("Initial state: A mouse spleen lies in a 35 mm dish.\n"
+                   "The spleen is first minced with curved scissors into pieces of about 2 mm³, and the pieces are moved with "
+                   "forceps into a 15 mL centrifuge tube.")
+    names = [a["action"] for a in acts]
+    assert names[:2] == ["cut_in_piece", "transfer"]
+    assert acts[1].get("object") == "pieces" and acts[1].get("target") == "15 mL centrifuge tube"
+
+
+def test_seed_without_volume_takes_the_whole_resuspension():
+    text = y0_text("Initial state: A cell pellet is in a 15 mL centrifuge tube.\n"
+                   "1. Resuspend the pellet in 3 mL of RPMI 1640 and seed into a new T25 flask.")
+    assert "seed 3 mL of the cell suspension" in text
+
+
+def test_serial_dilution_in_terse_style():
+    acts = actions("Initial state: cells are attached in a 96-well plate.\n"
+                   "1. Make 3-fold serial dilutions of doxorubicin in RPMI + 10% FBS.")
+    assert acts == ["gradient_dilution"] or "gradient_dilution" in acts
