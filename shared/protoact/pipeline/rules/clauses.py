@@ -19,9 +19,9 @@ _SENTENCE_END = re.compile(r"(?<=[.;!?])\s+(?=[A-Z(]|\d+(?:\.\d+)?\s*(?:mL|ml|μ
 _CLAUSE_SPLIT = re.compile(
     r",?\s+and then\s+|,\s*then\s+|;\s+|,\s*followed by\s+|\s+then\s+|,\s+and\s+(?=[a-z]+\b)|,\s+(?=(?:add|centrifuge|discard|remove|"
     r"resuspend|transfer|wash|rinse|incubate|culture|seed|filter|aspirate|collect|place|shake|swirl|digest|count|"
-    r"dilute|observe|measure|return|replace|cut|mince|allow|leave|let|stand|adjust|layer|stop)\b)|\s+and\s+(?=(?:add|centrifuge|discard|adjust|"
+    r"dilute|observe|measure|return|replace|cut|mince|allow|leave|let|stand|adjust|layer|stop|rock)\b)|\s+and\s+(?=(?:add|centrifuge|discard|adjust|"
     r"remove|resuspend|transfer|wash|rinse|incubate|culture|seed|filter|aspirate|collect|place|shake|gently|swirl|"
-    r"digest|count|dilute|observe|measure|read|return|replace|calculate|continue|cut|mince|allow|leave|perform|layer)\b)"
+    r"digest|count|dilute|observe|measure|read|return|replace|calculate|continue|cut|mince|allow|leave|perform|layer|put\s+(?:the|it|them)\s+[^,;]*?\bback)\b)"
     # rule adverb_then_verb: "... and slowly layer the blood on top" is a new clause
     r"|\s+and\s+(?=(?:slowly|carefully|gently)\s+(?:layer|overlay|add|transfer|pipette|dispense|pour|collect)\b)", re.I)
 
@@ -66,7 +66,89 @@ def normalise(text: str) -> str:
     # rule number_word_duration: "for three days" is "for 3 days"
     text = _NUMBER_WORD_TIME.sub(lambda m: str(_NUMBER_WORDS[m.group(1).lower()]) + " ", text)
     text = expand_shorthand(text)
+    text = bench_layout(text)
     text = re.sub(r"[ ]{2,}", " ", text)
+    return text
+
+
+# ----------------------------------------------------------------- round 7: bench-note wording
+# rule arrow_is_then: "add the enzyme -> incubator, 37 °C / 5% CO2, 15 min" -- an arrow chains the next
+# action; an arrow straight to a device names what happens there (incubator -> incubate, centrifuge ->
+# centrifuge, water bath / ice -> place in it).
+_ARROW = re.compile(r"\s*(?:->|→|⟶|=>)\s*(?P<dev>(?:the\s+)?(?:incubator|centrifuge|water bath|ice|fridge|refrigerator|freezer)\b)?,?\s*", re.I)
+_ARROW_DEVICE = {"incubator": "incubate", "centrifuge": "centrifuge"}
+
+
+def _arrow(m: re.Match[str]) -> str:
+    dev = (m.group("dev") or "").lower().removeprefix("the ").strip()
+    if not dev:
+        return ", then "
+    rest = m.string[m.end():]
+    verb = _ARROW_DEVICE.get(dev)
+    if verb:
+        return f", then {verb} " + ("at " if re.match(r"\d", rest) else "")
+    return f", then place it in the {dev}" + (", " if rest and not rest.startswith((".", ";")) else "")
+
+
+# rule slash_settings: "37 °C / 5% CO2" is "37 °C, 5% CO2"
+_SLASH_SETTINGS = re.compile(r"(°C|℃)\s*/\s*(?=\d+(?:\.\d+)?\s*%\s*CO)")
+# rule next_day: "Next day:", "The next day,", "On the following day" -> "After 24 h, "
+_NEXT_DAY = re.compile(r"\b(?:on\s+)?(?:the\s+)?(?:next|following)\s+day\s*[:,–-]?\s*(?=[A-Za-z])", re.I)
+# rule times_suffix: "with PBS ×3", "wash x2" (a multiplication sign straight before a small count, not a
+# density "× 10^6") -> "3 times"
+_TIMES_SUFFIX = re.compile(r"(?<=[A-Za-z)])\s+[×x]\s?([2-6])(?![\d^.]|\s*10)\b")
+# rule each_amount: "with PBS 3 times (2 mL each)" -> "with 2 mL of PBS 3 times"
+_EACH_AMOUNT = re.compile(r"\bwith\s+(?P<liq>(?:[\w%.-]+\s+){0,3}?[\w%.-]+)\s+(?P<n>\d\s+times|twice|thrice)\s*"
+                          r"\(\s*(?P<vol>\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL))\s+each\s*\)", re.I)
+# rule action_gloss_dropped: "Rinse the tissue twice with PBS (swirl, then aspirate off)" -- a bracket that
+# only spells the rinse/wash cycle in bare verbs is the cycle the wash rules write anyway
+_GLOSS = re.compile(r"(?P<head>\b(?:rinse|wash)\w*\b[^()\n]*?)\s*\((?P<g>(?:swirl|rock|tilt|shake|mix|aspirate|remove|discard|"
+                    r"pour|decant)[^()]*)\)", re.I)
+# rule plating_is_seeding: the verb "plate" ("Plate 10 mL per dish", "plated the cells into") is seeding;
+# "K dishes" in brackets after "per <vessel>" is how many vessels get that amount
+_PLATE_VERB = re.compile(r"(?:(?<=^)|(?<=[\n.;:]\s)|(?<=, then\s)|(?<=\band\s)|(?<=\bthen\s)|(?<=\)\s))(?P<p>[Pp])lat(?P<e>e|ed|ing)\b(?=\s+(?:\d|the\b|them\b|out\b|cells?\b|it\b|into\b|onto\b|at\b))", re.M)
+_PER_VESSELS = re.compile(r"\bper\s+(?P<v>(?:[\w.-]+\s+){0,3}?(?:dish|flask|plate|well|tube))\s*\(\s*(?P<k>\d+|two|three|four|five|six)\s+\w+\s*\)", re.I)
+# rule back_into_device: a verbless "Back into the incubator." puts the current vessel back
+_BACK_INTO = re.compile(r"(?:(?<=^)|(?<=[\n.;]\s)|(?<=\)\s))(?:and\s+)?back\s+(?:in|into|to)\s+the\s+(?P<d>incubator|fridge|refrigerator|water bath)\b", re.I | re.M)
+
+
+# rule dropwise_addition: "put 9 mL of medium into a 15 mL tube and add the thawed cells to it drop by drop"
+# -- the cells are all of what the current vessel holds, moved into the tube just named (a transfer)
+_DROPWISE = re.compile(r"(?P<pre>\binto\s+(?:a|an|the)\s+(?P<c>[^,.;]*?\b(?:tube|flask|dish|vial|bottle|plate))\b)(?P<mid>[^.;]*?)"
+                       r"\badd\s+(?:the\s+)?(?:thawed\s+|resuspended\s+|washed\s+)?(?:cells|cell suspension|suspension)\s+(?:to|into)\s+it\s+"
+                       r"(?P<how>drop\s*by\s*drop|dropwise|slowly)", re.I)
+# rule bracket_alias: "complete medium (MEM supplemented with 10% FBS)" defines the short name; every use of
+# the short name is the bracketed liquid (a short bracket naming a base liquid with a supplement)
+_ALIAS = re.compile(r"\b(?P<alias>(?:[A-Za-z][\w-]*\s+)?(?:medium|media|buffer))\s*\((?P<name>[A-Z][\w-]*(?:\s+[\w%.-]+){0,2}\s+"
+                    r"(?:supplemented with|with|containing|\+)\s+[\w%.\s-]{1,30}?)\)")
+
+
+def bracket_alias(text: str) -> str:
+    for m in list(_ALIAS.finditer(text))[:3]:
+        alias, name = m.group("alias"), m.group("name").strip()
+        if "," in name or len(name.split()) > 7 or alias.lower().split()[0] in ("the", "a", "an", "of", "and", "in", "with"):
+            continue
+        text = text.replace(m.group(0), name, 1)
+        text = re.sub(r"\b" + re.escape(alias) + r"\b", name, text, flags=re.I)
+    return text
+
+
+_WORD_OF = {"2": "two", "3": "three", "4": "four", "5": "five", "6": "six"}
+
+
+def bench_layout(text: str) -> str:
+    text = _SLASH_SETTINGS.sub(r"\1, ", text)
+    text = _ARROW.sub(_arrow, text)
+    text = _NEXT_DAY.sub("After 24 h, ", text)
+    text = _TIMES_SUFFIX.sub(lambda m: f" {m.group(1)} times", text)
+    text = _EACH_AMOUNT.sub(lambda m: f"with {m.group('vol')} of {m.group('liq')} {m.group('n')}", text)
+    text = _GLOSS.sub(lambda m: m.group("head"), text)
+    text = _PLATE_VERB.sub(lambda m: ("S" if m.group("p") == "P" else "s") + {"e": "eed", "ed": "eeded", "ing": "eeding"}[m.group("e")], text)
+    text = _PER_VESSELS.sub(lambda m: f"into each of {_WORD_OF.get(m.group('k'), m.group('k'))} {m.group('v')}"
+                            + ("es" if m.group("v").endswith("dish") else "s"), text)
+    text = _DROPWISE.sub(lambda m: f"{m.group('pre')}{m.group('mid')}transfer all the cell suspension into the {m.group('c')} {m.group('how')}", text)
+    text = bracket_alias(text)
+    text = _BACK_INTO.sub(lambda m: f"Return it to the {m.group('d')}", text)
     return text
 
 
@@ -95,10 +177,10 @@ _NUMBER_WORD_VOLUME = re.compile(r"\b(one|two|three|four|five|six|seven|eight|ni
 _MORE_NUMBERS = {"fifteen": 15, "twenty": 20}
 # "5 mL DMEM" / "10 μL CCK-8": a volume straight before a liquid name (capitalised or a liquid word)
 # and not before a container ("15 mL centrifuge tube", "50 mL tube")
-_VOLUME_NO_OF = re.compile(r"(\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL))\s+(?!of\b)(?=([A-Za-z][\w/.-]*)((?:\s+[\w/%.-]+){0,3}))")
+_VOLUME_NO_OF = re.compile(r"(\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL))\s+(?!of\b)(?=([A-Za-z][\w/.-]*|\d+(?:\.\d+)?%)((?:\s+[\w/%.-]+){0,3}))")
 _CONTAINER_AFTER = re.compile(r"\b(?:tubes?|flasks?|dish(?:es)?|plates?|vials?|bottles?|beakers?|cryovials?|bags?|wells?|"
                               r"reservoirs?|syringes?|pipettes?|conical|centrifuge|falcon|eppendorf)\b", re.I)
-_LIQUIDISH = re.compile(r"^(?:[A-Z][\w/.-]*|medium|media|buffer|saline|serum|trypsin|water|ethanol|fresh|complete|culture|pbs|"
+_LIQUIDISH = re.compile(r"^(?:\d+(?:\.\d+)?%|[A-Z][\w/.-]*|medium|media|buffer|saline|serum|trypsin|water|ethanol|fresh|complete|culture|pbs|"
                         r"the|ice-cold|cold|warm|pre-?warmed)$")
 
 
@@ -138,6 +220,42 @@ _NUMBER_WORDS = {w: i for i, w in enumerate("zero one two three four five six se
 _NUMBER_WORD_TIME = re.compile(r"\b(" + "|".join(list(_NUMBER_WORDS)[1:]) + r")\s+(?=(?:h|hours?|days?|min|minutes?|weeks?|seconds?)\b)", re.I)
 
 
+# ----------------------------------------------------------------- round 7: layout of bench notes
+# rule bullet_step: a line opening with "- ", "* ", "• " or "– " is a step of its own (a bullet list is a
+# numbered list without numbers).
+_BULLET = re.compile(r"^\s*[-*•–]\s+(?=\S)")
+# rule day_header: "Day 0 - isolation", "Day 1 (24 h later) - medium change", "Day 3:" on a line of their
+# own are no step; from the second day header on, the next step starts with "After <interval>, " (the
+# stated "(24 h later)" or the day difference), which the wait rules read as a culture time.
+_DAY_HEADER = re.compile(r"^\s*(?:on\s+)?day\s+(?P<n>\d{1,3})\b(?P<rest>[^.;]*)$", re.I)
+_LATER = re.compile(r"\(?\s*(?P<t>\d+(?:\.\d+)?\s*(?:h|hours?|days?|min|minutes?))\s+later\s*\)?", re.I)
+# rule step_heading: a numbered line of at most 4 words with no quantity and no full stop, followed by
+# lettered sub-steps "(a)", "a." is the title of a group ("1. Rinse and mince"), no instruction.
+_SUB_MARK = re.compile(r"^\s*(?:\(\s*[a-z]\s*\)|[a-z][.)])\s+", re.I)
+
+
+def _is_heading(body: str, next_line: str | None) -> bool:
+    return (next_line is not None and bool(_SUB_MARK.match(next_line)) and len(body.split()) <= 4
+            and not re.search(r"\d|[.;:,]", body))
+
+
+def _day_interval(line: str, prev_day: int | None) -> tuple[int, str | None] | None:
+    m = _DAY_HEADER.match(line)
+    if not m or len(m.group("rest").split()) > 8:
+        return None
+    rest = m.group("rest").strip(" -–:")
+    if rest and re.match(r"^(?:add|aspirate|remove|replace|change|seed|wash|rinse|transfer|centrifuge|observe)\b", rest, re.I):
+        return None  # "Day 3: replace the medium ..." written inline stays a step (handled by the prefix rule)
+    n = int(m.group("n"))
+    later = _LATER.search(m.group("rest"))
+    if prev_day is None and not later:
+        return n, None
+    if later:
+        return n, later.group("t")
+    d = n - prev_day
+    return n, (f"{d} day" + ("s" if d != 1 else "")) if d > 0 else None
+
+
 def split_protocol(text: str) -> ProtocolText:
     """Initial-state line and numbered steps. Unnumbered paragraphs are steps too."""
     initial: str | None = None
@@ -146,6 +264,8 @@ def split_protocol(text: str) -> ProtocolText:
     current = None
     current_lines: list[str] = []
     auto = 0
+    prev_day: int | None = None
+    pending: str | None = None  # "After 24 h, " for the step after a day header
 
     def flush() -> None:
         nonlocal current_lines, current_label
@@ -153,18 +273,35 @@ def split_protocol(text: str) -> ProtocolText:
             steps.append((current_label or "", " ".join(current_lines).strip()))
         current_lines = []
 
-    for raw in text.split("\n"):
-        line = raw.strip()
-        if not line:
-            continue
+    lines = [raw.strip() for raw in text.split("\n") if raw.strip()]
+    for i, line in enumerate(lines):
         if initial is None and not steps and not current_lines and (m := _INITIAL.match(line)):
             initial = line[m.end():].strip()
+            continue
+        if (day := _day_interval(line, prev_day)) is not None:
+            flush()
+            prev_day, interval = day
+            if interval:
+                pending = f"After {interval}, "
+            continue
+        if (b := _BULLET.match(line)):
+            flush()
+            auto += 1
+            current_label = str(auto)
+            current_lines = [(pending or "") + line[b.end():]]
+            pending = None
             continue
         m = _STEP_MARK.match(line)
         if m:
             flush()
+            body = line[m.end():]
+            if _is_heading(body, lines[i + 1] if i + 1 < len(lines) else None):
+                continue
             current_label = m.group(1) or m.group(2) or m.group(3)
-            current_lines = [line[m.end():]]
+            if pending:
+                body = pending + body[:1].lower() + body[1:]
+                pending = None
+            current_lines = [body]
         else:
             if current_lines and not line[:1].isupper():
                 current_lines.append(line)

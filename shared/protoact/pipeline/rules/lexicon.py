@@ -10,7 +10,7 @@ import re
 
 # Head nouns of containers (things a pipette dispenses into / a robot moves).
 CONTAINER_HEADS = ("dish", "dishes", "flask", "flasks", "tube", "tubes", "plate", "plates", "beaker", "beakers",
-                   "vial", "vials", "bottle", "bottles", "cryovial", "cryovials", "bag", "jar", "cup", "well plate",
+                   "vial", "vials", "bottle", "bottles", "cryovial", "cryovials", "cryotube", "cryotubes", "bag", "jar", "cup", "well plate",
                    "chamber slide", "coverslip", "cassette", "reservoir", "trough")
 # Devices with their own primitives.
 CENTRIFUGE = "centrifuge"

@@ -372,7 +372,15 @@ def op_culture(c: Clause) -> list[Op] | None:
     for _, name in lx.containers(c.text):
         if "medium" not in name.lower():
             vessel = name
-    return [Op(kind, c, vessel=vessel, extra={"time": c.duration, "temp": c.temperature, "co2": c.co2, "until": until_state})]
+    # rule until_visual_end_point: "leave it in the bath until only a small ice crystal remains" -- no time,
+    # the end is something seen; it becomes the next checkpoint (read by the device run before it)
+    visual = None
+    if until and not c.duration and re.search(r"\b(?:remains?|thaw\w*|melt\w*|dissolv\w*|turns?|becomes?|is|are|appears?|"
+                                               r"disappears?|clears?|visible|gone)\b", until.group(1), re.I):
+        visual = until.group(1).strip(" .")
+        visual = re.sub(r"^only\s+(a|an)\s+(.+?)\s+remains?$", r"Only \1 \2 remains in the vessel", visual, flags=re.I)
+    return [Op(kind, c, vessel=vessel, extra={"time": c.duration, "temp": c.temperature, "co2": c.co2, "until": until_state,
+                                             "until_visual": visual})]
 
 
 def op_transfer_solid(c: Clause) -> list[Op] | None:

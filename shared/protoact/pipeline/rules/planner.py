@@ -52,6 +52,8 @@ class World:
     diluted: bool = False
     subject: str = "cells"
     at_incubator: bool = False
+    prewarmed: dict[str, str] = field(default_factory=dict)
+    prev_vessel: str | None = None  # device -> "" or the stated temperature
     first_vessel: str | None = None
     mass_g: float | None = None  # tissue mass stated in the protocol ("4 g of adipose tissue")
     prev_vessel: str | None = None  # where the material was before a liquid went into another container
@@ -117,6 +119,8 @@ class Planner:
         return name
 
     def set_vessel(self, container: str | None) -> None:
+        if container and container != self.world.vessel:
+            self.world.prev_vessel = self.world.vessel
         if container:
             self.world.vessel = container
             self.world.vessel_named = True
@@ -138,6 +142,12 @@ class Planner:
                 if name and lx.is_liquid_word(name) and not lx.first_container(name):
                     self.world.medium = name
                     break
+        # rule prewarmed_device_in_initial_state: "The water bath has been pre-warmed to 37 °C" -- the device
+        # is ready: its first use is a device_state checkpoint, not set + start
+        for pm in re.finditer(r"\b(?:the\s+)?((?:[\w-]+\s+){0,2}?(?:water bath|bath|heating block|thermomixer|thawing device|incubator|"
+                              r"shaker|oven|heater))\s+(?:has been|had been|is|was|are)\s+(?:already\s+)?(?:pre-?warmed|pre-?heated|"
+                              r"warmed|heated)(?:\s+to\s+(\d+(?:\.\d+)?\s*(?:°C|℃)))?", text, re.I):
+            self.world.prewarmed[pm.group(1).lower().strip()] = (pm.group(2) or "").replace(" ", "")
         # "X are cultured in Y" -> resource "X cultured in Y"
         item = re.sub(r"\b(?:is|are|has been|have been|was|were)\s+", "", text, count=1)
         item = re.sub(r"^(?:a|an|the)\s+", "", item, flags=re.I)
@@ -147,6 +157,7 @@ class Planner:
         # holds the material; it is the current container from the start (no invented culture dish)
         named = lx.first_container(text)
         if named:
+            named = re.sub(r"^one\s+", "", named, flags=re.I)  # "One cryovial of HepG2 cells" is the cryovial
             first_vessel = named
             self.set_vessel(named)
             self.world.introduced.add(named.lower())
@@ -282,6 +293,23 @@ class Planner:
         vessel = self.resolve_container(op.vessel) if op.vessel else self.world.vessel
         if op.vessel:
             self.set_vessel(vessel)
+        # rule prewarmed_device_in_initial_state: a device the initial state calls pre-warmed is ready:
+        # "The water bath has been preheated to 37°C." is the checkpoint, the container goes in, no set or
+        # start; a following "until <visible state>" (rule until_visual_end_point) is the next checkpoint
+        warm = next((t for d, t in self.world.prewarmed.items() if d.endswith(device.lower()) or device.lower().endswith(d)), None)
+        if warm is not None:
+            self.world.prewarmed.pop(next(d for d in self.world.prewarmed if d.endswith(device.lower()) or device.lower().endswith(d)))
+            self.new_block(f"The {device} has been preheated" + (f" to {warm}." if warm else "."))
+            src = re.search(r"\b(?:out of|from)\s+(?:the\s+)?((?:[\w-]+\s+){0,3}?(?:tank|dewar|freezer|refrigerator|fridge|box|rack))\b", op.clause.low)
+            self.emit(ph.move_between(vessel, lx.clean_name(src.group(1)), device) if src else ph.put_into(vessel, device), containers=(vessel,))
+            state = nxt.extra.get("until_visual") if nxt is not None else None
+            if state:
+                nxt.extra["consumed"] = True
+                self.new_block(state[:1].upper() + state[1:].rstrip(".").replace(" in the vessel", f" in the {vessel}") + ".")
+            else:
+                self.new_block(ph.waited(self.world.subject, str(op.extra["time"]), device) if op.extra.get("time") else f"The {device} cycle has been completed.")
+            self.emit(ph.take_out(vessel, device))
+            return
         # rule preheated_device: "place it in a preheated thawing device" -> a device-state checkpoint
         if re.search(r"\b(?:pre-?heated|pre-?warmed)\s+(?:[\w-]+\s+){0,2}?" + re.escape(device), op.clause.low):
             self.new_block(f"The {device} has been preheated.")
@@ -483,6 +511,10 @@ def plan(initial: str | None, ops: list[Op], full_text: str = "") -> tuple[Inter
             if "centrifuge tube" in target.lower():
                 p.world.tube_count += 1
             source = op.vessel or p.world.vessel
+            # rule dropwise_addition: the tube just filled with medium is the target; the cells come from
+            # the vessel before it
+            if source.lower() == target.lower() and p.world.prev_vessel:
+                source = p.world.prev_vessel
             volume = op.volume if op.extra.get("fraction") is None else None
             text = ph.transfer_suspension(op.liquid or "cell suspension", source, target, volume)
             if op.extra.get("fraction"):
@@ -500,7 +532,8 @@ def plan(initial: str | None, ops: list[Op], full_text: str = "") -> tuple[Inter
         elif k == "culture":
             p.culture(op, len(ops) - i - 1)
         elif k == "stand":
-            p.stand(op)
+            if not op.extra.get("consumed"):
+                p.stand(op)
         elif k == "take_out":
             vessel = p.resolve_container(op.vessel)
             done = any(t.startswith(f"Remove {ph._the(vessel)} from the incubator") for t in p.block.subtasks[-2:])

@@ -309,3 +309,82 @@ def test_serial_dilution_in_terse_style():
     acts = actions("Initial state: cells are attached in a 96-well plate.\n"
                    "1. Make 3-fold serial dilutions of doxorubicin in RPMI + 10% FBS.")
     assert acts == ["gradient_dilution"] or "gradient_dilution" in acts
+
+
+# ================================================================ round 7: bench-note layout and wording
+# (made-up sentences; none copied from examples/)
+from protoact.pipeline.rules.clauses import normalise, read_protocol  # noqa: E402
+
+
+def test_bullet_step_each_bullet_is_a_step():
+    _, clauses = read_protocol("Initial state: HeLa cells in a T25 flask.\n- Aspirate the medium.\n- Add 3 mL of PBS.\n* Swirl the flask.")
+    assert [c.text for c in clauses] == ["Aspirate the medium", "Add 3 mL of PBS", "Swirl the flask"]
+
+
+def test_step_heading_with_sub_steps_is_no_instruction():
+    _, clauses = read_protocol("1. Wash\n(a) Add 2 mL of HBSS to the dish.\n(b) Aspirate the HBSS.\n2. Detach\n(a) Add 1 mL of trypsin.")
+    assert [c.text for c in clauses] == ["Add 2 mL of HBSS to the dish", "Aspirate the HBSS", "Add 1 mL of trypsin"]
+
+
+def test_day_header_gives_the_next_step_its_wait():
+    _, clauses = read_protocol("Day 0\n1. Seed the cells into a 6-well plate and culture at 37 °C, 5% CO2.\n"
+                               "Day 2 - feeding\n2. Replace the medium with 2 mL of RPMI 1640.")
+    assert not any("Day" in c.text for c in clauses)
+    assert any(c.text.startswith("After 2 days") for c in clauses)
+    _, clauses = read_protocol("Day 1 (48 h later)\n(a) Aspirate the medium.")
+    assert clauses[0].duration == "48h"
+
+
+def test_next_day_prefix_is_a_24_h_wait():
+    assert normalise("The next day, change the medium.").startswith("After 24 h, change")
+    assert normalise("Next day: aspirate the medium.").startswith("After 24 h, aspirate")
+
+
+def test_arrow_chains_the_next_action_and_names_the_device():
+    t = normalise("Add 2 mL of dispase to the dish -> incubator, 37 °C / 5% CO2, 30 min.")
+    assert "then incubate at 37 °C, 5% CO2" in t and "->" not in t
+    assert normalise("Collect the cells -> spin down.") == "Collect the cells, then spin down."
+
+
+def test_times_suffix_and_each_amount():
+    assert "with 1 mL of HBSS 2 times" in normalise("Rinse the wells with HBSS x2 (1 mL each).")
+    assert "× 10^6" in normalise("Dilute to 1 × 10^6 cells/mL.")  # a density keeps its sign
+
+
+def test_action_gloss_in_brackets_is_dropped_after_a_rinse():
+    assert normalise("Rinse the explants twice with 4 mL of HBSS (tilt, then remove).") == "Rinse the explants twice with 4 mL of HBSS."
+
+
+def test_plating_is_seeding_and_vessel_count():
+    t = normalise("Plate 5 mL per T25 flask (3 flasks).")
+    assert t == "Seed 5 mL into each of three T25 flasks."
+    assert "96-well plate" in normalise("Transfer to a 96-well plate.")  # the noun stays
+
+
+def test_verbless_back_into_the_incubator_returns_the_vessel():
+    assert normalise("Back into the incubator.") == "Return it to the incubator."
+
+
+def test_bracket_alias_names_the_liquid():
+    t = normalise("Initial state: growth medium (RPMI 1640 supplemented with 10% FBS) is at hand.\n1. Add 5 mL of growth medium.")
+    assert "Add 5 mL of RPMI 1640 supplemented with 10% FBS" in t
+
+
+def test_prewarmed_device_is_a_device_state_and_visual_end_point():
+    text = y0_text("Initial state: A cryotube of Vero cells is kept in the liquid nitrogen tank. The heating block has been pre-warmed to 37 °C.\n"
+                   "- Take the cryotube out of the liquid nitrogen tank and put it into the heating block.\n"
+                   "- Keep it there until the contents have just melted, then take it out.")
+    assert "The heating block has been preheated to 37°C." in text
+    assert "Start the heating block" not in text and "Set the heating block" not in text
+    assert "The contents have just melted" in text
+    acts = actions("Initial state: A cryotube of Vero cells is kept in the liquid nitrogen tank. The heating block has been pre-warmed to 37 °C.\n"
+                   "- Take the cryotube out of the liquid nitrogen tank and put it into the heating block.\n"
+                   "- Keep it there until the contents have just melted, then take it out.")
+    assert "start_device" not in acts
+
+
+def test_dropwise_addition_moves_the_cells_into_the_tube_just_filled():
+    acts = program("Initial state: Thawed NIH-3T3 cells are in a cryotube.\n"
+                   "1. Put 4 mL of DMEM into a 15 mL centrifuge tube and add the cells to it dropwise.")
+    tl = [a for a in acts if a["action"] == "transfer_liquid"]
+    assert tl and tl[0]["source"] == "cryotube" and tl[0]["target"] == "15 mL centrifuge tube"
