@@ -110,6 +110,10 @@ def train(dataset: Path, policy: str, steps: int, out: Path, device: str, batch_
     cmd = train_command(dataset, policy, steps, out, device, batch_size, num_workers, extra, lr,
                         state_only=inputs == "state")
     env = {**os.environ, "HF_HUB_OFFLINE": "1", "WANDB_MODE": "disabled", "TOKENIZERS_PARALLELISM": "false"}
+    if device == "cpu":
+        # On a small, shared CPU one intra-op thread was 5-6x faster than two for these models
+        # (thread oversubscription); PROTOACT_SIM_TRAIN_THREADS overrides.
+        env["OMP_NUM_THREADS"] = os.environ.get("PROTOACT_SIM_TRAIN_THREADS", "1")
     proc = subprocess.run(cmd, env=env)
     if proc.returncode != 0:
         raise SimError(f"LeRobot training failed (exit {proc.returncode}); command: {' '.join(cmd)}")

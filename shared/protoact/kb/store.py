@@ -22,12 +22,23 @@ from pathlib import Path
 from typing import Any
 
 from protoact.config import ProtoActSettings, get_settings
-from protoact.errors import BackendError, InputError, NotFound, ProtoActError
+from protoact.errors import BackendError, InputError, NotFound, ProtoActError, TransientBackendError
 from protoact.kb.documents import KBDocument, documents_from_path
 from protoact.pipeline.types import Reference
 
 MIN_ID_PREFIX = 4
 _client_lock = threading.Lock()
+_OPEN_ATTEMPTS = 4
+
+
+def _forget_chroma_system(path: Path) -> None:
+    try:
+        from chromadb.api.shared_system_client import SharedSystemClient
+    except ImportError:
+        return
+    systems = SharedSystemClient._identifier_to_system
+    for key in [k for k in systems if k in (str(path), str(Path(path).resolve()))]:
+        systems.pop(key, None)
 
 
 @dataclass
@@ -104,26 +115,38 @@ class KnowledgeBase:
     def _open(self) -> Any:
         if self._collection is not None:
             return self._collection
-        try:
-            import chromadb
-            from chromadb.config import Settings
+        last: Exception | None = None
+        for attempt in range(_OPEN_ATTEMPTS):
+            try:
+                with _client_lock:
+                    self._collection = self._connect()
+                return self._collection
+            except ProtoActError:
+                raise
+            except OSError as exc:
+                raise BackendError(f"cannot open the knowledge base: {exc}", source=str(self.path)) from exc
+            except Exception as exc:  # chromadb raises many types (ValueError, its own errors, sqlite3)
+                last = exc
+                # Chroma caches a process-wide "system" per path *before* starting it, so one failed
+                # start (e.g. SQLite locked by another process opening the same store) would poison
+                # every later client in this process. Drop it and try again shortly.
+                _forget_chroma_system(self.path)
+                time.sleep(0.2 * (attempt + 1))
+        # Still failing after retries: most likely contention, so let callers (Celery) retry later.
+        raise TransientBackendError(f"cannot open the knowledge base: {type(last).__name__}: {last}",
+                                    source=str(self.path)) from last
 
-            with _client_lock:
-                self.path.mkdir(parents=True, exist_ok=True)
-                client = chromadb.PersistentClient(path=str(self.path),
-                                                   settings=Settings(anonymized_telemetry=False, allow_reset=False))
-                self._collection = client.get_or_create_collection(
-                    self.collection_name, embedding_function=self.embedding,
-                    configuration={"hnsw": {"space": "cosine"}},
-                    metadata={"description": "ProtoAct annotated examples"})
-        except ProtoActError:
-            raise
-        except OSError as exc:
-            raise BackendError(f"cannot open the knowledge base: {exc}", source=str(self.path)) from exc
-        except Exception as exc:  # chromadb raises many types (ValueError, its own errors, sqlite3)
-            raise BackendError(f"cannot open the knowledge base: {type(exc).__name__}: {exc}",
-                               source=str(self.path)) from exc
-        return self._collection
+    def _connect(self) -> Any:
+        import chromadb
+        from chromadb.config import Settings
+
+        self.path.mkdir(parents=True, exist_ok=True)
+        client = chromadb.PersistentClient(path=str(self.path),
+                                           settings=Settings(anonymized_telemetry=False, allow_reset=False))
+        return client.get_or_create_collection(
+            self.collection_name, embedding_function=self.embedding,
+            configuration={"hnsw": {"space": "cosine"}},
+            metadata={"description": "ProtoAct annotated examples"})
 
     def _metadatas(self, where: dict[str, Any] | None = None) -> tuple[list[str], list[dict[str, Any]]]:
         try:

@@ -17,7 +17,8 @@ def test_batch_of_50_all_succeed(stack, example_texts):
     assert r.json()["accepted"] == 50 and r.json()["rejected"] == []
     assert r.headers["Location"] == f"/v1/batches/{r.json()['id']}"
     body = stack.wait_batch(r.json()["id"])
-    assert body["counts"] == {"queued": 0, "running": 0, "succeeded": 50, "failed": 0, "rejected": 0}
+    failures = [(x["index"], x["error"]) for x in body["results"] if x.get("status") != "succeeded"]
+    assert body["counts"] == {"queued": 0, "running": 0, "succeeded": 50, "failed": 0, "rejected": 0}, failures
     assert len(body["results"]) == 50 and all(x["program"] for x in body["results"])
     assert [x["index"] for x in body["results"]] == list(range(50))
 

@@ -166,3 +166,23 @@ def test_embedding_is_offline_minilm() -> None:
     assert len(vectors) == 3 and len(vectors[0]) == EMBEDDING_DIM
     assert float(vectors[0] @ vectors[1]) == pytest.approx(1.0, abs=1e-5)
     assert float(vectors[0] @ vectors[2]) < 0.9
+
+
+def test_a_poisoned_chroma_system_in_this_process_is_dropped_and_reopened(tmp_path: Path, examples_dir: Path) -> None:
+    """Chroma caches a per-path system before starting it; a start that failed (e.g. SQLite locked
+    by another process) leaves a broken one behind. Opening must recover instead of failing forever."""
+    from chromadb.api.shared_system_client import SharedSystemClient
+
+    class BrokenSystem:
+        settings = None
+
+        def instance(self, *_):
+            raise AttributeError("'RustBindingsAPI' object has no attribute 'bindings'")
+
+    path = tmp_path / "kb"
+    KnowledgeBase(path).add([examples_dir / "hek293-passage-trypsin"])
+    SharedSystemClient._identifier_to_system[str(path)] = BrokenSystem()
+    try:
+        assert KnowledgeBase(path).count() > 0
+    finally:
+        SharedSystemClient._identifier_to_system.pop(str(path), None)
