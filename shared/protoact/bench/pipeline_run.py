@@ -48,6 +48,7 @@ def run_on_folder(protocols: list[BioP2EProtocol], *, backend: Backend, retrieve
         (out_dir / "intermediate").mkdir(parents=True, exist_ok=True)
     outcomes = {}
     parse_ms: list[float] = []
+    retrieval_ms: list[float] = []
     started = time.perf_counter()
     for protocol in tqdm(protocols, desc=config.name, unit="protocol", disable=not progress, leave=False):
         try:
@@ -59,6 +60,7 @@ def run_on_folder(protocols: list[BioP2EProtocol], *, backend: Backend, retrieve
                                   retriever=retriever, top_k=top_k, use_rag=config.use_rag,
                                   use_refine=config.use_refine, use_schema=config.use_schema)
             parse_ms.append((time.perf_counter() - t0) * 1000)
+            retrieval_ms.append(float(result.rag.info.extra.get("retrieval_ms", 0.0)))
         except ProtoActError as exc:
             outcomes[protocol.slug] = score_outcome(protocol, exc, scibert=scibert, status="pipeline_error")
             continue
@@ -77,13 +79,20 @@ def run_on_folder(protocols: list[BioP2EProtocol], *, backend: Backend, retrieve
         outcomes[protocol.slug] = outcome
     timings = {"total_s": time.perf_counter() - started}
     if parse_ms:
-        ordered = sorted(parse_ms)
-        timings["parse_p50_ms"] = ordered[len(ordered) // 2]
-        timings["parse_max_ms"] = ordered[-1]
+        timings["parse_p50_ms"] = _median(parse_ms)
+        timings["parse_max_ms"] = max(parse_ms)
+        # Retrieval embeds the protocol with MiniLM; the stages themselves are what the rules cost.
+        timings["retrieval_p50_ms"] = _median(retrieval_ms)
+        timings["stages_p50_ms"] = _median([p - r for p, r in zip(parse_ms, retrieval_ms, strict=True)])
     return BenchReport(per_protocol=outcomes, timings=timings,
                        config={"configuration": config.name, "backend": backend.name, "model": backend.model,
                                "use_rag": config.use_rag, "use_refine": config.use_refine,
                                "use_schema": config.use_schema, "top_k": top_k})
+
+
+def _median(values: list[float]) -> float:
+    ordered = sorted(values)
+    return ordered[len(ordered) // 2]
 
 
 def ablation_note(backend: Backend, config: Configuration) -> str | None:

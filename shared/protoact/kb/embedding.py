@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import os
 import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Any
 
 from chromadb.api.types import Documents, EmbeddingFunction, Embeddings
@@ -40,6 +42,24 @@ def load_minilm() -> Any:
         return _model
 
 
+@contextmanager
+def _single_thread_for(n_texts: int) -> Iterator[None]:
+    """Embed a query (a few texts) on one intra-op thread. For one short sequence torch's thread
+    pool buys nothing, and on a busy 2-core machine it costs ~10x (measured: 84 ms on 1 thread vs
+    1.0 s on 2 for one protocol while the other core was loaded). Batches keep all threads."""
+    import torch
+
+    if n_texts > 4:
+        yield
+        return
+    previous = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(previous)
+
+
 @register_embedding_function
 class MiniLMEmbedding(EmbeddingFunction[Documents]):
     """L2-normalised all-MiniLM-L6-v2 sentence embeddings (384 dimensions), computed locally."""
@@ -49,8 +69,10 @@ class MiniLMEmbedding(EmbeddingFunction[Documents]):
 
     def __call__(self, input: Documents) -> Embeddings:
         model = load_minilm()
-        vectors = model.encode(list(input), batch_size=self.batch_size, normalize_embeddings=True,
-                               convert_to_numpy=True, show_progress_bar=False)
+        texts = list(input)
+        with _single_thread_for(len(texts)):
+            vectors = model.encode(texts, batch_size=self.batch_size, normalize_embeddings=True,
+                                   convert_to_numpy=True, show_progress_bar=False)
         return [v.astype("float32") for v in vectors]
 
     @staticmethod
