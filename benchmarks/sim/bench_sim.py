@@ -2,7 +2,7 @@
 rendered frames/s for both cameras; policy round-trip latency p50/p99 for the scripted policy
 over HTTP on loopback (msgpack and JSON) vs in-process; end-to-end control-loop rate.
 
-    MUJOCO_GL=egl /work/main/.venv-sim/bin/python benchmarks/sim/bench_sim.py [--json out.json]
+    MUJOCO_GL=egl .venv-sim/bin/python benchmarks/sim/bench_sim.py [--json out.json]
 """
 
 from __future__ import annotations

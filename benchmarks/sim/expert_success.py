@@ -1,6 +1,6 @@
 """Scripted-expert success over N seeded resets per task (default 100).
 
-    /work/main/.venv-sim/bin/python benchmarks/sim/expert_success.py [--episodes 100] [--json out.json]
+    .venv-sim/bin/python benchmarks/sim/expert_success.py [--episodes 100] [--json out.json]
 """
 
 from __future__ import annotations

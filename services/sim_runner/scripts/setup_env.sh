@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Set up the sim_runner environment (idempotent): system GL libraries for headless MuJoCo,
-# the venv /work/main/.venv-sim (or $SIM_VENV), torch 2.14.1 + torchvision 0.29.1 first,
+# the venv .venv-sim (or $SIM_VENV), torch 2.14.1 + torchvision 0.29.1 first,
 # LeRobot 0.4.4 (--no-deps, with its other dependencies from requirements-lerobot.txt),
 # then this package in editable mode.
 set -euo pipefail

@@ -18,7 +18,7 @@ try:
 except Exception as exc:  # noqa: BLE001
     collect_ignore_glob = ["test_*.py"]
     print(f"sim_runner tests skipped: mujoco/protoact_sim not importable here ({exc}); "
-          "run them with /work/main/.venv-sim/bin/python -m pytest tests/services/sim_runner", file=sys.stderr)
+          "run them with .venv-sim/bin/python -m pytest tests/services/sim_runner", file=sys.stderr)
 
 
 from sim_helpers import ThreadServer  # noqa: E402
