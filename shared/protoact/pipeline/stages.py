@@ -27,7 +27,13 @@ from protoact.pipeline.types import (
 MAX_PROTOCOL_CHARS = 1_000_000
 
 
-def check_protocol_text(protocol: str) -> str:
+def check_protocol_text(protocol: str | bytes) -> str:
+    """The one gate every backend's input passes: UTF-8 text, not empty, not binary, not huge."""
+    if isinstance(protocol, bytes | bytearray):
+        try:
+            protocol = bytes(protocol).decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise InputError(f"protocol is not UTF-8 text (byte {exc.start})") from exc
     if not isinstance(protocol, str):
         raise InputError("protocol text must be a string")
     if "\x00" in protocol:
@@ -36,6 +42,9 @@ def check_protocol_text(protocol: str) -> str:
         raise InputError("protocol text is empty")
     if len(protocol) > MAX_PROTOCOL_CHARS:
         raise InputError(f"protocol text is {len(protocol)} characters; the limit is {MAX_PROTOCOL_CHARS}")
+    bad = sum(1 for ch in protocol[:10000] if (ord(ch) < 32 and ch not in "\n\r\t") or ch == "\ufffd")
+    if bad > 20:
+        raise InputError("protocol text looks binary (many control or replacement characters)")
     return protocol
 
 

@@ -9,19 +9,26 @@ to_program: Y1 TEXT -> action program (`mapper.py`), valid against the action sp
 from __future__ import annotations
 
 import time
-from typing import Any
+from typing import Any, ClassVar
 
 from protoact.action_space import validate_program
 from protoact.errors import InputError
 from protoact.ir import IntermediateParse
-from protoact.pipeline.rules import exemplars, notes as notes_mod
+from protoact.pipeline.rules import exemplars
+from protoact.pipeline.rules import notes as notes_mod
 from protoact.pipeline.rules.clauses import read_protocol
 from protoact.pipeline.rules.mapper import ir_to_program
-from protoact.pipeline.rules.operations import is_noise, merge_aspirate_then_transfer, merge_device_settings, merge_repeated_culture, recognise, split_culture_at_medium_change
+from protoact.pipeline.rules.operations import (
+    is_noise,
+    merge_aspirate_then_transfer,
+    merge_device_settings,
+    merge_repeated_culture,
+    recognise,
+    split_culture_at_medium_change,
+)
 from protoact.pipeline.rules.planner import plan
+from protoact.pipeline.stages import check_protocol_text
 from protoact.pipeline.types import Message, Note, NoteAccount, Reference, StageInfo
-
-MAX_CHARS = 1_000_000
 
 
 class NoRecognisableSteps(InputError):
@@ -35,12 +42,12 @@ class RulesBackend:
     name = "rules"
     model: str | None = None
     # References: object naming learned from the retrieved annotated examples (exemplars.py).
-    ablation_support = {"rag": True, "refine": True, "schema": False}
+    ablation_support: ClassVar[dict[str, bool]] = {"rag": True, "refine": True, "schema": False}
 
     # ------------------------------------------------------------------ ProtoRAG
     def parse(self, protocol: str, references: list[Reference]) -> tuple[IntermediateParse, StageInfo, list[Message]]:
         started = time.perf_counter()
-        text = _check_text(protocol)
+        text = check_protocol_text(protocol)
         info = StageInfo(stage="proto_rag", backend=self.name)
         y0, warnings, counts, unrecognised = _rules_y0(text)
         if references:
@@ -68,8 +75,8 @@ class RulesBackend:
         y1, accounts, warnings = notes_mod.apply_notes(y0, notes, protocol)
         info.warnings.extend(warnings)
         info.extra["applied"] = sum(1 for a in accounts if a.outcome == "applied")
-        new_history = list(history) + [{"role": "user", "content": "\n".join(f"{n.number}. {n.text}" for n in notes)},
-                                       {"role": "assistant", "content": "(rules backend Y1)"}]
+        new_history = [*history, {"role": "user", "content": "\n".join(f"{n.number}. {n.text}" for n in notes)},
+                       {"role": "assistant", "content": "(rules backend Y1)"}]
         return y1, accounts, info, new_history
 
     # ------------------------------------------------------------------ ActSchema
@@ -119,24 +126,6 @@ def _program(ir: IntermediateParse) -> dict[str, Any]:
     return ir_to_program(ir)[0]
 
 
-def _check_text(protocol: Any) -> str:
-    if isinstance(protocol, bytes | bytearray):
-        try:
-            protocol = bytes(protocol).decode("utf-8")
-        except UnicodeDecodeError as exc:
-            raise InputError(f"protocol is not UTF-8 text (byte {exc.start})") from exc
-    if not isinstance(protocol, str):
-        raise InputError("protocol text must be a string")
-    if "\x00" in protocol:
-        raise InputError("protocol text contains NUL bytes (binary data?)")
-    if not protocol.strip():
-        raise InputError("protocol text is empty")
-    if len(protocol) > MAX_CHARS:
-        raise InputError(f"protocol text is {len(protocol)} characters; the limit is {MAX_CHARS}")
-    bad = sum(1 for ch in protocol[:10000] if ord(ch) < 32 and ch not in "\n\r\t" or ch == "\ufffd")
-    if bad > 20:
-        raise InputError("protocol text looks binary (many control or replacement characters)")
-    return protocol
 
 
 def _ensure_valid(program: dict[str, Any], warnings: list[str]) -> dict[str, Any]:
