@@ -20,12 +20,12 @@ import numpy as np
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from protoact_sim import wire  # noqa: E402
-from protoact_sim.client import PolicyClient  # noqa: E402
-from protoact_sim.expert import ScriptedPolicy  # noqa: E402
-from protoact_sim.runner import run_episode  # noqa: E402
-from protoact_sim.scene import CAMERAS  # noqa: E402
-from protoact_sim.tasks import WetLabEnv  # noqa: E402
+from protoact_sim import wire
+from protoact_sim.client import PolicyClient
+from protoact_sim.expert import ScriptedPolicy
+from protoact_sim.runner import run_episode
+from protoact_sim.scene import CAMERAS
+from protoact_sim.tasks import WetLabEnv
 
 
 def pct(xs, q):
@@ -127,7 +127,7 @@ def bench_latency(image_size: int, n: int = 300) -> dict:
             try:
                 PolicyClient(url, timeout=1).health()
                 break
-            except Exception:  # noqa: BLE001
+            except Exception:
                 time.sleep(0.2)
         for name, fmt in (("http_msgpack_ms", wire.MSGPACK), ("http_json_ms", wire.JSON)):
             c = PolicyClient(url, fmt=fmt)

@@ -6,7 +6,6 @@ import json
 import os
 import sys
 from pathlib import Path
-from typing import Optional
 
 import typer
 
@@ -51,8 +50,8 @@ def demo(task: str = typer.Option(..., help="task name or 'all'"),
 @app.command()
 def train(dataset: Path = typer.Option(...), policy: str = typer.Option("act", help="act | diffusion"),
           steps: int = typer.Option(2000, min=1), out: Path = typer.Option(...),
-          batch_size: int = 8, num_workers: int = 2, device: Optional[str] = None,
-          lr: Optional[float] = None,
+          batch_size: int = 8, num_workers: int = 2, device: str | None = None,
+          lr: float | None = None,
           inputs: str = typer.Option("all", help="all: cameras + state; state: joint + environment state only")):
     """Train with LeRobot's own training code."""
     from .settings import get_settings
@@ -65,7 +64,7 @@ def train(dataset: Path = typer.Option(...), policy: str = typer.Option("act", h
 
 @app.command()
 def serve(policy: str = typer.Option(..., help="checkpoint folder, folder of per-task checkpoints, or 'scripted'"),
-          host: str = "127.0.0.1", port: int = 8100, device: Optional[str] = None):
+          host: str = "127.0.0.1", port: int = 8100, device: str | None = None):
     """Start the policy server."""
     from .server import serve as run
 
@@ -117,7 +116,7 @@ def runner(host: str = "127.0.0.1", port: int = 8200):
 
 @app.command()
 def program(file: Path = typer.Argument(..., help="action program JSON"), seed: int = 0,
-            video: Optional[Path] = None):
+            video: Path | None = None):
     """Execute a parsed action program in the scene and print the step report."""
     from .program import execute_program
 

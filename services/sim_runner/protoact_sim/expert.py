@@ -12,7 +12,7 @@ import numpy as np
 from .controller import R_DOWN, R_FORWARD, Ik, rot_y
 from .errors import ObservationError
 from .scene import load_model
-from .tasks import DISH_HALF_HEIGHT, ENV_STATE_NAMES, FPS, LID_OPEN_LIMIT, get_task
+from .tasks import DISH_HALF_HEIGHT, ENV_STATE_NAMES, FPS, get_task
 
 IDX = {n: i for i, n in enumerate(ENV_STATE_NAMES)}
 BAR_REL = np.array([-0.235, 0.0, 0.012])  # handle bar in the lid frame (hinge at origin)

@@ -18,7 +18,7 @@ import time
 import uuid
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
-from typing import Annotated, Literal, Union
+from typing import Annotated, Literal
 
 from fastapi import Depends, FastAPI, Request
 from fastapi.responses import JSONResponse
@@ -32,7 +32,7 @@ from .tasks import resolve_tasks
 
 class EvaluationRequest(BaseModel):
     policy_server_url: str = Field(pattern=r"^https?://[^\s/]+(/.*)?$")
-    tasks: Union[list[str], Literal["all"]] = "all"
+    tasks: list[str] | Literal["all"] = "all"
     episodes: int = Field(10, ge=1, le=1000)
     seed: int = 0
     videos_per_task: int = Field(0, ge=0, le=10)
@@ -121,7 +121,7 @@ class JobStore:
                                   for e in res["episodes"]], videos=res["videos"])
         except SimError as exc:
             self.update(job_id, status="failed", error=str(exc))
-        except Exception as exc:  # noqa: BLE001 - recorded on the job, never lost
+        except Exception as exc:
             self.update(job_id, status="failed", error=f"{type(exc).__name__}: {exc}")
 
 

@@ -56,7 +56,7 @@ class LeRobotPolicy:
                 preprocessor_overrides={"device_processor": {"device": device}})
         except PolicyLoadError:
             raise
-        except Exception as exc:  # noqa: BLE001
+        except Exception as exc:
             raise PolicyLoadError(f"could not load a LeRobot policy from {self.path}: {exc}") from exc
         self.cfg = cfg
         self.device = device

@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import json
 import logging
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
@@ -70,7 +70,7 @@ def run_episode(env: WetLabEnv, policy, task: str, seed: int, keys: set[str] | N
         return EpisodeResult(task, seed, "failure", steps, frames=frames)
     except SimError as exc:
         return EpisodeResult(task, seed, "error", steps, error=f"{type(exc).__name__}: {exc}", frames=frames)
-    except Exception as exc:  # noqa: BLE001 - an unexpected policy-side failure is an episode error
+    except Exception as exc:
         log.exception("episode error")
         return EpisodeResult(task, seed, "error", steps, error=f"{type(exc).__name__}: {exc}", frames=frames)
 
@@ -91,7 +91,7 @@ def write_video(frames: list, path_stem: Path, fps: int = 20) -> Path:
         p = path_stem.with_suffix(".mp4")
         imageio.mimsave(p, frames, fps=fps, macro_block_size=16)
         return p
-    except Exception:  # noqa: BLE001 - no ffmpeg: fall back to GIF
+    except Exception:
         p = path_stem.with_suffix(".gif")
         imageio.mimsave(p, frames, duration=1.0 / fps, loop=0)
         return p

@@ -23,7 +23,7 @@ class SimSettings(BaseSettings):
             import torch
 
             return "cuda" if torch.cuda.is_available() else "cpu"
-        except Exception:  # noqa: BLE001
+        except Exception:
             return "cpu"
 
 

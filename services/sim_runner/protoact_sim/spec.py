@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import ObservationError
-from .tasks import ACTION_NAMES, ENV_STATE_NAMES, FPS, STATE_NAMES
 from .scene import CAMERAS
+from .tasks import ACTION_NAMES, ENV_STATE_NAMES, FPS, STATE_NAMES
 
 STATE_KEY = "observation.state"
 ENV_KEY = "observation.environment_state"
@@ -53,7 +53,7 @@ def validate_observation(obs, spec: dict) -> dict:
         if isinstance(val, list):
             try:
                 arr = np.asarray(val)
-            except Exception:  # noqa: BLE001
+            except Exception:
                 raise ObservationError(f"{key!r} is not a rectangular array") from None
             if arr.dtype == object:
                 raise ObservationError(f"{key!r} is not a rectangular numeric array")

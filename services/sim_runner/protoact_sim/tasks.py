@@ -9,8 +9,8 @@ Action (7 floats): six arm joint position targets (rad) and a gripper command in
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import mujoco
 import numpy as np
@@ -42,8 +42,8 @@ class Task:
     name: str
     instruction: str
     time_limit_s: float
-    reset: Callable[["WetLabEnv", np.random.Generator], None]
-    success: Callable[["WetLabEnv"], bool]
+    reset: Callable[[WetLabEnv, np.random.Generator], None]
+    success: Callable[[WetLabEnv], bool]
 
     @property
     def max_steps(self) -> int:
@@ -52,7 +52,7 @@ class Task:
 
 # ----------------------------------------------------------------------------- resets
 
-def _place_dish_on_shelf(env: "WetLabEnv", rng) -> np.ndarray:
+def _place_dish_on_shelf(env: WetLabEnv, rng) -> np.ndarray:
     inc = env.data.body("incubator").xpos.copy() if env._forwarded else env.nominal["incubator"]
     xy = inc[:2] + np.array([rng.uniform(-0.04, 0.0), rng.uniform(-0.04, 0.04)])
     return np.array([xy[0], xy[1], 0.09 + DISH_HALF_HEIGHT + 0.0005])
@@ -62,7 +62,7 @@ def _bench_dish_spot(rng) -> np.ndarray:
     return np.array([rng.uniform(0.30, 0.36), rng.uniform(-0.03, 0.07), DISH_HALF_HEIGHT + 0.0005])
 
 
-def _common_reset(env: "WetLabEnv", rng, *, lid: float = 0.0, dish: np.ndarray | None = None) -> None:
+def _common_reset(env: WetLabEnv, rng, *, lid: float = 0.0, dish: np.ndarray | None = None) -> None:
     env.set_body_offset("tube_rack", [rng.uniform(-0.03, 0.03), rng.uniform(-0.02, 0.02), 0.0])
     env.set_body_offset("centrifuge", [rng.uniform(-0.02, 0.02), rng.uniform(-0.02, 0.02), 0.0])
     rack = env.model.body("tube_rack").pos

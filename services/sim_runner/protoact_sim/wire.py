@@ -59,7 +59,7 @@ def decode_array(obj: dict) -> np.ndarray:
     if isinstance(data, str):
         try:
             data = base64.b64decode(data, validate=True)
-        except Exception as exc:  # noqa: BLE001
+        except Exception as exc:
             raise WireError(f"data is not valid base64: {exc}") from None
     if not isinstance(data, (bytes, bytearray)):
         raise WireError("data must be bytes (msgpack) or base64 text (JSON)")
@@ -81,6 +81,6 @@ def unpack(raw: bytes, content_type: str = MSGPACK) -> Any:
             obj = json.loads(raw or b"null")
         else:
             obj = msgpack.unpackb(raw, raw=False, strict_map_key=True)
-    except Exception as exc:  # noqa: BLE001
+    except Exception as exc:
         raise WireError(f"body is not valid {'JSON' if content_type.startswith(JSON) else 'msgpack'}: {exc}") from None
     return _dec(obj)

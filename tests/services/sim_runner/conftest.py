@@ -13,15 +13,14 @@ os.environ.setdefault("WANDB_MODE", "disabled")
 
 try:
     import mujoco  # noqa: F401
-
     import protoact_sim  # noqa: F401
-except Exception as exc:  # noqa: BLE001
+except Exception as exc:
     collect_ignore_glob = ["test_*.py"]
     print(f"sim_runner tests skipped: mujoco/protoact_sim not importable here ({exc}); "
           "run them with .venv-sim/bin/python -m pytest tests/services/sim_runner", file=sys.stderr)
 
 
-from sim_helpers import ThreadServer  # noqa: E402
+from sim_helpers import ThreadServer
 
 
 @pytest.fixture(scope="session")

@@ -5,7 +5,6 @@ import json
 
 import numpy as np
 import pytest
-
 from protoact_sim.client import PolicyClient
 from protoact_sim.dataset import collect_demos
 from protoact_sim.errors import PolicyLoadError
@@ -13,7 +12,6 @@ from protoact_sim.policies import load_policy
 from protoact_sim.runner import evaluate
 from protoact_sim.server import create_app
 from protoact_sim.train import train
-
 from sim_helpers import ThreadServer, cli
 
 IMG = 64

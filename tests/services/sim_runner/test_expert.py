@@ -1,7 +1,6 @@
 """The scripted experts solve every task (here on a few seeds; 100 seeds in benchmarks/sim)."""
 
 import pytest
-
 from protoact_sim.expert import ScriptedPolicy
 from protoact_sim.runner import run_episode
 from protoact_sim.tasks import TASKS, WetLabEnv

@@ -4,11 +4,9 @@ import time
 
 import httpx
 import pytest
-
 from protoact_sim.errors import ProgramError
 from protoact_sim.jobs import create_app
 from protoact_sim.program import execute_program
-
 from sim_helpers import ThreadServer, cli
 
 PROGRAM = {"stages": [

@@ -3,7 +3,6 @@
 import mujoco
 import numpy as np
 import pytest
-
 from protoact_sim.scene import CAMERAS, SCENE_XML, list_scenes, load_model
 
 

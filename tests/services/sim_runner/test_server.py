@@ -8,13 +8,11 @@ import httpx
 import msgpack
 import numpy as np
 import pytest
-
 from protoact_sim import wire
 from protoact_sim.client import PolicyClient
 from protoact_sim.errors import PolicyServerError
 from protoact_sim.runner import evaluate
 from protoact_sim.tasks import WetLabEnv
-
 from sim_helpers import free_port, wait_http
 
 

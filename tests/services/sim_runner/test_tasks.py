@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-
 from protoact_sim.errors import ActionError, UnknownTaskError
 from protoact_sim.tasks import LID_OPEN_LIMIT, TASKS, WetLabEnv, get_task, resolve_tasks
 

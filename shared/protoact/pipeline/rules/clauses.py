@@ -216,7 +216,7 @@ def expand_shorthand(text: str) -> str:
     return text
 
 
-_NUMBER_WORDS = {w: i for i, w in enumerate("zero one two three four five six seven eight nine ten eleven twelve".split())}
+_NUMBER_WORDS = {w: i for i, w in enumerate(["zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten", "eleven", "twelve"])}
 _NUMBER_WORD_TIME = re.compile(r"\b(" + "|".join(list(_NUMBER_WORDS)[1:]) + r")\s+(?=(?:h|hours?|days?|min|minutes?|weeks?|seconds?)\b)", re.I)
 
 

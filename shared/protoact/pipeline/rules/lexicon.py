@@ -33,16 +33,7 @@ TISSUE_WORDS = ("tissue", "pieces", "fragments", "fragment", "organ", "aorta", "
                 "cartilage", "biopsy", "explant", "explants", "particles", "chunks", "specimen", "sample",
                 "artery", "vessel", "skin", "kidney", "heart", "brain", "muscle", "fat", "adipose", "pellet")
 
-_STOP = frozenset("""
-a an the this that these those its their it them his her our your my into to from of in on onto at by for as
-with without containing contain contains and or but then is are was were be been being has have had each all
-every any some both either until till after before while when where which who whom whose than so such also
-transfer transferred place placed move moved remove removed put seed seeded add added dispense dispensed
-aspirate aspirated shake swirl observe install installed use using used take taken return returned set start
-collect collected resuspend resuspended wash washed rinse rinsed fill filled pour poured mix mixed keep
-culture cultured incubate incubated inside under over above below back steadily securely gently slowly
-same original existing current remaining empty clean
-""".split())
+_STOP = frozenset(["a", "an", "the", "this", "that", "these", "those", "its", "their", "it", "them", "his", "her", "our", "your", "my", "into", "to", "from", "of", "in", "on", "onto", "at", "by", "for", "as", "with", "without", "containing", "contain", "contains", "and", "or", "but", "then", "is", "are", "was", "were", "be", "been", "being", "has", "have", "had", "each", "all", "every", "any", "some", "both", "either", "until", "till", "after", "before", "while", "when", "where", "which", "who", "whom", "whose", "than", "so", "such", "also", "transfer", "transferred", "place", "placed", "move", "moved", "remove", "removed", "put", "seed", "seeded", "add", "added", "dispense", "dispensed", "aspirate", "aspirated", "shake", "swirl", "observe", "install", "installed", "use", "using", "used", "take", "taken", "return", "returned", "set", "start", "collect", "collected", "resuspend", "resuspended", "wash", "washed", "rinse", "rinsed", "fill", "filled", "pour", "poured", "mix", "mixed", "keep", "culture", "cultured", "incubate", "incubated", "inside", "under", "over", "above", "below", "back", "steadily", "securely", "gently", "slowly", "same", "original", "existing", "current", "remaining", "empty", "clean"])
 _KEEP_BEFORE_HEAD = frozenset({"culture", "empty", "new", "clean"})
 
 _WORD = re.compile(r"[\w²³µμ%/.+-]+")
@@ -159,9 +150,7 @@ _LIQUID_END = re.compile(
     r"which|that|at)\b|[,;:()]|\.(?!\d)|$", re.I)  # "0.125% collagenase": a decimal point is no end
 
 
-_VERBS = frozenset("""add centrifuge discard remove resuspend transfer wash rinse incubate culture seed filter aspirate
-collect place shake swirl digest count dilute observe measure return replace mix pipette stand leave allow let incubated
-then gently slowly carefully immediately""".split())
+_VERBS = frozenset(["add", "centrifuge", "discard", "remove", "resuspend", "transfer", "wash", "rinse", "incubate", "culture", "seed", "filter", "aspirate", "collect", "place", "shake", "swirl", "digest", "count", "dilute", "observe", "measure", "return", "replace", "mix", "pipette", "stand", "leave", "allow", "let", "incubated", "then", "gently", "slowly", "carefully", "immediately"])
 
 
 def liquid_after(text: str, start: int) -> str | None:

@@ -49,7 +49,7 @@ class MapperState:
         if container:
             self.vessel = container
             low = container.lower()
-            if "tube" in low and "centrifuge" in low or "tube" in low:
+            if ("tube" in low and "centrifuge" in low) or "tube" in low:
                 self.tube = container
             if "plate" in low:
                 self.plate = container

@@ -640,4 +640,4 @@ def _assemble(p: Planner) -> IntermediateParse:
     return IntermediateParse.from_lists(blocks)
 
 
-__all__ = ["plan", "Planner", "Block", "World", "Clause", "q"]
+__all__ = ["Block", "Clause", "Planner", "World", "plan", "q"]

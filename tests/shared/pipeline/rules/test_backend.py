@@ -1,7 +1,6 @@
 import json
 
 import pytest
-
 from protoact.action_space import load_program_file, validate_program
 from protoact.errors import InputError
 from protoact.ir import parse_ir, write_ir

@@ -7,7 +7,6 @@ from protoact.pipeline.rules.clauses import is_state_condition, split_clauses
 from protoact.pipeline.rules.mapper import ir_to_program
 
 
-
 def y0_text(protocol: str) -> str:
     y0, _, _ = RulesBackend().parse(protocol, [])
     return write_ir(y0)

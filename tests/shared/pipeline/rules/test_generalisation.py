@@ -250,7 +250,7 @@ def test_terse_protocol_reads_like_the_long_one():
     names = [a["action"] for a in acts]
     assert names[:5] == ["put_into_centrifuge", "set_centrifuge", "start_device", "take_out_centrifuge", "discard_supernatant"]
     assert "dispense" in names and "measure_cell_viability" in names and any(a.get("object") == "DMEM supplemented with 10% FBS" for a in acts)
-    assert not any("sup" == str(a.get("object")) for a in acts)
+    assert not any(str(a.get("object")) == "sup" for a in acts)
 
 
 def test_added_drug_dilution_is_no_cell_dilution():
@@ -313,7 +313,6 @@ def test_serial_dilution_in_terse_style():
 
 # ================================================================ round 7: bench-note layout and wording
 # (made-up sentences; none copied from examples/)
-from protoact.pipeline.rules.clauses import normalise, read_protocol  # noqa: E402
 
 
 def test_bullet_step_each_bullet_is_a_step():

@@ -1,5 +1,4 @@
 import pytest
-
 from protoact.action_space import validate_program
 from protoact.ir import IntermediateParse
 from protoact.pipeline.rules import phrasing as ph
