@@ -95,9 +95,10 @@ def test_monitor_rules():
 
 
 def test_gold_style_phrasing_is_understood():
-    assert names("Insert the pipette tip below the liquid surface, slowly press and release the plunger, and repeat the pipetting process 3–5 times to resuspend the cell suspension.") == ["resuspension"]
-    assert names("Replace the pipette tip. Use a pipette to aspirate all the supernatant from the centrifuge tube and transfer it into the new centrifuge tube.") == ["transfer_liquid"]
-    assert names("Place the centrifuge tube into a rotor position in the centrifuge.") == ["put_into_centrifuge"]
+    # Phrasings in the style of hand-written annotations (written for this test, not copied).
+    assert names("With the tip under the surface, gently press and release the plunger, repeating the pipetting 3–5 times to resuspend the pellet.") == ["resuspension"]
+    assert names("Replace the pipette tip. Use a pipette to aspirate all the supernatant from the conical tube and transfer it into the fresh conical tube.") == ["transfer_liquid"]
+    assert names("Seat the 15 mL tube in a rotor position of the centrifuge.") == ["put_into_centrifuge"]
 
 
 def test_unrecognised_subtask_is_reported_not_crashed():
