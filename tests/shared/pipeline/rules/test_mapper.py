@@ -97,7 +97,7 @@ def test_monitor_rules():
 def test_gold_style_phrasing_is_understood():
     # Phrasings in the style of hand-written annotations (written for this test, not copied).
     assert names("With the tip under the surface, gently press and release the plunger, repeating the pipetting 3–5 times to resuspend the pellet.") == ["resuspension"]
-    assert names("Replace the pipette tip. Use a pipette to aspirate all the supernatant from the conical tube and transfer it into the fresh conical tube.") == ["transfer_liquid"]
+    assert names("Replace the pipette tip. Use a pipette to aspirate all the supernatant from the first centrifuge tube and transfer it into a second centrifuge tube.") == ["transfer_liquid"]
     assert names("Seat the 15 mL tube in a rotor position of the centrifuge.") == ["put_into_centrifuge"]
 
 
