@@ -18,6 +18,8 @@ from protoact.pipeline.types import (
     Backend,
     Message,
     Note,
+    NoteAccount,
+    NoteOutcome,
     ProtoRAGResult,
     RefineResult,
     Retriever,
@@ -71,8 +73,6 @@ def refine_checker(y0: IntermediateParse, notes: list[Note] | str, history: list
     missing = [n.number for n in notes if n.number not in numbers]
     if missing:
         # A backend must account for every note; treat silence as "not applied", loudly.
-        from protoact.pipeline.types import NoteAccount, NoteOutcome
-
         for n in notes:
             if n.number in missing:
                 accounts.append(NoteAccount(n.number, n.text, NoteOutcome.NOT_APPLIED, reason="backend gave no account"))
