@@ -52,13 +52,16 @@ def train(dataset: Path = typer.Option(...), policy: str = typer.Option("act", h
           steps: int = typer.Option(2000, min=1), out: Path = typer.Option(...),
           batch_size: int = 8, num_workers: int = 2, device: str | None = None,
           lr: float | None = None,
-          inputs: str = typer.Option("all", help="all: cameras + state; state: joint + environment state only")):
+          inputs: str = typer.Option("all", help="all: cameras + state; state: joint + environment state only"),
+          min_state_std: float = typer.Option(0.01, help="floor for the normalisation std of the state "
+                                              "features (0: as recorded)")):
     """Train with LeRobot's own training code."""
     from .settings import get_settings
     from .train import train as run_train
 
     dev = device or get_settings().resolve_device()
-    ckpt = _guard(lambda: run_train(dataset, policy, steps, out, dev, batch_size, num_workers, lr=lr, inputs=inputs))
+    ckpt = _guard(lambda: run_train(dataset, policy, steps, out, dev, batch_size, num_workers, lr=lr, inputs=inputs,
+                                        min_state_std=min_state_std or None))
     typer.echo(f"checkpoint: {ckpt}")
 
 

@@ -34,6 +34,14 @@ STATE_ONLY_ARGS = {
 }
 
 
+# LeRobot's ACT and Diffusion configs normalise VISUAL, STATE and ACTION features only, which
+# leaves `observation.environment_state` (FeatureType.ENV) raw: object positions that vary by a
+# few centimetres around 0.4 m then look constant to the network, and the policy replays the mean
+# trajectory whatever the object pose. Normalise ENV like STATE.
+NORMALIZATION_ARG = ('--policy.normalization_mapping={"VISUAL": "MEAN_STD", "STATE": "MEAN_STD", '
+                     '"ENV": "MEAN_STD", "ACTION": "MEAN_STD"}')
+
+
 def _merge(args: list[str], overrides: list[str]) -> list[str]:
     keys = {o.split("=", 1)[0] for o in overrides}
     return [a for a in args if a.split("=", 1)[0] not in keys] + overrides
@@ -52,7 +60,7 @@ def train_command(dataset: Path, policy: str, steps: int, out: Path, device: str
     if policy not in POLICY_ARGS:
         raise SimError(f"unknown policy {policy!r}; choose one of: {', '.join(POLICY_ARGS)}")
     dataset = Path(dataset)
-    args = list(POLICY_ARGS[policy])
+    args = [*POLICY_ARGS[policy], NORMALIZATION_ARG]
     if policy == "diffusion":
         info = json.loads((dataset / "meta" / "info.json").read_text())
         sizes = [f["shape"][0] for k, f in info["features"].items() if k.startswith("observation.images.")]
@@ -88,10 +96,52 @@ def state_only_dataset(dataset: Path, dest: Path) -> Path:
     return dest
 
 
+# Features that barely move across the demonstrations (a resting tube's height, the centrifuge
+# hinge, a closed lid's angle) have stds of 1e-5..1e-4; mean/std normalisation blows their
+# simulator noise up to O(1) values that differ per episode, so a policy can memorise each
+# demonstration by that fingerprint instead of reading the object poses, and then replays some
+# other episode's trajectory at evaluation. A floor of 1 cm / 0.01 rad keeps them near zero.
+MIN_STATE_STD = 0.01
+FLOORED_FEATURES = ("observation.state", "observation.environment_state")
+
+
+def floor_state_std(stats_path: Path, floor: float = MIN_STATE_STD) -> dict[str, int]:
+    """Raises the std of the state features in a LeRobot stats.json to at least `floor`;
+    returns how many dimensions were raised per feature."""
+    stats = json.loads(stats_path.read_text())
+    raised = {}
+    for key in FLOORED_FEATURES:
+        if key in stats and "std" in stats[key]:
+            std = stats[key]["std"]
+            raised[key] = sum(1 for v in std if v < floor)
+            stats[key]["std"] = [max(float(v), floor) for v in std]
+    stats_path.write_text(json.dumps(stats, indent=4))
+    return raised
+
+
+def dataset_with_std_floor(dataset: Path, dest: Path, floor: float = MIN_STATE_STD) -> Path:
+    """A view of `dataset` for training: its own copy of `meta/` (with floored stds), the data
+    and image folders linked, so the user's dataset is left as recorded."""
+    import shutil
+
+    dataset, dest = Path(dataset).resolve(), Path(dest)
+    if dest.exists():
+        shutil.rmtree(dest)
+    dest.mkdir(parents=True)
+    for entry in dataset.iterdir():
+        if entry.name == "meta":
+            shutil.copytree(entry, dest / "meta")
+        else:
+            (dest / entry.name).symlink_to(entry, target_is_directory=entry.is_dir())
+    floor_state_std(dest / "meta" / "stats.json", floor)
+    return dest
+
+
 def train(dataset: Path, policy: str, steps: int, out: Path, device: str, batch_size: int = 8,
           num_workers: int = 2, extra: list[str] | None = None, lr: float | None = None,
-          inputs: str = "all") -> Path:
-    """`inputs`: "all" (cameras + joint state + environment state) or "state" (no cameras)."""
+          inputs: str = "all", min_state_std: float | None = MIN_STATE_STD) -> Path:
+    """`inputs`: "all" (cameras + joint state + environment state) or "state" (no cameras).
+    `min_state_std`: floor for the normalisation std of the state features (None: as recorded)."""
     out = Path(out)
     if inputs not in ("all", "state"):
         raise SimError(f"inputs must be 'all' or 'state', not {inputs!r}")
@@ -99,14 +149,21 @@ def train(dataset: Path, policy: str, steps: int, out: Path, device: str, batch_
         raise SimError(f"output folder {out} exists and is not empty")
     if out.exists():
         out.rmdir()
+    dataset = Path(dataset)
+    derived = None
     if inputs == "state":
-        dataset_repo_id(Path(dataset))
+        dataset_repo_id(dataset)
         derived = out.parent / f"{out.name}_state_only_dataset"
         if derived.exists():
             import shutil
 
             shutil.rmtree(derived)
-        dataset = state_only_dataset(Path(dataset), derived)
+        dataset = state_only_dataset(dataset, derived)
+    if min_state_std:
+        if dataset == derived:  # already our own copy
+            floor_state_std(derived / "meta" / "stats.json", min_state_std)
+        else:
+            dataset = dataset_with_std_floor(dataset, out.parent / f"{out.name}_train_dataset", min_state_std)
     cmd = train_command(dataset, policy, steps, out, device, batch_size, num_workers, extra, lr,
                         state_only=inputs == "state")
     env = {**os.environ, "HF_HUB_OFFLINE": "1", "WANDB_MODE": "disabled", "TOKENIZERS_PARALLELISM": "false"}

@@ -56,7 +56,9 @@ def test_failed_augmented_episodes_are_dropped(tmp_path, monkeypatch):
 
 
 def test_act_trains_serves_and_evaluates(tiny_dataset, tmp_path):
+    stats_before = (tiny_dataset / "meta" / "stats.json").read_bytes()
     ckpt = train(tiny_dataset, "act", 3, tmp_path / "ckpt", "cpu", batch_size=2, num_workers=0)
+    assert (tiny_dataset / "meta" / "stats.json").read_bytes() == stats_before  # floored on a copy
     assert (ckpt / "model.safetensors").is_file()
     policy = load_policy(str(tmp_path / "ckpt"), "cpu")
     assert policy.policy_type == "act" and policy.chunk_size == 10
@@ -103,3 +105,35 @@ def test_state_only_act_and_diffusion_paths(tiny_dataset, tmp_path):
             send = {k: v for k, v in obs.items() if k in c.metadata()["observation"]}
             acts = c.infer(send)
             assert acts.shape == (p.chunk_size, 7) and np.all(np.isfinite(acts))
+
+
+def test_training_normalises_object_poses_and_leaves_the_dataset_as_recorded(tiny_dataset, tmp_path):
+    """LeRobot leaves ENV features raw by default; our training normalises them (so the policy can
+    read object poses that vary by centimetres) with a std floor for near-constant features, on a
+    copy of the stats: the user's dataset is untouched."""
+    import torch
+    from protoact_sim.train import MIN_STATE_STD
+
+    stats_file = tiny_dataset / "meta" / "stats.json"
+    before = stats_file.read_bytes()
+    stats = json.loads(before)["observation.environment_state"]
+    mean, std = np.array(stats["mean"]), np.array(stats["std"])
+    ckpt = train(tiny_dataset, "act", 1, tmp_path / "act_env", "cpu", batch_size=2, num_workers=0, inputs="state")
+    assert stats_file.read_bytes() == before
+    pol = load_policy(str(ckpt), "cpu")
+    assert str(pol.cfg.normalization_mapping["ENV"]).endswith("MEAN_STD")
+
+    def normalised_env(env_state):
+        batch = {"observation.state": torch.zeros(1, 7),
+                 "observation.environment_state": torch.tensor(env_state, dtype=torch.float32)[None],
+                 "task": ["x"]}
+        return pol.pre(batch)["observation.environment_state"][0].numpy()
+
+    wide = std >= MIN_STATE_STD
+    assert wide.any() and (~wide).any()
+    at_mean = normalised_env(mean)
+    assert np.allclose(at_mean, 0.0, atol=1e-3)
+    one_std = normalised_env(mean + np.maximum(std, MIN_STATE_STD))
+    assert np.allclose(one_std, 1.0, atol=1e-3)
+    # a 0.1 mm wobble of a near-constant feature stays a small input, not an episode fingerprint
+    assert np.all(np.abs(normalised_env(mean + 1e-4)[~wide]) <= 1e-4 / MIN_STATE_STD + 1e-3)
