@@ -6,6 +6,7 @@ import json
 import os
 import sys
 from pathlib import Path
+from typing import Annotated
 
 import typer
 
@@ -29,13 +30,13 @@ def _guard(fn):
 
 
 @app.command()
-def demo(task: str = typer.Option(..., help="task name or 'all'"),
-         episodes: int = typer.Option(30, min=1),
-         out: Path = typer.Option(..., help="dataset folder (must not exist)"),
-         repo_id: str = typer.Option("protoact/sim_demos"),
+def demo(task: Annotated[str, typer.Option(help="task name or 'all'")],
+         out: Annotated[Path, typer.Option(help="dataset folder (must not exist)")],
+         episodes: Annotated[int, typer.Option(min=1)] = 30,
+         repo_id: str = "protoact/sim_demos",
          seed: int = 0,
-         augment: bool = typer.Option(True, help="odd episodes get lighting + execution-speed augmentation"),
-         image_size: int = typer.Option(96)):
+         augment: Annotated[bool, typer.Option(help="odd episodes get lighting + execution-speed augmentation")] = True,
+         image_size: int = 96):
     """Collect scripted demonstrations as a LeRobot dataset."""
     from .dataset import collect_demos
 
@@ -48,13 +49,14 @@ def demo(task: str = typer.Option(..., help="task name or 'all'"),
 
 
 @app.command()
-def train(dataset: Path = typer.Option(...), policy: str = typer.Option("act", help="act | diffusion"),
-          steps: int = typer.Option(2000, min=1), out: Path = typer.Option(...),
+def train(dataset: Annotated[Path, typer.Option()], out: Annotated[Path, typer.Option()],
+          policy: Annotated[str, typer.Option(help="act | diffusion")] = "act",
+          steps: Annotated[int, typer.Option(min=1)] = 2000,
           batch_size: int = 8, num_workers: int = 2, device: str | None = None,
           lr: float | None = None,
-          inputs: str = typer.Option("all", help="all: cameras + state; state: joint + environment state only"),
-          min_state_std: float = typer.Option(0.01, help="floor for the normalisation std of the state "
-                                              "features (0: as recorded)")):
+          inputs: Annotated[str, typer.Option(help="all: cameras + state; state: joint + environment state only")] = "all",
+          min_state_std: Annotated[float, typer.Option(help="floor for the normalisation std of the state "
+                                                       "features (0: as recorded)")] = 0.01):
     """Train with LeRobot's own training code."""
     from .settings import get_settings
     from .train import train as run_train
@@ -66,7 +68,7 @@ def train(dataset: Path = typer.Option(...), policy: str = typer.Option("act", h
 
 
 @app.command()
-def serve(policy: str = typer.Option(..., help="checkpoint folder, folder of per-task checkpoints, or 'scripted'"),
+def serve(policy: Annotated[str, typer.Option(help="checkpoint folder, folder of per-task checkpoints, or 'scripted'")],
           host: str = "127.0.0.1", port: int = 8100, device: str | None = None):
     """Start the policy server."""
     from .server import serve as run
@@ -75,10 +77,10 @@ def serve(policy: str = typer.Option(..., help="checkpoint folder, folder of per
 
 
 @app.command("eval")
-def eval_cmd(server: str = typer.Option(..., help="policy server URL, e.g. http://127.0.0.1:8100"),
-             task: str = typer.Option("all"), episodes: int = typer.Option(100, min=1), seed: int = 0,
-             out: Path = typer.Option(Path("sim_eval"), help="results folder (table, results.json, videos)"),
-             videos: int = typer.Option(1, help="videos per task"), fmt: str = typer.Option("msgpack")):
+def eval_cmd(server: Annotated[str, typer.Option(help="policy server URL, e.g. http://127.0.0.1:8100")],
+             task: str = "all", episodes: Annotated[int, typer.Option(min=1)] = 100, seed: int = 0,
+             out: Annotated[Path, typer.Option(help="results folder (table, results.json, videos)")] = Path("sim_eval"),
+             videos: Annotated[int, typer.Option(help="videos per task")] = 1, fmt: str = "msgpack"):
     """Run the simulator client against a policy server and write a per-task success table."""
     from . import wire
     from .client import PolicyClient
@@ -118,7 +120,7 @@ def runner(host: str = "127.0.0.1", port: int = 8200):
 
 
 @app.command()
-def program(file: Path = typer.Argument(..., help="action program JSON"), seed: int = 0,
+def program(file: Annotated[Path, typer.Argument(help="action program JSON")], seed: int = 0,
             video: Path | None = None):
     """Execute a parsed action program in the scene and print the step report."""
     from .program import execute_program

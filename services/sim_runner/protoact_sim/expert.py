@@ -61,8 +61,8 @@ class Plan:
 
     def steps(self, speed: float = 1.0):
         out = []
-        for (p0, m0, g0, _), (p1, m1, g1, secs) in zip(self.keys, self.keys[1:]):
-            n = max(1, int(round(secs / speed * FPS)))
+        for (p0, m0, g0, _), (p1, m1, g1, secs) in zip(self.keys, self.keys[1:], strict=False):
+            n = max(1, round(secs / speed * FPS))
             q0, q1 = _quat(m0), _quat(m1)
             for i in range(1, n + 1):
                 s = i / n

@@ -77,7 +77,7 @@ def run_episode(env: WetLabEnv, policy, task: str, seed: int, keys: set[str] | N
 
 def _frame(env: WetLabEnv, obs: dict) -> np.ndarray:
     imgs = [obs.get(image_key(c)) for c in CAMERAS]
-    imgs = [i if i is not None else env.render(c) for i, c in zip(imgs, CAMERAS)]
+    imgs = [i if i is not None else env.render(c) for i, c in zip(imgs, CAMERAS, strict=True)]
     return np.concatenate(imgs, axis=1)
 
 

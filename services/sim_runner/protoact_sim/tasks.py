@@ -47,7 +47,7 @@ class Task:
 
     @property
     def max_steps(self) -> int:
-        return int(round(self.time_limit_s * FPS))
+        return round(self.time_limit_s * FPS)
 
 
 # ----------------------------------------------------------------------------- resets
@@ -181,7 +181,7 @@ class WetLabEnv:
     def __init__(self, task: str = "tube_pickup", image_size: int = 96, render: bool = True, model=None):
         self.model = model if model is not None else load_model()
         self.data = mujoco.MjData(self.model)
-        self.n_substeps = int(round(CONTROL_DT / self.model.opt.timestep))
+        self.n_substeps = round(CONTROL_DT / self.model.opt.timestep)
         self.image_size = image_size
         self.render_enabled = render
         self._renderer = None

@@ -20,7 +20,11 @@ POLICY_ARGS = {
             # LeRobot's ACT defaults (1e-5) assume a pretrained backbone and long runs
             "--policy.optimizer_lr=1e-4", "--policy.optimizer_lr_backbone=1e-4"],
     "diffusion": ["--policy.type=diffusion", "--policy.pretrained_backbone_weights=null", "--policy.horizon=16",
-                  "--policy.n_action_steps=8", "--policy.n_obs_steps=2", "--policy.down_dims=[128,256,512]",
+                  "--policy.n_action_steps=8",
+                  # one observation per chunk: the client sends an observation each time it asks for
+                  # a chunk, so a 2-frame history would be n_action_steps apart at inference but one
+                  # control step apart in training
+                  "--policy.n_obs_steps=1", "--policy.down_dims=[128,256,512]",
                   "--policy.noise_scheduler_type=DDIM", "--policy.num_inference_steps=10",
                   ],  # crop_shape is set from the dataset's image size (7/8 of it)
 }
