@@ -137,3 +137,19 @@ def test_training_normalises_object_poses_and_leaves_the_dataset_as_recorded(tin
     assert np.allclose(one_std, 1.0, atol=1e-3)
     # a 0.1 mm wobble of a near-constant feature stays a small input, not an episode fingerprint
     assert np.all(np.abs(normalised_env(mean + 1e-4)[~wide]) <= 1e-4 / MIN_STATE_STD + 1e-3)
+
+
+@pytest.mark.slow
+def test_briefly_trained_state_policy_grasps_the_randomised_tube(tmp_path):
+    """The learning path end to end, at CI size: 10 scripted demonstrations, 600 ACT steps on
+    joint state + object poses, 10 unseen resets (rack offsets of up to 3 cm). The policy has to
+    read the tube's position to close on it; with the environment state left unnormalised (as
+    LeRobot's defaults do) this run grasped 2 of 10, with it 10 of 10."""
+    data = tmp_path / "tube10"
+    collect_demos("tube_pickup", 10, data, repo_id="protoact/tube10", seed=7, image_size=32, progress=False)
+    ckpt = train(data, "act", 600, tmp_path / "ckpt", "cpu", batch_size=32, num_workers=0, inputs="state")
+    policy = load_policy(str(ckpt), "cpu")
+    res = evaluate(policy, "tube_pickup", 10, seed=0, progress=False, spec=policy.spec)
+    row = res["table"]["tube_pickup"]
+    assert row["error"] == 0, res["episodes"]
+    assert row["success"] >= 7, row
