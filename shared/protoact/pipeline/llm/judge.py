@@ -20,15 +20,20 @@ from protoact.pipeline.llm.prompts import render
 from protoact.pipeline.types import StageInfo
 
 SCORES = [x / 2 for x in range(2, 11)]  # 1.0, 1.5, ..., 5.0
+MAX_POINT_CHARS = 240
+MAX_SUMMARY_CHARS = 400
+# No `maxLength` in the decoding schema: llama.cpp unrolls it into one nested optional per
+# character, and past 256 levels (llama-cpp-python 0.3.38) the grammar is refused and the server
+# process dies. Lengths are capped after decoding instead (`_verdict`); max_tokens bounds the reply.
 JUDGE_SCHEMA: dict[str, Any] = {
     "type": "object",
     "additionalProperties": False,
     "required": ["score", "advantages", "main_problems", "summary"],
     "properties": {
         "score": {"type": "number", "enum": SCORES},
-        "advantages": {"type": "array", "maxItems": 6, "items": {"type": "string", "maxLength": 240}},
-        "main_problems": {"type": "array", "maxItems": 6, "items": {"type": "string", "maxLength": 240}},
-        "summary": {"type": "string", "minLength": 1, "maxLength": 400},
+        "advantages": {"type": "array", "maxItems": 6, "items": {"type": "string"}},
+        "main_problems": {"type": "array", "maxItems": 6, "items": {"type": "string"}},
+        "summary": {"type": "string", "minLength": 1},
     },
 }
 
@@ -78,10 +83,16 @@ def check_verdict(value: Any) -> list[str]:
     return problems
 
 
+def _clip(text: str, limit: int) -> str:
+    text = text.strip()
+    return text if len(text) <= limit else text[: limit - 1].rstrip() + "…"
+
+
 def _verdict(value: dict[str, Any]) -> tuple[float, list[str], list[str], str]:
     score = float(value["score"]) if not isinstance(value["score"], str) else float(value["score"].strip())
-    return (score, _string_list(value["advantages"]) or [], _string_list(value["main_problems"]) or [],
-            value["summary"].strip())
+    points = {key: [_clip(v, MAX_POINT_CHARS) for v in _string_list(value[key]) or []][:6]
+              for key in ("advantages", "main_problems")}
+    return score, points["advantages"], points["main_problems"], _clip(value["summary"], MAX_SUMMARY_CHARS)
 
 
 def judge_parse(protocol_text: str, parse_text: str, *, backend: OpenAIBackend | None = None,

@@ -218,6 +218,20 @@ def test_recorded_judge_validates_and_repairs_the_score() -> None:
         judge_parse(PROTOCOL, Y0, backend=backend_for(proxy, structured_mode="json_object"))
 
 
+def test_recorded_judge_caps_overlong_points_after_decoding() -> None:
+    """The length caps live in code, not in the decoding schema (llama.cpp turns `maxLength` into
+    a grammar nested once per character and refuses it past 256 levels)."""
+    from protoact.pipeline.llm.judge import JUDGE_SCHEMA, MAX_POINT_CHARS, MAX_SUMMARY_CHARS
+
+    assert "maxLength" not in json.dumps(JUDGE_SCHEMA)
+    wordy = {**VERDICT, "advantages": ["x" * 1000] * 9, "summary": "y" * 1000}
+    with ScriptedProxy(script=[reply(completion(json.dumps(wordy)))]) as proxy:
+        result = judge_parse(PROTOCOL, Y0, backend=backend_for(proxy, structured_mode="json_object"))
+    assert len(result.advantages) == 6 and all(len(a) == MAX_POINT_CHARS for a in result.advantages)
+    assert len(result.summary) == MAX_SUMMARY_CHARS and result.summary.endswith("…")
+    assert result.main_problems == VERDICT["main_problems"]
+
+
 def test_recorded_judge_cli(monkeypatch, tmp_path: Path) -> None:
     import typer
     from protoact.cli.judge import judge_command
