@@ -20,6 +20,7 @@ from protoact.pipeline.llm.prompts import render
 from protoact.pipeline.types import StageInfo
 
 SCORES = [x / 2 for x in range(2, 11)]  # 1.0, 1.5, ..., 5.0
+MAX_POINTS = 6
 MAX_POINT_CHARS = 240
 MAX_SUMMARY_CHARS = 400
 # No `maxLength` in the decoding schema: llama.cpp unrolls it into one nested optional per
@@ -31,8 +32,8 @@ JUDGE_SCHEMA: dict[str, Any] = {
     "required": ["score", "advantages", "main_problems", "summary"],
     "properties": {
         "score": {"type": "number", "enum": SCORES},
-        "advantages": {"type": "array", "maxItems": 6, "items": {"type": "string"}},
-        "main_problems": {"type": "array", "maxItems": 6, "items": {"type": "string"}},
+        "advantages": {"type": "array", "maxItems": MAX_POINTS, "items": {"type": "string"}},
+        "main_problems": {"type": "array", "maxItems": MAX_POINTS, "items": {"type": "string"}},
         "summary": {"type": "string", "minLength": 1},
     },
 }
@@ -90,7 +91,7 @@ def _clip(text: str, limit: int) -> str:
 
 def _verdict(value: dict[str, Any]) -> tuple[float, list[str], list[str], str]:
     score = float(value["score"]) if not isinstance(value["score"], str) else float(value["score"].strip())
-    points = {key: [_clip(v, MAX_POINT_CHARS) for v in _string_list(value[key]) or []][:6]
+    points = {key: [_clip(v, MAX_POINT_CHARS) for v in _string_list(value[key]) or []][:MAX_POINTS]
               for key in ("advantages", "main_problems")}
     return score, points["advantages"], points["main_problems"], _clip(value["summary"], MAX_SUMMARY_CHARS)
 
