@@ -61,6 +61,7 @@ class Note:
 
 class NoteOutcome(StrEnum):
     APPLIED = "applied"
+    PARTIALLY_APPLIED = "partially_applied"
     ALREADY_SATISFIED = "already_satisfied"
     NOT_APPLIED = "not_applied"
 
@@ -112,14 +113,21 @@ class ProtoRAGResult:
     info: StageInfo
     history: list[Message] = field(default_factory=list)
 
+    # Every step and sentence of the protocol with its status (`protoact.provenance.SentenceRecord`
+    # dicts); their `items` name the Y0 item ids until ActSchema turns them into program pointers.
+    sentences: list[dict[str, Any]] = field(default_factory=list)
+
     def to_dict(self) -> dict[str, Any]:
-        return {"y0": write_ir(self.y0), "references": [r.to_dict() for r in self.references],
-                "info": self.info.to_dict(), "history": self.history}
+        return {"y0": write_ir(self.y0), "y0_items": self.y0.items_to_dict(),
+                "references": [r.to_dict() for r in self.references],
+                "info": self.info.to_dict(), "history": self.history, "sentences": self.sentences}
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> ProtoRAGResult:
-        return cls(y0=parse_ir(d["y0"], strict=False), references=[Reference.from_dict(r) for r in d["references"]],
-                   info=StageInfo.from_dict(d["info"]), history=list(d.get("history") or []))
+        y0 = parse_ir(d["y0"], strict=False).with_items(d.get("y0_items"))
+        return cls(y0=y0, references=[Reference.from_dict(r) for r in d["references"]],
+                   info=StageInfo.from_dict(d["info"]), history=list(d.get("history") or []),
+                   sentences=list(d.get("sentences") or []))
 
 
 @dataclass
@@ -130,12 +138,13 @@ class RefineResult:
     history: list[Message] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"y1": write_ir(self.y1), "notes": [n.to_dict() for n in self.notes],
+        return {"y1": write_ir(self.y1), "y1_items": self.y1.items_to_dict(), "notes": [n.to_dict() for n in self.notes],
                 "info": self.info.to_dict(), "history": self.history}
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> RefineResult:
-        return cls(y1=parse_ir(d["y1"], strict=False), notes=[NoteAccount.from_dict(n) for n in d["notes"]],
+        y1 = parse_ir(d["y1"], strict=False).with_items(d.get("y1_items"))
+        return cls(y1=y1, notes=[NoteAccount.from_dict(n) for n in d["notes"]],
                    info=StageInfo.from_dict(d["info"]), history=list(d.get("history") or []))
 
 
@@ -145,15 +154,20 @@ class ActSchemaResult:
     info: StageInfo
     violations: list[dict[str, str]] = field(default_factory=list)  # empty when valid
     repair_rounds: int = 0
+    # One `protoact.provenance.trace_entry` per program item (monitors and actions), and the
+    # sentence records with program pointers; empty where the backend records no provenance.
+    trace: list[dict[str, Any]] = field(default_factory=list)
+    sentences: list[dict[str, Any]] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
         return {"program": self.program, "info": self.info.to_dict(), "violations": self.violations,
-                "repair_rounds": self.repair_rounds}
+                "repair_rounds": self.repair_rounds, "trace": self.trace, "sentences": self.sentences}
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> ActSchemaResult:
         return cls(program=d["program"], info=StageInfo.from_dict(d["info"]),
-                   violations=list(d.get("violations") or []), repair_rounds=d.get("repair_rounds", 0))
+                   violations=list(d.get("violations") or []), repair_rounds=d.get("repair_rounds", 0),
+                   trace=list(d.get("trace") or []), sentences=list(d.get("sentences") or []))
 
 
 class Retriever(Protocol):
