@@ -54,17 +54,20 @@ def train(dataset: Annotated[Path, typer.Option()], out: Annotated[Path, typer.O
           steps: Annotated[int, typer.Option(min=1)] = 2000,
           batch_size: int = 8, num_workers: int = 2, device: str | None = None,
           lr: float | None = None,
-          inputs: Annotated[str, typer.Option(help="all: cameras + state; state: joint + environment state only")] = "all",
+          inputs: Annotated[str, typer.Option(help="cameras: the two cameras + joint state (no object poses); "
+                                              "state: joint + environment state; all: everything")] = "all",
+          instruction: Annotated[bool, typer.Option(help="condition on the instruction text's MiniLM embedding "
+                                                    "(multi-task datasets)")] = False,
           min_state_std: Annotated[float, typer.Option(help="floor for the normalisation std of the state "
                                                        "features (0: as recorded)")] = 0.01):
-    """Train with LeRobot's own training code."""
+    """Train with LeRobot's own training code (CUDA when present unless --device says otherwise)."""
     from .settings import get_settings
     from .train import train as run_train
 
     dev = device or get_settings().resolve_device()
     ckpt = _guard(lambda: run_train(dataset, policy, steps, out, dev, batch_size, num_workers, lr=lr, inputs=inputs,
-                                        min_state_std=min_state_std or None))
-    typer.echo(f"checkpoint: {ckpt}")
+                                        min_state_std=min_state_std or None, instruction=instruction))
+    typer.echo(f"checkpoint: {ckpt} (device {dev})")
 
 
 @app.command()

@@ -1,8 +1,13 @@
-"""Small client for the policy server (openpi style): `infer(obs)` and `reset(task)`."""
+"""Small client for the policy server (openpi style): `infer(obs)` and `reset(task)`.
+
+Each client is its own session on the server (a random `X-Session-Id` unless one is given), so
+several clients can evaluate against one server at once. `done` is the server's done signal for
+the chunk just returned."""
 
 from __future__ import annotations
 
 import time
+import uuid
 
 import httpx
 import numpy as np
@@ -12,10 +17,12 @@ from .errors import PolicyServerError
 
 
 class PolicyClient:
-    def __init__(self, url: str, timeout: float = 30.0, fmt: str = wire.MSGPACK):
+    def __init__(self, url: str, timeout: float = 30.0, fmt: str = wire.MSGPACK, session_id: str | None = None):
         self.url = url.rstrip("/")
         self.fmt = fmt
-        self._http = httpx.Client(timeout=timeout)
+        self.session_id = session_id or uuid.uuid4().hex
+        self._http = httpx.Client(timeout=timeout, headers={"x-session-id": self.session_id})
+        self.done = False
         self.last_timing: dict = {}
         self.last_roundtrip_ms: float = 0.0
 
@@ -50,10 +57,14 @@ class PolicyClient:
         return self._call("GET", "/metadata")
 
     def reset(self, task: str | None = None) -> dict:
+        self.done = False
         return self._call("POST", "/reset", {"task": task})
 
     def infer(self, obs: dict) -> np.ndarray:
         data = self._call("POST", "/infer", obs)
+        if not isinstance(data, dict) or "actions" not in data:
+            raise PolicyServerError("/infer reply has no 'actions'")
+        self.done = bool(data.get("done", False))
         return np.asarray(data["actions"], dtype=np.float32)
 
     def close(self) -> None:

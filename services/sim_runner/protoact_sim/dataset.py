@@ -41,26 +41,24 @@ class DemoReport:
 
 
 def record_expert_episode(env: WetLabEnv, expert: ScriptedPolicy, task: str, seed: int,
-                          augment: bool, speed: float, settle_steps: int = 5):
-    """Runs the expert once; returns (success, frames) with frames as dicts for add_frame."""
+                          augment: bool, speed: float):
+    """Runs the expert once, to the task's time limit (after its plan it holds still, which is
+    what a learned policy must also do until the episode ends); returns (success judged over the
+    settling window, frames as dicts for add_frame)."""
+    from .runner import settle
+
     env.set_task(task)
     obs = env.reset(seed=seed, augment=augment)
     expert.reset(task, speed=speed)
-    frames, extra = [], None
+    frames = []
     while not env.timed_out():
         for a in expert.infer(obs):
             frames.append({**{k: v for k, v in obs.items() if k != "task"},
                            "action": np.asarray(a, np.float32), "task": env.task.instruction})
             obs = env.step(a)
-            if env.success() and extra is None:
-                extra = settle_steps
-            if extra is not None:
-                extra -= 1
-                if extra < 0:
-                    return env.success(), frames
             if env.timed_out():
                 break
-    return env.success(), frames
+    return settle(env), frames
 
 
 def collect_demos(tasks, episodes: int, out: Path | str, repo_id: str = "protoact/sim_demos", seed: int = 0,

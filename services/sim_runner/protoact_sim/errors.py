@@ -17,6 +17,7 @@ class SimError(Exception):
             "title": self.title,
             "status": self.status,
             "detail": str(self),
+            "code": self.slug.replace("-", "_"),
         }
         if instance:
             body["instance"] = instance
@@ -57,6 +58,12 @@ class ProgramError(SimError):
     status = 422
     title = "Malformed action program"
     slug = "malformed-program"
+
+
+class PayloadTooLargeError(SimError):
+    status = 413
+    title = "Request body too large"
+    slug = "payload-too-large"
 
 
 class NotFoundError(SimError):

@@ -163,9 +163,15 @@ class ScriptedPolicy:
     def infer(self, obs: dict) -> np.ndarray:
         if self._actions is None:
             self._plan(obs)
-        idx = np.minimum(np.arange(self._t, self._t + self.chunk_size), len(self._actions) - 1)
-        self._t += self.chunk_size
+        n = max(1, min(self.chunk_size, len(self._actions) - self._t))
+        idx = np.minimum(np.arange(self._t, self._t + n), len(self._actions) - 1)
+        self._t += n
         return self._actions[idx]
+
+    @property
+    def done(self) -> bool:
+        """True once the chunk just returned ends the plan."""
+        return self._actions is not None and self._t >= len(self._actions)
 
     @property
     def plan_length(self) -> int:

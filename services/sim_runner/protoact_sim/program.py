@@ -1,15 +1,29 @@
-"""Execute a parsed ProtoAct action program in one scene.
+"""Execute a parsed ProtoAct action program in one continuous scene, step by step.
 
-Primitives with a sim task run in order with the scripted expert, in one continuous scene:
-  pick_and_place of a tube        -> tube_pickup (then the tube is put back in the rack)
-  put_into_centrifuge / take_out_centrifuge -> lid_open, then lid_close (the rotor step itself has
-                                     no sim task and is reported as such)
-  take_out_incubator of a dish    -> dish_takeout
-  put_into_incubator of a dish    -> dish_place
-Every other primitive is reported as having no sim task yet."""
+Every step is reported with a `mode`:
+- physical: the arm does it in the scene (a chain of skills; each skill's outcome is read from
+  simulator state, with the arm held still over a settling window, as in the task evaluations);
+- symbolic: a state change with no motion, named so (a device's programmed settings);
+- unsupported: the scene cannot host it, with the reason (no liquids, no such instrument...).
+A program's object that the scene does not have exactly (a 96-well plate, a T75 flask, a 50 mL
+tube) is played by the scene's nearest object and reported as a `substitution`, never silently.
+A step whose precondition does not hold in the scene (the dish is not in the incubator, the lid
+is open when the centrifuge is started) fails with that reason, and the program goes on.
+
+Physical skills (scripted, planned from simulator state; the five benchmark tasks can be played
+by a policy instead, `execute_program(..., policy=...)`):
+  put_into_centrifuge  -> [lid_open] tube_to_rotor lid_close
+  take_out_centrifuge  -> [lid_open] tube_to_rack lid_close
+  put_into_incubator   -> dish_place            take_out_incubator -> dish_takeout
+  start_device         -> press the device's start button; the centrifuge spins its rotor (lid
+                          closed only) and both show a green status light
+  pick_and_place/transfer of the tube to the rack or the centrifuge -> the skills above
+"""
 
 from __future__ import annotations
 
+import re
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -17,36 +31,112 @@ import numpy as np
 from .controller import R_DOWN
 from .errors import ProgramError
 from .expert import CLOSED, OPEN, Plan, ScriptedPolicy
-from .tasks import DISH_HALF_HEIGHT, TASKS, WetLabEnv
+from .runner import settle
+from .tasks import (
+    AT_REST_SPEED,
+    DISH_HALF_HEIGHT,
+    LID_CLOSED_THRESHOLD,
+    LID_OPEN_THRESHOLD,
+    TASKS,
+    TUBE_BOTTOM_OFFSET,
+    WetLabEnv,
+)
 
-DISH_WORDS = ("dish", "petri", "plate")
-TUBE_WORDS = ("tube", "falcon", "conical")
+SCENE_OBJECTS = {"tube": "15 mL conical tube", "dish": "60 mm petri dish"}
+SCENE_DEVICES = ("centrifuge", "incubator")
+TUBE_WORDS = ("tube", "falcon", "conical", "cryovial", "vial")
+DISH_WORDS = ("dish", "petri", "plate", "flask")
+LIQUID_PRIMITIVES = {"aspirate", "dispense", "transfer_liquid", "discard_supernatant", "discard_medium",
+                     "resuspension", "add_reagent_to_plate", "cell_dilution", "gradient_dilution", "cell_seed",
+                     "filter_cell_suspension"}
+INSTRUMENT_PRIMITIVES = {"microscopic_observe": "a microscope", "count_cells_trypan_blue": "a cell counter",
+                         "measure_cell_viability": "a plate reader", "cut_in_piece": "a scalpel",
+                         "cell_storage": "a freezer or liquid-nitrogen tank"}
+CENTRIFUGE_RUN_S = 2.0   # simulated run length; the programmed time is recorded, not waited out
+ROTOR_SPEED = 10.0       # rad/s while running (a visible spin; the tube stays in its slot)
+GREEN, IDLE = (0.1, 0.85, 0.2, 1.0), (0.35, 0.35, 0.35, 1.0)
+SAFE_X, SAFE_Z = 0.28, 0.34  # a TCP corridor in front of the furniture for moves between devices
 
 
-def _mentions(text: str | None, words) -> bool:
-    t = (text or "").lower()
-    return any(w in t for w in words)
+def _words(text) -> str:
+    return str(text or "").lower()
 
 
-def plan_steps(sub: dict) -> tuple[list[str], str | None]:
-    """(sim tasks to run, note) for one subtask; no tasks means no sim task yet."""
+def scene_object(text) -> tuple[str | None, dict | None]:
+    """(the scene object that plays `text`, the substitution record or None)."""
+    t = _words(text)
+    if any(w in t for w in TUBE_WORDS):
+        exact = "15 ml" in t.replace("ml", " ml").replace("  ", " ") or t.strip() in ("tube", "the tube")
+        exact = exact and not re.search(r"\b(two|three|\d+ )\w*\s*tubes\b", t)
+        return "tube", None if exact else {"program": text, "scene": SCENE_OBJECTS["tube"]}
+    if any(w in t for w in DISH_WORDS):
+        exact = ("60 mm" in t or "60mm" in t) and ("dish" in t) and not t.startswith(("two", "three"))
+        return "dish", None if exact else {"program": text, "scene": SCENE_OBJECTS["dish"]}
+    return None, None
+
+
+def _device(text) -> str | None:
+    t = _words(text)
+    return next((d for d in SCENE_DEVICES if d in t), None)
+
+
+@dataclass
+class StepPlan:
+    mode: str                      # physical | symbolic | unsupported
+    skills: list[str]
+    detail: str | None = None
+    substitution: dict | None = None
+    device: str | None = None
+    settings: dict | None = None
+
+
+def plan_step(sub: dict) -> StepPlan:
     act = sub.get("action")
-    obj = sub.get("object") or sub.get("source") or ""
-    if act == "pick_and_place":
-        if _mentions(obj, TUBE_WORDS):
-            return ["tube_pickup"], "placing at the destination is not simulated; the tube is returned to the rack"
-        return [], f"pick_and_place of {obj!r}: only tubes have a sim task"
-    if act in ("put_into_centrifuge", "take_out_centrifuge"):
-        return ["lid_open", "lid_close"], "the rotor step itself has no sim task; the lid is opened and closed"
-    if act == "take_out_incubator":
-        if _mentions(obj, DISH_WORDS):
-            return ["dish_takeout"], None
-        return [], f"take_out_incubator of {obj!r}: only petri dishes have a sim task"
-    if act == "put_into_incubator":
-        if _mentions(obj, DISH_WORDS):
-            return ["dish_place"], None
-        return [], f"put_into_incubator of {obj!r}: only petri dishes have a sim task"
-    return [], f"primitive {act!r} has no sim task yet"
+    obj_text = sub.get("object") or sub.get("source")
+    if act in LIQUID_PRIMITIVES:
+        return StepPlan("unsupported", [], "the scene simulates no liquids and has no pipette")
+    if act in INSTRUMENT_PRIMITIVES:
+        return StepPlan("unsupported", [], f"the scene has no {INSTRUMENT_PRIMITIVES[act]}")
+    if act in ("set_centrifuge", "set_incubator", "set_device"):
+        dev = "centrifuge" if act == "set_centrifuge" else "incubator" if act == "set_incubator" else _device(sub.get("device"))
+        if dev is None:
+            return StepPlan("unsupported", [], f"the scene has no {sub.get('device')!r}")
+        settings = {k: v for k, v in sub.items() if k not in ("action", "device")}
+        return StepPlan("symbolic", [], f"{dev} settings recorded (no motion)", device=dev, settings=settings)
+    if act == "start_device":
+        dev = _device(sub.get("device"))
+        if dev is None:
+            return StepPlan("unsupported", [], f"the scene has no {sub.get('device')!r}")
+        return StepPlan("physical", [f"press_{dev}_button"], device=dev)
+    if act in ("put_into_centrifuge", "take_out_centrifuge", "put_into_incubator", "take_out_incubator"):
+        obj, sub_rec = scene_object(obj_text)
+        want = "tube" if "centrifuge" in act else "dish"
+        if obj != want:
+            return StepPlan("unsupported", [], f"{act} of {obj_text!r}: the scene's {act.split('_')[-1]} "
+                                               f"takes only the {SCENE_OBJECTS[want]}")
+        skills = {"put_into_centrifuge": ["lid_open?", "tube_to_rotor", "lid_close"],
+                  "take_out_centrifuge": ["lid_open?", "tube_to_rack", "lid_close"],
+                  "put_into_incubator": ["dish_place"], "take_out_incubator": ["dish_takeout"]}[act]
+        return StepPlan("physical", skills, substitution=sub_rec)
+    if act in ("pick_and_place", "transfer"):
+        obj, sub_rec = scene_object(obj_text)
+        dest = _words(sub.get("place") or sub.get("target"))
+        if obj == "tube" and "centrifuge" in dest:
+            return StepPlan("physical", ["lid_open?", "tube_to_rotor", "lid_close"], substitution=sub_rec)
+        if obj == "tube" and "rack" in dest:
+            return StepPlan("physical", ["tube_to_rack"], substitution=sub_rec)
+        if obj == "dish" and "incubator" in dest:
+            return StepPlan("physical", ["dish_place"], substitution=sub_rec)
+        if obj == "dish" and "bench" in dest:
+            return StepPlan("physical", ["dish_takeout"], substitution=sub_rec)
+        where = sub.get("place") or sub.get("target")
+        return StepPlan("unsupported", [], f"{act} of {obj_text!r} to {where!r}: the scene has no such place "
+                                           "for it (it has a tube rack, a centrifuge, an incubator and the bench)")
+    if act in ("put_into_device", "take_out_device"):
+        dev = _device(sub.get("device"))
+        return StepPlan("unsupported", [], f"the scene has no {sub.get('device')!r}" if dev is None
+                        else f"{act} into the {dev}: use the {dev}'s own primitive")
+    return StepPlan("unsupported", [], f"primitive {act!r} has no skill in this scene")
 
 
 def validate_program(program) -> list[tuple[int, int, dict]]:
@@ -65,111 +155,279 @@ def validate_program(program) -> list[tuple[int, int, dict]]:
     return out
 
 
-def _run_expert(env: WetLabEnv, expert: ScriptedPolicy, task: str, frames: list | None) -> tuple[bool, bool]:
-    """Runs the whole expert plan for `task` from the current scene state.
-    Returns (predicate true at some point, predicate true at the end)."""
-    env.set_task(task)
-    env.t = 0
-    expert.reset(task)
-    obs = env.observation()
-    ever = False
-    steps = 0
-    while True:
-        chunk = expert.infer(obs)
-        for a in chunk:
-            obs = env.step(a)
-            steps += 1
-            ever |= env.success()
-            if frames is not None and steps % 2 == 0:
-                frames.append(env.render("front"))
-        if steps >= expert.plan_length + 10 or env.timed_out():
-            break
-    return ever, env.success()
+# ----------------------------------------------------------------------------- the scene's state
+
+def _tube_upright(env) -> bool:
+    return float(env.data.body("tube").xmat.reshape(3, 3)[2, 2]) > 0.95
 
 
-def _return_tube(env: WetLabEnv, expert: ScriptedPolicy, frames: list | None) -> None:
-    rack = env.data.body("tube_rack").xpos.copy()
-    q = env.state()[:6].astype(float)
-    p0, m0 = expert.ik.fk(q)
-    slot = np.array([rack[0], rack[1], 0.05 + 0.04 + 0.004])
-    plan = Plan(p0, m0, CLOSED).to(slot + [0, 0, 0.15], R_DOWN, CLOSED, 1.2).to(slot, secs=1.2)
-    plan.to(grip=OPEN, secs=0.5).to(slot + [0, 0, 0.14], secs=0.8)
-    qi = q
-    for i, (pos, mat, grip) in enumerate(plan.steps()):
-        qi, _ = expert.ik.solve(qi, pos, mat, iters=15)
-        env.step(np.concatenate([qi, [grip]]))
-        if frames is not None and i % 2 == 0:
-            frames.append(env.render("front"))
+def _tube_free_at_rest(env) -> bool:
+    v = np.linalg.norm(env.data.joint("tube").qvel[:3])
+    return v < AT_REST_SPEED and not (env.contacts_of("tube") & env.gripper_geoms) and _tube_upright(env)
 
 
-def execute_program(program, seed: int = 0, video: Path | None = None, image_size: int = 128) -> dict:
+def tube_in_rotor(env) -> bool:
+    slot = env.data.site("rotor_slot").xpos
+    tube = env.data.body("tube").xpos
+    bottom = tube[2] - TUBE_BOTTOM_OFFSET
+    return bool(np.linalg.norm(tube[:2] - slot[:2]) < 0.008 and bottom < slot[2] + 0.012 and _tube_free_at_rest(env))
+
+
+def tube_in_rack(env) -> bool:
+    slot = env.data.site("rack_slot").xpos
+    tube = env.data.body("tube").xpos
+    bottom = tube[2] - TUBE_BOTTOM_OFFSET
+    return bool(np.linalg.norm(tube[:2] - slot[:2]) < 0.008 and bottom < slot[2] + 0.012 and _tube_free_at_rest(env))
+
+
+def _lid(env) -> float:
+    return env.joint_q("lid_hinge")
+
+
+class Scene:
+    """The program's scene: the simulator, the devices' state, the expert that plans skills."""
+
+    def __init__(self, seed: int, policy=None, frames: list | None = None, image_size: int = 128):
+        self.env = WetLabEnv("tube_pickup", image_size=image_size, render=False)
+        self.env.reset(seed=seed)  # tube in the rack, lid closed, dish on the incubator shelf
+        self.rng = np.random.default_rng(seed)
+        self.expert = ScriptedPolicy(model=self.env.model)
+        self.policy = policy
+        self.frames = frames
+        self.devices = {d: {"running": False, "settings": {}} for d in SCENE_DEVICES}
+        self.rotor_ctrl = self.env.model.actuator("rotor_motor").id
+
+    def close(self):
+        self.env.close()
+
+    def _record(self, obs=None):
+        if self.frames is not None and self.env.t % 2 == 0:
+            self.frames.append(self.env.render("front"))
+
+    # -- moving
+    def hold(self, steps: int) -> None:
+        for _ in range(steps):
+            self.env.hold_step()
+            self._record()
+
+    def follow(self, plan: Plan, watch=None, max_wait: int = 40) -> None:
+        """Plays the plan's TCP poses; where a pose is further than the joint limits allow in
+        one step, the same target is repeated until the arm has caught up, so a long move never
+        runs ahead of the arm."""
+        q = self.env.state()[:6].astype(float)
+        for pos, mat, grip in plan.steps():
+            q, _ = self.expert.ik.solve(q, pos, mat, iters=15)
+            action = np.concatenate([q, [grip]])
+            for _ in range(max_wait):
+                self.env.step(action)
+                if watch is not None:
+                    watch()
+                self._record()
+                if np.max(np.abs(self.env.limiter.q - q)) < 1e-3:
+                    break
+
+    def tcp(self):
+        return self.expert.ik.fk(self.env.state()[:6].astype(float))
+
+    def start_plan(self, toward, grip: float = OPEN, secs: float = 1.0) -> Plan:
+        """A plan from the arm's pose that first draws the hand back toward the robot and then
+        crosses to above `toward` (xy) on that side: a straight move between two devices would
+        sweep the hand through the incubator."""
+        p0, m0 = self.tcp()
+        plan = Plan(p0, m0, grip)
+        back = SAFE_X
+        plan.to([back, p0[1], max(p0[2], SAFE_Z)], R_DOWN, grip, secs)
+        plan.to([back, toward[1], SAFE_Z], secs=secs)
+        return plan
+
+    # -- the five benchmark tasks, played by the policy (or the expert) from the scene as it is
+    def run_task(self, task: str) -> dict:
+        env = self.env
+        if task == "dish_takeout":
+            env.goal = np.array([self.rng.uniform(0.30, 0.36), self.rng.uniform(-0.03, 0.07), DISH_HALF_HEIGHT + 0.0005])
+        elif task == "dish_place":
+            inc = env.data.body("incubator").xpos
+            env.goal = np.array([inc[0] - 0.02, inc[1], 0.09 + DISH_HALF_HEIGHT + 0.0005])
+        env.begin_task(task)
+        agent = self.policy or self.expert
+        agent.reset(task)
+        obs = env.observation()
+        obs["task"] = TASKS[task].instruction
+        while not env.timed_out():
+            for a in agent.infer(obs):
+                obs = env.step(a)
+                self._record()
+                if env.timed_out():
+                    break
+            if getattr(agent, "done", False):
+                break
+        ok = settle(env, self._record)
+        return {"skill": task, "succeeded": bool(ok), "by": "policy" if self.policy else "scripted expert"}
+
+    # -- skills without a benchmark task
+    def tube_to(self, where: str) -> dict:
+        """Pick the tube up from wherever it stands and stand it in the rotor slot or the rack."""
+        env = self.env
+        tube = env.data.body("tube").xpos.copy()
+        site = env.data.site("rotor_slot" if where == "rotor" else "rack_slot").xpos.copy()
+        target = np.array([site[0], site[1], site[2] + TUBE_BOTTOM_OFFSET + 0.004])
+        grasp = tube + [0, 0, 0.04]
+        clear = 0.32  # tube bottom above the centrifuge walls
+        drop = target + [0, 0, 0.04]
+        plan = self.start_plan(grasp)
+        plan.to([grasp[0], grasp[1], clear], R_DOWN, OPEN, 1.0).to(grasp, secs=1.2).to(grip=CLOSED, secs=0.6)
+        plan.to([grasp[0], grasp[1], clear], secs=1.2)
+        plan.to([SAFE_X, grasp[1], clear], secs=1.0).to([SAFE_X, drop[1], clear], secs=1.5)
+        plan.to([drop[0], drop[1], clear], secs=1.0).to(drop + [0, 0, 0.004], secs=1.4).to(grip=OPEN, secs=0.5)
+        plan.to([drop[0], drop[1], clear], secs=1.0)
+        self.follow(plan)
+        pred = tube_in_rotor if where == "rotor" else tube_in_rack
+        ok = self._settled(pred)
+        return {"skill": f"tube_to_{where}", "succeeded": ok}
+
+    def _settled(self, pred) -> bool:
+        ok = pred(self.env)
+        for _ in range(10):
+            self.env.hold_step()
+            self._record()
+            ok = ok and pred(self.env)
+        return bool(ok)
+
+    def press_button(self, device: str) -> dict:
+        env = self.env
+        geom = f"{device}_button"
+        gid = env.model.geom(geom).id
+        top = env.data.geom_xpos[gid] + [0, 0, env.model.geom_size[gid][2]]
+        pressed = {"seen": False}
+
+        def watch():
+            if env.geom_contacts(geom) & env.gripper_geoms:
+                pressed["seen"] = True
+
+        # fingertips (20 mm below the TCP with the gripper closed) press 2 mm into the button
+        touch = top + [0, 0, 0.02 - 0.002]
+        plan = self.start_plan(touch, CLOSED)
+        plan.to(touch + [0, 0, 0.10], R_DOWN, CLOSED, 1.2).to(touch, secs=0.8)
+        plan.to(secs=0.3).to(touch + [0, 0, 0.10], secs=0.7)
+        self.follow(plan, watch)
+        out = {"skill": f"press_{device}_button", "succeeded": pressed["seen"]}
+        if not pressed["seen"]:
+            out["detail"] = "the gripper did not reach the button"
+            return out
+        return {**out, **self.start(device)}
+
+    def start(self, device: str) -> dict:
+        env = self.env
+        light = env.model.geom(f"{device}_light").id
+        if device == "centrifuge":
+            if _lid(env) > LID_CLOSED_THRESHOLD:
+                return {"succeeded": False, "detail": "the centrifuge does not start with its lid open"}
+            env.model.geom_rgba[light] = GREEN
+            a0 = env.joint_q("rotor")
+            env.data.ctrl[self.rotor_ctrl] = ROTOR_SPEED
+            self.hold(round(CENTRIFUGE_RUN_S * 20))
+            turned = abs(env.joint_q("rotor") - a0)
+            env.data.ctrl[self.rotor_ctrl] = 0.0
+            self.hold(20)
+            env.model.geom_rgba[light] = IDLE
+            settings = self.devices["centrifuge"]["settings"]
+            return {"succeeded": bool(turned > 2 * np.pi), "rotor_turns": round(turned / (2 * np.pi), 1),
+                    "detail": f"ran {CENTRIFUGE_RUN_S:.0f} s of simulated time (programmed: "
+                              f"{settings or 'no settings'}); the rotor spun and stopped"}
+        env.model.geom_rgba[light] = GREEN
+        self.devices[device]["running"] = True
+        return {"succeeded": True, "detail": f"{device} running (status light green)"}
+
+    # -- one skill by name
+    def run_skill(self, name: str) -> dict | None:
+        env = self.env
+        if name == "lid_open?":
+            if _lid(env) > LID_OPEN_THRESHOLD:
+                return None  # already open
+            name = "lid_open"
+        if name in ("lid_open", "lid_close"):
+            if (name == "lid_open") == (_lid(env) > LID_OPEN_THRESHOLD):
+                return {"skill": name, "succeeded": True, "detail": "already so"}
+            if self.devices["centrifuge"]["running"]:
+                return {"skill": name, "succeeded": False, "detail": "the centrifuge is running"}
+            return self.run_task(name)
+        if name == "dish_takeout":
+            if env.data.body("dish").xpos[0] < env.data.body("incubator").xpos[0] - 0.12:
+                return {"skill": name, "succeeded": False, "detail": "precondition: the dish is not in the incubator"}
+            return self.run_task(name)
+        if name == "dish_place":
+            dish = env.data.body("dish").xpos
+            if dish[0] > env.data.body("incubator").xpos[0] - 0.12 or dish[2] > 0.05:
+                return {"skill": name, "succeeded": False, "detail": "precondition: the dish is not on the bench"}
+            return self.run_task(name)
+        if name in ("tube_to_rotor", "tube_to_rack"):
+            where = name.split("_")[-1]
+            if (where == "rotor" and tube_in_rotor(env)) or (where == "rack" and tube_in_rack(env)):
+                return {"skill": name, "succeeded": True, "detail": f"the tube is already in the {where}"}
+            if (where == "rotor" or tube_in_rotor(env)) and _lid(env) < LID_OPEN_THRESHOLD:
+                return {"skill": name, "succeeded": False, "detail": "precondition: the centrifuge lid is closed"}
+            if not (tube_in_rack(env) or tube_in_rotor(env)):
+                return {"skill": name, "succeeded": False, "detail": "precondition: the tube is neither in the rack "
+                                                                      "nor in the rotor"}
+            return self.tube_to(where)
+        if name.startswith("press_"):
+            return self.press_button(name[len("press_"):-len("_button")])
+        raise ProgramError(f"unknown skill {name!r}")
+
+
+def execute_program(program, seed: int = 0, video: Path | None = None, image_size: int = 128,
+                    policy=None) -> dict:
+    """Runs every step in order and reports each; `policy` (reset/infer, e.g. a PolicyClient)
+    plays the five benchmark tasks instead of the scripted expert."""
     items = validate_program(program)
-    env = WetLabEnv("tube_pickup", image_size=image_size, render=False)
-    expert = ScriptedPolicy(model=env.model)
-    env.reset(seed=seed)  # tube in rack, lid closed, dish on the incubator shelf
-    rng = np.random.default_rng(seed)
     frames = [] if video else None
-    steps, unsupported = [], set()
+    scene = Scene(seed, policy, frames, image_size)
+    steps = []
     try:
         for si, ti, sub in items:
-            tasks, note = plan_steps(sub)
+            sp = plan_step(sub)
             entry = {"stage": si, "index": ti, "action": sub["action"], "object": sub.get("object"),
-                     "place": sub.get("place"), "sim_tasks": tasks}
-            if not tasks:
-                entry.update(status="no_sim_task", detail=note)
-                unsupported.add(sub["action"])
-                steps.append(entry)
-                continue
-            results = []
-            for t in tasks:
-                if t == "dish_takeout":
-                    env.goal = np.array([rng.uniform(0.30, 0.36), rng.uniform(-0.03, 0.07), DISH_HALF_HEIGHT + 0.0005])
-                elif t == "dish_place":
-                    inc = env.data.body("incubator").xpos
-                    env.goal = np.array([inc[0] - 0.02, inc[1], 0.09 + DISH_HALF_HEIGHT + 0.0005])
-                elif t == "tube_pickup":
-                    env.goal = env.data.body("tube_rack").xpos + np.array([0.0, 0.0, 0.2])
-                pre_ok = _precondition(env, t)
-                if not pre_ok:
-                    results.append({"task": t, "succeeded": False, "detail": "precondition not met in the scene"})
-                    continue
-                ever, end = _run_expert(env, expert, t, frames)
-                ok = ever if t == "tube_pickup" else end
-                if t == "tube_pickup":
-                    _return_tube(env, expert, frames)
-                results.append({"task": t, "succeeded": bool(ok), "instruction": TASKS[t].instruction})
-            entry["results"] = results
-            entry["status"] = "succeeded" if all(r["succeeded"] for r in results) else "failed"
-            if note:
-                entry["detail"] = note
+                     "mode": sp.mode, "skills": [s.rstrip("?") for s in sp.skills]}
+            if sp.substitution:
+                entry["substitution"] = sp.substitution
+            if sp.mode == "symbolic":
+                scene.devices[sp.device]["settings"].update(sp.settings or {})
+                entry.update(status="succeeded", detail=sp.detail, device=sp.device, settings=sp.settings)
+            elif sp.mode == "unsupported":
+                entry.update(status="unsupported", detail=sp.detail)
+            else:
+                results = []
+                for skill in sp.skills:
+                    r = scene.run_skill(skill)
+                    if r is None:
+                        continue
+                    results.append(r)
+                    if not r["succeeded"]:
+                        break  # the rest of this step depends on it
+                entry["results"] = results
+                entry["status"] = "succeeded" if results and all(r["succeeded"] for r in results) else "failed"
+                failed = [r.get("detail") for r in results if not r["succeeded"] and r.get("detail")]
+                if failed:
+                    entry["detail"] = failed[0]
+                if sp.device:
+                    entry["device"] = sp.device
             steps.append(entry)
     finally:
         if frames:
             from .runner import write_video
 
             write_video(frames, Path(video).with_suffix(""), fps=10)
-        env.close()
+        scene.close()
+    n = len(steps)
+    count = {m: sum(s["mode"] == m for s in steps) for m in ("physical", "symbolic", "unsupported")}
     return {
         "steps": steps,
-        "succeeded": sum(s["status"] == "succeeded" for s in steps),
-        "failed": sum(s["status"] == "failed" for s in steps),
-        "no_sim_task": sum(s["status"] == "no_sim_task" for s in steps),
-        "primitives_without_sim_task": sorted(unsupported),
+        "total": n,
+        **count,
+        "physical_succeeded": sum(s["mode"] == "physical" and s["status"] == "succeeded" for s in steps),
+        "physical_failed": sum(s["mode"] == "physical" and s["status"] == "failed" for s in steps),
+        "substitutions": sum("substitution" in s for s in steps),
+        "physical_fraction": count["physical"] / n if n else 0.0,
+        "unsupported_primitives": sorted({s["action"] for s in steps if s["mode"] == "unsupported"}),
+        "played_by": "policy" if policy else "scripted expert",
     }
-
-
-def _precondition(env: WetLabEnv, task: str) -> bool:
-    lid = env.joint_q("lid_hinge")
-    dish = env.data.body("dish").xpos
-    inc_front = env.data.body("incubator").xpos[0] - 0.12
-    if task == "lid_open":
-        return lid < 0.3
-    if task == "lid_close":
-        return lid > 0.3
-    if task == "dish_takeout":
-        return dish[0] > inc_front
-    if task == "dish_place":
-        return dish[0] < inc_front and dish[2] < 0.05
-    if task == "tube_pickup":
-        return env.data.body("tube").xpos[2] < 0.08
-    return True

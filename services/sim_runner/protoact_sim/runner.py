@@ -42,8 +42,29 @@ def _needed_keys(spec: dict | None) -> set[str] | None:
     return set(spec)
 
 
+def policy_done(policy) -> bool:
+    """A policy signals that it has finished by a true `done` attribute after `infer` (the
+    scripted expert when its plan is played out; the client when the server's reply says so)."""
+    return bool(getattr(policy, "done", False))
+
+
+def settle(env: WetLabEnv, on_step: Callable[[dict], None] | None = None) -> bool:
+    """The end of an episode: the arm holds still for the task's settling time and the success
+    predicate must hold at every step of it (a transient success, or one the arm is still
+    propping up, does not count)."""
+    ok = env.success()
+    for _ in range(env.task.settle_steps):
+        obs = env.hold_step()
+        if on_step is not None:
+            on_step(obs)
+        ok = ok and env.success()
+    return ok
+
+
 def run_episode(env: WetLabEnv, policy, task: str, seed: int, keys: set[str] | None = None,
                 record: bool = False, max_steps: int | None = None) -> EpisodeResult:
+    """Runs the policy until the task's time limit or until it signals done, then judges the
+    settling window. Success is never counted at the first step the predicate holds."""
     env.set_task(task)
     steps = 0
     frames = []
@@ -53,21 +74,22 @@ def run_episode(env: WetLabEnv, policy, task: str, seed: int, keys: set[str] | N
         limit = max_steps or env.task.max_steps
         if record:
             frames.append(_frame(env, obs))
-        while steps < limit:
+        done = False
+        while steps < limit and not done:
             send = obs if keys is None else {k: v for k, v in obs.items() if k in keys}
             chunk = np.asarray(policy.infer(send))
             if chunk.ndim != 2 or chunk.shape[0] == 0:
                 raise SimError(f"policy returned an action chunk of shape {list(chunk.shape)}")
+            done = policy_done(policy)
             for a in chunk:
                 obs = env.step(a)
                 steps += 1
                 if record:
                     frames.append(_frame(env, obs))
-                if env.success():
-                    return EpisodeResult(task, seed, "success", steps, frames=frames)
                 if steps >= limit:
                     break
-        return EpisodeResult(task, seed, "failure", steps, frames=frames)
+        ok = settle(env, (lambda o: frames.append(_frame(env, o))) if record else None)
+        return EpisodeResult(task, seed, "success" if ok else "failure", steps, frames=frames)
     except SimError as exc:
         return EpisodeResult(task, seed, "error", steps, error=f"{type(exc).__name__}: {exc}", frames=frames)
     except Exception as exc:

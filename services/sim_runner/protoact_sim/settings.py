@@ -15,6 +15,8 @@ class SimSettings(BaseSettings):
     chunk_size: int = 10          # scripted policy chunk length
     http_timeout_s: float = 30.0  # client -> policy server
     max_workers: int = 1          # runner job service: evaluations run one at a time
+    max_body_bytes: int = 8 << 20  # policy server / job service: larger request bodies get 413
+    max_sessions: int = 64        # policy server: per-client policy states kept (LRU)
 
     def resolve_device(self) -> str:
         if self.device != "auto":

@@ -30,6 +30,15 @@ def default_observation_spec(image_size: int = 96, images: bool = True, env_stat
     return spec
 
 
+def known_feature_names(key: str, size: int) -> list[str]:
+    """Names for this scene's features when a checkpoint did not record them."""
+    if key == STATE_KEY and size == len(STATE_NAMES):
+        return list(STATE_NAMES)
+    if key == ENV_KEY and size == len(ENV_STATE_NAMES):
+        return list(ENV_STATE_NAMES)
+    return [f"{key.rsplit('.', 1)[-1]}_{i}" for i in range(size)]
+
+
 ACTION_SPEC = {"dtype": "float32", "shape": [len(ACTION_NAMES)], "names": ACTION_NAMES}
 
 

@@ -5,7 +5,18 @@ instruction, a success predicate computed from simulator state only, and a time 
 
 Action (7 floats): six arm joint position targets (rad) and a gripper command in [0, 1]
 (0 open, 1 closed). State (7 floats): six arm joint positions and the gripper closure in [0, 1].
-`observation.environment_state` (16 floats) carries object poses (see ENV_STATE_NAMES)."""
+`observation.environment_state` (16 floats) carries object poses (see ENV_STATE_NAMES).
+
+Integrity (what keeps a task from being solved by flailing):
+- the arm obeys joint velocity and acceleration limits and the gripper a closing-speed limit
+  (`JointLimiter`): a requested target is approached no faster than a real arm could;
+- success is judged at the end of the episode (time limit or the policy's done signal), over a
+  settling window (`Task.settle_s`, 0.5 s) in which the arm holds still: the predicate must hold
+  at every step of it;
+- each task's predicate also needs the gripper to have acted on the object: the lid tasks need
+  the handle pinched between both pads while the lid was carried past the threshold, the dish
+  tasks need the dish carried (lifted between both pads), the tube must be held at the end."""
+
 
 from __future__ import annotations
 
@@ -37,6 +48,15 @@ TUBE_BOTTOM_OFFSET = 0.045  # tube body origin is 45 mm above the tube's bottom
 RACK_TOP = 0.06
 
 
+SETTLE_S = 0.5              # success must hold this long with the arm still, at the episode's end
+
+# Joint limits of the arm's controller, in the range of a real 6-DOF arm's (a Franka's are
+# 2.2-2.6 rad/s and 10-20 rad/s^2): shoulder/elbow joints, then the wrist joints.
+JOINT_VEL_LIMIT = np.array([2.0, 2.0, 2.0, 3.0, 3.0, 3.0])      # rad/s
+JOINT_ACC_LIMIT = np.array([15.0, 15.0, 15.0, 25.0, 25.0, 25.0])  # rad/s^2
+GRIPPER_RATE_LIMIT = 4.0    # gripper command units (0 open .. 1 closed) per second: 0.25 s to close
+
+
 @dataclass(frozen=True)
 class Task:
     name: str
@@ -44,10 +64,47 @@ class Task:
     time_limit_s: float
     reset: Callable[[WetLabEnv, np.random.Generator], None]
     success: Callable[[WetLabEnv], bool]
+    # called after every control step to record what the gripper did (env.progress)
+    monitor: Callable[[WetLabEnv], None] | None = None
+    settle_s: float = SETTLE_S
 
     @property
     def max_steps(self) -> int:
         return round(self.time_limit_s * FPS)
+
+    @property
+    def settle_steps(self) -> int:
+        return max(1, round(self.settle_s * FPS))
+
+
+class JointLimiter:
+    """Turns requested joint targets into the targets a real arm's controller would command:
+    velocity and acceleration limited per joint (the velocity never exceeds what still lets the
+    joint stop at the target), and the gripper command rate limited."""
+
+    def __init__(self, vel=JOINT_VEL_LIMIT, acc=JOINT_ACC_LIMIT, grip_rate=GRIPPER_RATE_LIMIT,
+                 dt: float = CONTROL_DT):
+        self.vel, self.acc, self.grip_rate, self.dt = np.asarray(vel), np.asarray(acc), grip_rate, dt
+        self.q = np.zeros(len(self.vel))
+        self.v = np.zeros(len(self.vel))
+        self.grip = 0.0
+
+    def reset(self, q, grip: float = 0.0) -> None:
+        self.q = np.array(q, dtype=float)
+        self.v = np.zeros_like(self.q)
+        self.grip = float(grip)
+
+    def step(self, q_target, grip_target: float) -> tuple[np.ndarray, float]:
+        err = np.asarray(q_target, float) - self.q
+        reachable = np.minimum(np.abs(err) / self.dt, self.vel)
+        stoppable = np.sqrt(2.0 * self.acc * np.abs(err))
+        v_want = np.sign(err) * np.minimum(reachable, stoppable)
+        dv = np.clip(v_want - self.v, -self.acc * self.dt, self.acc * self.dt)
+        self.v = self.v + dv
+        self.q = self.q + self.v * self.dt
+        dg = np.clip(grip_target - self.grip, -self.grip_rate * self.dt, self.grip_rate * self.dt)
+        self.grip = float(self.grip + dg)
+        return self.q.copy(), self.grip
 
 
 # ----------------------------------------------------------------------------- resets
@@ -101,26 +158,53 @@ def _reset_dish_place(env, rng):
 
 # ----------------------------------------------------------------------------- predicates
 
+PADS = {"pad_left", "pad_right"}
+LID_CARRIED_OPEN = 1.05     # 60 degrees: the pinched handle must have carried the lid at least this far up
+LID_CARRIED_CLOSED = 0.35   # 20 degrees: ... or down to within this of closed
+
+
 def _tube_held(env) -> bool:
     tube_bottom = env.data.body("tube").xpos[2] - TUBE_BOTTOM_OFFSET
     if tube_bottom < RACK_TOP + 0.04:
         return False
     touching = env.contacts_of("tube")
-    held = {"pad_left", "pad_right"} <= touching
-    return held and not (touching - {"pad_left", "pad_right", "finger_left", "finger_right"})
+    held = touching >= PADS
+    return held and not (touching - PADS - {"finger_left", "finger_right"})
+
+
+def _watch_lid(env) -> None:
+    """Records the hinge angles reached while the handle was pinched between both pads."""
+    if env.geom_contacts("lid_handle") >= PADS:
+        angle = env.joint_q("lid_hinge")
+        env.progress["pinched_max"] = max(env.progress.get("pinched_max", -np.inf), angle)
+        env.progress["pinched_min"] = min(env.progress.get("pinched_min", np.inf), angle)
+
+
+def _lid_at_rest(env) -> bool:
+    return abs(env.joint_v("lid_hinge")) < AT_REST_SPEED
 
 
 def _lid_open(env) -> bool:
-    return env.joint_q("lid_hinge") > LID_OPEN_THRESHOLD and abs(env.joint_v("lid_hinge")) < AT_REST_SPEED
+    carried = env.progress.get("pinched_max", -np.inf) >= LID_CARRIED_OPEN
+    return carried and env.joint_q("lid_hinge") > LID_OPEN_THRESHOLD and _lid_at_rest(env)
 
 
 def _lid_closed(env) -> bool:
-    return env.joint_q("lid_hinge") < LID_CLOSED_THRESHOLD and abs(env.joint_v("lid_hinge")) < AT_REST_SPEED
+    carried = env.progress.get("pinched_min", np.inf) <= LID_CARRIED_CLOSED
+    return carried and env.joint_q("lid_hinge") < LID_CLOSED_THRESHOLD and _lid_at_rest(env)
+
+
+def _watch_dish(env) -> None:
+    """Records whether the dish was ever carried: held between both pads, touching nothing else."""
+    touching = env.contacts_of("dish")
+    if touching >= PADS and not (touching - env.gripper_geoms):
+        env.progress["carried"] = True
 
 
 def _dish_at_rest_free(env) -> bool:
     v = np.linalg.norm(env.data.joint("dish").qvel[:3])
-    return v < AT_REST_SPEED and not (env.contacts_of("dish") & env.gripper_geoms)
+    return (env.progress.get("carried", False) and v < AT_REST_SPEED
+            and not (env.contacts_of("dish") & env.gripper_geoms))
 
 
 def _dish_on_bench(env) -> bool:
@@ -143,12 +227,12 @@ TASKS: dict[str, Task] = {
     for t in [
         Task("tube_pickup", "Pick up the 15 mL tube from the rack and hold it above the rack.", 8.0,
              _reset_tube, _tube_held),
-        Task("lid_open", "Open the centrifuge lid.", 10.0, _reset_lid_open, _lid_open),
-        Task("lid_close", "Close the centrifuge lid.", 10.0, _reset_lid_close, _lid_closed),
+        Task("lid_open", "Open the centrifuge lid.", 10.0, _reset_lid_open, _lid_open, _watch_lid),
+        Task("lid_close", "Close the centrifuge lid.", 10.0, _reset_lid_close, _lid_closed, _watch_lid),
         Task("dish_takeout", "Take the petri dish out of the incubator and put it on the bench.", 12.0,
-             _reset_dish_takeout, _dish_on_bench),
+             _reset_dish_takeout, _dish_on_bench, _watch_dish),
         Task("dish_place", "Put the petri dish from the bench onto the incubator shelf.", 12.0,
-             _reset_dish_place, _dish_in_incubator),
+             _reset_dish_place, _dish_in_incubator, _watch_dish),
     ]
 }
 
@@ -158,6 +242,17 @@ def get_task(name: str) -> Task:
         return TASKS[name]
     except KeyError:
         raise UnknownTaskError(f"unknown task {name!r}; known tasks: {', '.join(TASKS)}") from None
+
+
+def task_for(name_or_instruction: str) -> str:
+    """A task name from its name or its exact instruction text (what openpi-style clients send
+    as the prompt)."""
+    if name_or_instruction in TASKS:
+        return name_or_instruction
+    for t in TASKS.values():
+        if name_or_instruction.strip() == t.instruction:
+            return t.name
+    return get_task(name_or_instruction).name  # raises UnknownTaskError
 
 
 def resolve_tasks(spec) -> list[str]:
@@ -188,6 +283,7 @@ class WetLabEnv:
         self._forwarded = False
         self.nominal = {b: self.model.body(b).pos.copy() for b in ("tube_rack", "centrifuge", "incubator")}
         self._light0 = self.model.light_diffuse.copy()
+        self._rgba0 = self.model.geom_rgba.copy()  # device status lights change colour
         self._lightdir0 = self.model.light_dir.copy()
         self._head0 = (self.model.vis.headlight.diffuse.copy(), self.model.vis.headlight.ambient.copy())
         self.arm_qadr = np.array([self.model.joint(j).qposadr[0] for j in ARM_JOINTS])
@@ -201,11 +297,20 @@ class WetLabEnv:
         self.home_q = self._home_q()
         self.goal = np.zeros(3)
         self.t = 0
+        self.progress: dict = {}
+        self.limiter = JointLimiter()
+        self._geom_names = [self.model.geom(i).name or f"g{i}" for i in range(self.model.ngeom)]
         self.set_task(task)
 
     # -- setup helpers
     def set_task(self, name: str) -> None:
         self.task = get_task(name)
+
+    def begin_task(self, name: str) -> None:
+        """Starts `name` from the scene as it is (programs chain tasks in one scene)."""
+        self.set_task(name)
+        self.progress = {}
+        self.t = 0
 
     def _home_q(self) -> np.ndarray:
         q, _ = self.ik.solve(np.array([0.0, -0.3, 2.0, 0.0, 1.4, 0.0]), HOME_TCP, R_DOWN, iters=200)
@@ -242,7 +347,18 @@ class WetLabEnv:
                 other = c.geom1
             else:
                 continue
-            out.add(self.model.geom(other).name or f"g{other}")
+            out.add(self._geom_names[other])
+        return out
+
+    def geom_contacts(self, geom: str) -> set[str]:
+        """Names of the geoms touching the geom `geom`."""
+        gid = self.model.geom(geom).id
+        out = set()
+        for c in self.data.contact[: self.data.ncon]:
+            if c.geom1 == gid:
+                out.add(self._geom_names[c.geom2])
+            elif c.geom2 == gid:
+                out.add(self._geom_names[c.geom1])
         return out
 
     # -- episode
@@ -251,12 +367,15 @@ class WetLabEnv:
         mujoco.mj_resetData(self.model, self.data)
         for b, p in self.nominal.items():
             self.model.body(b).pos[:] = p
+        self.model.geom_rgba[:] = self._rgba0
         self._forwarded = False
         self.task.reset(self, rng)
         q0 = self.home_q + rng.uniform(-0.05, 0.05, size=6)
         self.data.qpos[self.arm_qadr] = q0
         self.data.ctrl[:6] = q0
         self.data.ctrl[6:8] = 0.0
+        self.limiter.reset(q0, 0.0)
+        self.progress = {}
         self._randomise_lighting(rng, augment)
         mujoco.mj_forward(self.model, self.data)
         self._forwarded = True
@@ -282,11 +401,24 @@ class WetLabEnv:
             raise ActionError(f"action must have 7 values, got shape {tuple(np.shape(action))}")
         if not np.all(np.isfinite(a)):
             raise ActionError("action contains NaN or infinite values")
-        self.data.ctrl[:6] = np.clip(a[:6], self.lo, self.hi)
-        self.data.ctrl[6:8] = float(np.clip(a[6], 0.0, 1.0)) * FINGER_MAX
+        q, grip = self.limiter.step(np.clip(a[:6], self.lo, self.hi), float(np.clip(a[6], 0.0, 1.0)))
+        self._apply(q, grip)
+        return self.observation()
+
+    def hold_step(self) -> dict:
+        """One control step with the arm holding still (the settling window): the controller
+        brakes within its acceleration limit and keeps the gripper command."""
+        q, grip = self.limiter.step(self.limiter.q, self.limiter.grip)
+        self._apply(q, grip)
+        return self.observation()
+
+    def _apply(self, q: np.ndarray, grip: float) -> None:
+        self.data.ctrl[:6] = q
+        self.data.ctrl[6:8] = grip * FINGER_MAX
         mujoco.mj_step(self.model, self.data, nstep=self.n_substeps)
         self.t += 1
-        return self.observation()
+        if self.task.monitor is not None:
+            self.task.monitor(self)
 
     def success(self) -> bool:
         return bool(self.task.success(self))

@@ -8,9 +8,12 @@ import json
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 from .errors import SimError
+from .policies import FEATURES_FILE
+from .spec import ENV_KEY
 
 POLICY_ARGS = {
     # Small enough to train on CPU; the vision backbone is a ResNet18 trained from scratch.
@@ -84,20 +87,82 @@ def train_command(dataset: Path, policy: str, steps: int, out: Path, device: str
     return cmd + list(extra or [])
 
 
-def state_only_dataset(dataset: Path, dest: Path) -> Path:
-    """A copy of `dataset` without the camera features, made with LeRobot's own dataset tools
-    (`lerobot.datasets.dataset_tools.remove_feature`): the policy then sees joint state and
-    environment state (object poses) only."""
+def derived_dataset(dataset: Path, dest: Path, inputs: str, instruction: bool = False) -> Path:
+    """A copy of `dataset` holding only what the policy may see, made with LeRobot's own dataset
+    tools (`lerobot.datasets.dataset_tools`):
+    - "state": joint state + environment state (object poses), no cameras;
+    - "cameras": the two cameras + joint state, no object poses (what a real robot has);
+    - "all": everything recorded.
+    With `instruction`, `observation.environment_state` becomes the MiniLM embedding of each
+    frame's instruction text (a multi-task policy's conditioning; see `instruction.py`)."""
+    import shutil
+
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
-    from lerobot.datasets.dataset_tools import remove_feature
+    from lerobot.datasets.dataset_tools import add_features, remove_feature
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     src = LeRobotDataset(dataset_repo_id(dataset), root=dataset)
     cams = [k for k in src.meta.features if k.startswith("observation.images.")]
-    if not cams:
+    drop = {"state": cams, "cameras": [ENV_KEY], "all": []}[inputs]
+    if instruction and ENV_KEY not in drop:
+        drop = [*drop, ENV_KEY]
+    drop = [k for k in drop if k in src.meta.features]
+    if not drop and not instruction:
         return dataset
-    remove_feature(src, cams, output_dir=dest, repo_id="protoact/" + dest.name)
+    if dest.exists():
+        shutil.rmtree(dest)
+    if not instruction:
+        remove_feature(src, drop, output_dir=dest, repo_id="protoact/" + dest.name)
+        return dest
+    stage = dest.parent / f"{dest.name}_without"
+    if stage.exists():
+        shutil.rmtree(stage)
+    without = remove_feature(src, drop, output_dir=stage, repo_id="protoact/" + stage.name)
+    from .instruction import EMBEDDING_DIM, embed_instruction, embedding_names
+
+    tasks = without.meta.tasks  # DataFrame: task text (index) -> task_index
+    by_index = {int(row.task_index): embed_instruction(str(text)) for text, row in tasks.iterrows()}
+
+    def embedding(row, _episode, _frame):
+        return by_index[int(row["task_index"])]
+
+    info = {"dtype": "float32", "shape": [EMBEDDING_DIM], "names": embedding_names()}
+    add_features(without, {ENV_KEY: (embedding, info)}, output_dir=dest, repo_id="protoact/" + dest.name)
+    shutil.rmtree(stage)
+    # LeRobot does not compute stats for added features; the embedding's are those of the
+    # frames' instructions, weighted by how many frames each instruction has.
+    stats_path = dest / "meta" / "stats.json"
+    stats = json.loads(stats_path.read_text())
+    import numpy as np
+
+    counts = without_counts(dest)
+    vecs = np.stack([by_index[i] for i in counts]).astype(np.float64)
+    w = np.array([counts[i] for i in counts], dtype=np.float64)[:, None]
+    mean = (vecs * w).sum(0) / w.sum()
+    std = np.sqrt((((vecs - mean) ** 2) * w).sum(0) / w.sum())
+    stats[ENV_KEY] = {"mean": mean.tolist(), "std": std.tolist(), "min": vecs.min(0).tolist(),
+                      "max": vecs.max(0).tolist(), "count": [int(w.sum())]}
+    stats_path.write_text(json.dumps(stats, indent=4))
     return dest
+
+
+def without_counts(root: Path) -> dict[int, int]:
+    """Frames per task index of a LeRobot dataset (from its parquet data files)."""
+    import pandas as pd
+
+    counts: dict[int, int] = {}
+    for f in sorted((root / "data").glob("*/*.parquet")):
+        for idx, n in pd.read_parquet(f, columns=["task_index"])["task_index"].value_counts().items():
+            counts[int(idx)] = counts.get(int(idx), 0) + int(n)
+    return counts
+
+
+def write_feature_names(dataset: Path, ckpt: Path) -> None:
+    """The dataset's feature names beside the checkpoint, for the server's /metadata."""
+    info = json.loads((Path(dataset) / "meta" / "info.json").read_text())
+    feats = {k: {"shape": v.get("shape"), "names": v.get("names")} for k, v in info["features"].items()
+             if k.startswith("observation.") or k == "action"}
+    (Path(ckpt) / FEATURES_FILE).write_text(json.dumps(feats, indent=1))
 
 
 # Features that barely move across the demonstrations (a resting tube's height, the centrifuge
@@ -141,28 +206,27 @@ def dataset_with_std_floor(dataset: Path, dest: Path, floor: float = MIN_STATE_S
     return dest
 
 
+INPUTS = ("all", "state", "cameras")
+
+
 def train(dataset: Path, policy: str, steps: int, out: Path, device: str, batch_size: int = 8,
           num_workers: int = 2, extra: list[str] | None = None, lr: float | None = None,
-          inputs: str = "all", min_state_std: float | None = MIN_STATE_STD) -> Path:
-    """`inputs`: "all" (cameras + joint state + environment state) or "state" (no cameras).
-    `min_state_std`: floor for the normalisation std of the state features (None: as recorded)."""
+          inputs: str = "all", min_state_std: float | None = MIN_STATE_STD, instruction: bool = False) -> Path:
+    """`inputs`: "all" (cameras + joint state + environment state), "state" (no cameras) or
+    "cameras" (cameras + joint state, no object poses). `instruction`: condition on the
+    instruction text's embedding (multi-task). `min_state_std`: floor for the normalisation std
+    of the state features (None: as recorded)."""
     out = Path(out)
-    if inputs not in ("all", "state"):
-        raise SimError(f"inputs must be 'all' or 'state', not {inputs!r}")
+    if inputs not in INPUTS:
+        raise SimError(f"inputs must be one of {', '.join(INPUTS)}, not {inputs!r}")
     if out.exists() and any(out.iterdir()):
         raise SimError(f"output folder {out} exists and is not empty")
     if out.exists():
         out.rmdir()
     dataset = Path(dataset)
-    derived = None
-    if inputs == "state":
-        dataset_repo_id(dataset)
-        derived = out.parent / f"{out.name}_state_only_dataset"
-        if derived.exists():
-            import shutil
-
-            shutil.rmtree(derived)
-        dataset = state_only_dataset(dataset, derived)
+    dataset_repo_id(dataset)
+    derived = out.parent / f"{out.name}_{inputs}{'_instruction' if instruction else ''}_dataset"
+    dataset = derived_dataset(dataset, derived, inputs, instruction)
     if min_state_std:
         if dataset == derived:  # already our own copy
             floor_state_std(derived / "meta" / "stats.json", min_state_std)
@@ -175,11 +239,15 @@ def train(dataset: Path, policy: str, steps: int, out: Path, device: str, batch_
         # On a small, shared CPU one intra-op thread was 5-6x faster than two for these models
         # (thread oversubscription); PROTOACT_SIM_TRAIN_THREADS overrides.
         env["OMP_NUM_THREADS"] = os.environ.get("PROTOACT_SIM_TRAIN_THREADS", "1")
+    t0 = time.time()
     proc = subprocess.run(cmd, env=env)
     if proc.returncode != 0:
         raise SimError(f"LeRobot training failed (exit {proc.returncode}); command: {' '.join(cmd)}")
     ckpt = out / "checkpoints" / "last" / "pretrained_model"
     if not (ckpt / "config.json").is_file():
         raise SimError(f"training finished but no checkpoint at {ckpt}")
-    (out / "protoact_train.json").write_text(json.dumps({"command": cmd, "checkpoint": str(ckpt)}, indent=2))
+    write_feature_names(dataset, ckpt)
+    (out / "protoact_train.json").write_text(json.dumps({
+        "command": cmd, "checkpoint": str(ckpt), "device": device, "inputs": inputs, "instruction": instruction,
+        "steps": steps, "batch_size": batch_size, "train_seconds": round(time.time() - t0, 1)}, indent=2))
     return ckpt

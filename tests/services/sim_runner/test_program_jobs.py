@@ -12,29 +12,55 @@ from sim_helpers import ThreadServer, cli
 PROGRAM = {"stages": [
     {"monitor": [{"type": "resource_ready", "prepare": "15 mL tube, centrifuge, petri dish"}],
      "subtasks": [
-         {"action": "take_out_incubator", "object": "petri dish"},
+         {"action": "take_out_incubator", "object": "60 mm petri dish"},
          {"action": "aspirate", "object": "medium", "amount": "2mL"},
-         {"action": "pick_and_place", "object": "15 mL centrifuge tube", "place": "tube rack"},
          {"action": "put_into_centrifuge", "object": "15 mL centrifuge tube"},
-         {"action": "put_into_incubator", "object": "petri dish"}]}]}
+         {"action": "set_centrifuge", "force": "300g", "time": "5min"},
+         {"action": "start_device", "device": "centrifuge"},
+         {"action": "take_out_centrifuge", "object": "15 mL centrifuge tube"},
+         {"action": "put_into_incubator", "object": "96-well plate"},
+         {"action": "start_device", "device": "water bath"}]}]}
 
 
-def test_program_report():
+def test_program_report_physical_symbolic_unsupported_and_substitutions():
     rep = execute_program(PROGRAM, seed=0)
-    status = [(s["action"], s["status"]) for s in rep["steps"]]
-    assert status == [("take_out_incubator", "succeeded"), ("aspirate", "no_sim_task"),
-                      ("pick_and_place", "succeeded"), ("put_into_centrifuge", "succeeded"),
-                      ("put_into_incubator", "succeeded")]
-    assert rep["primitives_without_sim_task"] == ["aspirate"]
-    cent = rep["steps"][3]
-    assert [r["task"] for r in cent["results"]] == ["lid_open", "lid_close"]
+    got = [(s["action"], s["mode"], s["status"]) for s in rep["steps"]]
+    assert got == [("take_out_incubator", "physical", "succeeded"), ("aspirate", "unsupported", "unsupported"),
+                   ("put_into_centrifuge", "physical", "succeeded"), ("set_centrifuge", "symbolic", "succeeded"),
+                   ("start_device", "physical", "succeeded"), ("take_out_centrifuge", "physical", "succeeded"),
+                   ("put_into_incubator", "physical", "succeeded"), ("start_device", "unsupported", "unsupported")]
+    cent = rep["steps"][2]
+    assert [r["skill"] for r in cent["results"]] == ["lid_open", "tube_to_rotor", "lid_close"]
+    start = rep["steps"][4]["results"][0]
+    assert start["skill"] == "press_centrifuge_button" and start["rotor_turns"] >= 1
+    assert "300g" in start["detail"]  # the recorded settings are reported with the run
+    assert rep["steps"][6]["substitution"] == {"program": "96-well plate", "scene": "60 mm petri dish"}
+    assert "substitution" not in rep["steps"][0]
+    assert "water bath" in rep["steps"][7]["detail"]
+    assert (rep["physical"], rep["symbolic"], rep["unsupported"], rep["physical_succeeded"]) == (5, 1, 2, 5)
 
 
-def test_program_precondition_failure_is_reported():
-    prog = {"stages": [{"monitor": [], "subtasks": [{"action": "put_into_incubator", "object": "petri dish"}]}]}
+def test_precondition_failures_are_reported_and_the_program_goes_on():
+    prog = {"stages": [{"monitor": [], "subtasks": [
+        {"action": "put_into_incubator", "object": "60 mm dish"},      # the dish is already inside
+        {"action": "take_out_centrifuge", "object": "15 mL tube"},     # the tube is in the rack
+        {"action": "start_device", "device": "incubator"}]}]}
     rep = execute_program(prog)
-    assert rep["steps"][0]["status"] == "failed"
-    assert "precondition" in rep["steps"][0]["results"][0]["detail"]
+    assert [s["status"] for s in rep["steps"]] == ["failed", "succeeded", "succeeded"]
+    assert "not on the bench" in rep["steps"][0]["detail"]
+    assert "already in the rack" in rep["steps"][1]["results"][1]["detail"]
+
+
+def test_the_centrifuge_will_not_start_with_its_lid_open():
+    from protoact_sim.program import Scene
+
+    scene = Scene(seed=2)
+    try:
+        assert scene.run_skill("lid_open")["succeeded"]
+        res = scene.run_skill("press_centrifuge_button")
+    finally:
+        scene.close()
+    assert res["succeeded"] is False and "lid open" in res["detail"]
 
 
 @pytest.mark.parametrize("bad", [{}, {"stages": "x"}, {"stages": [{"subtasks": [{"object": "x"}]}]}])
@@ -96,7 +122,9 @@ def test_program_endpoint(runner):
     r = httpx.post(runner.url + "/v1/programs/execute", json={"program": prog, "seed": 1}, timeout=120)
     assert r.status_code == 200
     rep = r.json()
-    assert [s["status"] for s in rep["steps"]] == ["no_sim_task", "succeeded"]
+    assert [(s["mode"], s["status"]) for s in rep["steps"]] == [("unsupported", "unsupported"),
+                                                                 ("physical", "succeeded")]
+    assert rep["steps"][1]["substitution"]["scene"] == "60 mm petri dish"  # "petri dish" does not say 60 mm
     r = httpx.post(runner.url + "/v1/programs/execute", json={"program": {"stages": 3}})
     assert r.status_code == 422 and "stages" in r.json()["detail"]
 

@@ -59,10 +59,13 @@ def test_lighting_is_randomised(env):
     assert not np.allclose(l1, env.model.light_diffuse)
 
 
-def test_lid_predicates_need_angle_and_rest(env):
+def test_lid_predicates_need_the_handle_pinched_angle_and_rest(env):
     env.set_task("lid_open")
     env.reset(seed=0)
     env.set_joint("lid_hinge", LID_OPEN_LIMIT)
+    settle(env, 30)
+    assert not env.success(), "a lid that opened without the gripper pinching its handle is not opened"
+    env.progress["pinched_max"] = LID_OPEN_LIMIT  # as if the handle had been carried up
     env.data.qvel[env.model.joint("lid_hinge").dofadr[0]] = 2.0
     assert not env.success(), "moving lid is not at rest"
     settle(env, 30)
@@ -71,13 +74,15 @@ def test_lid_predicates_need_angle_and_rest(env):
     assert not env.success()
 
 
-def test_dish_predicates(env):
+def test_dish_predicates_need_the_dish_carried(env):
     env.set_task("dish_takeout")
     env.reset(seed=0)
     assert not env.success()  # dish on the shelf
     env.set_task("dish_place")
     settle(env, 5)
-    assert env.success()  # the same state is "dish resting inside the incubator"
+    assert not env.success(), "a dish that is on the shelf but was never carried there is not placed"
+    env.progress["carried"] = True
+    assert env.success()
 
 
 def test_tube_not_held_when_lifted_without_fingers(env):

@@ -51,10 +51,31 @@
       <geom name="tube_cap" type="cylinder" size="0.009 0.006" pos="0 0 0.055" material="blue_plastic" mass="0.002"/>
     </body>
 
-    <!-- centrifuge: body with a lid hinged at the back edge; handle bar in front of the lid -->
+    <!-- centrifuge: a hollow housing (floor and four walls, top at 0.13) with a rotor inside
+         (a hinge about z driven by a velocity actuator; one tube slot at its centre), a lid
+         hinged at the back edge with a handle bar in front, and a console on the -y side with
+         a start button and a status light (grey idle, green running) -->
     <body name="centrifuge" pos="0.40 -0.25 0" childclass="lab">
-      <geom name="centrifuge_base" type="box" size="0.09 0.09 0.065" pos="0 0 0.065" material="white_plastic"/>
-      <geom type="cylinder" size="0.06 0.002" pos="0 0 0.1305" rgba="0.2 0.2 0.2 1"/>
+      <geom name="centrifuge_base" type="box" size="0.09 0.09 0.005" pos="0 0 0.005" material="white_plastic"/>
+      <geom name="centrifuge_front" type="box" size="0.005 0.09 0.06" pos="-0.085 0 0.07" material="white_plastic"/>
+      <geom type="box" size="0.005 0.09 0.06" pos="0.085 0 0.07" material="white_plastic"/>
+      <geom type="box" size="0.08 0.005 0.06" pos="0 0.085 0.07" material="white_plastic"/>
+      <geom type="box" size="0.08 0.005 0.06" pos="0 -0.085 0.07" material="white_plastic"/>
+      <geom name="centrifuge_console" type="box" size="0.06 0.015 0.05" pos="0 -0.105 0.05" material="white_plastic"/>
+      <geom name="centrifuge_button" type="box" size="0.012 0.008 0.003" pos="0.025 -0.105 0.103" rgba="0.8 0.15 0.1 1"/>
+      <geom name="centrifuge_light" type="box" size="0.008 0.006 0.002" pos="-0.03 -0.105 0.102" rgba="0.35 0.35 0.35 1"
+            contype="0" conaffinity="0"/>
+      <body name="rotor" pos="0 0 0.01">
+        <joint name="rotor" type="hinge" axis="0 0 1" damping="0.001" armature="0.001"/>
+        <geom name="rotor_hub" type="cylinder" size="0.06 0.002" pos="0 0 0.002" rgba="0.2 0.2 0.2 1" mass="0.2"/>
+        <geom type="box" size="0.02 0.006 0.025" pos="0 0.018 0.029" rgba="0.3 0.3 0.32 1" mass="0.02"/>
+        <geom type="box" size="0.02 0.006 0.025" pos="0 -0.018 0.029" rgba="0.3 0.3 0.32 1" mass="0.02"/>
+        <geom type="box" size="0.006 0.012 0.025" pos="0.018 0 0.029" rgba="0.3 0.3 0.32 1" mass="0.02"/>
+        <geom type="box" size="0.006 0.012 0.025" pos="-0.018 0 0.029" rgba="0.3 0.3 0.32 1" mass="0.02"/>
+        <geom name="rotor_arm" type="box" size="0.055 0.006 0.003" pos="0 0 0.006" rgba="0.85 0.7 0.2 1" mass="0.02"
+              contype="0" conaffinity="0"/>
+        <site name="rotor_slot" pos="0 0 0.004" size="0.005" group="4"/>
+      </body>
       <body name="centrifuge_lid" pos="0.09 0 0.13">
         <joint name="lid_hinge" type="hinge" axis="0 1 0" range="0 1.745" damping="0.03" armature="0.002"/>
         <geom name="lid" type="box" size="0.09 0.09 0.008" pos="-0.09 0 0.008" material="lid" mass="0.25"/>
@@ -75,6 +96,9 @@
       <geom type="box" size="0.12 0.005 0.24" pos="0 -0.135 0.24" material="white_plastic"/>
       <geom name="incubator_shelf" type="box" size="0.11 0.13 0.005" pos="0 0 0.085" material="steel"/>
       <site name="shelf_center" pos="-0.02 0 0.09" size="0.005" group="4"/>
+      <geom name="incubator_button" type="box" size="0.012 0.012 0.003" pos="-0.07 -0.08 0.483" rgba="0.8 0.15 0.1 1"/>
+      <geom name="incubator_light" type="box" size="0.008 0.008 0.002" pos="-0.07 -0.03 0.482" rgba="0.35 0.35 0.35 1"
+            contype="0" conaffinity="0"/>
       <body name="incubator_door" pos="-0.12 0.14 0.24">
         <joint name="door_hinge" type="hinge" axis="0 0 1" range="-3.1 0" damping="0.5" armature="0.01"/>
         <geom name="door" type="box" size="0.005 0.14 0.23" pos="-0.006 -0.14 0.005" material="white_plastic" mass="1.0"/>
@@ -91,8 +115,13 @@
     <body name="view_target" pos="0.42 0 0.08"/>
   </worldbody>
 
+  <actuator>
+    <velocity name="rotor_motor" joint="rotor" kv="0.02" ctrlrange="-20 20" forcerange="-0.02 0.02"/>
+  </actuator>
+
   <contact>
     <exclude body1="centrifuge" body2="centrifuge_lid"/>
+    <exclude body1="centrifuge" body2="rotor"/>
     <exclude body1="incubator" body2="incubator_door"/>
   </contact>
 </mujoco>
