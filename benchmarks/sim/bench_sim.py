@@ -141,6 +141,24 @@ def bench_latency(image_size: int, n: int = 300) -> dict:
                 srv.append(c.last_timing["server_ms"])
             res[name] = {"p50": pct(lat, 50), "p99": pct(lat, 99), "server_p50": pct(srv, 50)}
             c.close()
+        # the same observation over the websocket (openpi's protocol and its real client)
+        try:
+            from openpi_client.websocket_client_policy import WebsocketClientPolicy
+
+            ws = WebsocketClientPolicy(host="127.0.0.1", port=port)
+            ws.infer({"reset": True, "task": "lid_open"})
+            ws_obs = {k: v for k, v in send.items() if k != "task"}
+            ws.infer(ws_obs)
+            lat, srv = [], []
+            for _ in range(n):
+                t0 = time.perf_counter()
+                out = ws.infer(ws_obs)
+                lat.append((time.perf_counter() - t0) * 1000)
+                srv.append(out["server_timing"]["infer_ms"])
+            res["websocket_openpi_ms"] = {"p50": pct(lat, 50), "p99": pct(lat, 99), "server_p50": pct(srv, 50)}
+            ws._ws.close()
+        except ImportError:
+            res["websocket_openpi_ms"] = "openpi-client not installed"
         # end-to-end control loop over HTTP: render both cameras, send, apply chunks, check predicate
         c = PolicyClient(url)
         spec = c.metadata()["observation"]

@@ -36,13 +36,15 @@ def demo(task: Annotated[str, typer.Option(help="task name or 'all'")],
          repo_id: str = "protoact/sim_demos",
          seed: int = 0,
          augment: Annotated[bool, typer.Option(help="odd episodes get lighting + execution-speed augmentation")] = True,
-         image_size: int = 96):
+         image_size: int = 96,
+         cameras: Annotated[bool, typer.Option(help="record the two cameras (--no-cameras: state-only "
+                                                "datasets, several times faster to record)")] = True):
     """Collect scripted demonstrations as a LeRobot dataset."""
     from .dataset import collect_demos
 
     if out.exists():
         _fail(f"{out} already exists; choose a new dataset folder")
-    rep = _guard(lambda: collect_demos(task, episodes, out, repo_id, seed, augment, image_size))
+    rep = _guard(lambda: collect_demos(task, episodes, out, repo_id, seed, augment, image_size, cameras=cameras))
     typer.echo(json.dumps({"dataset": str(out), "repo_id": repo_id, "kept": rep.kept,
                            "dropped_augmented": rep.dropped_augmented, "dropped_plain": rep.dropped_plain,
                            "frames": rep.frames}, indent=2))
@@ -124,7 +126,9 @@ def runner(host: str = "127.0.0.1", port: int = 8200):
 
 @app.command()
 def program(file: Annotated[Path, typer.Argument(help="action program JSON")], seed: int = 0,
-            video: Path | None = None):
+            video: Path | None = None,
+            policy_server: Annotated[str | None, typer.Option(help="policy server that plays the five benchmark "
+                                                              "tasks (default: the scripted expert)")] = None):
     """Execute a parsed action program in the scene and print the step report."""
     from .program import execute_program
 
@@ -132,8 +136,14 @@ def program(file: Annotated[Path, typer.Argument(help="action program JSON")], s
         try:
             prog = json.loads(file.read_text())
         except (OSError, ValueError) as exc:
-            _fail(f"cannot read action program {file}: {exc}")
-        rep = execute_program(prog, seed=seed, video=video)
+            _fail(f"{file}: cannot read action program: {exc}")
+        policy = None
+        if policy_server:
+            from .client import PolicyClient
+
+            policy = PolicyClient(policy_server)
+            policy.health()
+        rep = execute_program(prog, seed=seed, video=video, policy=policy)
         typer.echo(json.dumps(rep, indent=2))
 
     _guard(go)

@@ -20,13 +20,13 @@ from .tasks import ACTION_NAMES, ENV_STATE_NAMES, FPS, STATE_NAMES, TASKS, WetLa
 ROBOT_TYPE = "protoact_lab_arm"
 
 
-def features(image_size: int) -> dict:
+def features(image_size: int, cameras: bool = True) -> dict:
     f = {
         STATE_KEY: {"dtype": "float32", "shape": (len(STATE_NAMES),), "names": STATE_NAMES},
         ENV_KEY: {"dtype": "float32", "shape": (len(ENV_STATE_NAMES),), "names": ENV_STATE_NAMES},
         "action": {"dtype": "float32", "shape": (len(ACTION_NAMES),), "names": ACTION_NAMES},
     }
-    for cam in CAMERAS:
+    for cam in CAMERAS if cameras else ():
         f[image_key(cam)] = {"dtype": "image", "shape": (image_size, image_size, 3),
                              "names": ["height", "width", "channel"]}
     return f
@@ -63,7 +63,7 @@ def record_expert_episode(env: WetLabEnv, expert: ScriptedPolicy, task: str, see
 
 def collect_demos(tasks, episodes: int, out: Path | str, repo_id: str = "protoact/sim_demos", seed: int = 0,
                   augment: bool = True, image_size: int = 96, progress: bool = True,
-                  max_attempts_factor: int = 2) -> DemoReport:
+                  max_attempts_factor: int = 2, cameras: bool = True) -> DemoReport:
     """Records `episodes` successful demonstrations per task (at most `max_attempts_factor` times as
     many attempts); odd attempts are augmented (lighting, execution speed 0.8-1.25x)."""
     os.environ.setdefault("HF_HUB_OFFLINE", "1")
@@ -71,9 +71,9 @@ def collect_demos(tasks, episodes: int, out: Path | str, repo_id: str = "protoac
 
     names = resolve_tasks(tasks)
     out = Path(out)
-    ds = LeRobotDataset.create(repo_id=repo_id, fps=FPS, features=features(image_size), root=out,
-                               robot_type=ROBOT_TYPE, use_videos=False, image_writer_threads=2)
-    env = WetLabEnv(names[0], image_size=image_size, render=True)
+    ds = LeRobotDataset.create(repo_id=repo_id, fps=FPS, features=features(image_size, cameras), root=out,
+                               robot_type=ROBOT_TYPE, use_videos=False, image_writer_threads=2 if cameras else 0)
+    env = WetLabEnv(names[0], image_size=image_size, render=cameras)
     expert = ScriptedPolicy(model=env.model)
     report = DemoReport()
     rng = np.random.default_rng(seed)

@@ -25,7 +25,7 @@ from fastapi.responses import JSONResponse
 from pydantic import BaseModel, Field, field_validator
 
 from .errors import NotFoundError, SimError, UnknownTaskError
-from .http_common import install_error_handlers
+from .http_common import BodySizeLimit, install_error_handlers
 from .runner import empty_row
 from .tasks import resolve_tasks
 
@@ -133,8 +133,11 @@ Store = Annotated[JobStore, Depends(get_store)]
 
 
 def create_app(jobs_dir: str | None = None) -> FastAPI:
-    app = FastAPI(title="ProtoAct sim_runner job service", version="0.1.0")
+    from .settings import get_settings
+
+    app = FastAPI(title="ProtoAct sim_runner job service", version="0.2.0")
     install_error_handlers(app)
+    app.add_middleware(BodySizeLimit, max_bytes=get_settings().max_body_bytes)
     app.state.store = JobStore(jobs_dir or os.environ.get("PROTOACT_SIM_JOBS_DIR"))
 
     @app.get("/healthz")

@@ -16,6 +16,7 @@ import numpy as np
 
 from .errors import ObservationError, PolicyLoadError
 from .expert import ScriptedPolicy
+from .instruction import INSTRUCTION_FEATURE_PREFIX
 from .spec import ENV_KEY, STATE_KEY, default_observation_spec, known_feature_names
 from .tasks import TASKS, task_for
 
@@ -102,10 +103,18 @@ class LeRobotPolicy(DefaultSession):
                 spec[key] = {"dtype": "float32", "shape": list(feat.shape),
                              "names": names.get(key) or known_feature_names(key, feat.shape[0]),
                              "required": True}
+        # A multi-task checkpoint has the instruction's embedding as (the tail of) the environment
+        # state; the server computes it from the `task` text, so clients send the text (and the
+        # object poses, if the policy reads them), never the vector.
         self.instruction_embedding = _instruction_embedding_feature(names)
+        self.env_names_sent = None
         if self.instruction_embedding:
-            # computed by the server from the instruction text: clients send `task`, not the vector
-            spec.pop(self.instruction_embedding, None)
+            sent = [n for n in names[ENV_KEY] if not str(n).startswith(INSTRUCTION_FEATURE_PREFIX)]
+            if sent:
+                spec[ENV_KEY] = {**spec[ENV_KEY], "shape": [len(sent)], "names": sent}
+                self.env_names_sent = sent
+            else:
+                spec.pop(ENV_KEY, None)
         spec["task"] = {"dtype": "string", "shape": [], "required": bool(self.instruction_embedding)}
         self.spec = spec
 
@@ -128,7 +137,8 @@ class LeRobotPolicy(DefaultSession):
         if self.instruction_embedding:
             from .instruction import embed_instruction
 
-            batch[self.instruction_embedding] = torch.from_numpy(embed_instruction(text)).unsqueeze(0)
+            emb = torch.from_numpy(embed_instruction(text)).unsqueeze(0)
+            batch[ENV_KEY] = torch.cat([batch[ENV_KEY], emb], dim=1) if self.env_names_sent else emb
         batch["task"] = [text]
         with self.lock, torch.inference_mode():
             batch = self.pre(batch)
@@ -183,12 +193,8 @@ def _recorded_names(ckpt: Path) -> dict:
 
 
 def _instruction_embedding_feature(names: dict) -> str | None:
-    from .instruction import INSTRUCTION_FEATURE_PREFIX
-
-    for key, n in names.items():
-        if key == ENV_KEY and n and str(n[0]).startswith(INSTRUCTION_FEATURE_PREFIX):
-            return key
-    return None
+    n = names.get(ENV_KEY) or []
+    return ENV_KEY if any(str(x).startswith(INSTRUCTION_FEATURE_PREFIX) for x in n) else None
 
 
 class TaskRouter(DefaultSession):

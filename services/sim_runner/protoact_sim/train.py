@@ -104,6 +104,8 @@ def derived_dataset(dataset: Path, dest: Path, inputs: str, instruction: bool = 
     src = LeRobotDataset(dataset_repo_id(dataset), root=dataset)
     cams = [k for k in src.meta.features if k.startswith("observation.images.")]
     drop = {"state": cams, "cameras": [ENV_KEY], "all": []}[inputs]
+    # with an instruction, the object poses the policy may read stay in front of the embedding
+    keep_env = instruction and ENV_KEY in src.meta.features and ENV_KEY not in drop
     if instruction and ENV_KEY not in drop:
         drop = [*drop, ENV_KEY]
     drop = [k for k in drop if k in src.meta.features]
@@ -120,41 +122,43 @@ def derived_dataset(dataset: Path, dest: Path, inputs: str, instruction: bool = 
     without = remove_feature(src, drop, output_dir=stage, repo_id="protoact/" + stage.name)
     from .instruction import EMBEDDING_DIM, embed_instruction, embedding_names
 
+    import numpy as np
+
     tasks = without.meta.tasks  # DataFrame: task text (index) -> task_index
     by_index = {int(row.task_index): embed_instruction(str(text)) for text, row in tasks.iterrows()}
+    env_names = list(src.meta.features[ENV_KEY]["names"]) if keep_env else []
+    poses = _feature_column(src, ENV_KEY) if keep_env else None
+    task_index = _feature_column(src, "task_index")
 
-    def embedding(row, _episode, _frame):
-        return by_index[int(row["task_index"])]
+    def conditioned(row, _episode, _frame):
+        emb = by_index[int(row["task_index"])]
+        return np.concatenate([poses[int(row["index"])], emb]).astype(np.float32) if keep_env else emb
 
-    info = {"dtype": "float32", "shape": [EMBEDDING_DIM], "names": embedding_names()}
-    add_features(without, {ENV_KEY: (embedding, info)}, output_dir=dest, repo_id="protoact/" + dest.name)
+    info = {"dtype": "float32", "shape": [len(env_names) + EMBEDDING_DIM], "names": env_names + embedding_names()}
+    add_features(without, {ENV_KEY: (conditioned, info)}, output_dir=dest, repo_id="protoact/" + dest.name)
     shutil.rmtree(stage)
     # LeRobot does not compute stats for added features; the embedding's are those of the
     # frames' instructions, weighted by how many frames each instruction has.
     stats_path = dest / "meta" / "stats.json"
     stats = json.loads(stats_path.read_text())
-    import numpy as np
-
-    counts = without_counts(dest)
-    vecs = np.stack([by_index[i] for i in counts]).astype(np.float64)
-    w = np.array([counts[i] for i in counts], dtype=np.float64)[:, None]
-    mean = (vecs * w).sum(0) / w.sum()
-    std = np.sqrt((((vecs - mean) ** 2) * w).sum(0) / w.sum())
-    stats[ENV_KEY] = {"mean": mean.tolist(), "std": std.tolist(), "min": vecs.min(0).tolist(),
-                      "max": vecs.max(0).tolist(), "count": [int(w.sum())]}
+    embs = np.stack([by_index[int(i)] for i in task_index]).astype(np.float64)
+    rows = np.concatenate([poses.astype(np.float64), embs], axis=1) if keep_env else embs
+    stats[ENV_KEY] = {"mean": rows.mean(0).tolist(), "std": rows.std(0).tolist(), "min": rows.min(0).tolist(),
+                      "max": rows.max(0).tolist(), "count": [len(rows)]}
     stats_path.write_text(json.dumps(stats, indent=4))
     return dest
 
 
-def without_counts(root: Path) -> dict[int, int]:
-    """Frames per task index of a LeRobot dataset (from its parquet data files)."""
+def _feature_column(ds, key: str):
+    """One feature of every frame of a LeRobot dataset, in global frame-index order."""
+    import numpy as np
     import pandas as pd
 
-    counts: dict[int, int] = {}
-    for f in sorted((root / "data").glob("*/*.parquet")):
-        for idx, n in pd.read_parquet(f, columns=["task_index"])["task_index"].value_counts().items():
-            counts[int(idx)] = counts.get(int(idx), 0) + int(n)
-    return counts
+    parts = [pd.read_parquet(f, columns=["index", key]) for f in sorted((ds.root / "data").glob("*/*.parquet"))]
+    df = pd.concat(parts).sort_values("index")
+    if not (df["index"].to_numpy() == np.arange(len(df))).all():
+        raise SimError(f"{ds.root}: frame indices are not 0..N-1")
+    return np.stack(df[key].to_numpy()) if df[key].dtype == object else df[key].to_numpy()
 
 
 def write_feature_names(dataset: Path, ckpt: Path) -> None:

@@ -153,3 +153,49 @@ def test_briefly_trained_state_policy_grasps_the_randomised_tube(tmp_path):
     row = res["table"]["tube_pickup"]
     assert row["error"] == 0, res["episodes"]
     assert row["success"] >= 7, row
+
+
+def test_camera_policy_sees_no_object_poses_and_multitask_reads_the_instruction(tmp_path):
+    """`--inputs cameras`: the two cameras and the joint state, nothing of the simulator's object
+    poses. With `--instruction` (multi-task) the policy is conditioned on the MiniLM embedding of
+    the instruction text, which the server computes from the `task` the client sends."""
+    from protoact_sim.instruction import embed_instruction
+    from protoact_sim.tasks import TASKS, WetLabEnv
+
+    data = tmp_path / "two_tasks"
+    collect_demos(["lid_open", "tube_pickup"], 1, data, repo_id="protoact/two_tasks", seed=5, image_size=32,
+                  progress=False, augment=False)
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+    from protoact_sim.train import derived_dataset
+
+    cam = derived_dataset(data, tmp_path / "cam_only", "cameras")
+    feats = LeRobotDataset("protoact/cam_only", root=cam).meta.features
+    assert {k for k in feats if k.startswith("observation.")} == {
+        "observation.images.front", "observation.images.wrist", "observation.state"}
+    multi = load_policy(str(train(data, "act", 1, tmp_path / "multi", "cpu", batch_size=2, num_workers=0,
+                                  inputs="cameras", instruction=True)), "cpu")
+    assert "observation.environment_state" not in multi.spec and multi.spec["task"]["required"]
+    stats = json.loads((tmp_path / "multi_cameras_instruction_dataset" / "meta" / "stats.json").read_text())
+    emb = [embed_instruction(TASKS[t].instruction) for t in ("lid_open", "tube_pickup")]
+    mean = np.array(stats["observation.environment_state"]["mean"])
+    assert mean.shape == (384,) and np.allclose(mean, np.mean(emb, axis=0), atol=0.02)  # per-frame weighting
+    assert np.linalg.norm(emb[0] - emb[1]) > 0.3 and np.isclose(np.linalg.norm(emb[0]), 1.0, atol=1e-4)
+    env = WetLabEnv("lid_open", image_size=32)
+    obs = env.reset(seed=0)
+    env.close()
+    send = {k: v for k, v in obs.items() if k in multi.spec}
+    with ThreadServer(create_app(multi)) as srv:
+        c = PolicyClient(srv.url)
+        md = c.metadata()
+        assert md["observation"]["observation.state"]["names"][0] == "j1"
+        c.reset("lid_open")
+        assert c.infer(send).shape == (multi.chunk_size, 7)
+        r = httpx_post_without_task(srv.url, {k: v for k, v in send.items() if k != "task"})
+        assert r.status_code == 422 and "task" in r.json()["detail"]
+
+
+def httpx_post_without_task(url, obs):
+    import httpx
+    from protoact_sim import wire
+
+    return httpx.post(url + "/infer", content=wire.pack(obs), headers={"content-type": wire.MSGPACK})
