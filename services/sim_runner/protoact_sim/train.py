@@ -120,9 +120,9 @@ def derived_dataset(dataset: Path, dest: Path, inputs: str, instruction: bool = 
     if stage.exists():
         shutil.rmtree(stage)
     without = remove_feature(src, drop, output_dir=stage, repo_id="protoact/" + stage.name)
-    from .instruction import EMBEDDING_DIM, embed_instruction, embedding_names
-
     import numpy as np
+
+    from .instruction import EMBEDDING_DIM, embed_instruction, embedding_names
 
     tasks = without.meta.tasks  # DataFrame: task text (index) -> task_index
     by_index = {int(row.task_index): embed_instruction(str(text)) for text, row in tasks.iterrows()}
