@@ -335,31 +335,28 @@ class WetLabEnv:
     def joint_v(self, joint: str) -> float:
         return float(self.data.qvel[self.model.joint(joint).dofadr[0]])
 
+    def _contact_pairs(self) -> np.ndarray:
+        """(ncon, 2) geom ids of the active contacts."""
+        return np.asarray(self.data.contact.geom[: self.data.ncon]).reshape(-1, 2)
+
     def contacts_of(self, body: str) -> set[str]:
         """Names of the geoms touching any geom of `body`."""
+        pairs = self._contact_pairs()
+        if not len(pairs):
+            return set()
         bid = self.model.body(body).id
-        out = set()
-        for c in self.data.contact[: self.data.ncon]:
-            b1, b2 = self.model.geom_bodyid[c.geom1], self.model.geom_bodyid[c.geom2]
-            if b1 == bid:
-                other = c.geom2
-            elif b2 == bid:
-                other = c.geom1
-            else:
-                continue
-            out.add(self._geom_names[other])
-        return out
+        bodies = self.model.geom_bodyid[pairs]
+        others = np.concatenate([pairs[bodies[:, 0] == bid, 1], pairs[bodies[:, 1] == bid, 0]])
+        return {self._geom_names[g] for g in others}
 
     def geom_contacts(self, geom: str) -> set[str]:
         """Names of the geoms touching the geom `geom`."""
+        pairs = self._contact_pairs()
+        if not len(pairs):
+            return set()
         gid = self.model.geom(geom).id
-        out = set()
-        for c in self.data.contact[: self.data.ncon]:
-            if c.geom1 == gid:
-                out.add(self._geom_names[c.geom2])
-            elif c.geom2 == gid:
-                out.add(self._geom_names[c.geom1])
-        return out
+        others = np.concatenate([pairs[pairs[:, 0] == gid, 1], pairs[pairs[:, 1] == gid, 0]])
+        return {self._geom_names[g] for g in others}
 
     # -- episode
     def reset(self, seed: int | None = None, augment: bool = False) -> dict:
