@@ -140,6 +140,7 @@ def test_training_normalises_object_poses_and_leaves_the_dataset_as_recorded(tin
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(1500)  # 270 s in a quiet CI run; demos now run to the time limit
 def test_briefly_trained_state_policy_grasps_the_randomised_tube(tmp_path):
     """The learning path end to end, at CI size: 10 scripted demonstrations, 600 ACT steps on
     joint state + object poses, 10 unseen resets (rack offsets of up to 3 cm). The policy has to
