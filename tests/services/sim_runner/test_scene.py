@@ -43,7 +43,12 @@ def test_scene_has_the_required_parts():
     assert lid.limited and 1.5 < lid.range[1] < 1.9 and door.limited
     m.geom("lid_handle")
     m.geom("incubator_shelf")
-    assert m.nu == 8 and all(m.actuator(i).gaintype == mujoco.mjtGain.mjGAIN_FIXED for i in range(m.nu))
+    # 6 arm joints + 2 fingers, then the centrifuge rotor's motor
+    assert m.nu == 9 and all(m.actuator(i).gaintype == mujoco.mjtGain.mjGAIN_FIXED for i in range(m.nu))
+    assert m.actuator(8).name == "rotor_motor" and m.joint("rotor").type == mujoco.mjtJoint.mjJNT_HINGE
+    for geom in ("centrifuge_button", "centrifuge_light", "incubator_button", "incubator_light", "rotor_hub"):
+        m.geom(geom)
+    m.site("rotor_slot")
     arm_joints = [m.joint(f"j{i}") for i in range(1, 7)]
     assert all(j.type == mujoco.mjtJoint.mjJNT_HINGE for j in arm_joints)
     m.site("tcp")

@@ -45,7 +45,8 @@ def test_infer_msgpack_typed_buffers(scripted_server, obs):
     # the raw wire really is msgpack with typed buffers (no pickle)
     body = wire.pack({"observation.state": obs["observation.state"],
                       "observation.environment_state": obs["observation.environment_state"]})
-    r = httpx.post(scripted_server.url + "/infer", content=body, headers={"content-type": wire.MSGPACK})
+    r = httpx.post(scripted_server.url + "/infer", content=body,
+                   headers={"content-type": wire.MSGPACK, "x-session-id": c.session_id})  # c's session: reset
     assert r.headers["content-type"] == wire.MSGPACK
     raw = msgpack.unpackb(r.content)
     assert raw["actions"]["dtype"] == "float32" and raw["actions"]["shape"] == [10, 7]
