@@ -75,6 +75,13 @@ class NoteAccount:
     outcome: NoteOutcome
     subtasks: list[int] = field(default_factory=list)  # subtask numbers (in Y1) it touched
     reason: str | None = None
+    # What shows the outcome: one entry per requirement the note states that holds in Y1,
+    # {"check": what was required, "holds": what was found, "subtasks": [Y1 numbers]}.
+    evidence: list[dict[str, Any]] = field(default_factory=list)
+    # The edits made for this note (`protoact.refine.edits`, as dicts: {"edit": "insert", ...}).
+    edits: list[dict[str, Any]] = field(default_factory=list)
+    # What the note asks that was not done (partially_applied / not_applied), one line each.
+    left: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -83,7 +90,10 @@ class NoteAccount:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> NoteAccount:
-        return cls(**{**d, "outcome": NoteOutcome(d["outcome"])})
+        """Reads the dicts of every version (older ones have no evidence/edits/left; unknown keys
+        from newer ones are ignored)."""
+        known = {f: d[f] for f in ("number", "text", "subtasks", "reason", "evidence", "edits", "left") if f in d}
+        return cls(**known, outcome=NoteOutcome(d["outcome"]))
 
 
 _NOTE_START = re.compile(r"^\s*(?:note\s*)?(\d+)[.)、:]\s*", re.I)

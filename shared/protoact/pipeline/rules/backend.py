@@ -2,7 +2,7 @@
 
 parse:      protocol -> clauses (`clauses.py`) -> operations (`operations.py`) -> Y0 (`planner.py`);
             references rename objects the retrieved examples annotate differently (`exemplars.py`)
-refine:     Y0 + reviewer notes -> Y1 (`notes.py`), one account per note
+refine:     Y0 + reviewer notes -> Y1 (`protoact.refine`: checked edits), one account per note
 to_program: Y1 TEXT -> action program (`mapper.py`), valid against the action space
 """
 
@@ -15,7 +15,6 @@ from protoact.action_space import validate_program
 from protoact.errors import InputError
 from protoact.ir import IntermediateParse
 from protoact.pipeline.rules import exemplars
-from protoact.pipeline.rules import notes as notes_mod
 from protoact.pipeline.rules.clauses import read_protocol
 from protoact.pipeline.rules.mapper import ir_to_program
 from protoact.pipeline.rules.operations import (
@@ -72,7 +71,9 @@ class RulesBackend:
     def refine(self, y0: IntermediateParse, notes: list[Note], history: list[Message],
                protocol: str) -> tuple[IntermediateParse, list[NoteAccount], StageInfo, list[Message]]:
         info = StageInfo(stage="refine_checker", backend=self.name)
-        y1, accounts, warnings = notes_mod.apply_notes(y0, notes, protocol)
+        from protoact.refine import refine_notes
+
+        y1, accounts, warnings = refine_notes(y0, notes, protocol)
         info.warnings.extend(warnings)
         info.extra["applied"] = sum(1 for a in accounts if a.outcome == "applied")
         new_history = [*history, {"role": "user", "content": "\n".join(f"{n.number}. {n.text}" for n in notes)},
