@@ -25,7 +25,15 @@ from protoact.refine.draft import Draft
 from protoact.refine.edits import AddMonitor, Edit, Insert, Remove, Repeat, Replace, SetValue, Split
 from protoact.refine.edits import Move as MoveEdit
 from protoact.refine.steps import find_step, protocol_steps, step_of_subtasks
-from protoact.refine.wants import QUANTITY_KEYS, BuildError, Context, Want, build_all, same_value
+from protoact.refine.wants import (
+    QUANTITY_KEYS,
+    BuildError,
+    Context,
+    Want,
+    build_all,
+    same_value,
+    there_already,
+)
 
 
 class Unresolvable(Exception):
@@ -110,31 +118,69 @@ class Scope:
                 found.append(step.id)
             ids = found if ids is None else [i for i in ids if i in found] or found
         if self.quote:
-            q = self.quote.lower()
-            hits = [s.id for s in draft.steps() if q in s.text.lower()]
+            q = _plain(self.quote)
+            hits = [s.id for s in draft.steps() if q in _plain(s.text)]
             if not hits:
-                hits = _quote_in_protocol(self.quote, draft, view, env)
+                hits = _quote_in_protocol(self.quote, draft, view, env, ids)
             if not hits:
                 raise Unresolvable(f"the quoted text “{self.quote}” is neither in the protocol nor in the parse")
             ids = hits if ids is None else [i for i in ids if i in hits] or hits
         return ids
 
 
-def _quote_in_protocol(quote: str, draft: Draft, view: View, env: Env) -> list[int]:
-    """Steps made from the protocol step that contains the quoted words."""
-    start = env.protocol.lower().find(quote.lower())
-    if start < 0:
+def _plain(text: str) -> str:
+    return re.sub(r"[^a-z0-9%]+", " ", text.lower()).strip()
+
+
+_QUOTE_STOP = frozenset(["the", "a", "an", "and", "or", "of", "to", "in", "into", "on", "with", "them", "it", "its", "their", "this", "that", "be", "is", "are"])
+
+
+def _find_quote(quote: str, protocol: str) -> int:
+    """Where the quoted words stand in the protocol: as written, or (reviewers quote loosely) as the
+    same content words in order within a short stretch; -1 when not found."""
+    plain_protocol = protocol.lower()
+    at = plain_protocol.find(quote.lower())
+    if at >= 0:
+        return at
+    words = [w for w in re.findall(r"[a-z0-9%]+", quote.lower()) if w not in _QUOTE_STOP]
+    if not words:
+        return -1
+    for m in re.finditer(re.escape(words[0]), plain_protocol):
+        pos, ok = m.end(), True
+        for w in words[1:]:
+            nxt = plain_protocol.find(w, pos)
+            if nxt < 0 or nxt - pos > 40:
+                ok = False
+                break
+            pos = nxt + len(w)
+        if ok:
+            return m.start()
+    return -1
+
+
+def _quote_in_protocol(quote: str, draft: Draft, view: View, env: Env, scope_ids: list[int] | None) -> list[int]:
+    """Steps made from the protocol text the quote names. Known exactly from source spans; otherwise
+    the subtasks of that protocol step that share the quote's nouns (a quote may also paraphrase:
+    "discard the aorta" for "remove the aorta", then the nouns in the scope are used)."""
+    start = _find_quote(quote, env.protocol)
+    if start >= 0:
+        for s in draft.steps():
+            for it in s.items or ():
+                if any(a <= start < b for a, b in it.source):
+                    return [s.id]
+        psteps = protocol_steps(env.protocol)
+        hit = next((p for p in psteps if p.span[0] <= start < p.span[1]), None)
+        if hit is not None:
+            labels = step_of_subtasks(draft, env.protocol, psteps)
+            scope_ids = [s for s in view.step_order if labels.get(s) == hit.label]
+    if not scope_ids:
         return []
-    for s in draft.steps():
-        for it in s.items or ():
-            if any(a <= start < b for a, b in it.source):
-                return [s.id]
-    psteps = protocol_steps(env.protocol)
-    hit = next((p for p in psteps if p.span[0] <= start < p.span[1]), None)
-    if hit is None:
+    nouns = [w for w in re.findall(r"[a-z0-9%-]+", quote.lower()) if w not in _QUOTE_STOP and len(w) > 2
+             and not re.match(r"(?:discard|remove|add|collect|resuspend|transfer|place|put|wash|rinse|centrifuge|take|move)\w*$", w)]
+    if not nouns:
         return []
-    labels = step_of_subtasks(draft, env.protocol, psteps)
-    return [s for s in view.step_order if labels.get(s) == hit.label]
+    by_id = {s.id: s for s in draft.steps()}
+    return [i for i in scope_ids if any(n in by_id[i].text.lower() for n in nouns)]
 
 
 def _region(view: View, ids: list[int] | None) -> tuple[int, int]:
@@ -380,6 +426,12 @@ class Sequence(Clause):
     def _spots(self, draft: Draft, view: View, env: Env) -> list[Spot]:
         return self.spots(draft, view, env, segments=_starts(self.wants) + 1)
 
+    def _there(self, k: int, matched: list[Act | None], view: View, spot: Spot, env: Env) -> bool:
+        """A wanted move to where the vessel already is, at that point, needs no action."""
+        prev = next((matched[j] for j in range(k - 1, -1, -1) if matched[j] is not None), None)
+        index = prev.index + 1 if prev is not None else spot.index
+        return there_already(self.wants[k], Context.before(view, index, env.protocol))
+
     def _correct_values(self, matched: list[Act | None], window: list[Act], view: View, env: Env,
                         edits: list[Edit]) -> str | None:
         return _correct_values_impl(self.wants, matched, window, view, env, edits)
@@ -393,7 +445,8 @@ class Sequence(Clause):
         for spot in spots:
             window = view.acts[spot.lo:spot.hi]
             matched = align(self.wants, window)
-            missing = [w.describe() for w, a in zip(self.wants, matched, strict=True) if a is None]
+            missing = [w.describe() for k, (w, a) in enumerate(zip(self.wants, matched, strict=True))
+                       if a is None and not self._there(k, matched, view, spot, env)]
             if missing:
                 return Verdict(False, detail=f"missing: {', '.join(missing)}")
             evidence += [a.step for a in matched if a is not None and a.step not in evidence]
@@ -411,6 +464,7 @@ class Sequence(Clause):
             conflict = self._correct_values(matched, window, view, env, edits)
             if conflict:
                 return Plan(reason=conflict)
+            built_so_far: list[dict[str, Any]] = []
             k = 0
             while k < len(self.wants):
                 if matched[k] is not None:
@@ -434,10 +488,17 @@ class Sequence(Clause):
                         place, index = {"after": last.step}, spot.hi
                     else:
                         place, index = _place(view, spot), spot.index
+                ctx = Context.before(view, index, env.protocol)
+                for earlier in built_so_far:
+                    ctx.observe(earlier)
                 try:
-                    actions = build_all(group, Context.before(view, index, env.protocol))
+                    actions = build_all(group, ctx)
                 except BuildError as exc:
                     return Plan(reason=str(exc))
+                built_so_far += actions
+                if not actions:
+                    k += len(group)
+                    continue
                 edits.append(Insert(env.note, actions=actions, after=place.get("after"), before=place.get("before"),
                                     block=place.get("block"), label=", ".join(w.describe() for w in group)))
                 k += len(group)
@@ -629,6 +690,10 @@ def _stated_in_protocol(act: Act, draft: Draft, view: View, env: Env) -> str | N
     return None
 
 
+# What any wash or rinse cycle is made of besides adding its liquid: agitating and removing it.
+_CYCLE_PARTS = {"dispense", "shake", "resuspension", "discard_medium", "discard_supernatant"}
+
+
 def _rank(best: tuple[int, int, int, float] | None) -> float:
     return -1.0 if best is None else best[3]
 
@@ -651,12 +716,13 @@ class Procedure(Clause):
         spot = spots[0]
         best = self._best_run(view, spot.lo, spot.hi)
         enough = min(2, len(self.wants))
-        if (best is None or best[0] < enough) and not self.scope.empty:
-            # the estimated step boundaries may have put the procedure in a neighbouring step
+        if not self.scope.empty:
+            # the estimated step boundaries may have put the procedure in a neighbouring step: a run
+            # there counts when it is clearly the better one
             ids = self.scope.step_ids(draft, view, env) or []
             lo, hi = _region(view, ids)
             wide = self._best_run(view, max(0, lo - 40), min(len(view.acts), hi + 40))
-            if wide is not None and wide[0] >= enough:
+            if wide is not None and wide[0] >= enough and wide[3] - 0.5 > _rank(best):
                 best = wide
         if best is None or best[0] < enough:
             return spot, spot.index, spot.index - 1
@@ -669,7 +735,7 @@ class Procedure(Clause):
         for start in starters:
             last = start.index
             k = start.index + 1
-            while k < hi and (any(w.matches(view.acts[k]) for w in self.members) or view.acts[k].name == "dispense"):
+            while k < hi and (any(w.matches(view.acts[k]) for w in self.members) or view.acts[k].name in _CYCLE_PARTS):
                 last = k
                 k += 1
             if k < len(view.acts) and view.acts[k].name == "repeat":

@@ -460,7 +460,8 @@ def _wants_for(kind: str, seg: str, device_hint: str | None) -> tuple[list[Want]
         target = MICROSCOPE_AREA if re.search(r"observation area|microscope", low) else WORKSPACE
         obj = _container_phrase(seg)
         slots = {"target": target, **({"object": obj} if obj else {})}
-        alts = ("take_out_incubator", "take_out_centrifuge", "take_out_device") if target == WORKSPACE else ()
+        # taking a vessel out of a device puts it on the bench (or, said so, at the microscope)
+        alts = ("take_out_incubator", "take_out_centrifuge", "take_out_device") if target == WORKSPACE else ("take_out_incubator",)
         return [Want("transfer", slots, alts=alts, label=f"move it to the {target}")], None
     if kind == "transfer_object":
         m = re.search(r"\b(tissue pieces|tissue fragments|tissue|pieces|fragments|organ|aorta|particles|explants?|biopsy|artery|specimen)\b", seg, re.I)
@@ -765,6 +766,16 @@ def _read_sentence(rest: str, sentence: str, scope: Scope, plan: NotePlan, state
     low = rest.lower()
     device = state.device
 
+    # rewriting quoted text: "discard the aorta" should be parsed as a transfer ...
+    rw = _REWRITE.search(rest)
+    if scope.quote and rw:
+        wants = _wants_of(rest[rw.end():], device)
+        if wants:
+            split = bool(re.search(r"\binto (?:two|three|separate)\b|\bsplit\b|\bseparate\b", rest, re.I))
+            clause = Rewrite(scope=Scope(quote=scope.quote, steps=scope.steps), text=sentence, wants=wants, split=split)
+            plan.clauses.append(clause)
+            return [clause]
+
     # a procedure defined by a list: "the wash should include the following operations: a, b, c"
     if ":" in rest and _LIST_CUE.search(rest):
         head, listed = rest[: rest.index(":")], rest[rest.index(":") + 1:]
@@ -812,16 +823,6 @@ def _read_sentence(rest: str, sentence: str, scope: Scope, plan: NotePlan, state
             state.proc.excluded += excluded
             state.proc.text += " " + sentence
             return [state.proc]
-
-    # rewriting quoted text: "discard the aorta" should be parsed as a transfer ...
-    rw = _REWRITE.search(rest)
-    if scope.quote and rw:
-        wants = _wants_of(rest[rw.end():], device)
-        if wants:
-            split = bool(re.search(r"\binto (?:two|three|separate)\b|\bsplit\b|\bseparate\b", rest, re.I))
-            clause = Rewrite(scope=Scope(quote=scope.quote, steps=scope.steps), text=sentence, wants=wants, split=split)
-            plan.clauses.append(clause)
-            return [clause]
 
     anchor, body = _anchors(rest, device)
     if anchor is None and _CONTINUES.match(rest) and state.last is not None:

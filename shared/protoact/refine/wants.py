@@ -37,6 +37,10 @@ class BuildError(Exception):
     """A Want cannot be made into a complete action here (the reason is the message)."""
 
 
+class AlreadyThere(BuildError):
+    """A move to where the thing already is: nothing to do."""
+
+
 @dataclass
 class Want:
     action: str
@@ -319,7 +323,7 @@ def _b_transfer(w: Want, ctx: Context) -> list[Action]:
     source = w.slots.get("source") or ctx.location.get(obj) or WORKSPACE
     target = _need(w, "target", None, what="destination")
     if source == target:
-        raise BuildError(f"the {obj} is already at the {target}")
+        raise AlreadyThere(f"the {obj} is already at the {target}")
     return [{"action": "transfer", "object": obj, "source": source, "target": target}]
 
 
@@ -431,6 +435,18 @@ _BUILDERS = {
 }
 
 
+def there_already(w: Want, ctx: Context) -> bool:
+    """A wanted move of a vessel to a place where, at this point of the parse, it already is."""
+    if w.action != "transfer" or w.hints.get("solid") or not w.slots.get("target"):
+        return False
+    target = w.slots["target"]
+    obj = w.slots.get("object") or ctx.vessel
+    where = ctx.location.get(obj) if obj else None
+    if where is None and obj:
+        where = next((v for k, v in ctx.location.items() if same_name(k, obj)), None)
+    return where == target
+
+
 def transfer_solid_want(obj: str, source: str | None, target: str, label: str = "") -> Want:
     slots = {"object": obj, "target": target}
     if source:
@@ -441,7 +457,10 @@ def transfer_solid_want(obj: str, source: str | None, target: str, label: str = 
 def build_all(wants: list[Want], ctx: Context) -> list[Action]:
     out: list[Action] = []
     for w in wants:
-        built = _b_transfer_solid(w, ctx) if w.action == "transfer" and w.hints.get("solid") else w.build(ctx)
+        try:
+            built = _b_transfer_solid(w, ctx) if w.action == "transfer" and w.hints.get("solid") else w.build(ctx)
+        except AlreadyThere:
+            continue
         for a in built:
             ctx.observe(a)
         out.extend(built)
