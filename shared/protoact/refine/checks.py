@@ -24,7 +24,7 @@ from protoact.refine.compose import Act, View
 from protoact.refine.draft import Draft
 from protoact.refine.edits import AddMonitor, Edit, Insert, Remove, Repeat, Replace, SetValue, Split
 from protoact.refine.edits import Move as MoveEdit
-from protoact.refine.steps import find_step, protocol_steps, step_of_subtasks
+from protoact.refine.steps import find_step, paragraphs, protocol_steps, step_of_subtasks
 from protoact.refine.wants import (
     QUANTITY_KEYS,
     BuildError,
@@ -447,6 +447,8 @@ class Sequence(Clause):
             matched = align(self.wants, window)
             missing = [w.describe() for k, (w, a) in enumerate(zip(self.wants, matched, strict=True))
                        if a is None and not self._there(k, matched, view, spot, env)]
+            missing += [f"a wait of {w.hints['wait']} after it" for w, a in zip(self.wants, matched, strict=True)
+                        if a is not None and w.hints.get("wait") and _wait_after(view, a) is None]
             if missing:
                 return Verdict(False, detail=f"missing: {', '.join(missing)}")
             evidence += [a.step for a in matched if a is not None and a.step not in evidence]
@@ -464,6 +466,13 @@ class Sequence(Clause):
             conflict = self._correct_values(matched, window, view, env, edits)
             if conflict:
                 return Plan(reason=conflict)
+            for w, a in zip(self.wants, matched, strict=True):
+                if a is not None and w.hints.get("wait") and _wait_after(view, a) is None:
+                    nxt = next((b for b in view.acts[a.index + 1:] if b.step != a.step), None)
+                    if nxt is None:
+                        return Plan(reason=f"nothing follows the {w.hints['wait']} wait in the parse")
+                    edits.append(AddMonitor(env.note, step=nxt.step,
+                                            sentence=compose.wait_sentence(a.get("device") or "incubator", w.hints["wait"])))
             built_so_far: list[dict[str, Any]] = []
             k = 0
             while k < len(self.wants):
@@ -505,6 +514,14 @@ class Sequence(Clause):
         if not edits:
             return Plan(reason="nothing to add")
         return Plan(edits)
+
+
+def _wait_after(view: View, act: Act) -> str | None:
+    """The wait the block after `act` starts with, when `act` ends its block."""
+    nxt = next((b for b in view.acts[act.index + 1:]), None)
+    if nxt is None or nxt.block == act.block:
+        return None
+    return next((str(m.get("time")) for m in view.monitors[nxt.block] if m.get("type") == "wait_time"), None)
 
 
 def natural_place(want: Want, view: View, spot: Spot) -> tuple[dict[str, Any], int] | None:
@@ -630,7 +647,8 @@ class Absent(Clause):
             if self.anchor is not None and self.anchor.side == "after" and spot.index < len(view.acts):
                 hi = min(hi, _segment_end(view, spot.index, 1))
             assert self.want is not None
-            out.append((spot, [a for a in view.acts[spot.lo:hi] if self.want.matches(a)]))
+            only = Want(self.want.action, self.want.slots, (), self.want.label, self.want.hints)
+            out.append((spot, [a for a in view.acts[spot.lo:hi] if only.matches(a)]))
         return out
 
     def check(self, draft: Draft, view: View, env: Env) -> Verdict:
@@ -660,7 +678,23 @@ class Absent(Clause):
                 others = [a for a in view.of_step(step) if a.name not in names]
                 edits.append(Remove(env.note, step=step, actions=sorted(names) if others else None,
                                     reason=self.describe()))
+                feeder = _feeding_aspirate(view, step)
+                if feeder is not None:
+                    edits.append(Remove(env.note, step=feeder, reason="it only filled the pipette for what was removed"))
         return Plan(edits) if edits else Plan(reason="nothing to remove")
+
+
+def _feeding_aspirate(view: View, step: int) -> int | None:
+    """The step just before a removed dispense that only filled the pipette for it."""
+    acts = view.of_step(step)
+    if not acts or acts[0].name != "dispense":
+        return None
+    order = view.step_order
+    k = order.index(step)
+    if k == 0:
+        return None
+    before = view.of_step(order[k - 1])
+    return order[k - 1] if len(before) == 1 and before[0].name == "aspirate" else None
 
 
 def _stated_in_protocol(act: Act, draft: Draft, view: View, env: Env) -> str | None:
@@ -676,17 +710,19 @@ def _stated_in_protocol(act: Act, draft: Draft, view: View, env: Env) -> str | N
             return None
     if env.stated is None:
         return None
-    psteps = protocol_steps(env.protocol)
+    psteps = protocol_steps(env.protocol) or paragraphs(env.protocol)
     if not psteps:
         return None
-    labels = env.step_labels or step_of_subtasks(draft, env.protocol, psteps)
+    labels = (env.step_labels if protocol_steps(env.protocol) else {}) or step_of_subtasks(draft, env.protocol, psteps)
     ps = find_step(psteps, labels.get(act.step, ""))
     if ps is None:
         return None
     for sentence in re.split(r"(?<=[.;])\s+", ps.text):
         for part in re.split(r",\s*(?:and\s+)?|\s+and\s+(?=[a-z]+\s+the\b)", sentence):
-            if any(w.matches(act) and w.action == act.name for w in env.stated(part)):
-                return f"step {ps.label}: “{part.strip()[:80]}”"
+            for w in env.stated(part):
+                named = bool(w.slots) or bool(w.hints.get("liquid")) or w.action not in ("discard_medium", "discard_supernatant")
+                if named and w.matches(act) and w.action == act.name:
+                    return f"step {ps.label}: “{part.strip()[:80]}”"
     return None
 
 
@@ -696,6 +732,37 @@ _CYCLE_PARTS = {"dispense", "shake", "resuspension", "discard_medium", "discard_
 
 def _rank(best: tuple[int, int, int, float] | None) -> float:
     return -1.0 if best is None else best[3]
+
+
+@dataclass
+class Drop(Clause):
+    """The subtasks the note names (by number or quote) are removed."""
+
+    def _targets(self, draft: Draft, view: View, env: Env) -> list[int]:
+        wanted = [n for n in self.scope.subtasks]
+        return [s.id for s in draft.steps() if s.origin_number in wanted]
+
+    def check(self, draft: Draft, view: View, env: Env) -> Verdict:
+        if not self.scope.subtasks:
+            return Verdict(False, detail="the note does not say which subtasks to remove")
+        left = self._targets(draft, view, env)
+        if left:
+            return Verdict(False, detail=f"subtask(s) {', '.join(map(str, self.scope.subtasks))} still there")
+        return Verdict(True, [], f"subtask(s) {', '.join(map(str, self.scope.subtasks))} removed")
+
+    def plan(self, draft: Draft, view: View, env: Env) -> Plan:
+        try:
+            self.scope.step_ids(draft, view, env)
+        except Unresolvable as exc:
+            return Plan(reason=str(exc))
+        edits: list[Edit] = []
+        for step in self._targets(draft, view, env):
+            for a in view.of_step(step):
+                said = _stated_in_protocol(a, draft, view, env)
+                if said:
+                    return Plan(reason=f"the note contradicts the protocol, which says to do this ({said}); nothing was removed")
+            edits.append(Remove(env.note, step=step, reason=self.describe()))
+        return Plan(edits) if edits else Plan(reason="nothing to remove")
 
 
 @dataclass
@@ -927,7 +994,7 @@ _KEY_WORDS = {"temp": "temperature", "speed": "speed", "time": "time", "force": 
 
 def _contradiction(protocol: str, key: str, old: str | None, new: str, act: Act) -> str | None:
     """A note that sets a quantity the protocol states otherwise, for the same thing, contradicts it."""
-    if key not in ("amount", "volume", "time", "temp", "force", "speed", "CO2") or not old or not protocol:
+    if key not in ("amount", "volume", "time", "temp", "force", "speed", "CO2", "wavelength") or not old or not protocol:
         return None
     name = act.get("object") or act.get("reagent") or act.get("device") or ""
     words = [w for w in re.findall(r"[a-z0-9-]{3,}", name.lower()) if w not in ("the", "and", "with")]
@@ -947,6 +1014,8 @@ def _quantities(key: str, text: str) -> list[str]:
         return compose.volumes(text)
     if key == "time":
         return compose.durations(text)
+    if key == "wavelength":
+        return [f"{n}nm" for n in re.findall(r"(?:\bA|\b)(\d{3})(?:\s*nm\b|\b)", text)]
     fn = {"temp": compose.temperature, "force": compose.force, "speed": compose.speed, "CO2": compose.co2}[key]
     v = fn(text)
     return [v] if v else []

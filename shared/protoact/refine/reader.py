@@ -28,6 +28,7 @@ from protoact.refine.checks import (
     Absent,
     Anchor,
     Clause,
+    Drop,
     Monitor,
     Order,
     Procedure,
@@ -274,6 +275,8 @@ def mentions(text: str, device_hint: str | None = None) -> list[Mention]:
         kind, match = m
         wants, wait = _wants_for(kind, seg, device_hint)
         if wants is None:
+            if kind in _MUST_READ:
+                out.append(Mention("unread", [], seg_start + match.start(), False, seg.strip()))
             continue
         alt = re.search(r"\s+or\s+", seg)
         if alt and len(wants) == 1:
@@ -292,6 +295,11 @@ def mentions(text: str, device_hint: str | None = None) -> list[Mention]:
         negated = bool(_NEG.search(seg[: match.end() + 20]))
         out.append(Mention(kind, wants, seg_start + match.start(), negated, seg.strip(), wait))
     return out
+
+
+# Operation words that, when the phrase around them cannot be read as an action, leave part of the
+# note not understood (others, such as "set" or "observed" in a condition, may be only words).
+_MUST_READ = {"count", "add", "put_into", "transfer_object", "transfer_liquid", "filter", "seed", "dilute", "measure", "centrifuge"}
 
 
 def _first_trigger(seg: str) -> tuple[str, re.Match[str]] | None:
@@ -348,7 +356,7 @@ def _verb_first(text: str) -> bool:
     word = first.group(1).lower()
     return bool(re.match(r"(?:add|discard|remov|resuspend|shak|swirl|centrifug|spin|transfer|mov|plac|put|return|set|start|"
                          r"observ|examin|count|dilut|seed|filter|rins|wash|incubat|cultur|aspirat|dispens|collect|tak|replac|"
-                         r"mix|agitat|rock)", word))
+                         r"mix|agitat|rock|allow|let|leav|wait|stand|kept|keep)", word))
 
 
 def _container_phrase(seg: str, *words: str) -> str | None:
@@ -766,6 +774,13 @@ def _read_sentence(rest: str, sentence: str, scope: Scope, plan: NotePlan, state
     low = rest.lower()
     device = state.device
 
+    # "delete subtask 8", "subtasks 12-13 should be removed"
+    if scope.subtasks and re.search(r"\b(?:delet\w*|remov\w*|drop\w*|omit\w*|strik\w*|get rid of|take out|cut)\b|\bnot (?:needed|wanted|necessary)\b|\bredundant\b|\bsuperfluous\b", low) \
+            and not re.search(r"\bfrom the (?:incubator|centrifuge|shaker|water bath)\b", low):
+        clause = Drop(scope=Scope(subtasks=list(scope.subtasks)), text=sentence)
+        plan.clauses.append(clause)
+        return [clause]
+
     # rewriting quoted text: "discard the aorta" should be parsed as a transfer ...
     rw = _REWRITE.search(rest)
     if scope.quote and rw:
@@ -842,6 +857,10 @@ def _read_sentence(rest: str, sentence: str, scope: Scope, plan: NotePlan, state
     total = _total(body) if re.search(r"\b(?:wash|rins)\w*", body, re.I) else None
     made: list[Clause] = []
     pending: list[Want] = []
+    unread = [f"{m.text} (not an operation the robot has)" for m in found if m.kind == "unread"]
+    found = [m for m in found if m.kind != "unread"]
+    if not found:
+        return None
     for m in found:
         if m.kind == "stand":
             if m.wait:
@@ -871,9 +890,52 @@ def _read_sentence(rest: str, sentence: str, scope: Scope, plan: NotePlan, state
         else:
             made.append(seq)
     plan.clauses.extend(made)
-    if merged is not None:
-        return [*made, merged]
-    return made or None
+    result = [*made, merged] if merged is not None else made
+    if result:
+        plan.unread.extend(unread)
+        plan.unread.extend(_unplaced(body, result))
+    return result or None
+
+
+_CONTAINER_AFTER = re.compile(r"^\s*(?:[\w-]+\s+){0,2}?(?:tubes?|flasks?|dish(?:es)?|plates?|bottles?|vials?|beakers?|conical)\b", re.I)
+_QUANTITY = re.compile(r"\d+(?:[.,]\d+)?\s*(?:mL|ml|μL|µL|ul|uL|L|nL|min|minutes?|h|hours?|hrs?|s|sec|seconds?|days?|°C|℃|"
+                       r"rpm|r/min|(?:x|×)\s?g|g(?!\s+of)|nm|%)(?![\w/])", re.I)
+
+
+def _unplaced(body: str, clauses: list[Clause]) -> list[str]:
+    """Quantities the note states that no clause uses: a note whose numbers are dropped is not
+    done, whatever else of it is (the part is reported as not understood)."""
+    text = re.sub(r"\bto (?:bring|make|give) (?:the )?(?:total|final)[^,.;]*", " ", body, flags=re.I)
+    used: list[tuple[str, str]] = []
+    for c in clauses:
+        for w in [*getattr(c, "wants", []), getattr(c, "want", None), *getattr(c, "members", [])]:
+            if w is not None:
+                used += list(w.slots.items()) + [("time", v) for k, v in w.hints.items() if k == "wait"]
+        if isinstance(c, Value):
+            used.append((c.key, c.value))
+        if isinstance(c, Monitor):
+            used += [(k, str(v)) for k, v in c.monitor.items()]
+        if getattr(c, "total", None):
+            used.append(("count", str(c.total)))
+    out = []
+    for m in _QUANTITY.finditer(text):
+        if _CONTAINER_AFTER.match(text[m.end():]) or (re.match(r"\s*(?:of\s+)?(?:tissue|sample)", text[m.end():]) and "g" in m.group(0)):
+            continue
+        q = m.group(0)
+        if re.search(r"%", q) and re.search(r"\b(?:FBS|serum|CO2|CO₂|BSA|solution|trypsin|collagenase|ethanol|DMSO)\b", text[m.end(): m.end() + 30], re.I):
+            continue  # a concentration in a name ("10% FBS")
+        if not any(_same_quantity(q, v) for _, v in used):
+            out.append(f"“{q}” in “{body.strip()[:80]}” (no operation of the note takes this value)")
+    return out
+
+
+def _same_quantity(q: str, value: str) -> bool:
+    for key in ("amount", "time", "temp", "force", "speed", "wavelength", "CO2"):
+        v = {"amount": compose.volume, "time": compose.duration, "temp": compose.temperature, "force": compose.force,
+             "speed": compose.speed, "wavelength": compose.wavelength, "CO2": lambda t: t if t.endswith("%") else None}[key](q)
+        if v and same_value(key, v, value):
+            return True
+    return q.strip() in value
 
 
 _RELATION = re.compile(r"\s+\b(?P<side>before|after|prior to|following|until)\s+(?P<what>(?:the\s+|a\s+|an\s+|\d|cell|each|every)[^,;]*|\w+ing\b[^,;]*)$", re.I)

@@ -53,6 +53,14 @@ def protocol_steps(protocol: str) -> list[ProtocolStep]:
     return steps
 
 
+def paragraphs(protocol: str) -> list[ProtocolStep]:
+    """Blank-line separated paragraphs (labelled p1, p2, ...), for protocols written as prose."""
+    out = []
+    for k, m in enumerate(re.finditer(r"(?:[^\n]+\n?)+", protocol), start=1):
+        out.append(ProtocolStep(f"p{k}", (m.start(), m.end()), m.group(0).strip()))
+    return out
+
+
 def find_step(steps: list[ProtocolStep], label: str) -> ProtocolStep | None:
     label = label.lower().strip("() ")
     return next((s for s in steps if s.label == label), None)
