@@ -200,6 +200,9 @@ def _region(view: View, ids: list[int] | None) -> tuple[int, int]:
 
 # ---------------------------------------------------------------------------- anchors
 
+# How many actions beyond an estimated step boundary a check still looks at.
+_SLACK = 3
+
 # A composite operation named as an anchor: its principal action and the actions that belong to it.
 RUNS = {
     "centrifuge": ("start_device", {"put_into_centrifuge", "set_centrifuge", "start_device", "take_out_centrifuge"}),
@@ -214,6 +217,7 @@ class Anchor:
     ordinal: int = 1  # 1-based; -1 the last; 0 every occurrence
     wait: str | None = None  # "after 48 h of culture": the wait of that length
     run: str | None = None  # the operation is a device run ("centrifugation")
+    then: Want | None = None  # an operation that must follow it ("the medium change": removal, then addition)
     text: str = ""
 
     def describe(self) -> str:
@@ -305,6 +309,10 @@ def resolve(anchor: Anchor | None, view: View, lo: int, hi: int, segments: int =
     if anchor.want is None:
         return resolve(None, view, lo, hi, segments)
     hits = _occurrences(view, anchor.want, lo, hi) or _occurrences(view, anchor.want, 0, len(view.acts))
+    if anchor.then is not None:
+        then = anchor.then
+        # the anchor is the pair: the position after the follow-up operation
+        hits = [nxt for a in hits for nxt in view.acts[a.index + 1:a.index + 4][:3] if then.matches(nxt)][:len(hits)]
     if not hits:
         raise Unresolvable(f"the parse has no {anchor.want.describe()} to place this {anchor.side}")
     if anchor.ordinal == 0:
@@ -373,9 +381,12 @@ class Clause:
     def describe(self) -> str:
         return self.text
 
-    def spots(self, draft: Draft, view: View, env: Env, segments: int = 1) -> list[Spot]:
+    def spots(self, draft: Draft, view: View, env: Env, segments: int = 1, widen: bool = False) -> list[Spot]:
         ids = self.scope.step_ids(draft, view, env)
         lo, hi = _region(view, ids)
+        if widen and self.anchor is None and (self.scope.steps or self.scope.quote) and not draft.steps()[0].items:
+            # where a protocol step's subtasks begin and end is estimated: a check looks a little wider
+            lo, hi = max(0, lo - _SLACK), min(len(view.acts), hi + _SLACK)
         if self.anchor is None:
             return [Spot(lo, lo, hi, before_act=lo if lo < len(view.acts) else None,
                          after_act=(lo - 1 if lo > 0 else None) if lo >= len(view.acts) else None)]
@@ -423,8 +434,8 @@ class Sequence(Clause):
             while self.wants and self.wants[0].action == self.anchor.want.action and len(self.wants) > 1:
                 self.wants = self.wants[1:]
 
-    def _spots(self, draft: Draft, view: View, env: Env) -> list[Spot]:
-        return self.spots(draft, view, env, segments=_starts(self.wants) + 1)
+    def _spots(self, draft: Draft, view: View, env: Env, widen: bool = False) -> list[Spot]:
+        return self.spots(draft, view, env, segments=_starts(self.wants) + 1, widen=widen)
 
     def _there(self, k: int, matched: list[Act | None], view: View, spot: Spot, env: Env) -> bool:
         """A wanted move to where the vessel already is, at that point, needs no action."""
@@ -438,7 +449,7 @@ class Sequence(Clause):
 
     def check(self, draft: Draft, view: View, env: Env) -> Verdict:
         try:
-            spots = self._spots(draft, view, env)
+            spots = self._spots(draft, view, env, widen=True)
         except Unresolvable as exc:
             return Verdict(False, detail=str(exc))
         evidence: list[int] = []
@@ -679,8 +690,11 @@ class Absent(Clause):
                 edits.append(Remove(env.note, step=step, actions=sorted(names) if others else None,
                                     reason=self.describe()))
                 feeder = _feeding_aspirate(view, step)
-                if feeder is not None:
+                if feeder is not None and all(e.step != feeder for e in edits if isinstance(e, Remove)):
                     edits.append(Remove(env.note, step=feeder, reason="it only filled the pipette for what was removed"))
+                fed = _fed_dispense(view, step)
+                if fed is not None and all(e.step != fed for e in edits if isinstance(e, Remove)):
+                    edits.append(Remove(env.note, step=fed, reason="it only emptied the pipette filled by what was removed"))
         return Plan(edits) if edits else Plan(reason="nothing to remove")
 
 
@@ -695,6 +709,19 @@ def _feeding_aspirate(view: View, step: int) -> int | None:
         return None
     before = view.of_step(order[k - 1])
     return order[k - 1] if len(before) == 1 and before[0].name == "aspirate" else None
+
+
+def _fed_dispense(view: View, step: int) -> int | None:
+    """The step just after a removed aspirate-only step that only emptied the pipette it filled."""
+    acts = view.of_step(step)
+    if len(acts) != 1 or acts[0].name != "aspirate":
+        return None
+    order = view.step_order
+    k = order.index(step)
+    if k + 1 >= len(order):
+        return None
+    after = view.of_step(order[k + 1])
+    return order[k + 1] if len(after) == 1 and after[0].name == "dispense" else None
 
 
 def _stated_in_protocol(act: Act, draft: Draft, view: View, env: Env) -> str | None:

@@ -56,6 +56,9 @@ _ORDINALS = {"first": 1, "1st": 1, "second": 2, "2nd": 2, "third": 3, "3rd": 3, 
 _NUMBER_WORDS = {"one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6, "once": 1, "twice": 2, "thrice": 3}
 _MODAL = r"(?:must|should|needs? to|has to|have to|is to|are to|shall|will|ought to|is|are|be|been|was|were)"
 _NEG = re.compile(r"\b(?:must|should|need|needs|do|does|is|are|shall|can|will|may)\s+not\b|\bmustn't\b|\bshouldn't\b|"
+                  r"\bthere (?:is|are|should be|must be) no\b|\bno (?:separate |additional |extra |further |second )?(?:removal|discard\w*|addition|wash\w*|rins\w*|"
+                  r"centrifugation|spin|transfer|step|shak\w*|resuspension)\b|\bsays? nothing about\b|\b(?:does|do)n'?t (?:say|mention)\b|"
+                  r"\bnot mentioned\b|\bno mention of\b|"
                   r"\bdon't\b|\bdoesn't\b|\bnever\b|\bno longer\b|\bisn't\b|\baren't\b|\bnot\s+(?:be|to)\b|\bwithout\s+(?:discard|remov|centrifug|wash|add)\w*",
                   re.I)
 _ENGLISH = frozenset(["the", "a", "an", "and", "of", "to", "in", "on", "at", "for", "with", "must", "should", "be", "is", "are", "after", "before", "then", "this", "that", "from", "into", "it", "not", "no", "each", "all", "step", "steps", "subtask", "subtasks", "add", "added", "remove", "removed", "please", "use", "parse", "parsed", "include", "included", "cells", "cell", "medium", "supernatant", "centrifuge", "centrifugation", "wash", "washes", "washing", "also", "here", "there", "need", "needs", "missing", "instead", "only", "one", "two", "three", "times", "once", "twice", "per"])
@@ -172,11 +175,12 @@ _TRIGGERS: list[tuple[str, re.Pattern[str]]] = [(k, re.compile(p, re.I)) for k, 
     ("count", r"\bcount(?:s|ed|ing)?\b|\btrypan\b|\bhemocytometer\b|\bhaemocytometer\b"),
     ("dilute", r"\bdilut\w*"),
     ("seed", r"\bseed(?:s|ed|ing)?\b|\bplat(?:e|ed|ing)\s+(?:out|the cells)\b"),
-    ("measure", r"\babsorbance\b|\bplate reader\b|\boptical density\b"),
+    ("measure", r"\babsorbance\b|\bplate reader\b|\boptical density\b|\bread\w*\b(?=[^,.;]*\b(?:plate|absorbance|\d{3}\s*nm|OD)\b)|\bA\d{3}\b"),
     ("observe", r"\b(?:observ\w*|examin\w*|inspect\w*|check\w*|look\w* at|microscop\w*)\b"),
     ("start", r"\b(?:start\w*|switch\w* on|turn\w* on|run(?:s|ning)?)\b(?=[^,.;]*" + _DEVICE_WORDS + r")|\b" + _DEVICE_WORDS + r"[^,.;]*\b(?:start\w*|switched on|turned on)\b"),
     ("set", r"\b(?:set|setting|program\w*|adjust\w*|configur\w*)\b|\bparameters?\b|\bsettings?\b"),
-    ("discard", r"\b(?:discard\w*|remov\w*|aspirat\w*\s+off|aspirat\w*[^,.;]*waste|decant\w*|pour\w* off|dispos\w*|throw\w* away|drain\w*)\b|\bwaste\b"),
+    ("discard", r"\b(?:discard\w*|remov\w*|aspirat\w*\s+off|aspirat\w*[^,.;]*waste|decant\w*|pour\w* off|dispos\w*|throw\w* away|thrown away|drain\w*|"
+                r"(?:come|comes|came|coming|take|taken|takes|taking|took) off)\b|\bwaste\b"),
     ("centrifuge", r"\bcentrifug(?:e|ed|ing|ation)\b(?!\s+tubes?)|\bspin(?:s|ning)?\b|\bspun\b|\bpellet(?:ed|ing)?\b(?=\s+the)"),
     ("stand", r"\b(?:stand|sit|rest|settle)\b[^,.;]*\bfor\b|\bleft\b[^,.;]*\bfor\b\s+\d|\bwait\w*\b"),
     ("take_out", r"\b(?:remov\w*|tak\w*|taken|retriev\w*|lift\w*)\b[^,.;]*\b(?:from|out of)\s+(?:the\s+)?" + _DEVICE_WORDS + r"|\btak\w*\s+out\b"),
@@ -185,7 +189,7 @@ _TRIGGERS: list[tuple[str, re.Pattern[str]]] = [(k, re.compile(p, re.I)) for k, 
     ("transfer_object", r"\b(?:transferr?\w*|mov\w*|plac\w*|discard\w*|remov\w*)\s+(?:all\s+)?(?:of\s+)?(?:the\s+)?(?:[\w-]+\s+){0,3}?" + _SOLID + r"|"
                         + _SOLID + r"[^,.;]{0,40}?\b(?:be|is|are|get|gets)\s+(?:\w+\s+)?(?:transferred|moved|placed|discarded)\b"),
     ("transfer_liquid", r"\b(?:transferr?\w*|mov\w*|collect\w*|pour\w*|decant\w*)\b[^,.;]*\b(?:suspension|filtrate|supernatant|digest\w*|liquid|mixture|cells|lysate|solution)\b|"
-                        r"\b(?:suspension|filtrate|supernatant|digest\w*|liquid|mixture|cells|lysate)\b[^,.;]*\b(?:transferr?\w*|moved|collected|poured)\b"),
+                        r"\b(?:suspension|filtrate|supernatant|digest\w*|liquid|mixture|cells|lysate)\b[^,.;]*\b(?:transferr?\w*|moved|collected|poured(?!\s+off))\b"),
     ("resuspend", r"\bre-?suspen\w*|\bpipett\w* up and down\b|\btriturat\w*|\bblow\w* and beat\w*"),
     ("shake", r"\b(?:shak(?:e|en|ing)|swirl\w*|agitat\w*|rock\w*|tilt\w*|tap\w*|invert\w*|mix\w* gently|gently mix\w*)\b(?![^,.;]*\b(?:water bath|incubator)\b)"),
     ("wash", r"\b(?:wash\w*|rins\w*)\b"),
@@ -233,6 +237,9 @@ def _liquid(seg: str) -> str | None:
     for w in ("supernatant", "culture medium", "medium", "PBS", "solution"):
         if re.search(rf"\b{re.escape(w)}\b", seg, re.I):
             return w
+    for m in re.finditer(r"[\w%/-]+", seg):
+        if compose.is_liquid_word(m.group(0)) and not compose.first_container(seg[m.start():m.end() + 12]):
+            return m.group(0)
     return None
 
 
@@ -269,13 +276,18 @@ def mentions(text: str, device_hint: str | None = None) -> list[Mention]:
     """The operations a phrase names, in order."""
     out: list[Mention] = []
     for seg_start, seg in _segments(text):
-        m = _first_trigger(seg)
-        if m is None:
+        triggers = _triggers(seg)
+        if not triggers:
             continue
-        kind, match = m
-        wants, wait = _wants_for(kind, seg, device_hint)
+        wants, wait = None, None
+        kind, match = triggers[0]
+        for hit in triggers:  # the first word that reads as an operation here
+            wants, wait = _wants_for(hit[0], seg, device_hint)
+            if wants is not None:
+                kind, match = hit
+                break
         if wants is None:
-            if kind in _MUST_READ:
+            if any(k in _MUST_READ for k, _ in triggers):
                 out.append(Mention("unread", [], seg_start + match.start(), False, seg.strip()))
             continue
         alt = re.search(r"\s+or\s+", seg)
@@ -302,19 +314,22 @@ def mentions(text: str, device_hint: str | None = None) -> list[Mention]:
 _MUST_READ = {"count", "add", "put_into", "transfer_object", "transfer_liquid", "filter", "seed", "dilute", "measure", "centrifuge"}
 
 
-def _first_trigger(seg: str) -> tuple[str, re.Match[str]] | None:
+def _triggers(seg: str) -> list[tuple[str, re.Match[str]]]:
     hits = []
     for kind, rx in _TRIGGERS:
         m = rx.search(seg)
         if m:
             hits.append((kind, m))
-    if not hits:
-        return None
     priority = [k for k, _ in _TRIGGERS]
     # the first operation word of a phrase is its verb ("add the washing medium" adds; the washing is
     # a name); the precedence order decides between triggers that start at the same word
     hits.sort(key=lambda h: (_word_start(h[1]), priority.index(h[0])))
-    return hits[0]
+    return hits
+
+
+def _first_trigger(seg: str) -> tuple[str, re.Match[str]] | None:
+    hits = _triggers(seg)
+    return hits[0] if hits else None
 
 
 def _word_start(m: re.Match[str]) -> int:
@@ -398,7 +413,15 @@ def _wants_for(kind: str, seg: str, device_hint: str | None) -> tuple[list[Want]
                      hints={"liquid": liquid} if liquid else {})], None
     if kind == "resuspend":
         obj = _into(seg) if re.search(r"\bin\s+(?:the\s+)?\w*\s*tube", seg) else _container_phrase(seg)
-        return [Want("resuspension", {"object": obj} if obj else {}, label="resuspend the cells")], None
+        resuspend = Want("resuspension", {"object": obj} if obj else {}, label="resuspend the cells")
+        into = re.search(r"\bre-?suspen\w*\b[^,.;]*?\b(?:in|with|using)\s+(?:an?\s+|the\s+)?(?P<rest>[^,.;]+)", seg, re.I)
+        if into and (vol or compose.is_liquid_word(into.group("rest"))) and not re.match(r"(?:the\s+)?(?:\w+\s+)?tube\b", into.group("rest")):
+            # "resuspend the cells in 2 mL of medium": the medium is added, then the cells resuspended
+            liquid = _liquid(into.group("rest")) if vol else _trim_liquid(compose.clean_name(into.group("rest")))
+            if liquid:
+                slots = {"object": liquid, **({"amount": vol} if vol else {})}
+                return [Want("aspirate", slots, alts=("add_reagent_to_plate",), label=f"add {_the(liquid)}"), resuspend], None
+        return [resuspend], None
     if kind == "shake":
         obj = _container_phrase(seg)
         return [Want("shake", {"object": obj} if obj else {}, label=f"shake {_the(obj) if obj else 'the vessel'}")], None
@@ -500,8 +523,13 @@ def _wants_for(kind: str, seg: str, device_hint: str | None) -> tuple[list[Want]
         # which strainer is told by where the rinse goes (after its filtration), not by its name,
         # which reviewers and parsers word differently ("200-mesh", "nylon screen")
         tool = _named_tool(seg)
-        return [Want("dispense", {"place": "inner surface"}, label=f"rinse {_the(tool) if tool else 'the strainer'}",
-                     hints={"tool": tool} if tool else {})], None
+        rinse = Want("dispense", {"place": "inner surface", **({"amount": vol} if vol else {})},
+                     label=f"rinse {_the(tool) if tool else 'the strainer'}", hints={"tool": tool} if tool else {})
+        liquid = _wash_liquid(seg) or (_liquid(seg) if vol else None)
+        if liquid and liquid not in ("solution", "supernatant"):
+            slots = {"object": liquid, **({"amount": vol} if vol else {})}
+            return [Want("aspirate", slots, label=f"take up {_the(liquid)} for the rinse"), rinse], None
+        return [rinse], None
     if kind == "count":
         means = re.search(r"\b(?:with|using|by|on)\s+(?:an?\s+|the\s+)?([\w-]+(?:\s+[\w-]+)?)", seg, re.I)
         if means and not re.search(r"trypan|hemocytometer|haemocytometer|counting chamber|chamber|microscope|stain|blue|dye",
@@ -520,7 +548,7 @@ def _wants_for(kind: str, seg: str, device_hint: str | None) -> tuple[list[Want]
             slots["volume"] = vol
         return [Want("cell_seed", slots, label="seed the cells")], None
     if kind == "measure":
-        wl = compose.wavelength(seg)
+        wl = compose.wavelength(seg) or (f"{m.group(1)}nm" if (m := re.search(r"\bA(\d{3})\b", seg)) else None)
         return [Want("measure_cell_viability", {"wavelength": wl} if wl else {}, label="measure the absorbance")], None
     if kind == "replace_medium":
         new = re.search(r"\bwith\s+(?:fresh\s+|new\s+)?(.+?)(?:[,.;]|$)", seg, re.I)
@@ -617,7 +645,9 @@ def read_anchor(phrase: str, side: str, device_hint: str | None) -> Anchor | Non
         if ordinal == 1 and norm == "after" and not om:
             ordinal = -1
     elif mention.kind == "replace_medium":
-        want = mention.wants[-1] if norm == "after" else mention.wants[0]
+        want = mention.wants[0]
+        if norm == "after":
+            return Anchor(side="after", want=mention.wants[0], then=mention.wants[-1], ordinal=ordinal, text=f"{side} {phrase}")
     else:
         want = mention.wants[0] if mention.wants else None
     if want is None:
@@ -690,6 +720,10 @@ def _total(text: str) -> int | None:
     return _NUMBER_WORDS.get(raw) or (int(raw) if raw.isdigit() else None)
 
 
+_POLITE = re.compile(r"^\s*(?:(?:could|would|can|will) you(?: please| kindly)?|please|kindly|i think|i believe|i'd suggest|"
+                     r"i would suggest|it would be good to|we need to|you need to)\s+(?:(?:make sure|ensure|check|see)\s+(?:that\s+)?)?", re.I)
+# "the rinse (add PBS, swirl, take it off)": a list in brackets defines what it names
+_PAREN_LIST = re.compile(r"\s*\(([^()]*,[^()]*)\)")
 _RATIONALE = re.compile(r"\s*(?:,\s*)?\b(?:because|since|so that|in order to|as this|as the|given that|which means)\b.*$", re.I)
 _CONCESSIVE = re.compile(r"^\s*(?:although|though|even though|while|whereas|even if)\b[^,]*,\s*", re.I)
 _PURPOSE = re.compile(r"\bfor\s+(?:the\s+)?(?:(?:first|second|third|next|subsequent|later|final|further)\s+)?"
@@ -718,7 +752,8 @@ def read_note(text: str, protocol: str = "") -> NotePlan:
     plan = NotePlan()
     state = _State()
     for sentence in _sentences(text):
-        core = _CONCESSIVE.sub("", _RATIONALE.sub("", sentence)).strip()
+        core = _CONCESSIVE.sub("", _RATIONALE.sub("", _POLITE.sub("", sentence))).strip()
+        core = _PAREN_LIST.sub(lambda m: ": " + m.group(1) + ",", core)
         core = _PURPOSE.sub(" ", core).strip()
         if not core:
             continue
@@ -794,7 +829,8 @@ def _read_sentence(rest: str, sentence: str, scope: Scope, plan: NotePlan, state
     # a procedure defined by a list: "the wash should include the following operations: a, b, c"
     if ":" in rest and _LIST_CUE.search(rest):
         head, listed = rest[: rest.index(":")], rest[rest.index(":") + 1:]
-        wants = _wants_of(listed, device)
+        wants = [w for m in mentions(listed, device) if not m.negated and not (m.kind == "wash" and _total(m.text))
+                 for w in m.wants]
         if wants:
             anchor, head_body = _anchors(head, device)
             head_mentions = [m for m in mentions(head_body, device) if m.kind not in ("wash",)]
@@ -819,8 +855,11 @@ def _read_sentence(rest: str, sentence: str, scope: Scope, plan: NotePlan, state
             plan.clauses.append(clause)
             return [clause]
 
-    # a repeat to a total: "... repeated until a total of two washes has been completed"
-    if re.search(r"\brepeat\w*\b", low) and _total(rest) and state.last is not None:
+    # a repeat to a total: "... repeated until a total of two washes has been completed", "two washes in total"
+    count_only = not re.sub(r"\b(?:a\s+)?total\s+of\b|\bin (?:total|all)\b|\b(?:\d+|one|two|three|four|five|six|once|twice|thrice)\b|"
+                            r"\b(?:times?|washes|rinses|wash(?:ing)?|rins(?:e|ing)|cycles?|rounds?|repeat\w*|each|are|is|done|performed|needed|required|[.,;:])\b|[.,;:]",
+                            "", low).strip()
+    if (re.search(r"\brepeat\w*\b", low) or count_only) and _total(rest) and state.last is not None:
         total = _total(rest) or 2
         if state.proc is not None:
             state.proc.total = total
@@ -922,8 +961,8 @@ def _unplaced(body: str, clauses: list[Clause]) -> list[str]:
         if _CONTAINER_AFTER.match(text[m.end():]) or (re.match(r"\s*(?:of\s+)?(?:tissue|sample)", text[m.end():]) and "g" in m.group(0)):
             continue
         q = m.group(0)
-        if re.search(r"%", q) and re.search(r"\b(?:FBS|serum|CO2|CO₂|BSA|solution|trypsin|collagenase|ethanol|DMSO)\b", text[m.end(): m.end() + 30], re.I):
-            continue  # a concentration in a name ("10% FBS")
+        if q.endswith("%") and not re.match(r"\s*CO\s?[2₂]", text[m.end():], re.I):
+            continue  # a concentration that is part of a name ("10% FBS")
         if not any(_same_quantity(q, v) for _, v in used):
             out.append(f"“{q}” in “{body.strip()[:80]}” (no operation of the note takes this value)")
     return out
@@ -965,8 +1004,16 @@ def _relations(body: str, device: str | None) -> tuple[str, list[Want], list[Wan
 
 
 def stated_operations(text: str) -> list[Want]:
-    """The operations a piece of protocol text asks for (positive mentions only)."""
-    return [w for m in mentions(text) if not m.negated for w in m.wants]
+    """Every operation a piece of protocol text may ask for (each operation word read on its own:
+    "in each wash the cells are resuspended" states the resuspension as well as the wash)."""
+    out: list[Want] = []
+    for _, seg in _segments(text):
+        if _NEG.search(seg):
+            continue
+        for kind, _ in _triggers(seg):
+            wants, _ = _wants_for(kind, seg, None)
+            out += wants or []
+    return out
 
 
 def _wants_of(text: str, device: str | None) -> list[Want]:
@@ -1022,9 +1069,9 @@ def _value_clauses(body: str, sentence: str, scope: Scope, anchor: Anchor | None
     if add is None and volume and of and compose.is_liquid_word(of.group("liq")):
         return [Value(scope=scope, anchor=anchor, text=sentence,
                       want=Want("aspirate", {"object": _trim_liquid(of.group("liq"))}, ("add_reagent_to_plate",)), key="amount", value=volume)]
-    if add is None and volume and inferred and re.search(r"volume|amount", low):
+    if add is None and volume and inferred:
         liquid = _liquid(body)
-        if liquid:
+        if liquid and liquid not in ("supernatant", "solution"):
             return [Value(scope=scope, anchor=anchor, text=sentence, want=Want("aspirate", {"object": liquid}, ("add_reagent_to_plate",)),
                           key="amount", value=volume)]
     # "the culture medium added in Step b must be the DMEM supplemented with 10% FBS"

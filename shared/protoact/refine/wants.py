@@ -136,12 +136,17 @@ def _number_unit(value: str) -> tuple[float, str] | None:
     return float(m.group(1)), unit
 
 
+_MINUTES = {"s": 1 / 60, "sec": 1 / 60, "min": 1.0, "h": 60.0, "d": 1440.0}
+
+
 def same_value(key: str, have: str, wanted: str) -> bool:
     if key not in QUANTITY_KEYS:
         return same_name(have, wanted)
     a, b = _number_unit(have), _number_unit(wanted)
     if a is None or b is None:
         return normal_name(have) == normal_name(wanted)
+    if key == "time" and a[1] in _MINUTES and b[1] in _MINUTES:
+        return abs(a[0] * _MINUTES[a[1]] - b[0] * _MINUTES[b[1]]) < 1e-6  # 1 d is 24 h
     return abs(a[0] - b[0]) < 1e-9 and (a[1] == b[1] or not a[1] or not b[1])
 
 
