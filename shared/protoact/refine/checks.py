@@ -625,6 +625,8 @@ def _correct_values_impl(wants: list[Want], matched: list[Act | None], window: l
             old = cand.body.get(real)
             if old is not None and same_value(key, str(old), value):
                 continue
+            if key not in QUANTITY_KEYS and old is not None and str(old) != compose.WORKSPACE:
+                continue  # a name the parse has is not renamed by a looser wording; a place it did not know is filled in
             conflict = _contradiction(env.protocol, key, None if old is None else str(old), value, cand)
             if conflict:
                 return conflict

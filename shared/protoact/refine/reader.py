@@ -180,7 +180,8 @@ _TRIGGERS: list[tuple[str, re.Pattern[str]]] = [(k, re.compile(p, re.I)) for k, 
     ("start", r"\b(?:start\w*|switch\w* on|turn\w* on|run(?:s|ning)?)\b(?=[^,.;]*" + _DEVICE_WORDS + r")|\b" + _DEVICE_WORDS + r"[^,.;]*\b(?:start\w*|switched on|turned on)\b"),
     ("set", r"\b(?:set|setting|program\w*|adjust\w*|configur\w*)\b|\bparameters?\b|\bsettings?\b"),
     ("discard", r"\b(?:discard\w*|remov\w*|aspirat\w*\s+off|aspirat\w*[^,.;]*waste|decant\w*|pour\w* off|dispos\w*|throw\w* away|thrown away|drain\w*|"
-                r"(?:come|comes|came|coming|take|taken|takes|taking|took) off)\b|\bwaste\b"),
+                r"(?:come|comes|came|coming|take|taken|takes|taking|took) off)\b|\bwaste\b|"
+                r"\b(?:be|is|are|been|being)\s+aspirated\b(?![^,.;]*\b(?:into|dispens\w*|and add\w*))"),
     ("centrifuge", r"\bcentrifug(?:e|ed|ing|ation)\b(?!\s+tubes?)|\bspin(?:s|ning)?\b|\bspun\b|\bpellet(?:ed|ing)?\b(?=\s+the)"),
     ("stand", r"\b(?:stand|sit|rest|settle)\b[^,.;]*\bfor\b|\bleft\b[^,.;]*\bfor\b\s+\d|\bwait\w*\b"),
     ("take_out", r"\b(?:remov\w*|tak\w*|taken|retriev\w*|lift\w*)\b[^,.;]*\b(?:from|out of)\s+(?:the\s+)?" + _DEVICE_WORDS + r"|\btak\w*\s+out\b"),
@@ -192,7 +193,7 @@ _TRIGGERS: list[tuple[str, re.Pattern[str]]] = [(k, re.compile(p, re.I)) for k, 
                         r"\b(?:suspension|filtrate|supernatant|digest\w*|liquid|mixture|cells|lysate)\b[^,.;]*\b(?:transferr?\w*|moved|collected|poured(?!\s+off))\b"),
     ("resuspend", r"\bre-?suspen\w*|\bpipett\w* up and down\b|\btriturat\w*|\bblow\w* and beat\w*"),
     ("shake", r"\b(?:shak(?:e|en|ing)|swirl\w*|agitat\w*|rock\w*|tilt\w*|tap\w*|invert\w*|mix\w* gently|gently mix\w*)\b(?![^,.;]*\b(?:water bath|incubator)\b)"),
-    ("wash", r"\b(?:wash\w*|rins\w*)\b"),
+    ("wash", r"\b(?:wash\w*|rins\w*)\b(?!\s+(?:solution|medium|media|buffer|liquid|step|procedure|cycles?|operations?))"),
     ("add", r"\badd(?:s|ed|ing|ition)?\b|\bsupplement\w*\b|\bfill\w*\b|\bpipett\w* in\b|\baspirat\w*\b|\bdispens\w*|\bcover\w*\b"),
     ("incubate", _CULTURE_VERB + r"(?=[^,.;]*\bfor\b\s+(?:an?\s+(?:additional|further)\s+)?\d)|" + _CULTURE_VERB + r"[^,.;]*\bincubator\b"),
 ]]
@@ -487,10 +488,9 @@ def _wants_for(kind: str, seg: str, device_hint: str | None) -> tuple[list[Want]
             return None, None
         return [Want("microscopic_observe", {"object": obj} if obj else {}, label="observe the cells under a microscope")], None
     if kind == "move_to":
-        low = seg.lower()
-        target = MICROSCOPE_AREA if re.search(r"observation area|microscope", low) else WORKSPACE
+        target, source = _places(seg)
         obj = _container_phrase(seg)
-        slots = {"target": target, **({"object": obj} if obj else {})}
+        slots = {"target": target, **({"object": obj} if obj else {}), **({"source": source} if source else {})}
         # taking a vessel out of a device puts it on the bench (or, said so, at the microscope)
         alts = ("take_out_incubator", "take_out_centrifuge", "take_out_device") if target == WORKSPACE else ("take_out_incubator",)
         return [Want("transfer", slots, alts=alts, label=f"move it to the {target}")], None
@@ -572,6 +572,26 @@ def _wants_for(kind: str, seg: str, device_hint: str | None) -> tuple[list[Want]
     if kind == "stand":
         return [], compose.duration(seg)
     return None, None
+
+
+_PLACE = r"(?P<{}>work ?space|work area|bench|(?:microscopic )?observation area|microscope(?: stage)?)"
+
+
+def _place_name(word: str) -> str:
+    return MICROSCOPE_AREA if re.search(r"observation|microscope", word, re.I) else WORKSPACE
+
+
+def _places(seg: str) -> tuple[str, str | None]:
+    """(where a vessel goes, where it comes from) among the bench and the microscope area."""
+    to = re.search(r"\b(?:to|into|onto|on|in|at|back to)\s+(?:the\s+|a\s+)?" + _PLACE.format("p"), seg, re.I)
+    src = re.search(r"\bfrom\s+(?:the\s+|a\s+)?" + _PLACE.format("p"), seg, re.I)
+    if to is None:
+        any_place = re.search(_PLACE.format("p"), seg, re.I)
+        target = _place_name(any_place.group("p")) if any_place else WORKSPACE
+    else:
+        target = _place_name(to.group("p"))
+    source = _place_name(src.group("p")) if src else None
+    return target, source if source != target else None
 
 
 def _named_tool(seg: str) -> str | None:

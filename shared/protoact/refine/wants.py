@@ -70,6 +70,8 @@ class Want:
             have = act.body.get(_alias(act.name, key))
             if have is None:
                 continue  # the primitive has no such parameter: nothing to contradict
+            if key == "source" and str(have) != WORKSPACE:
+                continue  # where something comes from the parse tracks itself; a note words it its own way
             if not same_value(key, str(have), wanted):
                 return False
         return True
@@ -105,8 +107,18 @@ def _head(name: str) -> str:
     return w[:-1] if w.endswith("s") and len(w) > 3 and not w.endswith("ss") else w
 
 
+# Words that say what kind of thing something is, not which one.
+_GENERIC_WORDS = frozenset(["culture", "medium", "media", "solution", "buffer", "fresh", "complete", "warm", "cold", "pre-warmed", "prewarmed", "cell", "cells", "the", "a", "an", "of", "with", "containing", "supplemented", "and", "in", "new", "clean", "sterile", "empty", "original", "same", "wash", "washing"])
+
+
+def _stem(word: str) -> str:
+    return word[:-1] if word.endswith("s") and len(word) > 3 and not word.endswith("ss") else word
+
+
 def same_name(have: str, wanted: str) -> bool:
-    """Does `have` (a value in the parse) name the thing `wanted` (a note's wording) names?"""
+    """Does `have` (a value in the parse) name the thing `wanted` (a note's wording) names? A note
+    may name it more loosely ("the medium", "the tube"), but every word that says *which* one
+    ("DMEM", "15 mL", "nylon") must be there."""
     h, w = normal_name(have), normal_name(wanted)
     if not w or h == w:
         return True
@@ -116,16 +128,17 @@ def same_name(have: str, wanted: str) -> bool:
         return True
     if w in h or h in w:
         return True
+    hw = {_stem(x) for x in re.findall(r"[\w%/.-]+", h)}
+    ww = {_stem(x) for x in re.findall(r"[\w%/.-]+", w)}
+    hn, wn = {x for x in hw if re.match(r"\d", x)}, {x for x in ww if re.match(r"\d", x)}
+    if hn and wn and not hn & wn:
+        return False  # "15 mL tube" is not "50 mL tube"
     if _FILTER.search(h) and _FILTER.search(w):
-        # strainers are named by size and material in many ways; only a size that disagrees differs
-        hn, wn = set(re.findall(r"\d+", h)), set(re.findall(r"\d+", w))
-        return not (hn and wn and not hn & wn)
-    hw, ww = set(re.findall(r"[\w%/-]+", h)), set(re.findall(r"[\w%/-]+", w))
-    if _head(h) == _head(w) and _head(w):
-        # same head noun, and no number that disagrees ("15 mL tube" is not "50 mL tube")
-        hn, wn = {x for x in hw if re.match(r"\d", x)}, {x for x in ww if re.match(r"\d", x)}
-        return not (hn and wn and hn != wn)
-    return bool(ww) and len(hw & ww) >= max(1, len(ww) - 1) and len(ww) > 1
+        return True  # strainers are named by size and material in many ways
+    distinctive = {x for x in ww - wn if x not in _GENERIC_WORDS}
+    if distinctive:
+        return distinctive <= hw or (len(distinctive) > 2 and len(distinctive & hw) >= len(distinctive) - 1)
+    return bool(_head(w)) and _head(h) == _head(w)
 
 
 def _number_unit(value: str) -> tuple[float, str] | None:
@@ -408,7 +421,7 @@ def _b_put_into_incubator(w: Want, ctx: Context) -> list[Action]:
 
 def _b_transfer_solid(w: Want, ctx: Context) -> list[Action]:
     obj = _need(w, "object", None, what="object moved")
-    source = _need(w, "source", ctx.vessel, what="place it comes from")
+    source = _need(w, "source", ctx.vessel, WORKSPACE, what="place it comes from")
     target = _need(w, "target", None, what="place it goes")
     return [{"action": "transfer", "object": obj, "source": source, "target": target}]
 
