@@ -303,12 +303,25 @@ def resolve(anchor: Anchor | None, view: View, lo: int, hi: int, segments: int =
         spots = []
         for b in chosen:
             i = view.first_index_of_block(b)
+            if anchor.side == "before":
+                # before the wait's run: before the device is loaded, set and started
+                first = i
+                while first - 1 >= 0 and view.acts[first - 1].name in ("start_device", "set_incubator", "set_centrifuge",
+                                                                       "set_device", "put_into_incubator", "put_into_centrifuge",
+                                                                       "put_into_device"):
+                    first -= 1
+                spots.append(Spot(first, _segment_start(view, max(0, first - 1)), first, before_act=first,
+                                  ref=view.steps_of(view.acts[first:i])))
+                continue
             spots.append(Spot(i, i, _segment_end(view, i, segments), block=b,
                               ref=[s for s in view.step_order if view.step_block.get(s) == b][:1]))
         return spots
     if anchor.want is None:
         return resolve(None, view, lo, hi, segments)
-    hits = _occurrences(view, anchor.want, lo, hi) or _occurrences(view, anchor.want, 0, len(view.acts))
+    # the operation named exactly first ("after the supernatant is discarded" is not after any removal)
+    exact = Want(anchor.want.action, anchor.want.slots, (), anchor.want.label, anchor.want.hints)
+    hits = (_occurrences(view, exact, lo, hi) or _occurrences(view, anchor.want, lo, hi)
+            or _occurrences(view, exact, 0, len(view.acts)) or _occurrences(view, anchor.want, 0, len(view.acts)))
     if anchor.then is not None:
         then = anchor.then
         # the anchor is the pair: the position after the follow-up operation
@@ -590,7 +603,7 @@ def want_same(have: str, wanted: str) -> bool:
 
 
 # The parameters that say which operation it is; the others are values a note may correct.
-_IDENTITY = {"aspirate": ("object",), "transfer": ("object", "target"), "transfer_liquid": ("target",),
+_IDENTITY = {"aspirate": ("object", "place"), "transfer": ("object", "target"), "transfer_liquid": ("target",),
              "cell_seed": ("plate",), "cell_dilution": ("target",), "filter_cell_suspension": ("filter_tool",),
              "add_reagent_to_plate": ("object",), "set_centrifuge": (), "set_incubator": (), "set_device": ("device",)}
 
@@ -749,7 +762,7 @@ def _stated_in_protocol(act: Act, draft: Draft, view: View, env: Env) -> str | N
     for sentence in re.split(r"(?<=[.;])\s+", ps.text):
         for part in re.split(r",\s*(?:and\s+)?|\s+and\s+(?=[a-z]+\s+the\b)", sentence):
             for w in env.stated(part):
-                named = bool(w.slots) or bool(w.hints.get("liquid")) or w.action not in ("discard_medium", "discard_supernatant")
+                named = bool(w.slots) or bool(w.hints.get("liquid")) or w.action != "discard_medium"  # "remove" alone says not what
                 if named and w.matches(act) and w.action == act.name:
                     return f"step {ps.label}: “{part.strip()[:80]}”"
     return None

@@ -41,6 +41,7 @@ class Act:
     step: int  # step id
     block: int
     body: dict[str, Any]
+    then: dict[str, Any] | None = None  # for an aspirate: the dispense of the same subtask that empties it
 
     @property
     def name(self) -> str:
@@ -80,8 +81,14 @@ class View:
 def view(draft: Draft) -> View:
     steps = draft.steps()
     if steps and all(s.items is not None for s in steps) and all(b.monitor_items is not None for b in draft.blocks):
-        return _view_from_items(draft)
-    return _view_from_text(draft)
+        out = _view_from_items(draft)
+    else:
+        out = _view_from_text(draft)
+    acts = out.acts
+    for k, a in enumerate(acts):
+        if a.name == "aspirate" and k + 1 < len(acts) and acts[k + 1].name == "dispense" and acts[k + 1].step == a.step:
+            acts[k] = Act(a.index, a.step, a.block, a.body, then=acts[k + 1].body)
+    return out
 
 
 def _view_from_items(draft: Draft) -> View:
@@ -305,8 +312,13 @@ def clean_name(phrase: str) -> str:
     return _lx.clean_name(phrase)
 
 
+# Reagent names reviewers use that the parser's word list lacks.
+_MORE_LIQUIDS = re.compile(r"\b(?:d-?pbs|dulbecco|fcs|opti-?mem|tryple|versene|imdm|mccoy|leibovitz|l-15|hepes|saline|"
+                           r"lysis|staining|wash buffer|permeabili[sz]ation|antibody|antibodies|beads|dye|stain)\b", re.I)
+
+
 def is_liquid_word(text: str) -> bool:
-    return _lx.is_liquid_word(text)
+    return _lx.is_liquid_word(text) or bool(_MORE_LIQUIDS.search(text))
 
 
 TISSUE_WORDS = _lx.TISSUE_WORDS

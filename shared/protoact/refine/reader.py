@@ -93,7 +93,7 @@ _ABBREV = re.compile(r"\b(?:e\.g|i\.e|approx|vs|etc|cf|no|fig)\.$", re.I)
 def _sentences(text: str) -> list[str]:
     out: list[str] = []
     buf = ""
-    for part in re.split(r"(?<=[.;!?])\s+", text):
+    for part in re.split(r"(?<=[.!?])\s+", text):
         buf = f"{buf} {part}".strip() if buf else part
         if _ABBREV.search(buf) or (re.search(r"\bStep\s*\(?\w\)?\.$", buf) and len(buf) < 12):
             continue
@@ -177,7 +177,7 @@ _TRIGGERS: list[tuple[str, re.Pattern[str]]] = [(k, re.compile(p, re.I)) for k, 
     ("seed", r"\bseed(?:s|ed|ing)?\b|\bplat(?:e|ed|ing)\s+(?:out|the cells)\b"),
     ("measure", r"\babsorbance\b|\bplate reader\b|\boptical density\b|\bread\w*\b(?=[^,.;]*\b(?:plate|absorbance|\d{3}\s*nm|OD)\b)|\bA\d{3}\b"),
     ("observe", r"\b(?:observ\w*|examin\w*|inspect\w*|check\w*|look\w* at|microscop\w*)\b"),
-    ("start", r"\b(?:start\w*|switch\w* on|turn\w* on|run(?:s|ning)?)\b(?=[^,.;]*" + _DEVICE_WORDS + r")|\b" + _DEVICE_WORDS + r"[^,.;]*\b(?:start\w*|switched on|turned on)\b"),
+    ("start", r"\b(?:start\w*|switch\w* on|turn\w* on|run(?:s|ning)?)\b(?=[^,.;]*(?:" + _DEVICE_WORDS + r"|\bit\b|\bthem\b))|\b" + _DEVICE_WORDS + r"[^,.;]*\b(?:start\w*|switched on|turned on)\b"),
     ("set", r"\b(?:set|setting|program\w*|adjust\w*|configur\w*)\b|\bparameters?\b|\bsettings?\b"),
     ("discard", r"\b(?:discard\w*|remov\w*|aspirat\w*\s+off|aspirat\w*[^,.;]*waste|decant\w*|pour\w* off|dispos\w*|throw\w* away|thrown away|drain\w*|"
                 r"(?:come|comes|came|coming|take|taken|takes|taking|took) off)\b|\bwaste\b|"
@@ -306,6 +306,16 @@ def mentions(text: str, device_hint: str | None = None) -> list[Mention]:
         if kind in ("start", "set", "put_into", "take_out"):
             device_hint = _device_in(seg) or device_hint
         negated = bool(_NEG.search(seg[: match.end() + 20]))
+        previous = out[-1] if out else None
+        if kind == "discard" and previous is not None and previous.kind == "add" and re.match(r"\s*(?:then\s+)?dispens", seg, re.I) \
+                and re.match(r"\s*(?:then\s+)?aspirat", previous.text, re.I):
+            # "aspirate the medium, and dispense it into the waste container": one removal
+            liquid = previous.wants[0].slots.get("object")
+            for w in wants:
+                if liquid and not w.hints.get("liquid"):
+                    w.hints["liquid"] = liquid
+                w.label = f"remove {_the(liquid)}" if liquid else w.label
+            out.pop()
         out.append(Mention(kind, wants, seg_start + match.start(), negated, seg.strip(), wait))
     return out
 
@@ -495,8 +505,9 @@ def _wants_for(kind: str, seg: str, device_hint: str | None) -> tuple[list[Want]
         alts = ("take_out_incubator", "take_out_centrifuge", "take_out_device") if target == WORKSPACE else ("take_out_incubator",)
         return [Want("transfer", slots, alts=alts, label=f"move it to the {target}")], None
     if kind == "transfer_object":
-        m = re.search(r"\b(tissue pieces|tissue fragments|tissue|pieces|fragments|organ|aorta|particles|explants?|biopsy|artery|specimen)\b", seg, re.I)
-        obj = m.group(1) if m else "tissue"
+        m = re.search(r"\b((?:[A-Za-z-]+\s+){0,2}?)(tissue pieces|tissue fragments|tissue|pieces|fragments|organ|aorta|particles|explants?|biopsy|artery|specimen)\b", seg, re.I)
+        lead = [w for w in (m.group(1).split() if m else []) if not re.match(r"(?:the|a|an|all|cleaned|washed|minced|prepared|cut|remaining|\w+ed)$", w, re.I)]
+        obj = " ".join([*lead, m.group(2)]) if m else "tissue"
         target = WASTE if re.search(r"\bwaste\b|\bdiscard", seg, re.I) else _into(seg)
         if target is None:
             return None, None
@@ -531,7 +542,8 @@ def _wants_for(kind: str, seg: str, device_hint: str | None) -> tuple[list[Want]
             return [Want("aspirate", slots, label=f"take up {_the(liquid)} for the rinse"), rinse], None
         return [rinse], None
     if kind == "count":
-        means = re.search(r"\b(?:with|using|by|on)\s+(?:an?\s+|the\s+)?([\w-]+(?:\s+[\w-]+)?)", seg, re.I)
+        means = (re.search(r"\b(?:with|using|by|on)\s+(?:an?\s+|the\s+)?([\w-]+(?:\s+[\w-]+)?)", seg, re.I)
+                 or re.search(r"\buse\s+(?:an?\s+|the\s+)?([\w-]+(?:\s+[\w-]+)?)\s+to\b", seg, re.I))
         if means and not re.search(r"trypan|hemocytometer|haemocytometer|counting chamber|chamber|microscope|stain|blue|dye",
                                    means.group(1), re.I):
             return None, None  # counting by other means (a laser, flow cytometry) is no trypan-blue count
@@ -647,7 +659,8 @@ def read_anchor(phrase: str, side: str, device_hint: str | None) -> Anchor | Non
         u = "h" if unit.startswith("h") else "min" if unit.startswith("min") else "d"
         n = wm.group("n")
         if not re.search(r"\bcentrifug|\bspin", low):
-            return Anchor(side="after", wait=f"{n}{u}", ordinal=ordinal if om else 1, text=f"{side} {phrase}")
+            return Anchor(side="before" if norm == "before" else "after", wait=f"{n}{u}", ordinal=ordinal if om else 1,
+                          text=f"{side} {phrase}")
     found = mentions(phrase, device_hint)
     if not found:
         return None

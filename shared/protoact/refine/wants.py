@@ -68,6 +68,8 @@ class Want:
             return False
         for key, wanted in self.slots.items():
             have = act.body.get(_alias(act.name, key))
+            if have is None and key == "place" and act.then is not None:
+                have = act.then.get("place")  # where an aspirated liquid goes is its dispense's place
             if have is None:
                 continue  # the primitive has no such parameter: nothing to contradict
             if key == "source" and str(have) != WORKSPACE:
@@ -178,6 +180,7 @@ class Context:
     filter_tool: str | None = None
     volumes: dict[str, str] = field(default_factory=dict)  # liquid -> the volume last added
     media: list[str] = field(default_factory=list)  # culture media named so far, latest last
+    seen: list[str] = field(default_factory=list)  # containers named so far, latest last
     protocol: str = ""
 
     @classmethod
@@ -197,6 +200,9 @@ class Context:
             if key == "source" and name in ("transfer_liquid", "cell_seed", "filter_cell_suspension"):
                 continue
             self.vessel = value
+            if value in self.seen:
+                self.seen.remove(value)
+            self.seen.append(value)
             if "tube" in value.lower():
                 self.tube = value
         if name in ("transfer_liquid", "filter_cell_suspension") and _is_container(a.get("target", "")):
@@ -225,6 +231,17 @@ class Context:
             self.location[a["object"]] = a.get("target", WORKSPACE)
         if name in ("put_into_device", "take_out_device") and a.get("object"):
             self.location[a["object"]] = a.get("device", "") if name == "put_into_device" else WORKSPACE
+
+    def known(self, name: str) -> str:
+        """The parse's own name for a container a note names loosely ("the tube": "15 mL centrifuge tube")."""
+        for have in reversed(self.seen):
+            if normal_name(have) != normal_name(name) and same_name(have, name) and len(have) > len(name):
+                return have
+        return name
+
+    def other_than(self, name: str) -> str | None:
+        """The most recent container that is not `name`."""
+        return next((c for c in reversed(self.seen) if not same_name(c, name)), None)
 
     def volume_of(self, liquid: str) -> str | None:
         key = normal_name(liquid)
@@ -421,8 +438,8 @@ def _b_put_into_incubator(w: Want, ctx: Context) -> list[Action]:
 
 def _b_transfer_solid(w: Want, ctx: Context) -> list[Action]:
     obj = _need(w, "object", None, what="object moved")
-    source = _need(w, "source", ctx.vessel, WORKSPACE, what="place it comes from")
     target = _need(w, "target", None, what="place it goes")
+    source = _need(w, "source", ctx.other_than(target), WORKSPACE, what="place it comes from")
     return [{"action": "transfer", "object": obj, "source": source, "target": target}]
 
 
@@ -475,6 +492,10 @@ def transfer_solid_want(obj: str, source: str | None, target: str, label: str = 
 def build_all(wants: list[Want], ctx: Context) -> list[Action]:
     out: list[Action] = []
     for w in wants:
+        named = {k: ctx.known(v) for k, v in w.slots.items() if k in ("place", "object", "target", "source", "plate")
+                 and _is_container(v)}
+        if named:
+            w = Want(w.action, {**w.slots, **named}, w.alts, w.label, w.hints)
         try:
             built = _b_transfer_solid(w, ctx) if w.action == "transfer" and w.hints.get("solid") else w.build(ctx)
         except AlreadyThere:

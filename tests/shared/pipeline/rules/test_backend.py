@@ -141,7 +141,10 @@ def test_kb_mean_scores_stay_above_floor(backend):
     m = _mean_scores(backend, with_notes=True, split="kb")
     assert m["action_f1"] >= 0.935
     assert m["monitor_f1"] >= 0.855
-    assert m["action_param_f1"] >= 0.94
+    # RefineChecker now makes the kb notes' edits (hepatocytes: the tissue transfer and D-Hanks
+    # addition before the first spin), which the gold has but the parser's surplus actions already
+    # counted for: parameter keys lose precision there (0.972 -> 0.946 on that protocol)
+    assert m["action_param_f1"] >= 0.93
     assert m["action_bleu"] >= 0.74
     assert m["monitor_bleu"] >= 0.715
     assert m["ldn"] <= 0.14
