@@ -221,9 +221,9 @@ def parse(
         parts.append("# Y0 (ProtoRAG)\n" + write_ir(result.rag.y0))
         if result.refine is not None:
             parts.append("# Y1 (RefineChecker)\n" + write_ir(result.refine.y1))
-            parts.append("# Notes\n" + "\n".join(
-                f"{n.number}. {n.outcome}" + (f" (subtasks {', '.join(map(str, n.subtasks))})" if n.subtasks else "")
-                + (f": {n.reason}" if n.reason else "") for n in result.refine.notes))
+            from protoact.refine.accounting import describe
+
+            parts.append("# Notes\n" + "\n".join(line for n in result.refine.notes for line in describe(n)))
     if fmt == OutputFormat.json:
         parts.append(json.dumps(result.schema.program, indent=2, ensure_ascii=False))
     elif fmt == OutputFormat.both:

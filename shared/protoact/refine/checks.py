@@ -1038,14 +1038,16 @@ def _contradiction(protocol: str, key: str, old: str | None, new: str, act: Act)
     """A note that sets a quantity the protocol states otherwise, for the same thing, contradicts it."""
     if key not in ("amount", "volume", "time", "temp", "force", "speed", "CO2", "wavelength") or not old or not protocol:
         return None
+    # a value the parse has that the protocol itself states was read from it: a note that changes it
+    # to one the protocol never states contradicts the protocol (one it does state corrects a misreading)
     name = act.get("object") or act.get("reagent") or act.get("device") or ""
-    words = [w for w in re.findall(r"[a-z0-9-]{3,}", name.lower()) if w not in ("the", "and", "with")]
-    for sentence in re.split(r"(?<=[.;\n])\s+", protocol):
-        low = sentence.lower()
-        if key in ("amount", "volume") and words and not any(w in low for w in words):
-            continue
-        stated = [v for v in _quantities(key, sentence)]
-        if any(same_value(key, v, old) for v in stated) and not any(same_value(key, v, new) for v in _quantities(key, protocol)):
+    words = [w for w in re.findall(r"[a-z0-9-]{3,}", name.lower()) if w not in ("the", "and", "with", "solution", "medium")]
+    sentences = re.split(r"(?<=[.;\n])\s+", protocol)
+    # where the protocol names the same thing, a value it states there is a correction, not a contradiction
+    about = [x for x in sentences if not words or any(w in x.lower() for w in words)] if key in ("amount", "volume") else sentences
+    for sentence in sentences:
+        stated = _quantities(key, sentence)
+        if any(same_value(key, v, old) for v in stated) and not any(same_value(key, v, new) for x in about for v in _quantities(key, x)):
             return (f"the note contradicts the protocol, which states {compose.human_value(key, old)} here "
                     f"(“{sentence.strip()[:80]}”); the value was not changed")
     return None

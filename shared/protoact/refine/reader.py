@@ -245,7 +245,7 @@ def _liquid(seg: str) -> str | None:
 
 
 def _trim_liquid(name: str) -> str:
-    name = re.sub(r"\s+(?:must|should|is|are|be|solution must|has|have)\b.*$", "", name, flags=re.I)
+    name = re.sub(r"\s+(?:must|should|is|are|be|solution must|has|have|rinses?|wash(?:es)?|in)\b.*$", "", name, flags=re.I)
     name = re.sub(r"^(?:also|then|an?|the)\s+", "", name, flags=re.I)
     return name.strip(" .,")
 
@@ -571,9 +571,14 @@ def _wants_for(kind: str, seg: str, device_hint: str | None) -> tuple[list[Want]
         return [Want("discard_medium", slots, label="remove the old medium", hints={"liquid": "culture medium"}),
                 Want("aspirate", add, label=f"add {_the(medium)}")], None
     if kind == "wash":
-        liquid = _liquid(seg)
-        if liquid in (None, "supernatant", "solution"):
-            liquid = _wash_liquid(seg)
+        named = re.search(r"\b((?:[\w%/+-]+\s+){0,2}?[\w%/+-]+)\s+(?:rinses?|wash(?:es)?)\b", seg, re.I)
+        liquid = _wash_liquid(seg)
+        if liquid is None and named and compose.is_liquid_word(named.group(1)):
+            liquid = _trim_liquid(compose.clean_name(named.group(1)))  # "the PBS rinse"
+        if liquid is None:
+            liquid = _liquid(seg)
+        if liquid in ("supernatant", "solution"):
+            liquid = None
         if liquid is None:
             return [Want("aspirate", {}, label="add the wash liquid"), Want("shake", {}, label="agitate"),
                     Want("discard_medium", {}, alts=("discard_supernatant",), label="remove the wash liquid")], None
