@@ -44,6 +44,8 @@ class ProtoActSettings(BaseSettings):
     llm_structured_output: str = Field(
         default="auto", description="auto | json_schema | json_object_schema | tool_call | json_object")
     llm_max_tokens: int | None = None
+    # hybrid backend: also send the protocol sentences the rules parser leaves out to the LLM
+    hybrid_llm_sentences: bool = False
 
     @property
     def action_space_path(self) -> Path:

@@ -7,7 +7,7 @@ from protoact.config import ProtoActSettings, get_settings
 from protoact.errors import InputError
 from protoact.pipeline.types import Backend
 
-BACKENDS = ("rules", "openai")
+BACKENDS = ("rules", "openai", "hybrid")
 
 
 def get_backend(name: str, settings: ProtoActSettings | None = None) -> Backend:
@@ -20,4 +20,8 @@ def get_backend(name: str, settings: ProtoActSettings | None = None) -> Backend:
         from protoact.pipeline.llm import OpenAIBackend
 
         return OpenAIBackend.from_settings(settings)
+    if name == "hybrid":
+        from protoact.pipeline.hybrid import HybridBackend
+
+        return HybridBackend.from_settings(settings)
     raise InputError(f"unknown backend {name!r}; choose one of: {', '.join(BACKENDS)}")

@@ -218,6 +218,7 @@ class Anchor:
     wait: str | None = None  # "after 48 h of culture": the wait of that length
     run: str | None = None  # the operation is a device run ("centrifugation")
     then: Want | None = None  # an operation that must follow it ("the medium change": removal, then addition)
+    subtask: int | None = None  # a subtask of the reviewed revision, by its number
     text: str = ""
 
     def describe(self) -> str:
@@ -235,6 +236,14 @@ class Spot:
     before_act: int | None = None  # insert before this action's step
     block: int | None = None  # insert at the start of this block
     ref: list[int] = field(default_factory=list)  # step ids of the anchor itself (evidence)
+
+
+def _step_index_fallback(view: View, step_id: int) -> int:
+    """The action index a step without actions stands at."""
+    order = view.step_order
+    k = order.index(step_id)
+    later = [a.index for a in view.acts if order.index(a.step) > k]
+    return later[0] if later else len(view.acts)
 
 
 def _wait_blocks(view: View) -> list[int]:
@@ -280,8 +289,20 @@ def _occurrences(view: View, want: Want, lo: int, hi: int) -> list[Act]:
     return [a for a in view.acts[lo:hi] if want.matches(a)]
 
 
-def resolve(anchor: Anchor | None, view: View, lo: int, hi: int, segments: int = 1) -> list[Spot]:
+def resolve(anchor: Anchor | None, view: View, lo: int, hi: int, segments: int = 1, draft: Draft | None = None) -> list[Spot]:
     """The spots an anchor names inside actions [lo, hi). Raises Unresolvable."""
+    if anchor is not None and anchor.subtask is not None:
+        step = draft.by_origin(anchor.subtask) if draft is not None else None
+        if step is None:
+            raise Unresolvable(f"the parse has no subtask {anchor.subtask}")
+        acts = view.of_step(step.id)
+        if anchor.side == "before":
+            first = acts[0].index if acts else _step_index_fallback(view, step.id)
+            return [Spot(first, _segment_start(view, first) if first < len(view.acts) else first, first,
+                         before_act=first if first < len(view.acts) else None, ref=[step.id])]
+        end = acts[-1].index + 1 if acts else _step_index_fallback(view, step.id)
+        return [Spot(end, end, _segment_end(view, end, segments) if end < len(view.acts) else end,
+                     after_act=end - 1 if end > 0 else None, ref=[step.id])]
     if anchor is None or anchor.side == "start":
         return [Spot(lo, lo, min(hi, _segment_end(view, lo, segments)) if hi > lo else hi,
                      before_act=lo if lo < len(view.acts) else None,
@@ -403,7 +424,7 @@ class Clause:
         if self.anchor is None:
             return [Spot(lo, lo, hi, before_act=lo if lo < len(view.acts) else None,
                          after_act=(lo - 1 if lo > 0 else None) if lo >= len(view.acts) else None)]
-        spots = resolve(self.anchor, view, lo, hi, segments)
+        spots = resolve(self.anchor, view, lo, hi, segments, draft)
         if ids is not None and self.anchor.side == "after":
             for s in spots:
                 s.hi = max(s.hi, hi)
@@ -770,6 +791,77 @@ def _stated_in_protocol(act: Act, draft: Draft, view: View, env: Env) -> str | N
 
 # What any wash or rinse cycle is made of besides adding its liquid: agitating and removing it.
 _CYCLE_PARTS = {"dispense", "shake", "resuspension", "discard_medium", "discard_supernatant"}
+
+
+@dataclass
+class RepeatSteps(Clause):
+    """Subtasks first..last (numbers of the reviewed revision) are done `total` times."""
+
+    first: int = 0
+    last: int = 0
+    total: int = 2
+
+    def _find(self, draft: Draft, view: View) -> tuple[int, int, Act | None]:
+        a, b = draft.by_origin(self.first), draft.by_origin(self.last)
+        if a is None or b is None:
+            raise Unresolvable(f"the parse has no subtask {self.first if a is None else self.last}")
+        end = _after_step_index(view, b.id)
+        rep = view.acts[end] if end < len(view.acts) and view.acts[end].name == "repeat" else None
+        return a.id, b.id, rep
+
+    def check(self, draft: Draft, view: View, env: Env) -> Verdict:
+        try:
+            a, b, rep = self._find(draft, view)
+        except Unresolvable as exc:
+            return Verdict(False, detail=str(exc))
+        first = view.of_step(a)
+        if rep is None or not first or str(rep.get("count")) != str(self.total - 1) or rep.get("back") != first[0].name:
+            return Verdict(False, detail=f"subtasks {self.first}-{self.last} are not repeated to {self.total} in total")
+        return Verdict(True, [a, b, rep.step], f"subtasks {self.first}-{self.last} done {self.total} times in total")
+
+    def plan(self, draft: Draft, view: View, env: Env) -> Plan:
+        try:
+            a, b, rep = self._find(draft, view)
+        except Unresolvable as exc:
+            return Plan(reason=str(exc))
+        first = view.of_step(a)
+        if not first:
+            return Plan(reason=f"subtask {self.first} does nothing a repeat could go back to")
+        return Plan([Repeat(env.note, first=a, last=b, total=self.total, existing=rep.step if rep else None, back=first[0].name)])
+
+
+@dataclass
+class MoveStep(Clause):
+    """Subtask `subtask` comes right after (or before) subtask `other` (numbers of the reviewed revision)."""
+
+    subtask: int = 0
+    other: int = 0
+    side: str = "after"
+
+    def _ids(self, draft: Draft) -> tuple[int, int]:
+        a, b = draft.by_origin(self.subtask), draft.by_origin(self.other)
+        if a is None or b is None:
+            raise Unresolvable(f"the parse has no subtask {self.subtask if a is None else self.other}")
+        return a.id, b.id
+
+    def check(self, draft: Draft, view: View, env: Env) -> Verdict:
+        try:
+            a, b = self._ids(draft)
+        except Unresolvable as exc:
+            return Verdict(False, detail=str(exc))
+        order = view.step_order
+        ok = order.index(a) == order.index(b) + 1 if self.side == "after" else order.index(a) + 1 == order.index(b)
+        return Verdict(ok, [a, b] if ok else [], f"subtask {self.subtask} is {self.side} subtask {self.other}"
+                       if ok else "not in that order")
+
+    def plan(self, draft: Draft, view: View, env: Env) -> Plan:
+        try:
+            a, b = self._ids(draft)
+        except Unresolvable as exc:
+            return Plan(reason=str(exc))
+        if self.side == "after":
+            return Plan([MoveEdit(env.note, step=a, after=b)])
+        return Plan([MoveEdit(env.note, step=a, before=b)])
 
 
 def _rank(best: tuple[int, int, int, float] | None) -> float:

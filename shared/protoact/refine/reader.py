@@ -58,7 +58,9 @@ _MODAL = r"(?:must|should|needs? to|has to|have to|is to|are to|shall|will|ought
 _NEG = re.compile(r"\b(?:must|should|need|needs|do|does|is|are|shall|can|will|may)\s+not\b|\bmustn't\b|\bshouldn't\b|"
                   r"\bthere (?:is|are|should be|must be) no\b|\bno (?:separate |additional |extra |further |second )?(?:removal|discard\w*|addition|wash\w*|rins\w*|"
                   r"centrifugation|spin|transfer|step|shak\w*|resuspension)\b|\bsays? nothing about\b|\b(?:does|do)n'?t (?:say|mention)\b|"
-                  r"\bnot mentioned\b|\bno mention of\b|"
+                  r"\bnot mentioned\b|\bno mention of\b|\bskip\w*\b|\bleave (?:it |them |this )?out\b|\bomit\w*\b|\bpointless\b|"
+                  r"\bunnecessary\b|\bnot (?:needed|necessary|wanted)\b|\bno need\b|\bsuperfluous\b|\bredundant\b|\bdoes nothing\b|"
+                  r"\bshould go\b|\bhas to go\b|\bmust go\b|"
                   r"\bdon't\b|\bdoesn't\b|\bnever\b|\bno longer\b|\bisn't\b|\baren't\b|\bnot\s+(?:be|to)\b|\bwithout\s+(?:discard|remov|centrifug|wash|add)\w*",
                   re.I)
 _ENGLISH = frozenset(["the", "a", "an", "and", "of", "to", "in", "on", "at", "for", "with", "must", "should", "be", "is", "are", "after", "before", "then", "this", "that", "from", "into", "it", "not", "no", "each", "all", "step", "steps", "subtask", "subtasks", "add", "added", "remove", "removed", "please", "use", "parse", "parsed", "include", "included", "cells", "cell", "medium", "supernatant", "centrifuge", "centrifugation", "wash", "washes", "washing", "also", "here", "there", "need", "needs", "missing", "instead", "only", "one", "two", "three", "times", "once", "twice", "per"])

@@ -83,7 +83,7 @@ class Want:
         """The complete action(s) this Want stands for at the place `ctx` describes."""
         builder = _BUILDERS.get(self.action)
         if builder is None:
-            raise BuildError(f"cannot add a {self.action} action")
+            return [_complete(self)]
         return builder(self, ctx)
 
 
@@ -480,6 +480,17 @@ def there_already(w: Want, ctx: Context) -> bool:
     if where is None and obj:
         where = next((v for k, v in ctx.location.items() if same_name(k, obj)), None)
     return where == target
+
+
+def _complete(w: Want) -> Action:
+    """An action the note (or the LLM) gives in full: it must be valid as it stands."""
+    from protoact.action_space import validate_program
+
+    action = {"action": w.action, **w.slots}
+    problems = validate_program({"stages": [{"monitor": [{"type": "visual_state", "observe": "ready"}], "subtasks": [action]}]})
+    if problems:
+        raise BuildError(f"{w.action} is not a complete action: " + "; ".join(str(p) for p in problems[:3]))
+    return action
 
 
 def transfer_solid_want(obj: str, source: str | None, target: str, label: str = "") -> Want:
