@@ -70,6 +70,7 @@ def run_on_folder(protocols: list[BioP2EProtocol], *, backend: Backend, retrieve
             (out_dir / "intermediate" / f"{protocol.slug}.txt").write_text(write_ir(result.final_ir), encoding="utf-8")
         outcome = score_outcome(protocol, result.schema.program, scibert=scibert)
         outcome.extra = {
+            "llm": llm_usage(result),
             "violations": len(result.schema.violations),
             "notes": [n.to_dict() for n in result.refine.notes] if result.refine else [],
             "references": [r.id for r in result.rag.references],
@@ -88,6 +89,14 @@ def run_on_folder(protocols: list[BioP2EProtocol], *, backend: Backend, retrieve
                        config={"configuration": config.name, "backend": backend.name, "model": backend.model,
                                "use_rag": config.use_rag, "use_refine": config.use_refine,
                                "use_schema": config.use_schema, "top_k": top_k})
+
+
+def llm_usage(result: Any) -> dict[str, int]:
+    """LLM calls and tokens one protocol cost, over the three stages (zero for the rules backend)."""
+    infos = [result.rag.info, result.schema.info] + ([result.refine.info] if result.refine else [])
+    return {"calls": sum(int(i.extra.get("calls", 0) or 0) for i in infos),
+            "prompt_tokens": sum(int(i.prompt_tokens or 0) for i in infos),
+            "completion_tokens": sum(int(i.completion_tokens or 0) for i in infos)}
 
 
 def _median(values: list[float]) -> float:
