@@ -626,7 +626,10 @@ def want_same(have: str, wanted: str) -> bool:
 # The parameters that say which operation it is; the others are values a note may correct.
 _IDENTITY = {"aspirate": ("object", "place"), "transfer": ("object", "target"), "transfer_liquid": ("target",),
              "cell_seed": ("plate",), "cell_dilution": ("target",), "filter_cell_suspension": ("filter_tool",),
-             "add_reagent_to_plate": ("object",), "set_centrifuge": (), "set_incubator": (), "set_device": ("device",)}
+             "add_reagent_to_plate": ("object",), "set_centrifuge": (), "set_incubator": (), "set_device": ("device",),
+             # what goes into or out of a device is a value: a note naming another vessel corrects it
+             "put_into_incubator": (), "take_out_incubator": (), "put_into_centrifuge": (), "take_out_centrifuge": (),
+             "put_into_device": ("device",), "take_out_device": ("device",)}
 
 
 def _identity(w: Want) -> tuple[str, ...]:
@@ -659,8 +662,9 @@ def _correct_values_impl(wants: list[Want], matched: list[Act | None], window: l
             old = cand.body.get(real)
             if old is not None and same_value(key, str(old), value):
                 continue
-            if key not in QUANTITY_KEYS and old is not None and str(old) != compose.WORKSPACE:
-                continue  # a name the parse has is not renamed by a looser wording; a place it did not know is filled in
+            if key not in QUANTITY_KEYS and old is not None and str(old) != compose.WORKSPACE and (
+                    same_value(key, str(old), value) or same_value(key, value, str(old))):
+                continue  # a name the parse has is not renamed by a looser wording; another thing, or a place it did not know, is
             conflict = _contradiction(env.protocol, key, None if old is None else str(old), value, cand)
             if conflict:
                 return conflict

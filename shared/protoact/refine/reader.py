@@ -747,7 +747,7 @@ _VALUE_CUE = re.compile(r"\b(?:interpreted as|should be|must be|is|are|set to|ch
 # ---------------------------------------------------------------------------- the reader
 
 _REPEAT_TOTAL = re.compile(r"\b(?:a\s+)?total\s+of\s+(?P<n>\d+|one|two|three|four|five|six)\b|\b(?P<m>\d+|two|three|four|five|six)\s+(?:[\w-]+\s+)?(?:times|washes|rinses|cycles|rounds|washing cycles)\b|"
-                           r"\b(?P<w>twice|thrice)\b|\bx\s?(?P<x>[2-6])\b", re.I)
+                           r"\b(?P<w>once|twice|thrice)\b|\bx\s?(?P<x>[2-6])\b", re.I)
 _REWRITE = re.compile(r"\bshould be (?:parsed|read|written|treated|interpreted|represented|split)\s+(?:as|into)\b|\bparsed (?:as|into)\b|"
                       r"\bsplit (?:it\s+)?into\b|\b(?:as|into) (?:two|three|separate) (?:operations|subtasks|steps)\b|\binstead of\b", re.I)
 
@@ -897,12 +897,13 @@ def _read_sentence(rest: str, sentence: str, scope: Scope, plan: NotePlan, state
 
     # a repeat to a total: "... repeated until a total of two washes has been completed", "two washes in total"
     count_only = not re.sub(r"\b(?:a\s+)?total\s+of\b|\bin (?:total|all)\b|\b(?:\d+|one|two|three|four|five|six|once|twice|thrice)\b|"
-                            r"\b(?:times?|washes|rinses|wash(?:ing)?|rins(?:e|ing)|cycles?|rounds?|repeat\w*|each|are|is|done|performed|needed|required|[.,;:])\b|[.,;:]",
+                            r"\b(?:times?|washes|rinses|wash(?:ing)?|rins(?:e|ing)|cycles?|rounds?|repeat\w*|each|are|is|done|performed|needed|required|"
+                            r"by default|this|that|the|procedure|step|should be|must be|only|just|[.,;:])\b|[.,;:]",
                             "", low).strip()
     if (re.search(r"\brepeat\w*\b", low) or count_only) and _total(rest) and state.last is not None:
         total = _total(rest) or 2
         if state.proc is not None:
-            state.proc.total = total
+            state.proc.total = total if total > 1 else None  # "performed once": no repeat
             state.proc.text += " " + sentence
             return [state.proc]
         if state.seq is not None:
