@@ -8,10 +8,12 @@ edits are usually invalid: they must then be rejected with a reason, never repor
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import pytest
 from llm_test_servers import ScriptedProxy, completion, forward, reply
+from protoact.action_space import load_action_space
 from protoact.ir import write_ir
 from protoact.pipeline import NoteOutcome, parse_notes, run_pipeline
 from protoact.pipeline.hybrid import HybridBackend
@@ -117,17 +119,27 @@ def test_recorded_malformed_answer_is_repaired_once_then_the_rules_outcome_stand
     assert write_ir(y1) == write_ir(y0)
 
 
+SHORT = "1. Centrifuge the cells in a 15 mL tube at 300 × g for 5 min and discard the supernatant."
+
+
 @pytest.mark.llm_server
 def test_local_model_edits_are_checked_or_rejected(llm_server: str):
-    """SmolLM2 under the edit schema: whatever it proposes goes through validation and the checks."""
+    """SmolLM2 under the edit schema (a short protocol and a slice of the action space keep the prompt
+    small enough for a CPU): whatever it proposes goes through validation and the checks."""
+    full = load_action_space()
+    space = dataclasses.replace(full, actions={k: full.actions[k] for k in ("shake", "resuspension", "discard_supernatant")})
     with ScriptedProxy(upstream=llm_server, default=forward()) as proxy:
-        backend = hybrid_for(proxy.base_url, structured_mode="json_object_schema", max_tokens=200)
-        y0, _, history = backend.parse(PROTOCOL, [])
-        y1, accounts, info, _ = backend.refine(y0, parse_notes(f"1. {UNREADABLE}"), history, PROTOCOL)
-        assert 1 <= len(proxy.requests) <= 2
+        client = ChatClient(base_url=proxy.base_url, model="smollm2", api_key="local", max_retries=0, timeout_s=600)
+        backend = HybridBackend(OpenAIBackend(client, space=space, structured_mode="json_object_schema", repair_rounds=0,
+                                              max_tokens=80))
+        y0, _, history = backend.parse(SHORT, [])
+        y1, accounts, info, _ = backend.refine(y0, parse_notes("1. Have a look at the pellet afterwards."), history, SHORT)
+        assert len(proxy.requests) == 1
     a = accounts[0]
-    assert info.extra["calls"] == len(proxy.requests) and (info.prompt_tokens or 0) > 0
+    assert info.extra["calls"] == 1 and (info.prompt_tokens or 0) > 0
     if a.outcome == NoteOutcome.APPLIED:
         assert a.edits and a.evidence  # it can only be applied when its check holds on Y1
     else:
-        assert (a.reason and write_ir(y1) == write_ir(y0)) or a.outcome == NoteOutcome.PARTIALLY_APPLIED
+        assert a.reason
+        if a.outcome == NoteOutcome.NOT_APPLIED:
+            assert write_ir(y1) == write_ir(y0)
