@@ -83,10 +83,15 @@ def create_app(settings: ApiSettings | None = None) -> FastAPI:
     from protoact_api.parses.endpoints import router as parses
     from protoact_api.protocols.endpoints import router as protocols
     from protoact_api.sim.endpoints import router as sim
+    from protoact_api.ui.pages import HERE as UI_HERE
+    from protoact_api.ui.pages import router as ui
     from protoact_api.webhooks.endpoints import router as webhooks
 
-    for r in (health, protocols, parses, batches, webhooks, kb, evaluations, sim, admin):
+    for r in (health, protocols, parses, batches, webhooks, kb, evaluations, sim, admin, ui):
         app.include_router(r)
+    from starlette.staticfiles import StaticFiles
+
+    app.mount("/ui/static", StaticFiles(directory=str(UI_HERE / "static")), name="ui-static")
 
     app.add_middleware(RequestGuardMiddleware, max_request_bytes=settings.max_request_bytes)
     app.add_middleware(MetricsMiddleware)

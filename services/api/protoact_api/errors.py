@@ -8,7 +8,7 @@ from typing import Any
 
 from fastapi import Request
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import JSONResponse
+from fastapi.responses import JSONResponse, Response
 from protoact.errors import (
     Conflict,
     Forbidden,
@@ -84,6 +84,11 @@ def problem_response(exc: BaseException, instance: str | None = None) -> JSONRes
                         headers=headers)
 
 
-async def problem_handler(request: Request, exc: Exception) -> JSONResponse:
-    """The single exception handler (registered for every exception type the app can raise)."""
+async def problem_handler(request: Request, exc: Exception) -> Response:
+    """The single exception handler (registered for every exception type the app can raise). The
+    reviewer pages get the same error as an HTML page (or a redirect to sign in)."""
+    from protoact_api.ui.errors import error_page, is_ui_request
+
+    if is_ui_request(request):
+        return error_page(request, to_protoact_error(exc))
     return problem_response(exc, instance=request.url.path)

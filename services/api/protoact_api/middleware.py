@@ -23,6 +23,15 @@ def _is_json(content_type: str) -> bool:
     return media == "application/json" or (media.startswith("application/") and media.endswith("+json"))
 
 
+def _is_form(content_type: str) -> bool:
+    return content_type.split(";", 1)[0].strip().lower() == "application/x-www-form-urlencoded"
+
+
+def _is_page(path: str) -> bool:
+    """The reviewer pages post HTML forms; everything else takes JSON only."""
+    return path == "/ui" or path.startswith("/ui/")
+
+
 class RequestGuardMiddleware:
     def __init__(self, app: Any, *, max_request_bytes: int):
         self.app = app
@@ -40,7 +49,8 @@ class RequestGuardMiddleware:
                                    instance=path)(scope, receive, send)
             return
         has_body = (length is not None and length != "0") or "transfer-encoding" in headers
-        if has_body and not _is_json(headers.get("content-type", "")):
+        content_type = headers.get("content-type", "")
+        if has_body and not (_is_json(content_type) or (_is_form(content_type) and _is_page(path))):
             err = UnsupportedMediaType(f"send the body as application/json, not {headers.get('content-type') or 'no content type'!r}")
             await problem_response(err, instance=path)(scope, receive, send)
             return

@@ -20,6 +20,10 @@ class ApiSettings(StoreSettings):
     bootstrap_admin_key: str | None = Field(default=None, description="Ensure an admin key with this value exists")
     kb_uploads_dir: Path = Field(default=Path.home() / ".protoact" / "kb_uploads")
     readyz_check_kb: bool = True
+    # Reviewer pages (/ui)
+    ui_session_ttl_s: float = Field(default=8 * 3600.0, description="A reviewer web session lasts this long")
+    ui_cookie_secure: bool = Field(default=False, description="Send the session cookie over HTTPS only "
+                                                              "(set true behind TLS)")
 
 
 @lru_cache(maxsize=1)

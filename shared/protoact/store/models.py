@@ -5,12 +5,13 @@ from protoact.store.batches.models import Batch
 from protoact.store.callbacks.models import CallbackDelivery
 from protoact.store.db import Base
 from protoact.store.evaluations.models import Evaluation
-from protoact.store.parses.models import JobEvent, Parse, Revision
+from protoact.store.parses.models import Approval, JobEvent, Parse, Revision
 from protoact.store.protocols.models import Protocol
+from protoact.store.sessions.models import ReviewerSession
 from protoact.store.sim.models import SimEvaluation
 from protoact.store.webhooks.models import WebhookDelivery
 
 metadata = Base.metadata
 
-__all__ = ["ApiKey", "Base", "Batch", "CallbackDelivery", "Evaluation", "Integration", "JobEvent", "Parse",
-           "Protocol", "Revision", "SimEvaluation", "WebhookDelivery", "metadata"]
+__all__ = ["ApiKey", "Approval", "Base", "Batch", "CallbackDelivery", "Evaluation", "Integration", "JobEvent", "Parse",
+           "Protocol", "ReviewerSession", "Revision", "SimEvaluation", "WebhookDelivery", "metadata"]

@@ -4,19 +4,22 @@ import hashlib
 import json
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Header, Response, status
+from fastapi import APIRouter, Header, Query, Response, status
 from fastapi.responses import JSONResponse
-from protoact.store.parses.service import ParseService, revision_diffs
+from protoact.store.parses.service import ParseService, diff_revisions, revision_diff, revision_diffs
 from protoact.store.protocols.service import ProtocolService
 from starlette.concurrency import run_in_threadpool
 
 from protoact_api.deps import DB, Lims, Reader, Reviewer, Settings, UoW
 from protoact_api.parses.schemas import (
+    ApprovalOut,
     EventOut,
     ParseAccepted,
     ParseCreate,
     ParseOut,
+    RevertCreate,
     RevisionCreate,
+    RevisionDiffOut,
     RevisionOut,
 )
 
@@ -46,8 +49,10 @@ def list_protocol_parses(protocol_id: str, uow: UoW, settings: Settings, princip
 
     protocol = ProtocolService(uow.session).get(protocol_id)
     parses = ParseRepository(uow.session).list_for_protocol(protocol.id)
-    current = _service(uow, settings).current_revisions([p.id for p in parses])
-    return [ParseOut.of(p, current.get(p.id)) for p in parses]
+    svc = _service(uow, settings)
+    current = svc.current_revisions([p.id for p in parses])
+    approvals = svc.latest_approvals([p.id for p in parses])
+    return [ParseOut.of(p, current.get(p.id), approvals.get(p.id)) for p in parses]
 
 
 @router.get("/v1/parses/{parse_id}", response_model=ParseOut)
@@ -55,26 +60,35 @@ async def get_parse(parse_id: str, db: DB, settings: Settings, principal: Reader
     # The hot polling endpoint: one thread-pool hop for the whole DB read, serialised once.
     def read() -> bytes:
         with db.read_only() as uow:
-            parse, rev = _service(uow, settings).get_with_current(parse_id)
-            return ParseOut.of(parse, rev).model_dump_json().encode("utf-8")
+            parse, rev, approval = _service(uow, settings).get_with_current(parse_id)
+            return ParseOut.of(parse, rev, approval).model_dump_json().encode("utf-8")
 
     return Response(content=await run_in_threadpool(read), media_type="application/json")
 
 
 @router.get("/v1/parses/{parse_id}/program", responses={200: {"content": {"application/json": {}}},
-                                                        304: {"description": "Not modified (If-None-Match)"}})
+                                                        304: {"description": "Not modified (If-None-Match)"},
+                                                        404: {"description": "approved=true and none approved"}})
 def get_program(parse_id: str, uow: UoW, settings: Settings, principal: Reader,
+                approved: Annotated[bool, Query(description="Only the program of the latest approved "
+                                                            "revision (404 until a reviewer approves one)")] = False,
                 if_none_match: Annotated[str | None, Header()] = None) -> Response:
     from protoact.errors import Conflict
 
     svc = _service(uow, settings)
     parse = svc.get(parse_id)
-    rev = svc.current_revision(parse)
+    extra: dict[str, str] = {}
+    if approved:
+        rev, approval = svc.approved_revision(parse)
+        extra = {"X-ProtoAct-Approved-By": approval.approved_by,
+                 "X-ProtoAct-Approved-At": approval.approved_at.isoformat()}
+    else:
+        rev = svc.current_revision(parse)
     if rev is None or rev.program is None:
         raise Conflict(f"parse {parse.id} has no program yet (status {parse.status})")
     body = json.dumps(rev.program, ensure_ascii=False, separators=(",", ":"), sort_keys=True).encode("utf-8")
     etag = f'"{hashlib.sha256(body).hexdigest()[:32]}"'
-    headers = {"ETag": etag, "X-ProtoAct-Revision": str(rev.number), "Cache-Control": "no-cache"}
+    headers = {"ETag": etag, "X-ProtoAct-Revision": str(rev.number), "Cache-Control": "no-cache", **extra}
     if if_none_match and etag in [t.strip() for t in if_none_match.split(",")]:
         return Response(status_code=304, headers=headers)
     return Response(content=body, media_type="application/json", headers=headers)
@@ -83,14 +97,60 @@ def get_program(parse_id: str, uow: UoW, settings: Settings, principal: Reader,
 @router.get("/v1/parses/{parse_id}/revisions", response_model=list[RevisionOut])
 def list_revisions(parse_id: str, uow: UoW, settings: Settings, principal: Reader) -> list[RevisionOut]:
     svc = _service(uow, settings)
-    revisions = svc.revisions(svc.get(parse_id))
-    return [RevisionOut.of(r, d) for r, d in zip(revisions, revision_diffs(revisions), strict=True)]
+    parse = svc.get(parse_id)
+    revisions = svc.revisions(parse)
+    approvals = {a.revision_number: a for a in svc.approvals(parse)}
+    return [RevisionOut.of(r, d, approvals.get(r.number))
+            for r, d in zip(revisions, revision_diffs(revisions), strict=True)]
 
 
 @router.get("/v1/parses/{parse_id}/revisions/{number}", response_model=RevisionOut)
 def get_revision(parse_id: str, number: int, uow: UoW, settings: Settings, principal: Reader) -> RevisionOut:
+    """One revision, with its diff against the previous succeeded revision (`diff.against`)."""
     svc = _service(uow, settings)
-    return RevisionOut.of(svc.get_revision(svc.get(parse_id), number))
+    parse = svc.get(parse_id)
+    rev = svc.get_revision(parse, number)
+    approvals = {a.revision_number: a for a in svc.approvals(parse)}
+    return RevisionOut.of(rev, revision_diff(rev, svc.previous_succeeded(rev)), approvals.get(number))
+
+
+@router.get("/v1/parses/{parse_id}/diff", response_model=RevisionDiffOut)
+def diff_two_revisions(parse_id: str, uow: UoW, settings: Settings, principal: Reader,
+                       from_revision: Annotated[int, Query(alias="from", ge=1)],
+                       to_revision: Annotated[int, Query(alias="to", ge=1)]) -> RevisionDiffOut:
+    """Unified diffs of Y1 and of the program between any two revisions of a parse."""
+    svc = _service(uow, settings)
+    parse = svc.get(parse_id)
+    d = diff_revisions(svc.get_revision(parse, from_revision), svc.get_revision(parse, to_revision))
+    return RevisionDiffOut(parse_id=parse.id, from_revision=from_revision, to_revision=to_revision, y1=d["y1"],
+                           program=d["program"])
+
+
+@router.post("/v1/parses/{parse_id}/revisions/{number}/revert", response_model=RevisionOut,
+             status_code=status.HTTP_201_CREATED)
+def revert_to_revision(parse_id: str, number: int, uow: UoW, settings: Settings,
+                       principal: Reviewer, response: Response, body: RevertCreate | None = None) -> RevisionOut:
+    """A new revision equal to revision `number`; the revisions in between are kept."""
+    body = body or RevertCreate()
+    svc = _service(uow, settings)
+    parse = svc.get(parse_id)
+    rev = svc.revert(parse, number, author=body.author or principal.name, notes=body.notes)
+    uow.commit()
+    response.headers["Location"] = f"/v1/parses/{parse.id}/revisions/{rev.number}"
+    return RevisionOut.of(rev, revision_diff(rev, svc.previous_succeeded(rev)))
+
+
+@router.post("/v1/parses/{parse_id}/revisions/{number}/approval", response_model=ApprovalOut,
+             status_code=status.HTTP_201_CREATED,
+             responses={200: {"description": "Approved before: the recorded approval"},
+                        409: {"description": "The revision has not succeeded or has validation problems"}})
+def approve_revision(parse_id: str, number: int, uow: UoW, settings: Settings, principal: Reviewer) -> JSONResponse:
+    """Approve revision `number` (recorded with the approving key's name and the time)."""
+    svc = _service(uow, settings)
+    approval, created = svc.approve(svc.get(parse_id), number, approved_by=principal.name, key_id=principal.key_id)
+    uow.commit()
+    return JSONResponse(ApprovalOut.of(approval).model_dump(mode="json"),
+                        status_code=status.HTTP_201_CREATED if created else status.HTTP_200_OK)
 
 
 @router.post("/v1/parses/{parse_id}/revisions", response_model=RevisionOut, status_code=status.HTTP_201_CREATED,

@@ -30,6 +30,26 @@ class ParseAccepted(BaseModel):
     location: str
 
 
+class ApprovalOut(BaseModel):
+    revision: int
+    approved_by: str = Field(description="Name of the API key that approved")
+    approved_by_key_id: uuid.UUID | None
+    approved_at: datetime
+
+    @classmethod
+    def of(cls, a: Any) -> ApprovalOut:
+        return cls(revision=a.revision_number, approved_by=a.approved_by, approved_by_key_id=a.approved_by_key_id,
+                   approved_at=a.approved_at)
+
+
+_TRACE = ("Where each program item came from: one entry per monitor/action with `path` (JSON pointer "
+          "into the program), `source` (character spans of the protocol text), `values` (each parameter's "
+          "origin: text / convention / note / reference) and optionally `added_by`. Empty where the "
+          "backend records no provenance.")
+_SENTENCES = ("Every step and sentence of the protocol: `span`, `status` (mapped, not_procedural, unsupported, "
+              "not_understood), `items` (program pointers) and `reason`. Empty where not recorded.")
+
+
 class ParseOut(BaseModel):
     id: uuid.UUID
     protocol_id: uuid.UUID
@@ -46,6 +66,9 @@ class ParseOut(BaseModel):
     program: dict[str, Any] | None
     validation: dict[str, Any] | None
     revision: int | None = Field(description="The revision that y1/program come from")
+    trace: list[dict[str, Any]] = Field(default_factory=list, description=_TRACE)
+    sentences: list[dict[str, Any]] = Field(default_factory=list, description=_SENTENCES)
+    approved: ApprovalOut | None = Field(default=None, description="The latest approval (GET .../program?approved=true)")
     timings: dict[str, Any]
     attempts: int
     created_at: datetime
@@ -53,13 +76,15 @@ class ParseOut(BaseModel):
     finished_at: datetime | None
 
     @classmethod
-    def of(cls, p: Any, rev: Any) -> ParseOut:
+    def of(cls, p: Any, rev: Any, approval: Any = None) -> ParseOut:
         rag = p.rag_result or {}
         y1 = rev.y1 if rev else ((p.refine_result or {}).get("y1") if p.refine_result else None)
         return cls(id=p.id, protocol_id=p.protocol_id, batch_id=p.batch_id, status=p.status, stage=p.stage,
                    error=p.error, backend=p.backend, model=p.model, options=p.options, notes=p.notes,
                    y0=rag.get("y0"), y1=y1, program=rev.program if rev else None,
                    validation=rev.validation if rev else None, revision=rev.number if rev else None,
+                   trace=(rev.trace or []) if rev else [], sentences=(rev.sentences or []) if rev else [],
+                   approved=ApprovalOut.of(approval) if approval else None,
                    timings=p.timings or {}, attempts=p.attempts, created_at=p.created_at, started_at=p.started_at,
                    finished_at=p.finished_at)
 
@@ -96,16 +121,40 @@ class RevisionOut(BaseModel):
     y1: str | None
     program: dict[str, Any] | None
     validation: dict[str, Any] | None
-    diff: dict[str, Any] | None = None
+    trace: list[dict[str, Any]] = Field(default_factory=list, description=_TRACE)
+    sentences: list[dict[str, Any]] = Field(default_factory=list, description=_SENTENCES)
+    diff: dict[str, Any] | None = Field(default=None, description="Unified diffs of `y1` and `program` against "
+                                                                  "the previous succeeded revision (`against`)")
+    approval: ApprovalOut | None = None
     created_at: datetime
     finished_at: datetime | None
 
     @classmethod
-    def of(cls, r: Any, diff: dict[str, Any] | None = None) -> RevisionOut:
+    def of(cls, r: Any, diff: dict[str, Any] | None = None, approval: Any = None) -> RevisionOut:
         return cls(id=r.id, parse_id=r.parse_id, number=r.number, kind=r.kind, author=r.author, notes=r.notes,
                    status=r.status, stage=r.stage, error=r.error, base_number=r.base_number,
-                   note_outcomes=r.note_outcomes, y1=r.y1, program=r.program, validation=r.validation, diff=diff,
+                   note_outcomes=r.note_outcomes, y1=r.y1, program=r.program, validation=r.validation,
+                   trace=r.trace or [], sentences=r.sentences or [], diff=diff,
+                   approval=ApprovalOut.of(approval) if approval else None,
                    created_at=r.created_at, finished_at=r.finished_at)
+
+
+class RevertCreate(BaseModel):
+    """Make a new revision equal to an earlier one; nothing is deleted."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    author: str | None = Field(default=None, min_length=1, max_length=200,
+                               description="Defaults to the API key's name")
+    notes: str | None = Field(default=None, max_length=100_000, description="Why (kept with the revision)")
+
+
+class RevisionDiffOut(BaseModel):
+    parse_id: uuid.UUID
+    from_revision: int
+    to_revision: int
+    y1: str
+    program: str
 
 
 class EventOut(BaseModel):

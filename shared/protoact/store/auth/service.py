@@ -6,6 +6,7 @@ import hashlib
 import hmac
 import secrets
 import time
+import uuid
 from dataclasses import dataclass
 
 from sqlalchemy.orm import Session
@@ -52,7 +53,14 @@ class AuthService:
     def authenticate(self, key: str | None) -> Principal:
         if not key:
             raise Unauthorized("missing API key: send `Authorization: Bearer <key>` or `X-API-Key: <key>`")
-        row = self.repo.key_by_hash(hash_key(key.strip()))
+        return self._principal(self.repo.key_by_hash(hash_key(key.strip())))
+
+    def principal_for_key_id(self, key_id: uuid.UUID) -> Principal:
+        """The principal of a stored key (a reviewer web session holds the key's id, not the key)."""
+        return self._principal(self.repo.get_key(key_id))
+
+    @staticmethod
+    def _principal(row: ApiKey | None) -> Principal:
         if row is None or row.revoked_at is not None:
             raise Unauthorized("invalid or revoked API key")
         return Principal(key_id=str(row.id), name=row.name, scopes=frozenset(row.scopes))

@@ -68,6 +68,9 @@ class BatchService:
             raise NotFound(f"no batch {str(batch_id)!r}")
         return row
 
+    def list(self, *, limit: int = 50, offset: int = 0) -> tuple[list[Batch], int]:
+        return self.repo.list(limit=limit, offset=offset)
+
     def summary(self, batch: Batch, *, with_results: bool = True) -> dict[str, Any]:
         repo = ParseRepository(self.session)
         counts = {s: 0 for s in STATES}

@@ -62,6 +62,7 @@ class RevisionKind(StrEnum):
     REVIEW_NOTES = "review_notes"  # reviewer notes -> RefineChecker -> ActSchema
     EDITED_Y1 = "edited_y1"  # a reviewer's Y1 -> ActSchema
     EDITED_PROGRAM = "edited_program"  # a reviewer's program, validated
+    REVERT = "revert"  # a copy of an earlier revision (`base_number`); nothing is deleted
 
 
 class Revision(IdMixin, Base):
@@ -82,11 +83,31 @@ class Revision(IdMixin, Base):
     history: Mapped[list[Any] | None]
     program: Mapped[dict[str, Any] | None]
     validation: Mapped[dict[str, Any] | None]
+    # Provenance from ActSchema (`protoact.provenance`): one trace entry per program item, and the
+    # sentence records of the protocol; empty where the backend records none or a reviewer edited
+    # the program directly.
+    trace: Mapped[list[Any] | None]
+    sentences: Mapped[list[Any] | None]
     stage_info: Mapped[dict[str, Any]] = mapped_column(default=dict)
     claim_token: Mapped[str | None] = mapped_column(String(64))
     created_at: Mapped[datetime] = mapped_column(default=utcnow)
     finished_at: Mapped[datetime | None]
     heartbeat_at: Mapped[datetime] = mapped_column(default=utcnow)
+
+
+class Approval(IdMixin, Base):
+    """A reviewer's approval of one revision, who and when (append-only). The approved program of
+    a parse is the program of its most recently approved revision."""
+
+    __tablename__ = "approvals"
+    __table_args__ = (UniqueConstraint("revision_id"),)
+
+    parse_id: Mapped[uuid.UUID] = mapped_column(ForeignKey("parses.id", ondelete="CASCADE"), index=True)
+    revision_id: Mapped[uuid.UUID] = mapped_column(ForeignKey("revisions.id", ondelete="CASCADE"))
+    revision_number: Mapped[int] = mapped_column(Integer)
+    approved_by: Mapped[str] = mapped_column(String(200))
+    approved_by_key_id: Mapped[uuid.UUID | None]
+    approved_at: Mapped[datetime] = mapped_column(default=utcnow)
 
 
 class JobEvent(Base):

@@ -8,7 +8,7 @@ from sqlalchemy import func, or_, select, update
 from sqlalchemy.orm import Session
 
 from protoact.store.db import utcnow
-from protoact.store.parses.models import ACTIVE, JobEvent, JobStatus, Parse, Revision
+from protoact.store.parses.models import ACTIVE, Approval, JobEvent, JobStatus, Parse, Revision
 
 
 class ParseRepository:
@@ -19,15 +19,20 @@ class ParseRepository:
     def get(self, parse_id: uuid.UUID) -> Parse | None:
         return self.session.get(Parse, parse_id)
 
-    def get_with_current(self, parse_id: uuid.UUID) -> tuple[Parse, Revision | None] | None:
-        """The parse and its latest succeeded revision, in one statement."""
+    def get_with_current(self, parse_id: uuid.UUID) -> tuple[Parse, Revision | None, Approval | None] | None:
+        """The parse, its latest succeeded revision and its latest approval, in one statement."""
         latest = (select(func.max(Revision.number)).where(Revision.parse_id == Parse.id,
                                                          Revision.status == JobStatus.SUCCEEDED.value)
                   .correlate(Parse).scalar_subquery())
-        q = (select(Parse, Revision).outerjoin(Revision, (Revision.parse_id == Parse.id) & (Revision.number == latest))
+        approved = (select(Approval.id).where(Approval.parse_id == Parse.id)
+                    .order_by(Approval.approved_at.desc(), Approval.revision_number.desc()).limit(1)
+                    .correlate(Parse).scalar_subquery())
+        q = (select(Parse, Revision, Approval)
+             .outerjoin(Revision, (Revision.parse_id == Parse.id) & (Revision.number == latest))
+             .outerjoin(Approval, Approval.id == approved)
              .where(Parse.id == parse_id))
         row = self.session.execute(q).first()
-        return (row[0], row[1]) if row else None
+        return (row[0], row[1], row[2]) if row else None
 
     def add(self, row: Parse | Revision | JobEvent) -> None:
         self.session.add(row)
@@ -90,6 +95,26 @@ class ParseRepository:
         return list(self.session.scalars(select(Parse).where(Parse.protocol_id == protocol_id)
                                          .order_by(Parse.created_at)))
 
+    def search(self, *, status: str | None = None, text: str | None = None, batch_id: uuid.UUID | None = None,
+               protocol_id: uuid.UUID | None = None, limit: int = 50, offset: int = 0) -> tuple[list[Parse], int]:
+        """Newest first; `text` matches the protocol's title or external id (case-insensitive)."""
+        from protoact.store.protocols.models import Protocol
+
+        q = select(Parse).join(Protocol, Protocol.id == Parse.protocol_id)
+        if status:
+            q = q.where(Parse.status == status)
+        if batch_id is not None:
+            q = q.where(Parse.batch_id == batch_id)
+        if protocol_id is not None:
+            q = q.where(Parse.protocol_id == protocol_id)
+        if text:
+            needle = text.lower()
+            q = q.where(or_(func.lower(Protocol.title).contains(needle, autoescape=True),
+                            func.lower(Protocol.external_id).contains(needle, autoescape=True)))
+        total = self.session.scalar(select(func.count()).select_from(q.subquery())) or 0
+        rows = self.session.scalars(q.order_by(Parse.created_at.desc(), Parse.id).limit(limit).offset(offset))
+        return list(rows), total
+
     # -- revisions -----------------------------------------------------------------------------
     def get_revision(self, revision_id: uuid.UUID) -> Revision | None:
         return self.session.get(Revision, revision_id)
@@ -97,6 +122,10 @@ class ParseRepository:
     def revisions(self, parse_id: uuid.UUID) -> list[Revision]:
         return list(self.session.scalars(select(Revision).where(Revision.parse_id == parse_id)
                                          .order_by(Revision.number)))
+
+    def revision_by_number(self, parse_id: uuid.UUID, number: int) -> Revision | None:
+        return self.session.scalars(select(Revision).where(Revision.parse_id == parse_id,
+                                                           Revision.number == number)).first()
 
     def latest_succeeded(self, parse_id: uuid.UUID, before_number: int | None = None) -> Revision | None:
         q = select(Revision).where(Revision.parse_id == parse_id, Revision.status == JobStatus.SUCCEEDED.value)
@@ -142,6 +171,27 @@ class ParseRepository:
                                    Revision.heartbeat_at < stale_before)
             .values(claim_token=None, heartbeat_at=utcnow()).execution_options(synchronize_session=False))
         return res.rowcount == 1
+
+    # -- approvals -----------------------------------------------------------------------------
+    def approval_of(self, revision_id: uuid.UUID) -> Approval | None:
+        return self.session.scalars(select(Approval).where(Approval.revision_id == revision_id)).first()
+
+    def approvals(self, parse_id: uuid.UUID) -> list[Approval]:
+        return list(self.session.scalars(select(Approval).where(Approval.parse_id == parse_id)
+                                         .order_by(Approval.approved_at, Approval.revision_number)))
+
+    def latest_approval(self, parse_id: uuid.UUID) -> Approval | None:
+        return self.session.scalars(select(Approval).where(Approval.parse_id == parse_id)
+                                    .order_by(Approval.approved_at.desc(), Approval.revision_number.desc())
+                                    .limit(1)).first()
+
+    def latest_approvals(self, parse_ids: list[uuid.UUID]) -> dict[uuid.UUID, Approval]:
+        out: dict[uuid.UUID, Approval] = {}
+        if parse_ids:
+            for a in self.session.scalars(select(Approval).where(Approval.parse_id.in_(parse_ids))
+                                          .order_by(Approval.approved_at)):
+                out[a.parse_id] = a
+        return out
 
     # -- events --------------------------------------------------------------------------------
     def event(self, parse_id: uuid.UUID, kind: str, *, stage: str | None = None,

@@ -21,7 +21,7 @@ from protoact.store import outbox, tasknames
 from protoact.store.callbacks.service import CallbackService
 from protoact.store.db import utcnow
 from protoact.store.ids import parse_id as to_uuid
-from protoact.store.parses.models import ACTIVE, JobStatus, Parse, Revision, RevisionKind, Stage
+from protoact.store.parses.models import ACTIVE, Approval, JobStatus, Parse, Revision, RevisionKind, Stage
 from protoact.store.parses.repository import ParseRepository
 from protoact.store.protocols.models import Protocol
 
@@ -74,7 +74,7 @@ class ParseService:
             raise NotFound(f"no parse {str(parse_id)!r}")
         return row
 
-    def get_with_current(self, parse_id: str | uuid.UUID) -> tuple[Parse, Revision | None]:
+    def get_with_current(self, parse_id: str | uuid.UUID) -> tuple[Parse, Revision | None, Approval | None]:
         found = self.repo.get_with_current(to_uuid(parse_id, "parse"))
         if found is None:
             raise NotFound(f"no parse {str(parse_id)!r}")
@@ -86,14 +86,53 @@ class ParseService:
     def current_revisions(self, parse_ids: list[uuid.UUID]) -> dict[uuid.UUID, Revision]:
         return self.repo.latest_succeeded_many(parse_ids)
 
+    def latest_approvals(self, parse_ids: list[uuid.UUID]) -> dict[uuid.UUID, Approval]:
+        return self.repo.latest_approvals(parse_ids)
+
     def revisions(self, parse: Parse) -> list[Revision]:
         return self.repo.revisions(parse.id)
 
     def get_revision(self, parse: Parse, number: int) -> Revision:
-        for r in self.repo.revisions(parse.id):
-            if r.number == number:
-                return r
-        raise NotFound(f"parse {parse.id} has no revision {number}")
+        row = self.repo.revision_by_number(parse.id, number)
+        if row is None:
+            raise NotFound(f"parse {parse.id} has no revision {number}")
+        return row
+
+    def previous_succeeded(self, rev: Revision) -> Revision | None:
+        return self.repo.latest_succeeded(rev.parse_id, before_number=rev.number)
+
+    def search(self, **filters: Any) -> tuple[list[Parse], int]:
+        return self.repo.search(**filters)
+
+    # -- approval ------------------------------------------------------------------------------
+    def approve(self, parse: Parse, number: int, *, approved_by: str, key_id: str | None) -> tuple[Approval, bool]:
+        """Record that `approved_by` approved revision `number` (returns it and whether it is new).
+        Only a finished revision whose program passes validation can be approved."""
+        rev = self.get_revision(parse, number)
+        if rev.status != JobStatus.SUCCEEDED.value or rev.program is None:
+            raise Conflict(f"revision {number} is {rev.status}; only a succeeded revision can be approved")
+        problems = (rev.validation or {}).get("violations") or []
+        if problems:
+            raise Conflict(f"revision {number} has {len(problems)} validation problem(s); fix them before approving",
+                           details=problems)
+        existing = self.repo.approval_of(rev.id)
+        if existing is not None:
+            return existing, False
+        row = Approval(parse_id=parse.id, revision_id=rev.id, revision_number=rev.number, approved_by=approved_by,
+                       approved_by_key_id=uuid.UUID(key_id) if key_id else None, approved_at=utcnow())
+        self.repo.add(row)
+        self.repo.event(parse.id, "revision_approved", revision_id=rev.id, detail={"approved_by": approved_by})
+        return row, True
+
+    def approvals(self, parse: Parse) -> list[Approval]:
+        return self.repo.approvals(parse.id)
+
+    def approved_revision(self, parse: Parse) -> tuple[Revision, Approval]:
+        """The most recently approved revision; NotFound until a reviewer approves one."""
+        approval = self.repo.latest_approval(parse.id)
+        if approval is None:
+            raise NotFound(f"parse {parse.id} has no approved revision yet")
+        return self.repo.get_revision(approval.revision_id), approval
 
     def events(self, parse: Parse) -> list[Any]:
         return self.repo.events(parse.id)
@@ -184,7 +223,7 @@ class ParseService:
                        note_outcomes=(refine or {}).get("notes") or [], history=history, program=result["program"],
                        validation=validation_report(result.get("violations") or []),
                        stage_info={"act_schema": result["info"], **({"refine_checker": refine["info"]} if refine else {})},
-                       finished_at=now)
+                       finished_at=now, **provenance_of(result))
         self.repo.add(rev)
         self.repo.event(job.id, "succeeded", stage=job.stage, revision_id=rev.id)
         if job.callback_url:  # skip loading the rows when nobody is to be called back
@@ -263,8 +302,24 @@ class ParseService:
                                  status=JobStatus.SUCCEEDED.value, stage=None, y1=base.y1 if base else None,
                                  history=base.history if base else [], program=program,
                                  base_number=base.number if base else None,
-                                 validation=validation_report([]), stage_info={}, finished_at=now)
+                                 validation=validation_report([]), stage_info={}, finished_at=now, trace=[],
+                                 sentences=[])
         self.repo.event(parse.id, "revision_succeeded", revision_id=rev.id)
+        self._callback(parse, "revision.succeeded", revision=rev)
+        return rev
+
+    def revert(self, parse: Parse, number: int, *, author: str | None, notes: str | None) -> Revision:
+        """A new revision equal to revision `number` (its Y1, program, validation and provenance);
+        every revision in between stays as it was."""
+        target = self.get_revision(parse, number)
+        if target.status != JobStatus.SUCCEEDED.value:
+            raise Conflict(f"revision {number} is {target.status}; only a succeeded revision can be reverted to")
+        rev = self._new_revision(parse, kind=RevisionKind.REVERT.value, author=author, notes=notes,
+                                 status=JobStatus.SUCCEEDED.value, stage=None, y1=target.y1, note_outcomes=[],
+                                 history=target.history, program=target.program, validation=target.validation,
+                                 trace=target.trace, sentences=target.sentences, base_number=target.number,
+                                 stage_info={}, finished_at=utcnow())
+        self.repo.event(parse.id, "revision_succeeded", revision_id=rev.id, detail={"reverted_to": number})
         self._callback(parse, "revision.succeeded", revision=rev)
         return rev
 
@@ -300,7 +355,7 @@ class ParseService:
         info = {**(rev.stage_info or {}), "act_schema": result["info"]}
         values: dict[str, Any] = {"program": result["program"], "status": JobStatus.SUCCEEDED.value, "stage": None,
                                   "claim_token": None, "validation": validation_report(result.get("violations") or []),
-                                  "finished_at": utcnow(), "stage_info": info}
+                                  "finished_at": utcnow(), "stage_info": info, **provenance_of(result)}
         if rev.base_number is None and job.rag_result.get("base_number") is not None:
             values["base_number"] = job.rag_result["base_number"]
         if rev.history is None:
@@ -345,24 +400,40 @@ class ParseService:
         return {"parses": n_parses, "revisions": n_revisions, "callbacks": n_callbacks}
 
 
+def provenance_of(schema_result: dict[str, Any]) -> dict[str, list[Any]]:
+    """The `trace` and `sentences` of an ActSchema result, as stored on its revision."""
+    return {"trace": list(schema_result.get("trace") or []), "sentences": list(schema_result.get("sentences") or [])}
+
+
+def diff_revisions(old: Revision, new: Revision) -> dict[str, Any]:
+    """Unified diffs of Y1 and of the program from `old` to `new` (either may be any revision)."""
+    y1 = "".join(difflib.unified_diff(
+        (old.y1 or "").splitlines(keepends=True), (new.y1 or "").splitlines(keepends=True),
+        fromfile=f"revision {old.number}/y1", tofile=f"revision {new.number}/y1"))
+    a = json.dumps(old.program, indent=2, sort_keys=True, ensure_ascii=False).splitlines(keepends=True)
+    b = json.dumps(new.program, indent=2, sort_keys=True, ensure_ascii=False).splitlines(keepends=True)
+    program = "".join(difflib.unified_diff(a, b, fromfile=f"revision {old.number}/program",
+                                           tofile=f"revision {new.number}/program"))
+    return {"against": old.number, "y1": y1, "program": program}
+
+
+def revision_diff(rev: Revision, previous: Revision | None) -> dict[str, Any]:
+    """A revision against the previous succeeded one (`against` is None for the first)."""
+    if previous is None or rev.status != JobStatus.SUCCEEDED.value:
+        return {"against": previous.number if previous else None, "y1": None, "program": None}
+    return diff_revisions(previous, rev)
+
+
 def revision_diffs(revisions: list[Revision]) -> list[dict[str, Any]]:
     """Each revision against the previous succeeded one: unified diffs of Y1 and of the program."""
     out = []
     prev: Revision | None = None
     for rev in revisions:
-        entry: dict[str, Any] = {"against": prev.number if prev else None, "y1": None, "program": None}
-        if prev is not None and rev.status == JobStatus.SUCCEEDED.value:
-            entry["y1"] = "".join(difflib.unified_diff(
-                (prev.y1 or "").splitlines(keepends=True), (rev.y1 or "").splitlines(keepends=True),
-                fromfile=f"revision {prev.number}/y1", tofile=f"revision {rev.number}/y1"))
-            a = json.dumps(prev.program, indent=2, sort_keys=True, ensure_ascii=False).splitlines(keepends=True)
-            b = json.dumps(rev.program, indent=2, sort_keys=True, ensure_ascii=False).splitlines(keepends=True)
-            entry["program"] = "".join(difflib.unified_diff(a, b, fromfile=f"revision {prev.number}/program",
-                                                            tofile=f"revision {rev.number}/program"))
-        out.append(entry)
+        out.append(revision_diff(rev, prev))
         if rev.status == JobStatus.SUCCEEDED.value:
             prev = rev
     return out
 
 
-__all__ = ["ACTIVE", "ClaimedStage", "ParseService", "revision_diffs", "validation_report"]
+__all__ = ["ACTIVE", "ClaimedStage", "ParseService", "diff_revisions", "provenance_of", "revision_diff",
+           "revision_diffs", "validation_report"]

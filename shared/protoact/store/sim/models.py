@@ -23,6 +23,8 @@ class SimEvaluation(IdMixin, Base):
     progress: Mapped[dict[str, Any] | None]
     table: Mapped[dict[str, Any] | None] = mapped_column("result_table")
     error: Mapped[dict[str, Any] | None]
+    # Episode videos recorded by sim_runner (file names under its job; the API streams them)
+    videos: Mapped[list[Any] | None]
     created_at: Mapped[datetime] = mapped_column(default=utcnow)
     updated_at: Mapped[datetime] = mapped_column(default=utcnow, onupdate=utcnow)
     finished_at: Mapped[datetime | None]

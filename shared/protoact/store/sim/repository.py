@@ -3,7 +3,7 @@ from __future__ import annotations
 import uuid
 from datetime import datetime
 
-from sqlalchemy import select
+from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
 from protoact.store.sim.models import SimEvaluation
@@ -23,3 +23,9 @@ class SimRepository:
     def stale_active(self, before: datetime, limit: int = 200) -> list[SimEvaluation]:
         return list(self.session.scalars(select(SimEvaluation).where(SimEvaluation.status.in_(("queued", "running")),
                                                                      SimEvaluation.updated_at < before).limit(limit)))
+
+    def list(self, *, limit: int = 50, offset: int = 0) -> tuple[list[SimEvaluation], int]:
+        total = self.session.scalar(select(func.count()).select_from(SimEvaluation)) or 0
+        rows = self.session.scalars(select(SimEvaluation).order_by(SimEvaluation.created_at.desc(), SimEvaluation.id)
+                                    .limit(limit).offset(offset))
+        return list(rows), total

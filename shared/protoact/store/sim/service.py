@@ -39,6 +39,9 @@ class SimService:
             raise NotFound(f"no sim evaluation {str(sim_id)!r}")
         return row
 
+    def list(self, *, limit: int = 50, offset: int = 0) -> tuple[list[SimEvaluation], int]:
+        return self.repo.list(limit=limit, offset=offset)
+
     def record_submitted(self, row: SimEvaluation, remote_id: str, poll_in: float) -> None:
         row.remote_id = remote_id
         row.status = "running"

@@ -1,0 +1,158 @@
+"""The reviewer pages over HTTP (the real app, database, broker and worker): signing in and out,
+CSRF refusal, expired sessions, and bad input shown on the page with nothing stored."""
+
+from __future__ import annotations
+
+from datetime import timedelta
+
+import pytest
+from fastapi.testclient import TestClient
+from provenance_rows import NOT_UNDERSTOOD_REASON, parse_with_provenance
+from ui_helpers import csrf_of, sign_in
+
+
+@pytest.fixture
+def browser(stack):
+    """A client with its own cookie jar (one reviewer's browser)."""
+    return TestClient(stack.app, raise_server_exceptions=False)
+
+
+def _revisions(stack, pid):
+    return stack.client.get(f"/v1/parses/{pid}/revisions", headers=stack.reviewer).json()
+
+
+def test_sign_in_sets_a_strict_http_only_session_cookie_and_sign_out_ends_it(stack, browser):
+    assert browser.get("/ui/parses", follow_redirects=False).headers["location"].startswith(
+        "/ui/login?reason=not_signed_in")
+    r = sign_in(browser, stack.reviewer_key)
+    assert r.status_code == 303 and r.headers["location"] == "/ui/parses"
+    cookie = next(h for h in r.headers.get_list("set-cookie") if h.startswith("protoact_session="))
+    attrs = {a.strip().split("=")[0].lower(): a.strip() for a in cookie.split(";")}
+    assert "httponly" in attrs and attrs["samesite"].lower() == "samesite=strict" and attrs["path"] == "Path=/ui"
+    page = browser.get("/ui/parses")
+    assert page.status_code == 200 and "Signed in as" in page.text and "reviewer" in page.text
+    assert "default-src 'self'" in page.headers["content-security-policy"]
+
+    out = browser.post("/ui/logout", data={"csrf_token": csrf_of(page.text)}, follow_redirects=False)
+    assert out.status_code == 303 and out.headers["location"] == "/ui/login?reason=signed_out"
+    again = browser.get("/ui/parses", follow_redirects=False)
+    assert again.status_code == 303 and "/ui/login" in again.headers["location"]
+
+
+def test_sign_in_refuses_bad_keys_and_keys_without_the_reviewer_scope(stack, browser):
+    for key, status, words in (("pak_not-a-key", 401, "invalid or revoked"), (stack.lims_key, 403, "reviewer"),
+                               ("", 401, "missing API key")):
+        r = sign_in(browser, key)
+        assert r.status_code == status, r.text
+        assert words in r.text and 'role="alert"' in r.text
+        assert not any(h.startswith("protoact_session=") for h in r.headers.get_list("set-cookie"))
+    admin = sign_in(browser, stack.admin_key)  # admin implies reviewer
+    assert admin.status_code == 303
+
+
+def test_the_login_form_needs_its_csrf_token(stack, browser):
+    browser.get("/ui/login")
+    r = browser.post("/ui/login", data={"api_key": stack.reviewer_key, "csrf_token": "forged"},
+                     follow_redirects=False)
+    assert r.status_code == 403 and "security token" in r.text
+    assert not any(h.startswith("protoact_session=") for h in r.headers.get_list("set-cookie"))
+
+
+def test_forms_without_the_session_csrf_token_are_refused_and_store_nothing(stack, browser):
+    built = parse_with_provenance(stack)
+    pid = built["parse_id"]
+    sign_in(browser, stack.reviewer_key)
+    for data in ({"notes": "1. Spin at 300 g."}, {"notes": "1. Spin at 300 g.", "csrf_token": "wrong"}):
+        r = browser.post(f"/ui/parses/{pid}/notes", data=data)
+        assert r.status_code == 403 and "security token" in r.text
+    r = browser.post(f"/ui/parses/{pid}/revisions/1/approve", data={})
+    assert r.status_code == 403
+    assert len(_revisions(stack, pid)) == 1
+    assert stack.client.get(f"/v1/parses/{pid}/program", params={"approved": "true"},
+                            headers=stack.lims).status_code == 404
+    # Signing out is a form too.
+    assert browser.post("/ui/logout", data={}).status_code == 403
+
+
+def test_an_expired_session_sends_the_reviewer_to_sign_in_again(stack, browser):
+    from protoact.store.db import utcnow
+    from protoact.store.sessions.models import ReviewerSession
+    from sqlalchemy import update
+
+    sign_in(browser, stack.reviewer_key)
+    assert browser.get("/ui/parses").status_code == 200
+    with stack.app.state.database.unit_of_work() as uow:  # let time pass for every open session
+        uow.session.execute(update(ReviewerSession).where(ReviewerSession.ended_at.is_(None))
+                            .values(expires_at=utcnow() - timedelta(seconds=1)))
+        uow.commit()
+    r = browser.get("/ui/parses?status=failed", follow_redirects=False)
+    assert r.status_code == 303
+    assert r.headers["location"].startswith("/ui/login?reason=session_expired")
+    login = browser.get(r.headers["location"])
+    assert "Your session expired" in login.text
+    # htmx polls get a redirect instruction instead of a page fragment.
+    hx = browser.get("/ui/parses", headers={"HX-Request": "true"})
+    assert hx.headers.get("hx-redirect", "").startswith("/ui/login")
+
+
+def test_parse_page_marks_sentences_and_shows_value_origins(stack, browser):
+    built = parse_with_provenance(stack)
+    sign_in(browser, stack.reviewer_key)
+    page = browser.get(f"/ui/parses/{built['parse_id']}")
+    assert page.status_code == 200
+    html = page.text
+    for status in ("st-mapped", "st-not_procedural", "st-not_understood"):
+        assert f'class="sent {status}"' in html
+    assert NOT_UNDERSTOOD_REASON in html
+    first = built["trace"][0]
+    assert f'data-path="{first["path"]}"' in html
+    assert f'data-items="{first["path"]}' in html  # the text it came from is addressable
+    assert "protocol text: “" in html and "convention: test-defaults" in html and "reviewer note 1" in html
+
+
+def test_parse_page_without_provenance_says_so(pg_stack):
+    stack = pg_stack
+    browser = TestClient(stack.app, raise_server_exceptions=False)
+    built = parse_with_provenance(stack, provenance=False)
+    sign_in(browser, stack.reviewer_key)
+    html = browser.get(f"/ui/parses/{built['parse_id']}").text
+    assert 'id="no-sentences"' in html and 'id="no-trace"' in html
+    assert 'class="pick"' in html  # the outline is still there
+
+
+def test_bad_input_is_explained_on_the_page_and_stores_nothing(pg_stack, protocol_text):
+    stack = pg_stack
+    browser = TestClient(stack.app, raise_server_exceptions=False)
+    built = parse_with_provenance(stack)
+    pid = built["parse_id"]
+    sign_in(browser, stack.reviewer_key)
+    csrf = csrf_of(browser.get(f"/ui/parses/{pid}").text)
+
+    empty = browser.post(f"/ui/parses/{pid}/notes", data={"notes": "   ", "csrf_token": csrf})
+    assert empty.status_code == 422 and "notes are empty" in empty.text and 'role="alert"' in empty.text
+
+    bad_y1 = browser.post(f"/ui/parses/{pid}/y1", data={"y1": "this is not an IR", "csrf_token": csrf})
+    assert bad_y1.status_code == 422 and "this is not an IR" in bad_y1.text  # kept in the form
+    assert len(_revisions(stack, pid)) == 1
+
+    missing = browser.get(f"/ui/parses/{pid}?rev=7")
+    assert missing.status_code == 404 and "has no revision 7" in missing.text
+    assert browser.get(f"/ui/parses/{pid}/diff?a=1&b=9").status_code == 404
+    assert browser.post(f"/ui/parses/{pid}/revisions/9/revert", data={"csrf_token": csrf}).status_code == 404
+    assert browser.get("/ui/parses/not-a-parse").status_code == 404
+
+    # A parse not finished yet: the page says so, and a note is refused with the reason.
+    from protoact.store.parses.service import ParseService
+    from protoact.store.protocols.service import ProtocolService
+
+    protocol = stack.create_protocol(protocol_text)
+    with stack.app.state.database.unit_of_work() as uow:  # queued, and no task sent: it stays queued here
+        row = ParseService(uow.session).create(ProtocolService(uow.session).get(protocol["id"]), backend="rules",
+                                               enqueue=False)
+        uow.commit()
+        waiting = str(row.id)
+    page = browser.get(f"/ui/parses/{waiting}")
+    assert page.status_code == 200 and "<strong>queued</strong>" in page.text and "updates when it finishes" in page.text
+    sent = browser.post(f"/ui/parses/{waiting}/notes", data={"notes": "1. Spin longer.", "csrf_token": csrf})
+    assert sent.status_code == 409 and "revisions need a succeeded parse" in sent.text
+    assert _revisions(stack, waiting) == []
