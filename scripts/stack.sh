@@ -131,6 +131,7 @@ print(json.dumps(program.json(), indent=2, ensure_ascii=False))
 PYEOF
 fi
 
+echo "stack: reviewer pages on http://127.0.0.1:$API_PORT/ui (sign in with an API key of reviewer or admin scope${KEY:+, e.g. the demo key above})"
 echo "stack: serving on http://127.0.0.1:$API_PORT; Ctrl-C to stop"
 wait -n "${PIDS[@]}" || true
 echo "stack: a service exited; see the logs in $STATE" >&2

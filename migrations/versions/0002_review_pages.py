@@ -1,4 +1,4 @@
-"""reviewer pages: provenance per revision, approvals, web sessions, sim episode videos
+"""reviewer pages: provenance per revision (Y1 items, trace, sentences), approvals, web sessions, sim episode videos
 
 Revision ID: 0002
 Revises: 0001
@@ -18,6 +18,7 @@ depends_on: str | Sequence[str] | None = None
 
 def upgrade() -> None:
     with op.batch_alter_table('revisions', schema=None) as batch_op:
+        batch_op.add_column(sa.Column('y1_items', sa.JSON(), nullable=True))
         batch_op.add_column(sa.Column('trace', sa.JSON(), nullable=True))
         batch_op.add_column(sa.Column('sentences', sa.JSON(), nullable=True))
     with op.batch_alter_table('sim_evaluations', schema=None) as batch_op:
@@ -65,3 +66,4 @@ def downgrade() -> None:
     with op.batch_alter_table('revisions', schema=None) as batch_op:
         batch_op.drop_column('sentences')
         batch_op.drop_column('trace')
+        batch_op.drop_column('y1_items')

@@ -26,26 +26,42 @@ def _strip(span: tuple[int, int], text: str) -> tuple[int, int]:
     return a, b
 
 
+def _words(text: str) -> set[str]:
+    return {w for w in re.findall(r"[a-z0-9]+", text.lower()) if len(w) > 2 or w.isdigit()}
+
+
+def _find_value(text: str, value: str, a: int, b: int) -> tuple[int, int] | None:
+    """`value` inside text[a:b], allowing a space between a number and its unit ("4mL" ~ "4 mL")."""
+    pattern = re.sub(r"(?<=\d)(?=[^\d\s.,])", r"\\s?", re.escape(value))
+    m = re.compile(pattern, re.I).search(text, a, b)
+    return (m.start(), m.end()) if m else None
+
+
 def constructed_provenance(text: str, program: dict[str, Any]) -> tuple[list[dict], list[dict]]:
     """Trace and sentence records for `program` over `text`, built by the test (the core parser
-    fills them itself once it records provenance): the actions are spread over the first four
-    sentences in order; a value found verbatim in its sentence gets a text origin, others the
-    convention `test-defaults`; monitors come from the convention; the last action's first value is
+    fills them itself once it records provenance): each action is read from the first of the four
+    procedural sentences, at or after the previous action's, that shares the most words with its
+    values; a value found in its sentence gets a text origin, others the convention
+    `test-defaults`; monitors come from the convention; the last action's first value is
     attributed to reviewer note 1."""
     spans = [_strip(s, text) for s in sentence_spans(text)]
     procedural = spans[:4]
     actions = [(si, ii, body) for si, st in enumerate(program["stages"]) for ii, body in enumerate(st["subtasks"])]
     trace: list[dict] = []
     items_of: dict[int, list[str]] = {i: [] for i in range(len(procedural))}
+    sentence = 0
     for k, (si, ii, body) in enumerate(actions):
-        sentence = min(k * len(procedural) // max(1, len(actions)), len(procedural) - 1)
+        words = _words(" ".join(str(v) for key, v in body.items() if key != "action"))
+        overlap = [len(words & _words(text[a:b])) for a, b in procedural]
+        best = max(range(sentence, len(procedural)), key=lambda j: (overlap[j], -j))
+        sentence = best if overlap[best] else sentence
         a, b = procedural[sentence]
         values = {}
         for key, value in body.items():
             if key == "action":
                 continue
-            found = text.find(str(value), a, b)
-            values[key] = ({"origin": "text", "span": [found, found + len(str(value))]} if found >= 0
+            found = _find_value(text, str(value), a, b)
+            values[key] = ({"origin": "text", "span": list(found)} if found
                            else {"origin": "convention", "convention": "test-defaults"})
         path = f"/stages/{si}/subtasks/{ii}"
         if k == len(actions) - 1 and values:
@@ -68,7 +84,8 @@ def constructed_provenance(text: str, program: dict[str, Any]) -> tuple[list[dic
     return trace, sentences
 
 
-def parse_with_provenance(stack: Any, text: str = PROTOCOL, *, provenance: bool = True) -> dict[str, Any]:
+def parse_with_provenance(stack: Any, text: str = PROTOCOL, *, provenance: bool = True,
+                          y0_items: list[dict] | None = None) -> dict[str, Any]:
     """A succeeded rules parse of `text` recorded by `ParseService` (claim -> record, the worker's
     code path) with the stage functions run here, so that its ActSchema result can carry the
     provenance built above. Returns {"parse_id", "protocol_id", "trace", "sentences", "program"}."""
@@ -87,6 +104,8 @@ def parse_with_provenance(stack: Any, text: str = PROTOCOL, *, provenance: bool 
                          options={"use_rag": False}, enqueue=False)
         job = svc.claim(row.id, Stage.PROTO_RAG.value)
         rag = proto_rag(job.protocol_text, backend=backend, retriever=None, top_k=0)
+        if y0_items is not None:
+            rag.y0 = rag.y0.with_items(y0_items)
         assert svc.record_rag(job, rag.to_dict(), backend.model)
         job = svc.claim(row.id, Stage.ACT_SCHEMA.value)
         result = act_schema(rag.y0, backend=backend)
@@ -101,4 +120,4 @@ def parse_with_provenance(stack: Any, text: str = PROTOCOL, *, provenance: bool 
         uow.commit()
         parse_id = str(row.id)
     return {"parse_id": parse_id, "protocol_id": protocol["id"], "trace": result.trace,
-            "sentences": result.sentences, "program": result.program}
+            "sentences": result.sentences, "program": result.program, "y0_items": rag.y0.items_to_dict()}

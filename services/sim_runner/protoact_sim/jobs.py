@@ -1,13 +1,16 @@
 """Evaluation job service for the main API/worker (services talk over HTTP, never by import).
 
 POST /v1/evaluations      {"policy_server_url", "tasks": [...] | "all", "episodes", "seed"} -> 202 job
-GET  /v1/evaluations/{id} -> {"id", "status": queued|running|succeeded|failed, "progress", "table", "error"?}
+GET  /v1/evaluations/{id} -> {"id", "status": queued|running|succeeded|failed, "progress", "table", "error"?,
+                               "videos"?: [file name, ...]}
+GET  /v1/evaluations/{id}/videos/{name} -> one recorded episode (mp4, or gif without ffmpeg)
 POST /v1/programs/execute {"program": {...}, "seed"} -> step report
 GET  /healthz
 
-Jobs run one at a time in a background thread. With PROTOACT_SIM_JOBS_DIR set, each job document
-is also written there as JSON (and read back on start), so a restart loses nothing recorded;
-a job that was queued or running when the process stopped is marked failed on start."""
+Jobs run one at a time in a background thread. With a jobs folder (PROTOACT_SIM_JOBS_DIR), each job
+document is also written there as JSON (and read back on start), so a restart loses nothing
+recorded; a job that was queued or running when the process stopped is marked failed on start.
+Episode videos (`videos_per_task`) are recorded only with a jobs folder, under `<folder>/<id>/videos`."""
 
 from __future__ import annotations
 
@@ -79,6 +82,16 @@ class JobStore:
             doc["updated_at"] = time.time()
             self._save(doc)
 
+    def video(self, job_id: str, name: str) -> Path:
+        """A video this job recorded (only names listed in its document: no path from the request)."""
+        doc = self.get(job_id)
+        if name not in (doc.get("videos") or []) or self.folder is None:
+            raise NotFoundError(f"evaluation {job_id!r} has no video {name!r}")
+        path = self.folder / job_id / "videos" / name
+        if not path.is_file():
+            raise NotFoundError(f"video {name!r} of evaluation {job_id!r} is no longer on disk")
+        return path
+
     def get(self, job_id: str) -> dict:
         with self.lock:
             if job_id not in self.jobs:
@@ -111,14 +124,12 @@ class JobStore:
             def progress(done, total, table):
                 self.update(job_id, progress={"done": done, "total": total}, table=table)
 
-            out = None
-            if req.videos_per_task and os.environ.get("PROTOACT_SIM_JOBS_DIR"):
-                out = Path(os.environ["PROTOACT_SIM_JOBS_DIR"]) / job_id
+            out = self.folder / job_id if req.videos_per_task and self.folder else None
             res = evaluate(client, tasks, req.episodes, req.seed, out, req.videos_per_task, progress=False,
                            image_size=size, on_progress=progress, spec=md["observation"])
             self.update(job_id, status="succeeded", table=res["table"],
                         episodes=[{k: e[k] for k in ("task", "seed", "status", "steps", "error")}
-                                  for e in res["episodes"]], videos=res["videos"])
+                                  for e in res["episodes"]], videos=[Path(v).name for v in res["videos"]])
         except SimError as exc:
             self.update(job_id, status="failed", error=str(exc))
         except Exception as exc:
@@ -154,6 +165,13 @@ def create_app(jobs_dir: str | None = None) -> FastAPI:
     @app.get("/v1/evaluations/{job_id}")
     def get_evaluation(job_id: str, s: Store):
         return s.get(job_id)
+
+    @app.get("/v1/evaluations/{job_id}/videos/{name}")
+    def get_video(job_id: str, name: str, s: Store):
+        from fastapi.responses import FileResponse
+
+        path = s.video(job_id, name)
+        return FileResponse(path, media_type="video/mp4" if path.suffix == ".mp4" else "image/gif")
 
     @app.post("/v1/programs/execute")
     def execute(req: ProgramRequest):

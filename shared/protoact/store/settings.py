@@ -40,6 +40,8 @@ class StoreSettings(ProtoActSettings):
     sim_runner_url: str = "http://127.0.0.1:8200"
     sim_poll_interval_s: float = 5.0
     sim_timeout_s: float = 6 * 3600.0
+    sim_videos_per_task: int = Field(default=1, ge=0, le=10, description="Episode videos sim_runner records "
+                                                                          "per task (shown on the reviewer pages)")
     # Pipeline defaults
     default_backend: str = "rules"
 

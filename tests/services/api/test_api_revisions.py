@@ -147,3 +147,34 @@ def test_a_program_with_validation_problems_cannot_be_approved(pg_stack):
     assert r.json()["errors"] == [problem]
     assert stack.client.get(f"/v1/parses/{pid}/program", params={"approved": "true"},
                             headers=stack.lims).status_code == 404
+
+
+def test_y1_items_are_kept_with_each_revision_for_the_next_stage(pg_stack):
+    """The provenance items of Y1's lines travel with a revision (stored, copied by revert, handed to
+    the next revision's RefineChecker), so a note does not lose the trace of what it did not touch."""
+    from protoact.provenance import Item, ValueOrigin
+    from protoact.store import outbox
+    from protoact.store.parses.models import Revision, Stage
+    from protoact.store.parses.service import ParseService
+    from sqlalchemy import select
+
+    stack = pg_stack
+    probe = parse_with_provenance(stack, provenance=False)
+    items = probe["y0_items"]
+    item = Item(body={"action": "discard_medium", "object": "flask"}, source=((0, 41),),
+                values={"object": ValueOrigin.text(35, 40)})
+    items[0]["subtasks"][0] = [item.to_dict()]
+    pid = parse_with_provenance(stack, provenance=False, y0_items=items)["parse_id"]
+    r = stack.client.post(f"/v1/parses/{pid}/revisions/1/revert", headers=stack.reviewer)
+    assert r.status_code == 201
+    with stack.app.state.database.unit_of_work() as uow:
+        stored = {rev.number: rev.y1_items for rev in uow.session.scalars(
+            select(Revision).where(Revision.parse_id == uuid.UUID(pid)))}
+        assert stored[1] == items and stored[2] == items
+        svc = ParseService(uow.session)
+        rev = svc.add_review_notes(svc.get(pid), notes="1. Be gentle with the cells.", author="ann")
+        outbox.discard(uow.session)
+        job = svc.claim_revision(rev.id, Stage.REFINE_CHECKER.value)
+        assert job.base_y1_items == items  # what RefineChecker gets with the base Y1
+        svc.fail_revision(job, {"code": "test_stop", "detail": "the test stops here", "status": 500})
+        uow.commit()

@@ -74,6 +74,21 @@ def test_evaluation_job_contract(runner, scripted_server):
         assert doc["table"][t] == {"success": 2, "failure": 0, "error": 0, "episodes": 2, "success_rate": 1.0}
 
 
+def test_evaluation_job_records_videos_and_serves_them(runner, scripted_server):
+    r = httpx.post(runner.url + "/v1/evaluations", json={
+        "policy_server_url": scripted_server.url, "tasks": ["lid_open"], "episodes": 1, "seed": 3,
+        "videos_per_task": 1})
+    doc = poll(runner.url + f"/v1/evaluations/{r.json()['id']}")
+    assert doc["status"] == "succeeded", doc
+    assert len(doc["videos"]) == 1 and doc["videos"][0].startswith("lid_open_ep0_success.")
+    video = httpx.get(runner.url + f"/v1/evaluations/{doc['id']}/videos/{doc['videos'][0]}")
+    assert video.status_code == 200 and video.headers["content-type"] in ("video/mp4", "image/gif")
+    assert len(video.content) > 1000
+    for name in ("other.mp4", "..%2F" + doc["id"] + ".json"):
+        missing = httpx.get(runner.url + f"/v1/evaluations/{doc['id']}/videos/{name}")
+        assert missing.status_code == 404
+
+
 def test_evaluation_job_bad_input(runner):
     r = httpx.post(runner.url + "/v1/evaluations", json={"policy_server_url": "http://127.0.0.1:9", "tasks": ["x"]})
     assert r.status_code == 422 and r.headers["content-type"] == "application/problem+json"

@@ -27,6 +27,8 @@ class SimEvaluationOut(BaseModel):
     progress: dict[str, Any] | None
     table: dict[str, Any] | None
     error: dict[str, Any] | None
+    videos: list[str] = Field(default_factory=list, description="Episode videos recorded by sim_runner (names; "
+                                                                 "played on the reviewer pages)")
     created_at: datetime
     finished_at: datetime | None
 
@@ -34,4 +36,4 @@ class SimEvaluationOut(BaseModel):
     def of(cls, r: Any) -> SimEvaluationOut:
         return cls(id=r.id, status=r.status, policy_server_url=r.policy_server_url, tasks=r.tasks, episodes=r.episodes,
                    seed=r.seed, remote_id=r.remote_id, progress=r.progress, table=r.table, error=r.error,
-                   created_at=r.created_at, finished_at=r.finished_at)
+                   videos=r.videos or [], created_at=r.created_at, finished_at=r.finished_at)

@@ -19,6 +19,7 @@ QUOTE_CHARS = 160
 class Segment:
     text: str
     items: list[str]  # program pointers whose recorded source covers this piece of text
+    values: list[str] = field(default_factory=list)  # program pointers with a value read from this text
 
 
 @dataclass
@@ -66,6 +67,11 @@ def text_blocks(text: str, sentences: Sequence[Mapping[str, Any]], trace: Sequen
             if span and entry.get("path"):
                 opens[span[0]].append(("item", str(entry["path"])))
                 closes[span[1]].append(("item", str(entry["path"])))
+        for origin in (entry.get("values") or {}).values():
+            span = _span(origin.get("span"), size) if origin.get("origin") == "text" else None
+            if span and entry.get("path"):
+                opens[span[0]].append(("value", str(entry["path"])))
+                closes[span[1]].append(("value", str(entry["path"])))
     cuts = sorted({0, size, *opens, *closes})
     active: Counter[tuple[str, Any]] = Counter()
     blocks: list[TextBlock] = []
@@ -77,7 +83,8 @@ def text_blocks(text: str, sentences: Sequence[Mapping[str, Any]], trace: Sequen
             active[key] += 1
         live = [k for k, n in active.items() if n > 0]
         owner = min((i for kind, i in live if kind == "sentence"), default=None)
-        seg = Segment(text[a:b], sorted(p for kind, p in live if kind == "item"))
+        seg = Segment(text[a:b], sorted(p for kind, p in live if kind == "item"),
+                      sorted({p for kind, p in live if kind == "value"}))
         if blocks and owner == owner_of_last:
             blocks[-1].segments.append(seg)
             continue

@@ -29,7 +29,7 @@ def revision_refine_checker_task(self: Any, *, revision_id: str) -> str:
     def work(job: ClaimedStage) -> dict[str, Any]:
         if job.base_y1 is None:
             raise Conflict("no earlier succeeded revision to refine")
-        y0 = parse_ir(job.base_y1, strict=False)
+        y0 = parse_ir(job.base_y1, strict=False).with_items(job.base_y1_items)
         result = refine_checker(y0, job.notes or "", list(job.base_history or []),
                                 backend=runtime.backend(job.backend), protocol=job.protocol_text)
         return result.to_dict()
@@ -41,7 +41,7 @@ def revision_refine_checker_task(self: Any, *, revision_id: str) -> str:
 @app.task(name=tasknames.REVISION_ACT_SCHEMA, **TASK_OPTIONS)
 def revision_act_schema_task(self: Any, *, revision_id: str) -> str:
     def work(job: ClaimedStage) -> dict[str, Any]:
-        y1 = parse_ir(job.y1 or "", strict=False)
+        y1 = parse_ir(job.y1 or "", strict=False).with_items(job.y1_items)
         require_valid = not bool(job.options.get("allow_invalid", False))
         return act_schema(y1, backend=runtime.backend(job.backend), require_valid=require_valid).to_dict()
 

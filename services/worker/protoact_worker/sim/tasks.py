@@ -39,7 +39,7 @@ def submit_sim_task(self: Any, *, sim_id: str) -> str:
         if row.status != "queued" or row.remote_id:
             return "skipped"
         body = {"policy_server_url": row.policy_server_url, "tasks": row.tasks, "episodes": row.episodes,
-                "seed": row.seed}
+                "seed": row.seed, "videos_per_task": s.sim_videos_per_task}
         uow.commit()
     try:
         resp = httpx.post(f"{s.sim_runner_url.rstrip('/')}/v1/evaluations", json=body, timeout=30)

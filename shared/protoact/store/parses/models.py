@@ -79,6 +79,9 @@ class Revision(IdMixin, Base):
     error: Mapped[dict[str, Any] | None]
     base_number: Mapped[int | None] = mapped_column(Integer)
     y1: Mapped[str | None] = mapped_column(Text)
+    # The provenance items of Y1's lines (`IntermediateParse.items_to_dict`), so that a later
+    # revision's edits and ActSchema keep them; None where unknown (a reviewer's own Y1 text).
+    y1_items: Mapped[list[Any] | None]
     note_outcomes: Mapped[list[Any] | None]
     history: Mapped[list[Any] | None]
     program: Mapped[dict[str, Any] | None]

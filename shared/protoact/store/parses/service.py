@@ -50,8 +50,10 @@ class ClaimedStage:
     rag_result: dict[str, Any] | None = None
     refine_result: dict[str, Any] | None = None
     base_y1: str | None = None
+    base_y1_items: list[Any] | None = None
     base_history: list[Any] | None = None
     y1: str | None = None
+    y1_items: list[Any] | None = None
     timings: dict[str, Any] | None = None
     created_at: datetime | None = None
     started_at: datetime | None = None
@@ -218,8 +220,9 @@ class ParseService:
             return None
         refine = job.refine_result
         history = (refine or job.rag_result or {}).get("history") or []
+        y1_items = (refine or {}).get("y1_items") if refine else (job.rag_result or {}).get("y0_items")
         rev = Revision(parse_id=job.id, number=1, kind=RevisionKind.PIPELINE.value, author=f"pipeline:{job.backend}",
-                       notes=job.notes, status=JobStatus.SUCCEEDED.value, stage=None, y1=y1_text,
+                       notes=job.notes, status=JobStatus.SUCCEEDED.value, stage=None, y1=y1_text, y1_items=y1_items,
                        note_outcomes=(refine or {}).get("notes") or [], history=history, program=result["program"],
                        validation=validation_report(result.get("violations") or []),
                        stage_info={"act_schema": result["info"], **({"refine_checker": refine["info"]} if refine else {})},
@@ -300,6 +303,7 @@ class ParseService:
         now = utcnow()
         rev = self._new_revision(parse, kind=RevisionKind.EDITED_PROGRAM.value, author=author, notes=notes,
                                  status=JobStatus.SUCCEEDED.value, stage=None, y1=base.y1 if base else None,
+                                 y1_items=base.y1_items if base else None,
                                  history=base.history if base else [], program=program,
                                  base_number=base.number if base else None,
                                  validation=validation_report([]), stage_info={}, finished_at=now, trace=[],
@@ -315,7 +319,8 @@ class ParseService:
         if target.status != JobStatus.SUCCEEDED.value:
             raise Conflict(f"revision {number} is {target.status}; only a succeeded revision can be reverted to")
         rev = self._new_revision(parse, kind=RevisionKind.REVERT.value, author=author, notes=notes,
-                                 status=JobStatus.SUCCEEDED.value, stage=None, y1=target.y1, note_outcomes=[],
+                                 status=JobStatus.SUCCEEDED.value, stage=None, y1=target.y1,
+                                 y1_items=target.y1_items, note_outcomes=[],
                                  history=target.history, program=target.program, validation=target.validation,
                                  trace=target.trace, sentences=target.sentences, base_number=target.number,
                                  stage_info={}, finished_at=utcnow())
@@ -335,15 +340,17 @@ class ParseService:
         self.repo.event(parse.id, "revision_claimed", stage=stage, revision_id=rid)
         return ClaimedStage(id=rid, token=token, stage=stage, backend=parse.backend, options=dict(parse.options),
                             protocol_text=parse.protocol.text, notes=rev.notes,
-                            base_y1=base.y1 if base else None, base_history=(base.history if base else None),
-                            y1=rev.y1, rag_result={"base_number": base.number if base else None})
+                            base_y1=base.y1 if base else None, base_y1_items=base.y1_items if base else None,
+                            base_history=(base.history if base else None), y1=rev.y1, y1_items=rev.y1_items,
+                            rag_result={"base_number": base.number if base else None})
 
     def release_revision(self, job: ClaimedStage, reason: str) -> bool:
         return self.repo.update_claimed_revision(job.id, job.token, claim_token=None)
 
     def record_revision_refine(self, job: ClaimedStage, result: dict[str, Any]) -> bool:
         ok = self.repo.update_claimed_revision(
-            job.id, job.token, y1=result["y1"], note_outcomes=result["notes"], history=result.get("history") or [],
+            job.id, job.token, y1=result["y1"], y1_items=result.get("y1_items"), note_outcomes=result["notes"],
+            history=result.get("history") or [],
             stage=Stage.ACT_SCHEMA.value, claim_token=None, base_number=job.rag_result.get("base_number"),
             stage_info={"refine_checker": result["info"]})
         if ok:

@@ -56,6 +56,8 @@ class SimService:
         row.progress = remote.get("progress") or row.progress
         if status == "succeeded":
             row.status, row.table, row.finished_at = "succeeded", remote.get("table") or {}, utcnow()
+            # file names only: the reviewer pages fetch each one from sim_runner by name
+            row.videos = [str(v).replace("\\", "/").rsplit("/", 1)[-1] for v in remote.get("videos") or []]
         elif status == "failed":
             row.status, row.finished_at = "failed", utcnow()
             row.error = {"detail": str(remote.get("error") or "sim_runner reported failure"), "code": "sim_failed"}

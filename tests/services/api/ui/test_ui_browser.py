@@ -49,6 +49,14 @@ def page(chromium, live_server):
     assert strays == [], f"the page tried to reach other hosts: {strays}"
 
 
+def _save_small_png(png: bytes, path: str) -> None:
+    import io
+
+    from PIL import Image
+
+    Image.open(io.BytesIO(png)).convert("RGB").quantize(colors=96).save(path, optimize=True)
+
+
 def _sign_in(page, key: str) -> None:
     page.goto("/ui/login")
     page.get_by_label("API key (reviewer or admin scope)").fill(key)
@@ -72,19 +80,23 @@ def test_review_a_parse_end_to_end_in_a_browser(page, sqlite_stack):
     assert page.locator(".sent.st-not_understood").count() == 1
 
     # Select a subtask: the text it came from is highlighted, its sentence too, and its origins open.
-    entry = next(t for t in built["trace"] if "/subtasks/" in t["path"] and t["source"])
+    entry = max((t for t in built["trace"] if "/subtasks/" in t["path"] and t["source"]),
+                key=lambda t: len({v["origin"] for v in t["values"].values()}))  # the most kinds of origin
     start, end = entry["source"][0]
     button = page.locator(f'button.pick[data-path="{entry["path"]}"]')
     button.click()
     assert button.get_attribute("aria-pressed") == "true"
     highlighted = "".join(page.locator(".seg.hl").all_inner_texts())
     assert highlighted == PROTOCOL[start:end]
+    value_spans = sorted(tuple(v["span"]) for v in entry["values"].values() if v["origin"] == "text")
+    assert value_spans, "the chosen subtask should have a value read from the text"
+    assert page.locator(".seg.hl-value").all_inner_texts() == [PROTOCOL[a:b] for a, b in value_spans]
     sentence = next(i for i, s in enumerate(built["sentences"], start=1) if entry["path"] in s["items"])
     assert "hl-sent" in page.locator(f"#sent-{sentence}").get_attribute("class")
     assert page.locator(f"#item{entry['path'].replace('/', '-')}-origins").get_attribute("open") is not None
     shot = os.environ.get("PROTOACT_UI_SCREENSHOT")
     if shot:  # README picture: PROTOACT_UI_SCREENSHOT=docs/ui-parse-page.png pytest ...
-        page.screenshot(path=shot, full_page=False)
+        _save_small_png(page.screenshot(full_page=False), shot)
 
     # Keyboard alone: Tab to another subtask and press Enter.
     other = page.locator("button.pick").nth(3)
@@ -145,6 +157,33 @@ def test_phone_width_pages_fit_and_every_control_has_a_label(chromium, live_serv
             assert unlabelled == [], f"{url}: controls without a label: {unlabelled}"
     finally:
         context.close()
+
+
+def test_batch_progress_updates_live_without_reloading(page, sqlite_stack):
+    from protoact.store import outbox
+    from protoact.store.batches.service import BatchService
+
+    stack = sqlite_stack
+    items = [{"external_id": f"ui-batch-{i}", "title": f"Batch item {i}",
+              "text": f"Rinse the flask with {i + 2} mL PBS. Spin the tube at {200 + 10 * i} g for 5 min."}
+             for i in range(6)]
+    with stack.app.state.database.unit_of_work() as uow:  # submitted, but its tasks held back for now
+        batch = BatchService(uow.session).create(items, backend="rules", options={"use_rag": False}, notes=None,
+                                                 name="live-progress", max_bytes=100_000)
+        held = outbox.take(uow.session)
+        uow.commit()
+        batch_id = str(batch.id)
+    _sign_in(page, stack.reviewer_key)
+    page.goto(f"/ui/batches/{batch_id}")
+    assert page.get_by_text("0 of 6 finished (updates live)").is_visible()
+    page.evaluate("window.__sameDocument = true")
+    for task in held:  # now the worker gets them, while the page is open
+        stack.app.state.queue.dispatch(task)
+    page.get_by_text("6 of 6 finished — done").wait_for(timeout=60_000)
+    assert page.evaluate("window.__sameDocument === true")  # updated in place, not reloaded
+    assert page.locator('[data-count="succeeded"]').inner_text() == "6"
+    page.get_by_role("link", name="The parses of this batch").click()
+    assert page.locator("table.list tbody tr").count() == 6
 
 
 @pytest.mark.skip(reason="tenancy (issue 11, branch `service`) has not landed: API keys have no tenant yet, "

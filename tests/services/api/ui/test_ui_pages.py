@@ -156,3 +156,111 @@ def test_bad_input_is_explained_on_the_page_and_stores_nothing(pg_stack, protoco
     sent = browser.post(f"/ui/parses/{waiting}/notes", data={"notes": "1. Spin longer.", "csrf_token": csrf})
     assert sent.status_code == 409 and "revisions need a succeeded parse" in sent.text
     assert _revisions(stack, waiting) == []
+
+
+def test_sim_evaluation_page_shows_the_task_table_and_plays_its_videos(pg_stack):
+    """The row is recorded by `SimService` as the worker records sim_runner's answer; the videos are
+    served by a loopback stand-in for sim_runner's job API and streamed through the page."""
+    import threading
+    from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+
+    from protoact.store import outbox
+    from protoact.store.db import utcnow
+    from protoact.store.sim.service import SimService
+
+    stack = pg_stack
+    clip = b"\x00\x00\x00\x18ftypmp42" + bytes(range(256)) * 8
+    asked: list[str] = []
+
+    class SimRunnerVideos(BaseHTTPRequestHandler):
+        def do_GET(self):
+            asked.append(self.path)
+            ok = self.path == "/v1/evaluations/job-7/videos/lid_open_ep0_success.mp4"
+            self.send_response(200 if ok else 404)
+            self.send_header("Content-Type", "video/mp4" if ok else "application/json")
+            body = clip if ok else b"{}"
+            self.send_header("Content-Length", str(len(body)))
+            self.end_headers()
+            self.wfile.write(body)
+
+        def log_message(self, *args):
+            pass
+
+    server = ThreadingHTTPServer(("127.0.0.1", 0), SimRunnerVideos)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    settings = stack.app.state.settings
+    before = settings.sim_runner_url
+    settings.sim_runner_url = f"http://127.0.0.1:{server.server_address[1]}"
+    try:
+        with stack.app.state.database.unit_of_work() as uow:
+            svc = SimService(uow.session)
+            row = svc.create(policy_server_url="http://127.0.0.1:9", tasks=["lid_open", "tube_pickup"], episodes=2,
+                             seed=5)
+            svc.record_submitted(row, "job-7", poll_in=1)
+            table = {"lid_open": {"success": 2, "failure": 0, "error": 0, "episodes": 2, "success_rate": 1.0},
+                     "tube_pickup": {"success": 1, "failure": 1, "error": 0, "episodes": 2, "success_rate": 0.5}}
+            svc.record_remote(row, {"status": "succeeded", "progress": {"done": 4, "total": 4}, "table": table,
+                                    "videos": ["/var/sim/job-7/videos/lid_open_ep0_success.mp4"]},
+                              poll_in=1, deadline=utcnow())
+            outbox.discard(uow.session)  # no worker involved
+            uow.commit()
+            sid = str(row.id)
+        browser = TestClient(stack.app, raise_server_exceptions=False)
+        sign_in(browser, stack.reviewer_key)
+        assert sid[:8] in browser.get("/ui/sim").text
+        page = browser.get(f"/ui/sim/{sid}")
+        assert page.status_code == 200
+        assert '<th scope="row">tube_pickup</th><td>1</td><td>1</td><td>0</td><td>2</td>' in page.text
+        assert "50.0%" in page.text and "100.0%" in page.text
+        src = f"/ui/sim/{sid}/videos/lid_open_ep0_success.mp4"
+        assert f'src="{src}"' in page.text and "lid_open, episode 0: success" in page.text
+        video = browser.get(src)
+        assert video.status_code == 200 and video.headers["content-type"] == "video/mp4" and video.content == clip
+        assert browser.get(f"/ui/sim/{sid}/videos/other_ep0_success.mp4").status_code == 404
+        assert asked == ["/v1/evaluations/job-7/videos/lid_open_ep0_success.mp4"]  # unknown names never leave
+        signed_out = TestClient(stack.app, raise_server_exceptions=False).get(src, follow_redirects=False)
+        assert signed_out.status_code == 303
+    finally:
+        settings.sim_runner_url = before
+        server.shutdown()
+        server.server_close()
+
+
+def test_edit_y1_then_compare_the_two_revisions_and_see_problems_at_their_item(pg_stack):
+    import uuid
+
+    from protoact.store.parses.models import Revision
+    from sqlalchemy import update
+
+    stack = pg_stack
+    browser = TestClient(stack.app, raise_server_exceptions=False)
+    pid = parse_with_provenance(stack)["parse_id"]
+    sign_in(browser, stack.reviewer_key)
+    page = browser.get(f"/ui/parses/{pid}")
+    y1 = stack.client.get(f"/v1/parses/{pid}", headers=stack.lims).json()["y1"]
+    assert "Y0 (ProtoRAG)" in page.text and page.text.count("Use a pipette to aspirate 4 mL of PBS") >= 2
+    edited = y1.replace("4 mL of PBS", "6 mL of PBS")
+    assert edited != y1
+    r = browser.post(f"/ui/parses/{pid}/y1", data={"y1": edited, "comment": "more PBS",
+                                                   "csrf_token": csrf_of(page.text)}, follow_redirects=False)
+    assert r.status_code == 303 and r.headers["location"] == f"/ui/parses/{pid}?rev=2"
+    rev = stack.wait_revision(pid, 2)
+    assert rev["kind"] == "edited_y1" and rev["author"] == "reviewer" and rev["notes"] == "more PBS"
+
+    diff = browser.get(f"/ui/parses/{pid}/diff?a=1&b=2")
+    assert diff.status_code == 200
+    assert '<span class="d-del">-Subtask 2: Use a pipette to aspirate 4 mL of PBS' in diff.text
+    assert '<span class="d-add">+Subtask 2: Use a pipette to aspirate 6 mL of PBS' in diff.text
+    assert '<span class="d-add">+          &#34;amount&#34;: &#34;6mL&#34;,' in diff.text
+
+    # A validation problem is shown inside the item it points at.
+    problem = {"pointer": "/stages/1/subtasks/0/amount", "code": "bad_value", "message": "amount is not a volume"}
+    with stack.app.state.database.unit_of_work() as uow:
+        uow.session.execute(update(Revision).where(Revision.parse_id == uuid.UUID(pid), Revision.number == 2)
+                            .values(validation={"valid": False, "violations": [problem]}))
+        uow.commit()
+    html = browser.get(f"/ui/parses/{pid}?rev=2").text
+    item = html[html.index('id="item-stages-1-subtasks-0"'):html.index('id="item-stages-1-subtasks-1"')]
+    assert "amount: amount is not a volume" in item
+    refused = browser.post(f"/ui/parses/{pid}/revisions/2/approve", data={"csrf_token": csrf_of(html)})
+    assert refused.status_code == 409 and "1 validation problem" in refused.text

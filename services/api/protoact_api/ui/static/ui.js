@@ -1,6 +1,6 @@
 // Selecting a program item highlights the protocol text it was read from (its recorded source
-// spans, and the sentence records that name it) and opens its value origins. Plain buttons, so
-// the keyboard works as it does for any button.
+// spans, the sentence records that name it, and, underlined, the words its values were read from)
+// and opens its value origins. Plain buttons, so the keyboard works as it does for any button.
 (function () {
   "use strict";
 
@@ -9,8 +9,8 @@
   }
 
   function clear() {
-    document.querySelectorAll(".hl, .hl-sent").forEach(function (el) {
-      el.classList.remove("hl", "hl-sent");
+    document.querySelectorAll(".hl, .hl-sent, .hl-value").forEach(function (el) {
+      el.classList.remove("hl", "hl-sent", "hl-value");
     });
     document.querySelectorAll('button.pick[aria-pressed="true"]').forEach(function (b) {
       b.setAttribute("aria-pressed", "false");
@@ -33,6 +33,9 @@
     var spans = document.querySelectorAll(".seg[data-items~=" + quoted(path) + "]");
     var sentences = document.querySelectorAll(".sent[data-items~=" + quoted(path) + "]");
     spans.forEach(function (el) { el.classList.add("hl"); });
+    document.querySelectorAll(".seg[data-values~=" + quoted(path) + "]").forEach(function (el) {
+      el.classList.add("hl-value");
+    });
     sentences.forEach(function (el) { el.classList.add("hl-sent"); });
     var first = spans[0] || sentences[0];
     if (first) first.scrollIntoView({ block: "nearest" });
