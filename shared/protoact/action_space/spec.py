@@ -51,7 +51,9 @@ class ValueKind:
             if self.symbolic and not text[0].isdigit() and not text.startswith("-"):
                 return None
             return f"{text!r} is not a {self.name} (expected units: {', '.join(self.units)})"
-        return None
+        from protoact.quantities import malformed_reason
+
+        return malformed_reason(self.name, text)
 
 
 @dataclass(frozen=True)

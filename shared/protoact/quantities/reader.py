@@ -1,0 +1,410 @@
+"""Finding quantities in protocol text: one reader for every number the parser uses.
+
+`find_quantities(text)` returns every quantity with its character span (end exclusive) in the text
+as given, its kind, value (or range, or symbolic value), canonical unit and qualifiers; nothing is
+guessed: an ambiguous reading says so (`ambiguous`) instead of choosing silently.
+`Quantity.canonical()` writes the value the way the action space spells it ("2mL", "800g",
+"1000r/min", "37℃", "1×10^6 cell/mL"); `None` when the action space has no spelling for it
+(a range of volumes, a symbolic temperature).
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterable
+from dataclasses import dataclass
+from functools import lru_cache
+
+from protoact.quantities.lexicon import (
+    CONCENTRATION_DENOMINATORS,
+    CONCENTRATION_NUMERATORS,
+    CONTAINER_NOUNS,
+    PER_ITEMS,
+    SYMBOLIC,
+    UNITS,
+    Kind,
+    UnitSpelling,
+)
+from protoact.quantities.numbers import MINUS, WORD_NUMBERS, Number, format_number, read_number
+
+Span = tuple[int, int]
+
+
+@dataclass(frozen=True)
+class Quantity:
+    kind: Kind
+    value: float | None  # None for a symbolic value ("overnight", "room temperature")
+    unit: str  # canonical unit symbol ("mL", "g", "r/min", "℃", "cell/mL", "times")
+    span: Span
+    text: str
+    high: float | None = None  # upper end of a range ("5-10 min")
+    approx: bool = False  # "~5 min", "about 5 min"
+    bound: str | None = None  # "<", ">", "<=", ">=" ("at least 5 min")
+    tolerance: float | None = None  # "37 ± 1 °C"
+    per: str | None = None  # "100 µL/well" -> "well"; "each"
+    symbolic: str | None = None
+    exponent: int | None = None  # written as mantissa × 10^exponent
+    attributive: bool = False  # the size of a container ("a 15 mL tube"), not an amount
+    ambiguous: str | None = None  # why this reading may be wrong ("1.500 rpm": decimal or thousands?)
+
+    @property
+    def is_range(self) -> bool:
+        return self.high is not None
+
+    def canonical(self) -> str | None:
+        """The action-space spelling, or None when it has none (ranges outside durations, symbols)."""
+        if self.value is None:
+            return None
+        if self.kind is Kind.DENSITY:
+            return f"{_scientific(self.value, self.exponent)} {self.unit}"
+        if self.kind is Kind.CELL_COUNT:
+            return f"{_scientific(self.value, self.exponent)} cells"
+        if self.kind is Kind.COUNT:
+            return format_number(self.value)
+        number = format_number(self.value)
+        if self.high is not None:
+            if self.kind is not Kind.DURATION:
+                return None
+            number = f"{number}-{format_number(self.high)}"
+        if self.unit in _CANONICAL_AS:  # the action space has no weeks or Fahrenheit
+            if self.high is not None:
+                return None
+            unit = _CANONICAL_AS[self.unit]
+            return f"{format_number(round(self.to(unit), 1))}{unit}"
+        if self.kind is Kind.MESH:
+            return f"{number}-mesh"
+        if self.kind is Kind.RATIO:
+            return f"1:{format_number(self.value)}"
+        if self.kind is Kind.PH:
+            return f"pH {number}"
+        return f"{number}{self.unit}"
+
+    def to(self, unit: str) -> float:
+        """The value in another unit of the same dimension (pint does the conversion)."""
+        from protoact.quantities.convert import convert
+
+        if self.value is None:
+            raise ValueError(f"{self.text!r} has no numeric value")
+        return convert(self.value, self.unit, unit)
+
+
+_CANONICAL_AS = {"wk": "d", "°F": "℃"}
+
+
+def _scientific(value: float, exponent: int | None) -> str:
+    if exponent is None:
+        if value < 1000:
+            return format_number(value)
+        exponent = len(str(int(value))) - 1
+    mantissa = value / 10 ** exponent
+    return f"{format_number(round(mantissa, 6))}×10^{exponent}"
+
+
+# ------------------------------------------------------------------------------ the unit matcher
+
+_UNIT_END = r"(?![A-Za-zµμ0-9²³])"
+
+
+@lru_cache(maxsize=1)
+def _unit_table() -> tuple[re.Pattern[str], dict[str, UnitSpelling]]:
+    by_spelling: dict[str, UnitSpelling] = {}
+    for unit in UNITS:
+        for sp in unit.spellings:
+            by_spelling.setdefault(sp, unit)
+    alternatives = sorted(by_spelling, key=len, reverse=True)
+    pattern = re.compile("(?:" + "|".join(re.escape(a) for a in alternatives) + ")" + _UNIT_END)
+    return pattern, by_spelling
+
+
+_GAP = re.compile(r"[ \t\u00a0\u2009\u202f]?-?[ \t\u00a0\u2009\u202f]?")
+_RANGE_SEP = re.compile(r"\s*(?:-|–|—|~|∼|to|or|and)\s*")
+_UNIT_RANGE_SEP = re.compile(r"\s*(?:-|–|—|~|∼|to)\s*")
+_TOLERANCE = re.compile(r"\s*(?:±|\+/-|\+-)\s*")
+_APPROX_BEFORE = re.compile(r"(?:~|≈|∼|\b(?:approx\.?|approximately|about|around|ca\.|circa|roughly|nearly|"
+                            r"almost|some))\s*$", re.I)
+_BOUND_BEFORE = re.compile(r"(?:(?P<sym><=|>=|≤|≥|<|>)|\b(?P<word>up to|at least|at most|no more than|not more than|"
+                           r"less than|more than|no less than|not less than|under|over|a maximum of|a minimum of|"
+                           r"maximum|minimum|max\.?|below|above))\s*$", re.I)
+_BOUND_WORDS = {"up to": "<=", "at most": "<=", "no more than": "<=", "not more than": "<=", "less than": "<",
+                "under": "<", "below": "<", "a maximum of": "<=", "maximum": "<=", "max": "<=", "max.": "<=",
+                "at least": ">=", "no less than": ">=", "not less than": ">=", "more than": ">", "over": ">",
+                "above": ">", "a minimum of": ">=", "minimum": ">="}
+_PER = re.compile(r"\s*(?:/|per\s+|each\s+|a\s+|an\s+)(?P<item>" + "|".join(re.escape(p) for p in
+                                                                     sorted(PER_ITEMS, key=len, reverse=True))
+                  + r")\b")
+_EACH = re.compile(r"\s+each\b")
+_CELLS = re.compile(r"\s?(?:viable\s+|live\s+|total\s+)?cells?\b(?P<per>\s*(?:/|per\s+|in\s+(?:a|each|1)\s+|·|\s)"
+                    r"\s*(?P<item>mL|ml|well|cm²|cm2|dish|flask|μL|µL|cm\^2)(?:\s?-1|⁻¹)?\b)?")
+_CONC_DENOM = re.compile(r"\s*(?:/|per\s+|\s)(?P<den>" + "|".join(re.escape(d) for d in
+                                                                  sorted(CONCENTRATION_DENOMINATORS, key=len,
+                                                                         reverse=True)) + r")(?:\s?-1|⁻¹)?" + _UNIT_END)
+_NUMERATOR = re.compile("(?P<num>" + "|".join(re.escape(n) for n in sorted(CONCENTRATION_NUMERATORS, key=len,
+                                                                           reverse=True)) + ")(?=\\s*(?:/|per\\s))")
+_FOLD = re.compile(r"[xX×](?=\s+(?:[A-Z][A-Za-z0-9]|buffer|solution|stock|strength|concentrat))")
+_COUNT_AFTER = re.compile(r"\s*(?:[xX×](?![A-Za-z0-9])|times\b|washes\b|rinses\b|rounds\b|cycles\b|passes\b|"
+                          r"repetitions\b|changes\b)")
+_CENTRIFUGE_CONTEXT = re.compile(r"centrifug|\bspin|\bspun\b|pellet|\brcf\b|rotor|microfuge|\bsediment", re.I)
+_ANGLE_CONTEXT = re.compile(r"\b(?:angle|tilt|tilted|rotate|rotated|degree angle|inclined)\b", re.I)
+_PRIME_CONTEXT = re.compile(r"\s?(?:end|ends|UTR|overhang|primer|cap|flank|phosph|hydroxyl|terminus|-)", re.I)
+
+
+def find_quantities(text: str) -> list[Quantity]:
+    """Every quantity in `text`, in order, non-overlapping."""
+    found: list[Quantity] = []
+    for q in _scan_numbers(text):
+        found.append(q)
+    found.extend(_scan_words(text))
+    found.extend(_scan_symbolic(text))
+    found.extend(_scan_prefixed(text))
+    found.sort(key=lambda q: (q.span[0], -(q.span[1] - q.span[0])))
+    kept: list[Quantity] = []
+    for q in found:
+        if kept and q.span[0] < kept[-1].span[1]:
+            continue
+        kept.append(q)
+    return kept
+
+
+def find(text: str, kinds: Iterable[Kind]) -> list[Quantity]:
+    wanted = set(kinds)
+    return [q for q in find_quantities(text) if q.kind in wanted]
+
+
+def first(text: str, kind: Kind, *, amounts_only: bool = True) -> Quantity | None:
+    """The first quantity of `kind` (container sizes skipped unless `amounts_only` is False)."""
+    for q in find_quantities(text):
+        if q.kind is kind and not (amounts_only and q.attributive):
+            return q
+    return None
+
+
+_NUMBER_START = re.compile(r"(?<![A-Za-z0-9_.,/^])(?:\d|\.\d|[½¼¾⅓⅔])")
+
+
+def _scan_numbers(text: str) -> Iterable[Quantity]:
+    pos = 0
+    for m in _NUMBER_START.finditer(text):
+        start = m.start()
+        if start < pos:
+            continue
+        if start > 0 and text[start - 1] in "-" and start > 1 and (text[start - 2].isalpha() or text[start - 2] == "-"):
+            continue  # "T-75", "HEK-293": part of a name
+        if text[start] == "0" and text[start + 1:start + 2].isdigit():
+            continue  # "000" is the tail of a number cut at a separator, never a value of its own
+        q = _read_at(text, start)
+        if q is not None:
+            pos = q.span[1]
+            yield q
+
+
+def _read_at(text: str, start: int) -> Quantity | None:
+    number = read_number(text, start)
+    if number is None:
+        return None
+    negative = start > 0 and text[start - 1] in MINUS and (start == 1 or not text[start - 2].isalnum())
+    end = number.end
+    high: Number | None = None
+    tolerance: float | None = None
+    tol = _TOLERANCE.match(text, end)
+    if tol:
+        t = read_number(text, tol.end())
+        if t is not None:
+            tolerance, end = t.value, t.end
+    unit_at, unit = _match_unit(text, end)
+    if unit is None:
+        sep = _RANGE_SEP.match(text, end)
+        if sep:
+            second = read_number(text, sep.end())
+            if second is not None:
+                unit_at2, unit2 = _match_unit(text, second.end)
+                if unit2 is not None:
+                    high, unit_at, unit = second, unit_at2, unit2
+    else:
+        # "5 min - 10 min", "1 mL to 2 mL": the unit written on both ends
+        sep = _UNIT_RANGE_SEP.match(text, unit_at[1])
+        second = read_number(text, sep.end()) if sep else None
+        if second is not None:
+            unit_at2, unit2 = _match_unit(text, second.end)
+            if unit2 is not None and unit2[0].kind is unit[0].kind:
+                high, unit_at = second, unit_at2
+    if unit is None:
+        return _unitless(text, start, number, negative)
+    spelling, written = unit
+    kind, canonical = spelling.kind, spelling.canonical
+    span_end = unit_at[1]
+    ambiguous = None
+    per = None
+    exponent = number.exponent
+    attributive = False
+
+    if kind is Kind.MASS or written in ("U", "IU", "units"):
+        den = _CONC_DENOM.match(text, span_end)
+        if den and (text[span_end:den.start("den")].strip() in ("/", "per")):
+            kind = Kind.CONCENTRATION
+            canonical = f"{canonical}/{'mL' if den.group('den').lower() == 'ml' else den.group('den')}"
+            span_end = den.end()
+    if kind is Kind.MASS and written == "g":
+        kind, ambiguous = _mass_or_force(text, start, span_end, number.value)
+    if kind is Kind.TEMPERATURE:
+        if written in ("°", "degrees", "deg") and _ANGLE_CONTEXT.search(_sentence_of(text, start)):
+            return None
+        if written == "C" and unit_at[0] > number.end + 1:
+            return None  # "37 C" with more than one space is no unit
+    if negative and kind is Kind.TEMPERATURE:
+        start -= 1
+    value = -number.value if negative and kind is Kind.TEMPERATURE else number.value
+    if number.thousands_ambiguous and " " in text[start:number.end].replace("\u00a0", " "):
+        ambiguous = f"read {text[start:number.end]!r} as one number (a space as thousands separator)"
+    elif number.thousands_ambiguous and kind in (Kind.SPEED, Kind.FORCE):
+        value = number.value * 1000  # "1.500 rpm": a rotor speed is never fractional to the thousandth
+        ambiguous = f"read {text[start:number.end]!r} as a thousands group"
+    elif number.thousands_ambiguous:
+        ambiguous = f"{text[start:number.end]!r} may use a thousands dot"
+    p = _PER.match(text, span_end)
+    if p and kind in (Kind.VOLUME, Kind.MASS, Kind.CELL_COUNT):
+        per, span_end = p.group("item"), p.end()
+    elif _EACH.match(text, span_end) and kind in (Kind.VOLUME, Kind.MASS):
+        per = "each"
+    if kind in (Kind.VOLUME, Kind.LENGTH, Kind.AREA) and _followed_by_container(text, span_end):
+        attributive = True
+    before = text[max(0, start - 40):start]
+    approx = bool(_APPROX_BEFORE.search(before))
+    bound_m = _BOUND_BEFORE.search(before)
+    bound = None
+    if bound_m:
+        bound = bound_m.group("sym") or _BOUND_WORDS.get(bound_m.group("word").lower())
+        bound = {"≤": "<=", "≥": ">="}.get(bound or "", bound)
+    return Quantity(kind=kind, value=value, unit=canonical, span=(start, span_end), text=text[start:span_end],
+                    high=None if high is None else high.value, approx=approx, bound=bound, tolerance=tolerance,
+                    per=per, exponent=exponent, attributive=attributive, ambiguous=ambiguous)
+
+
+def _match_unit(text: str, pos: int) -> tuple[Span, tuple[UnitSpelling, str] | None]:
+    pattern, table = _unit_table()
+    gap = _GAP.match(text, pos)
+    at = gap.end() if gap else pos
+    m = pattern.match(text, at)
+    if m is None:
+        num = _NUMERATOR.match(text, at)
+        if num and num.group("num") in ("U", "IU", "units"):
+            den = _CONC_DENOM.match(text, num.end())
+            if den:
+                unit = UnitSpelling(f"{num.group('num')}/{'mL' if den.group('den').lower() == 'ml' else den.group('den')}",
+                                    Kind.CONCENTRATION, None, ())
+                return (at, den.end()), (unit, unit.canonical)
+        cells = _CELLS.match(text, pos)
+        if cells:
+            item = cells.group("item")
+            if item:
+                per = {"ml": "mL", "cm2": "cm²", "cm^2": "cm²", "µL": "μL"}.get(item.lower() if item.lower() == "ml"
+                                                                              else item, item)
+                unit = UnitSpelling(f"cell/{per}", Kind.DENSITY, None, ())
+            else:
+                unit = UnitSpelling("cells", Kind.CELL_COUNT, None, ())
+            return (pos, cells.end()), (unit, unit.canonical)
+        return (pos, pos), None
+    written = m.group(0)
+    spelling = table[written]
+    if spelling.kind is Kind.MESH and text[pos:at].strip() not in ("", "-"):
+        return (pos, pos), None
+    return (at, m.end()), (spelling, written)
+
+
+def _unitless(text: str, start: int, number: Number, negative: bool) -> Quantity | None:
+    end = number.end
+    # minutes written with a prime: "spin 5'" (but not "the 5' end" of a strand)
+    timed = re.search(r"centrifug|spin|incubat|\bfor\b|wait", text[max(0, start - 40):start], re.I)
+    if (end < len(text) and text[end] in "'′" and not _PRIME_CONTEXT.match(text, end + 1)
+            and (number.value not in (3.0, 5.0) or timed)):
+        return Quantity(Kind.DURATION, number.value, "min", (start, end + 1), text[start:end + 1])
+    fold = _FOLD.match(text, end)
+    if fold:
+        return Quantity(Kind.CONCENTRATION, number.value, "X", (start, fold.end()), text[start:fold.end()])
+    count = _COUNT_AFTER.match(text, end)
+    if count and number.value == int(number.value) and number.value < 100:
+        # "3 x 10 mL": three times ten millilitres (the count here; the volume is read next)
+        return Quantity(Kind.COUNT, number.value, "times", (start, count.end()), text[start:count.end()])
+    return None
+
+
+def _mass_or_force(text: str, start: int, end: int, value: float) -> tuple[Kind, str | None]:
+    """A bare "g" after a number: grams of something, or a centrifugal force?"""
+    after = text[end:end + 5]
+    if re.match(r"\s+of\b", after):
+        return Kind.MASS, None
+    if _CENTRIFUGE_CONTEXT.search(_sentence_of(text, start)):
+        return Kind.FORCE, None
+    if value >= 100:
+        return Kind.FORCE, "a bare 'g' of 100 or more read as a centrifugal force"
+    return Kind.MASS, "a bare 'g' with no centrifugation nearby read as grams"
+
+
+def _sentence_of(text: str, pos: int) -> str:
+    lo = max(*(text.rfind(sep, 0, pos) for sep in ("\n", ". ", "; ")), pos - 200, 0)
+    hi_candidates = [i for i in (text.find(sep, pos) for sep in ("\n", ". ", "; ")) if i != -1]
+    hi = min([*hi_candidates, pos + 200, len(text)])
+    return text[lo:hi]
+
+
+def _followed_by_container(text: str, pos: int) -> bool:
+    rest = text[pos:pos + 40]
+    m = re.match(r"[\s-]*(?:(?:conical|centrifuge|culture|screw[- ]cap|polypropylene|polystyrene|sterile|new|"
+                 r"fresh|round[- ]bottom|flat[- ]bottom|glass|plastic|tissue[- ]culture|TC|cell[- ]culture)\s+)*"
+                 r"(?P<noun>[A-Za-z]+(?:\s+[A-Za-z]+)?)", rest)
+    if not m:
+        return False
+    words = m.group("noun")
+    return any(words == n or words.startswith(n + " ") or words.split()[0] == n for n in CONTAINER_NOUNS)
+
+
+_WORD_NUMBER = re.compile(r"\b(?P<word>" + "|".join(sorted((re.escape(w) for w in WORD_NUMBERS), key=len, reverse=True))
+                          + r")\s+(?P<unit>seconds?|minutes?|mins?|hours?|hrs?|days?|weeks?|nights?|milliliters?|"
+                          r"millilitres?|microliters?|microlitres?|times|washes|rinses|rounds|cycles|changes)\b", re.I)
+_WORD_UNITS = {"second": ("s", Kind.DURATION), "minute": ("min", Kind.DURATION), "min": ("min", Kind.DURATION),
+               "hour": ("h", Kind.DURATION), "hr": ("h", Kind.DURATION), "day": ("d", Kind.DURATION),
+               "week": ("wk", Kind.DURATION), "night": ("d", Kind.DURATION), "milliliter": ("mL", Kind.VOLUME),
+               "millilitre": ("mL", Kind.VOLUME), "microliter": ("μL", Kind.VOLUME), "microlitre": ("μL", Kind.VOLUME)}
+_ONCE = re.compile(r"\b(?P<word>once|twice|thrice)\b", re.I)
+_X_COUNT = re.compile(r"(?<![A-Za-z0-9])[xX×]\s?(?P<n>[1-9][0-9]?)(?![0-9]|[.,]\d|\s?(?:10|[µμ]|mL|ml|g\b|rpm))")
+
+
+def _scan_words(text: str) -> Iterable[Quantity]:
+    for m in _WORD_NUMBER.finditer(text):
+        word = m.group("word").lower()
+        if word in ("a", "an") and m.group("unit").lower().endswith("s"):
+            continue  # "a minutes" is no quantity; "for an hour" is
+        unit_word = m.group("unit").lower().rstrip("s") if m.group("unit").lower() not in ("times",) else "times"
+        value = float(WORD_NUMBERS[word])
+        if unit_word in ("time", "times", "washe", "wash", "rinse", "round", "cycle", "change"):
+            yield Quantity(Kind.COUNT, value, "times", m.span(), m.group(0))
+            continue
+        unit, kind = _WORD_UNITS.get(unit_word, (None, None))
+        if unit is not None and kind is not None:
+            yield Quantity(kind, value, unit, m.span(), m.group(0))
+    for m in _ONCE.finditer(text):
+        yield Quantity(Kind.COUNT, float({"once": 1, "twice": 2, "thrice": 3}[m.group("word").lower()]), "times",
+                       m.span(), m.group(0))
+    for m in _X_COUNT.finditer(text):
+        yield Quantity(Kind.COUNT, float(m.group("n")), "times", m.span(), m.group(0))
+
+
+def _scan_symbolic(text: str) -> Iterable[Quantity]:
+    for kind, name, spellings in SYMBOLIC:
+        for sp in spellings:
+            flags = 0 if sp.isupper() or "/" in sp or "." in sp else re.I
+            for m in re.finditer(r"(?<![A-Za-z])" + re.escape(sp) + r"(?![A-Za-z])", text, flags):
+                yield Quantity(kind, None, name, m.span(), m.group(0), symbolic=name)
+
+
+_RATIO = re.compile(r"(?<![\d:.])(?P<a>\d+(?:\.\d+)?)\s?:\s?(?P<b>\d+(?:[.,]\d+)?)(?![\d:])")
+_PH = re.compile(r"\bpH\s?(?:=|of|at)?\s?(?P<v>\d{1,2}(?:\.\d{1,2})?)(?![\d])")
+
+
+def _scan_prefixed(text: str) -> Iterable[Quantity]:
+    for m in _RATIO.finditer(text):
+        a, b = float(m.group("a")), float(m.group("b").replace(",", ""))
+        if a <= 0 or b < a:
+            continue
+        yield Quantity(Kind.RATIO, b / a, ":", m.span(), m.group(0))
+    for m in _PH.finditer(text):
+        yield Quantity(Kind.PH, float(m.group("v")), "pH", m.span(), m.group(0))

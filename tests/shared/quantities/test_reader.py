@@ -1,0 +1,124 @@
+"""The quantity reader on phrasings written for these tests (styles seen across real protocols:
+thousands separators, decimal commas, scientific forms, unicode units, ranges, shorthand)."""
+
+import pytest
+from protoact.quantities import Kind, find_quantities, first
+
+
+def read(text: str) -> list[tuple[str, str | None]]:
+    return [(q.kind.value, q.canonical()) for q in find_quantities(text)]
+
+
+@pytest.mark.parametrize(("text", "expected"), [
+    ("pellet the lysate at 14,000xg", [("force", "14000g")]),
+    ("spin the column at 6,000 × g", [("force", "6000g")]),
+    ("centrifuge 2 min at 12 000 g", [("duration", "2min"), ("force", "12000g")]),
+    ("spin at 500 rcf", [("force", "500g")]),
+    ("add 5,0 mL of buffer", [("volume", "5mL")]),
+    ("add 0,5 ml of buffer", [("volume", "0.5mL")]),
+    ("add .5 mL of buffer", [("volume", "0.5mL")]),
+    ("add 250 µl, then 250 ul, then 250 μL", [("volume", "250μL")] * 3),
+    ("add 2 millilitres of buffer", [("volume", "2mL")]),
+    ("rotate at 1,200 rpm", [("speed", "1200r/min")]),
+    ("rotate at 300 r/min", [("speed", "300r/min")]),
+    ("keep at 37°C, 37 °C, 37 ℃, 37C, 37 degrees C or 37ºC", [("temperature", "37℃")] * 6),
+    ("store at -20 °C and then at −80 ℃", [("temperature", "-20℃"), ("temperature", "-80℃")]),
+    ("wait 30 s, 45 sec, 10 mins, 2 hrs, 3 days", [("duration", "30s"), ("duration", "45s"), ("duration", "10min"),
+                                                   ("duration", "2h"), ("duration", "3d")]),
+    ("leave for 2-3 h", [("duration", "2-3h")]),
+    ("leave for 5 to 10 minutes", [("duration", "5-10min")]),
+    ("leave for 5 min - 10 min", [("duration", "5-10min")]),
+    ("plate 2 × 10^5 cells/mL", [("density", "2×10^5 cell/mL")]),
+    ("plate 2x10e5 cells per ml", [("density", "2×10^5 cell/mL")]),
+    ("plate 1.2e5 cells/well", [("density", "1.2×10^5 cell/well")]),
+    ("plate 5 × 10⁴ cells/cm²", [("density", "5×10^4 cell/cm²")]),
+    ("plate 3 x 105 cells/mL", [("density", "3×10^5 cell/mL")]),  # superscript lost in copying
+    ("plate 250,000 cells/mL", [("density", "2.5×10^5 cell/mL")]),
+    ("read the plate at 570 nm", [("wavelength", "570nm")]),
+    ("mince into 2 mm³ pieces", [("size", "2mm³")]),
+    ("in 10% FBS and 5 % CO2", [("percentage", "10%"), ("percentage", "5%")]),
+    ("with 10 mg/mL enzyme, 50 U/ml nuclease and 2 mM EDTA", [("concentration", "10mg/mL"),
+                                                             ("concentration", "50U/mL"), ("concentration", "2mM")]),
+    ("dilute 1:100", [("ratio", "1:100")]),
+    ("buffer at pH 8.0", [("ph", "pH 8")]),
+    ("keep 1 week", [("duration", "7d")]),
+    ("warm to 98.6 °F", [("temperature", "37℃")]),
+])
+def test_reads_values_as_the_action_space_spells_them(text, expected):
+    assert read(text) == expected
+
+
+def test_spans_slice_back_to_the_text():
+    text = "Pellet at ~13,800 g for 4 min at 4 °C, then add 1,5 mL."
+    for q in find_quantities(text):
+        assert text[q.span[0]:q.span[1]] == q.text
+    assert [q.text for q in find_quantities(text)] == ["13,800 g", "4 min", "4 °C", "1,5 mL"]
+    assert find_quantities(text)[0].approx
+
+
+def test_ranges_stay_ranges_and_never_become_names():
+    q = find_quantities("top up with 1-2 mL of medium")[0]
+    assert (q.kind, q.value, q.high, q.unit) == (Kind.VOLUME, 1.0, 2.0, "mL")
+    assert q.canonical() is None  # the action space has no volume ranges: the parser must decide
+
+
+def test_qualifiers():
+    at_least, up_to = find_quantities("incubate for at least 20 min and up to 1 h")
+    assert (at_least.bound, up_to.bound) == (">=", "<=")
+    tol = find_quantities("hold at 42 ± 2 °C")[0]
+    assert (tol.value, tol.tolerance) == (42.0, 2.0)
+    per_well = find_quantities("pipette 50 µL per well")[0]
+    assert (per_well.canonical(), per_well.per) == ("50μL", "well")
+
+
+def test_container_sizes_are_marked_attributive():
+    sizes = find_quantities("move it to a 50 mL conical tube, then to a 6 cm dish; add 3 mL")
+    assert [(q.text, q.attributive) for q in sizes] == [("50 mL", True), ("6 cm", True), ("3 mL", False)]
+    assert first("move it to a 50 mL conical tube and add 3 mL", Kind.VOLUME).text == "3 mL"
+
+
+def test_counts_and_folds():
+    assert read("wash twice, rinse three times, repeat x3, shake 4x") == [("count", "2"), ("count", "3"),
+                                                                         ("count", "3"), ("count", "4")]
+    assert read("wash 3 x 10 mL PBS") == [("count", "3"), ("volume", "10mL")]
+    assert read("rinse in 1x PBS") == [("concentration", "1X")]
+
+
+def test_bare_g_is_force_near_a_centrifuge_and_mass_before_of():
+    assert read("centrifuge 5 min at 300 g") == [("duration", "5min"), ("force", "300g")]
+    assert read("weigh out 0.5 g of powder") == [("mass", "0.5g")]
+    small = find_quantities("add 2 g")[0]
+    assert small.kind is Kind.MASS and small.ambiguous
+
+
+def test_symbolic_values_are_stated_but_have_no_number():
+    found = find_quantities("leave o/n at RT, or overnight at room temperature, on ice")
+    assert [(q.kind.value, q.symbolic) for q in found] == [
+        ("duration", "overnight"), ("temperature", "room temperature"), ("duration", "overnight"),
+        ("temperature", "room temperature"), ("temperature", "on ice")]
+    assert all(q.canonical() is None for q in found)
+
+
+def test_words_and_primes():
+    assert read("wait two minutes, then an hour, then half an hour") == [
+        ("duration", "2min"), ("duration", "1h"), ("duration", "0.5h")]
+    assert read("spin 10' at 4 °C") == [("duration", "10min"), ("temperature", "4℃")]
+    assert read("ligate to the 5' end") == []
+
+
+def test_names_with_digits_are_not_quantities():
+    assert read("grow A549 in a T-75 flask with 5% CO2 and H2O") == [("percentage", "5%")]
+    assert read("use a 96-well plate") == []
+    assert read("rotate the plate 90 degrees to tilt it") == []
+
+
+def test_ambiguous_thousands_dot_is_flagged():
+    q = find_quantities("spin at 1.500 rpm")[0]
+    assert q.canonical() == "1500r/min" and q.ambiguous
+
+
+def test_space_grouped_thousands_are_read_whole_and_flagged_when_they_could_be_two_numbers():
+    plain, doubtful = find_quantities("spin at 12 000 g, later at 12 500 g")
+    assert (plain.canonical(), plain.ambiguous) == ("12000g", None)
+    assert doubtful.canonical() == "12500g" and "thousands separator" in doubtful.ambiguous
+    assert read("spin at 14, 000 g") == []  # a cut number is not read at all, rather than read as "000g"
