@@ -26,9 +26,13 @@ class Kind(StrEnum):
     LENGTH = "length"  # mesh openings, distances
     AREA = "area"  # culture surface (75 cm²)
     SIZE = "size"  # piece volume (1 mm³)
+    SUBSTANCE = "substance"  # amount of substance (100 pmol)
+    ACTIVITY = "activity"  # enzyme units (10 U)
+    RELATIVE_VOLUME = "relative_volume"  # "3 volumes of ethanol", "1/10 volume"
+    TIMEPOINT = "timepoint"  # "on day 3"
     MESH = "mesh"
     COUNT = "count"  # how many times (twice, 3x, three times)
-    RATIO = "ratio"  # 1:10
+    RATIO = "ratio"  # 1:10, 5-fold
     PH = "ph"
 
 
@@ -47,14 +51,14 @@ def _plural(*words: str) -> tuple[str, ...]:
 
 UNITS: tuple[UnitSpelling, ...] = (
     UnitSpelling("mL", Kind.VOLUME, "milliliter", ("mL", "ml", "mls", "mLs", "ML", "Ml", *_plural("milliliter", "millilitre", "Milliliter", "Millilitre"))),
-    UnitSpelling("μL", Kind.VOLUME, "microliter", ("μL", "µL", "μl", "µl", "uL", "ul", "UL", *_plural("microliter", "microlitre", "Microliter", "Microlitre"))),
+    UnitSpelling("μL", Kind.VOLUME, "microliter", ("μL", "µL", "μl", "µl", "uL", "ul", "UL", "μ l", "µ l", "μ L", "µ L", *_plural("microliter", "microlitre", "Microliter", "Microlitre"))),
     UnitSpelling("nL", Kind.VOLUME, "nanoliter", ("nL", "nl", *_plural("nanoliter", "nanolitre"))),
     UnitSpelling("L", Kind.VOLUME, "liter", ("L", "l", *_plural("liter", "litre", "Liter", "Litre"))),
     UnitSpelling("kg", Kind.MASS, "kilogram", ("kg", *_plural("kilogram"))),
     UnitSpelling("mg", Kind.MASS, "milligram", ("mg", *_plural("milligram"))),
     UnitSpelling("μg", Kind.MASS, "microgram", ("μg", "µg", "ug", *_plural("microgram"))),
     UnitSpelling("ng", Kind.MASS, "nanogram", ("ng", *_plural("nanogram"))),
-    UnitSpelling("g", Kind.MASS, "gram", ("g", *_plural("gram", "gramme"))),
+    UnitSpelling("g", Kind.MASS, "gram", ("g", "gm", "gms", "gr", *_plural("gram", "gramme"))),
     UnitSpelling("g", Kind.FORCE, "g_force", ("x g", "× g", "X g", "* g", "xg", "×g", "Xg", "*g", "x G", "xG", "×G",
                                               "g-force", "g force", "rcf", "RCF", "x rcf", "× rcf", "x RCF", "xRCF",
                                               "×RCF", "x gravity", "× gravity")),
@@ -65,9 +69,11 @@ UNITS: tuple[UnitSpelling, ...] = (
     UnitSpelling("h", Kind.DURATION, "hour", ("h", "hr", "hrs", *_plural("hour", "Hour"))),
     UnitSpelling("d", Kind.DURATION, "day", ("d", *_plural("day", "Day"))),
     UnitSpelling("wk", Kind.DURATION, "week", ("wk", "wks", *_plural("week", "Week"))),
+    UnitSpelling("month", Kind.DURATION, "month", _plural("month", "Month")),
+    UnitSpelling("year", Kind.DURATION, "year", ("yr", "yrs", *_plural("year", "Year"))),
     UnitSpelling("℃", Kind.TEMPERATURE, "degree_Celsius", ("°C", "° C", "℃", "ºC", "º C", "oC", "⁰C", "° c", "°c",
                                                          "degrees C", "degree C", "degrees Celsius", "degree Celsius",
-                                                         "degrees celsius", "deg C", "deg. C", "degrees centigrade",
+                                                         "degrees celsius", "deg C", "deg. C", "degC", "degrees centigrade",
                                                          "C", "°", "degrees", "deg")),
     UnitSpelling("°F", Kind.TEMPERATURE, "degree_Fahrenheit", ("°F", "° F", "ºF", "degrees F", "degrees Fahrenheit",
                                                              "degree F")),
@@ -86,6 +92,14 @@ UNITS: tuple[UnitSpelling, ...] = (
     UnitSpelling("mm²", Kind.AREA, "millimeter**2", ("mm²", "mm^2")),
     UnitSpelling("mm³", Kind.SIZE, "millimeter**3", ("mm³", "mm3", "mm^3", "cubic mm", *_plural("cubic millimeter", "cubic millimetre"))),
     UnitSpelling("mesh", Kind.MESH, None, ("mesh", "-mesh")),
+    UnitSpelling("mol", Kind.SUBSTANCE, "mole", ("mol", "mole", "moles")),
+    UnitSpelling("mmol", Kind.SUBSTANCE, "millimole", ("mmol", "mmole", "mmoles")),
+    UnitSpelling("μmol", Kind.SUBSTANCE, "micromole", ("μmol", "µmol", "umol", "µmoles", "umoles")),
+    UnitSpelling("nmol", Kind.SUBSTANCE, "nanomole", ("nmol", "nmole", "nmoles")),
+    UnitSpelling("pmol", Kind.SUBSTANCE, "picomole", ("pmol", "pmole", "pmoles")),
+    UnitSpelling("U", Kind.ACTIVITY, "unit", ("U", "IU", "units", "Units", "unit")),
+    UnitSpelling("vol", Kind.RELATIVE_VOLUME, None, ("volumes", "volume", "vol", "vols", "vol.", "Vol", "Vols")),
+    UnitSpelling("fold", Kind.RATIO, None, ("fold", "-fold", "×fold", "x fold")),
 )
 
 # A unit of mass or activity over a unit of volume is a concentration ("10 mg/mL", "100 U/mL").

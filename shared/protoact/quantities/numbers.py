@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 _SUPERSCRIPTS = str.maketrans("⁰¹²³⁴⁵⁶⁷⁸⁹⁻", "0123456789-")
 _FRACTIONS = {"½": 0.5, "¼": 0.25, "¾": 0.75, "⅓": 1 / 3, "⅔": 2 / 3}
-MINUS = "-−–"  # hyphen-minus, minus sign, en dash (typed for a minus by some editors)
+MINUS = "-−–‐‑"  # hyphen-minus, minus sign, en dash, hyphen, non-breaking hyphen (all typed for a minus)
 
 # One plain number at a position. Order matters: the thousands forms must be tried before the plain
 # integer, and a decimal comma only takes one or two digits (three digits after a comma are a
@@ -22,6 +22,7 @@ _PLAIN = re.compile(
     r"""(?P<int>\d{1,3}(?:,\d{3})+(?![\d,]))          # 14,000  1,000,000
       | (?P<thin>\d{1,3}(?:[\u2009\u202f]\d{3})+(?!\d)) # 14 000 with a thin or narrow no-break space
       | (?P<space>\d{1,3}(?:[ \u00a0]\d{3})+(?![\d,.]))  # 12 000, 12 500 (a space as thousands separator)
+      | (?P<frac>\d{1,2}/\d{1,3}(?=\s?[A-Za-zµμ]))       # 1/10 volume
       | (?P<dcomma>\d+,\d{1,2}(?![\d,]))               # 0,5  5,0  2,25 (decimal comma)
       | (?P<dec>\d*\.\d+|\d+(?:\.(?=\d))?\d*)          # 0.5  .5  12
     """, re.X)
@@ -55,6 +56,9 @@ def _to_float(m: re.Match[str]) -> tuple[float, bool]:
         return float("".join(groups)), not all(g.startswith("0") for g in groups[1:])
     if m.group("thin"):
         return float(re.sub(r"[\u2009\u202f]", "", m.group("thin"))), False
+    if m.group("frac"):
+        top, bottom = m.group("frac").split("/")
+        return (float(top) / float(bottom) if float(bottom) else float(top)), False
     if m.group("dcomma"):
         return float(m.group("dcomma").replace(",", ".")), False
     text = m.group("dec")

@@ -66,6 +66,8 @@ class Quantity:
             if self.kind is not Kind.DURATION:
                 return None
             number = f"{number}-{format_number(self.high)}"
+        if self.unit in ("month", "year"):
+            return None  # no action-space spelling; a day count would state a precision the text lacks
         if self.unit in _CANONICAL_AS:  # the action space has no weeks or Fahrenheit
             if self.high is not None:
                 return None
@@ -77,6 +79,10 @@ class Quantity:
             return f"1:{format_number(self.value)}"
         if self.kind is Kind.PH:
             return f"pH {number}"
+        if self.kind is Kind.TIMEPOINT:
+            return f"day {number}"
+        if self.kind is Kind.RELATIVE_VOLUME:
+            return None
         return f"{number}{self.unit}"
 
     def to(self, unit: str) -> float:
@@ -102,7 +108,8 @@ def _scientific(value: float, exponent: int | None) -> str:
 
 # ------------------------------------------------------------------------------ the unit matcher
 
-_UNIT_END = r"(?![A-Za-zµμ0-9²³])"
+# a unit ends at a non-letter; "100 µlof buffer" (a lost space before "of") still ends the unit
+_UNIT_END = r"(?:(?![A-Za-zµμ²³])|(?=of\b)|(?<=[a-z]{3})(?=[A-Z][a-z]))"
 
 
 @lru_cache(maxsize=1)
@@ -116,8 +123,7 @@ def _unit_table() -> tuple[re.Pattern[str], dict[str, UnitSpelling]]:
     return pattern, by_spelling
 
 
-_GAP = re.compile(r"[ \t\u00a0\u2009\u202f]?-?[ \t\u00a0\u2009\u202f]?")
-_RANGE_SEP = re.compile(r"\s*(?:-|–|—|~|∼|to|or|and)\s*")
+_GAP = re.compile(r"\*?[ \t\u00a0\u2009\u202f]?-?[ \t\u00a0\u2009\u202f]?")
 _UNIT_RANGE_SEP = re.compile(r"\s*(?:-|–|—|~|∼|to)\s*")
 _TOLERANCE = re.compile(r"\s*(?:±|\+/-|\+-)\s*")
 _APPROX_BEFORE = re.compile(r"(?:~|≈|∼|\b(?:approx\.?|approximately|about|around|ca\.|circa|roughly|nearly|"
@@ -140,7 +146,7 @@ _CONC_DENOM = re.compile(r"\s*(?:/|per\s+|\s)(?P<den>" + "|".join(re.escape(d) f
                                                                          reverse=True)) + r")(?:\s?-1|⁻¹)?" + _UNIT_END)
 _NUMERATOR = re.compile("(?P<num>" + "|".join(re.escape(n) for n in sorted(CONCENTRATION_NUMERATORS, key=len,
                                                                            reverse=True)) + ")(?=\\s*(?:/|per\\s))")
-_FOLD = re.compile(r"[xX×](?=\s+(?:[A-Z][A-Za-z0-9]|buffer|solution|stock|strength|concentrat))")
+_FOLD = re.compile(r"\s?[xX×](?=\s+(?:[A-Z][A-Za-z0-9]|buffer|solution|stock|strength|concentrat)|[A-Z]{2})")
 _COUNT_AFTER = re.compile(r"\s*(?:[xX×](?![A-Za-z0-9])|times\b|washes\b|rinses\b|rounds\b|cycles\b|passes\b|"
                           r"repetitions\b|changes\b)")
 _CENTRIFUGE_CONTEXT = re.compile(r"centrifug|\bspin|\bspun\b|pellet|\brcf\b|rotor|microfuge|\bsediment", re.I)
@@ -179,22 +185,41 @@ def first(text: str, kind: Kind, *, amounts_only: bool = True) -> Quantity | Non
 
 
 _NUMBER_START = re.compile(r"(?<![A-Za-z0-9_.,/^])(?:\d|\.\d|[½¼¾⅓⅔])")
+# A number glued to the word before it, as table cells flattened into one line leave it
+# ("Extension72°C30 seconds"): read only when a unit follows and the word is a word (4+ letters
+# ending in a lower-case one), not a name with digits ("A549", "HEK293", "T75").
+_GLUED_START = re.compile(r"(?:[A-Za-z]{3}[a-z]|[°℃%]|°C|[a-z]C)(?=\d)")
 
 
 def _scan_numbers(text: str) -> Iterable[Quantity]:
     pos = 0
-    for m in _NUMBER_START.finditer(text):
-        start = m.start()
+    glued = {m.end() for m in _GLUED_START.finditer(text)}
+    starts = sorted({m.start() for m in _NUMBER_START.finditer(text)} | glued)
+    for start in starts:
         if start < pos:
+            continue
+        if start in glued and (start == 0 or not text[start - 1].isdigit()):
+            q = _read_at(text, start)
+            if q is not None and q.kind not in (Kind.COUNT,):
+                pos = q.span[1]
+                yield q
             continue
         if start > 0 and text[start - 1] in "-" and start > 1 and (text[start - 2].isalpha() or text[start - 2] == "-"):
             continue  # "T-75", "HEK-293": part of a name
-        if text[start] == "0" and text[start + 1:start + 2].isdigit():
-            continue  # "000" is the tail of a number cut at a separator, never a value of its own
+        if text[start] == "0" and text[start + 1:start + 2].isdigit() and _after_a_number(text, start):
+            continue  # "14, 000 g": the tail of a number cut at a separator, never a value of its own
         q = _read_at(text, start)
         if q is not None:
             pos = q.span[1]
             yield q
+
+
+def _after_a_number(text: str, pos: int) -> bool:
+    before = text[max(0, pos - 3):pos].rstrip(" \u00a0")
+    return bool(before) and (before[-1].isdigit() or (before[-1] in ",." and len(before) > 1 and before[-2].isdigit()))
+
+
+_THOUSANDS_SUFFIX = re.compile(r"\s?[kK](?=\s?(?:rpm|RPM|r/min|x\s?g|×\s?g|xg|g\b|RCF|rcf))")
 
 
 def _read_at(text: str, start: int) -> Quantity | None:
@@ -202,6 +227,9 @@ def _read_at(text: str, start: int) -> Quantity | None:
     if number is None:
         return None
     negative = start > 0 and text[start - 1] in MINUS and (start == 1 or not text[start - 2].isalnum())
+    k = _THOUSANDS_SUFFIX.match(text, number.end)
+    if k:  # "14K RCF", "10k rpm"
+        number = Number(number.value * 1000, number.start, k.end())
     end = number.end
     high: Number | None = None
     tolerance: float | None = None
@@ -212,7 +240,11 @@ def _read_at(text: str, start: int) -> Quantity | None:
             tolerance, end = t.value, t.end
     unit_at, unit = _match_unit(text, end)
     if unit is None:
-        sep = _RANGE_SEP.match(text, end)
+        shared = _shared_unit(text, end)
+        if shared is not None:
+            unit_at, unit = (end, end), shared
+    if unit is None:
+        sep = _UNIT_RANGE_SEP.match(text, end)
         if sep:
             second = read_number(text, sep.end())
             if second is not None:
@@ -279,6 +311,27 @@ def _read_at(text: str, start: int) -> Quantity | None:
                     per=per, exponent=exponent, attributive=attributive, ambiguous=ambiguous)
 
 
+_LIST_SEP = re.compile(r"\s*(?:,\s*(?:or\s+|and\s+)?|or\s+|and\s+)")
+
+
+def _shared_unit(text: str, pos: int) -> tuple[UnitSpelling, str] | None:
+    """The unit written once after a list of numbers ("-20 or -80 °C", "on days 14 and 21")."""
+    sep = _LIST_SEP.match(text, pos)
+    while sep:
+        nxt = sep.end()
+        if nxt < len(text) and text[nxt] in MINUS:
+            nxt += 1
+        number = read_number(text, nxt)
+        if number is None:
+            return None
+        _, unit = _match_unit(text, number.end)
+        if unit is not None:
+            return unit if unit[0].kind in (Kind.TEMPERATURE, Kind.DURATION, Kind.VOLUME, Kind.SPEED,
+                                            Kind.FORCE, Kind.PERCENT) else None
+        sep = _LIST_SEP.match(text, number.end)
+    return None
+
+
 def _match_unit(text: str, pos: int) -> tuple[Span, tuple[UnitSpelling, str] | None]:
     pattern, table = _unit_table()
     gap = _GAP.match(text, pos)
@@ -305,6 +358,8 @@ def _match_unit(text: str, pos: int) -> tuple[Span, tuple[UnitSpelling, str] | N
         return (pos, pos), None
     written = m.group(0)
     spelling = table[written]
+    if m.end() < len(text) and text[m.end()].isdigit() and not (len(written) >= 3 or written[0] in "°℃"):
+        return (pos, pos), None  # "mL2" is no unit; "minutes20" and "°C30" are a flattened table
     if spelling.kind is Kind.MESH and text[pos:at].strip() not in ("", "-"):
         return (pos, pos), None
     return (at, m.end()), (spelling, written)
@@ -346,20 +401,20 @@ def _sentence_of(text: str, pos: int) -> str:
     return text[lo:hi]
 
 
+_CONTAINER_AFTER = re.compile(
+    r"[\s-]*(?:(?:conical|centrifuge|culture|screw[- ]cap|polypropylene|polystyrene|sterile|new|fresh|"
+    r"round[- ]bottom|flat[- ]bottom|glass|plastic|tissue[- ]culture|TC|cell[- ]culture)\s+)*"
+    r"(?:" + "|".join(re.escape(n) for n in sorted(CONTAINER_NOUNS, key=len, reverse=True)) + r")\b")
+
+
 def _followed_by_container(text: str, pos: int) -> bool:
-    rest = text[pos:pos + 40]
-    m = re.match(r"[\s-]*(?:(?:conical|centrifuge|culture|screw[- ]cap|polypropylene|polystyrene|sterile|new|"
-                 r"fresh|round[- ]bottom|flat[- ]bottom|glass|plastic|tissue[- ]culture|TC|cell[- ]culture)\s+)*"
-                 r"(?P<noun>[A-Za-z]+(?:\s+[A-Za-z]+)?)", rest)
-    if not m:
-        return False
-    words = m.group("noun")
-    return any(words == n or words.startswith(n + " ") or words.split()[0] == n for n in CONTAINER_NOUNS)
+    return _CONTAINER_AFTER.match(text, pos) is not None
 
 
-_WORD_NUMBER = re.compile(r"\b(?P<word>" + "|".join(sorted((re.escape(w) for w in WORD_NUMBERS), key=len, reverse=True))
-                          + r")\s+(?P<unit>seconds?|minutes?|mins?|hours?|hrs?|days?|weeks?|nights?|milliliters?|"
-                          r"millilitres?|microliters?|microlitres?|times|washes|rinses|rounds|cycles|changes)\b", re.I)
+_WORD_UNIT = re.compile(r"\b(?P<unit>seconds?|minutes?|mins?|hours?|hrs?|days?|weeks?|nights?|milliliters?|"
+                        r"millilitres?|microliters?|microlitres?|times|washes|rinses|rounds|cycles|changes)\b", re.I)
+_NUMBER_WORD_BEFORE = re.compile(r"\b(?P<word>" + "|".join(sorted((re.escape(w) for w in WORD_NUMBERS), key=len,
+                                                                  reverse=True)) + r")\s+$", re.I)
 _WORD_UNITS = {"second": ("s", Kind.DURATION), "minute": ("min", Kind.DURATION), "min": ("min", Kind.DURATION),
                "hour": ("h", Kind.DURATION), "hr": ("h", Kind.DURATION), "day": ("d", Kind.DURATION),
                "week": ("wk", Kind.DURATION), "night": ("d", Kind.DURATION), "milliliter": ("mL", Kind.VOLUME),
@@ -368,8 +423,26 @@ _ONCE = re.compile(r"\b(?P<word>once|twice|thrice)\b", re.I)
 _X_COUNT = re.compile(r"(?<![A-Za-z0-9])[xX×]\s?(?P<n>[1-9][0-9]?)(?![0-9]|[.,]\d|\s?(?:10|[µμ]|mL|ml|g\b|rpm))")
 
 
+@dataclass(frozen=True)
+class _WordMatch:
+    word: str
+    unit: str
+    where: Span
+    matched: str
+
+    def group(self, name: str | int) -> str:
+        return {"word": self.word, "unit": self.unit, 0: self.matched}[name]
+
+    def span(self) -> Span:
+        return self.where
+
+
 def _scan_words(text: str) -> Iterable[Quantity]:
-    for m in _WORD_NUMBER.finditer(text):
+    for u in _WORD_UNIT.finditer(text):
+        w = _NUMBER_WORD_BEFORE.search(text, max(0, u.start() - 16), u.start())
+        if w is None:
+            continue
+        m = _WordMatch(w.group("word"), u.group("unit"), (w.start(), u.end()), text[w.start():u.end()])
         word = m.group("word").lower()
         if word in ("a", "an") and m.group("unit").lower().endswith("s"):
             continue  # "a minutes" is no quantity; "for an hour" is
@@ -388,14 +461,25 @@ def _scan_words(text: str) -> Iterable[Quantity]:
         yield Quantity(Kind.COUNT, float(m.group("n")), "times", m.span(), m.group(0))
 
 
+def _symbolic_pattern(case_sensitive: bool) -> re.Pattern[str]:
+    spellings = [sp for _, _, sps in SYMBOLIC for sp in sps
+                 if (sp.isupper() or "/" in sp or "." in sp) == case_sensitive]
+    alternatives = "|".join(re.escape(sp) for sp in sorted(spellings, key=len, reverse=True))
+    return re.compile(r"(?<![A-Za-z])(?:" + alternatives + r")(?![A-Za-z])", 0 if case_sensitive else re.I)
+
+
+_SYMBOLIC_PATTERNS = (_symbolic_pattern(True), _symbolic_pattern(False))
+_SYMBOL_OF = {sp.lower(): (kind, name) for kind, name, sps in SYMBOLIC for sp in sps}
+
+
 def _scan_symbolic(text: str) -> Iterable[Quantity]:
-    for kind, name, spellings in SYMBOLIC:
-        for sp in spellings:
-            flags = 0 if sp.isupper() or "/" in sp or "." in sp else re.I
-            for m in re.finditer(r"(?<![A-Za-z])" + re.escape(sp) + r"(?![A-Za-z])", text, flags):
-                yield Quantity(kind, None, name, m.span(), m.group(0), symbolic=name)
+    for pattern in _SYMBOLIC_PATTERNS:
+        for m in pattern.finditer(text):
+            kind, name = _SYMBOL_OF[m.group(0).lower()]
+            yield Quantity(kind, None, name, m.span(), m.group(0), symbolic=name)
 
 
+_DAY = re.compile(r"\b[Dd]ay\s?(?P<n>\d{1,3})\b(?!\s?(?:old|-old))")
 _RATIO = re.compile(r"(?<![\d:.])(?P<a>\d+(?:\.\d+)?)\s?:\s?(?P<b>\d+(?:[.,]\d+)?)(?![\d:])")
 _PH = re.compile(r"\bpH\s?(?:=|of|at)?\s?(?P<v>\d{1,2}(?:\.\d{1,2})?)(?![\d])")
 
@@ -406,5 +490,7 @@ def _scan_prefixed(text: str) -> Iterable[Quantity]:
         if a <= 0 or b < a:
             continue
         yield Quantity(Kind.RATIO, b / a, ":", m.span(), m.group(0))
+    for m in _DAY.finditer(text):
+        yield Quantity(Kind.TIMEPOINT, float(m.group("n")), "day", m.span(), m.group(0))
     for m in _PH.finditer(text):
         yield Quantity(Kind.PH, float(m.group("v")), "pH", m.span(), m.group(0))

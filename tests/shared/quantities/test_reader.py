@@ -122,3 +122,15 @@ def test_space_grouped_thousands_are_read_whole_and_flagged_when_they_could_be_t
     assert (plain.canonical(), plain.ambiguous) == ("12000g", None)
     assert doubtful.canonical() == "12500g" and "thousands separator" in doubtful.ambiguous
     assert read("spin at 14, 000 g") == []  # a cut number is not read at all, rather than read as "000g"
+
+
+def test_a_table_flattened_into_one_line_still_gives_its_cells():
+    assert read("Step:Temp then Melting95°C2 minutesCooling4°C") == [
+        ("temperature", "95℃"), ("duration", "2min"), ("temperature", "4℃")]
+
+
+def test_a_unit_written_once_after_a_list_applies_to_every_number():
+    assert read("freeze at -20 or -80 °C") == [("temperature", "-20℃"), ("temperature", "-80℃")]
+    assert read("use 50, 70 and 90% ethanol") == [("percentage", "50%"), ("percentage", "70%"),
+                                                  ("percentage", "90%")]
+    assert read("spin at 10 k g, later at 12K rpm") == [("force", "10000g"), ("speed", "12000r/min")]

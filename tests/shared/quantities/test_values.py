@@ -8,7 +8,7 @@ _DIMENSION = {Kind.VOLUME: "[length] ** 3", Kind.MASS: "[mass]", Kind.FORCE: "[l
               Kind.SPEED: "[angle_turn] / [time]", Kind.DURATION: "[time]", Kind.TEMPERATURE: "[temperature]",
               Kind.PERCENT: "dimensionless", Kind.CONCENTRATION: "[substance] / [length] ** 3",
               Kind.WAVELENGTH: "[length]", Kind.LENGTH: "[length]", Kind.AREA: "[length] ** 2",
-              Kind.SIZE: "[length] ** 3"}
+              Kind.SIZE: "[length] ** 3", Kind.SUBSTANCE: "[substance]", Kind.ACTIVITY: "[activity]"}
 
 
 @pytest.mark.parametrize("unit", [u for u in UNITS if u.pint], ids=lambda u: u.canonical)
