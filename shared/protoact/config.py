@@ -27,6 +27,8 @@ class ProtoActSettings(BaseSettings):
 
     # Knowledge base / retrieval
     kb_dir: Path = Field(default=Path.home() / ".protoact" / "kb")
+    kb_url: str | None = Field(default=None, description="A Chroma server (`chroma run`) shared by several processes; "
+                                                         "unset: open kb_dir in this process")
     kb_collection: str = "protoact_examples"
     kb_chunk_size: int = 1200
     kb_chunk_overlap: int = 150

@@ -125,3 +125,15 @@ class Unavailable(ProtoActError):
     code = "unavailable"
     status = 503
     title = "Unavailable"
+
+
+class RateLimited(ProtoActError):
+    """Too many requests; `retry_after_s` says when to come back (the Retry-After header)."""
+
+    code = "rate_limited"
+    status = 429
+    title = "Too many requests"
+
+    def __init__(self, message: str, *, retry_after_s: int, **kwargs):
+        self.retry_after_s = retry_after_s
+        super().__init__(message, **kwargs)

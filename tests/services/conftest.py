@@ -12,21 +12,27 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from service_servers import REPO, Postgres, Redis, Worker, alembic_config, missing_binaries
+from service_servers import REPO, Chroma, Postgres, Redis, Worker, alembic_config, missing_binaries
 
+# A Standard Webhooks secret made for the tests (not a published default: the stacks run outside
+# development mode, as a deployment would).
+CALLBACK_SECRET = "whsec_dGVzdC1vbmx5LWNhbGxiYWNrLXNlY3JldC1mb3ItcHJvdG9hY3Q="
+LOOPBACK = '["127.0.0.0/8", "::1/128", "localhost"]'
 FAST_JOB_SETTINGS = {
     # Short limits so that a killed worker's stages are swept within seconds.
     # (generous enough for a 2-core machine shared with other jobs).
-    "PROTOACT_TASK_SOFT_TIME_LIMIT_S": "12",
-    "PROTOACT_TASK_HARD_TIME_LIMIT_S": "15",
-    "PROTOACT_STALE_AFTER_S": "18",
+    "PROTOACT_TASK_SOFT_TIME_LIMIT_S": "40",
+    "PROTOACT_TASK_HARD_TIME_LIMIT_S": "50",
+    "PROTOACT_HEARTBEAT_INTERVAL_S": "1",
+    "PROTOACT_STALE_AFTER_S": "6",
     "PROTOACT_SWEEP_INTERVAL_S": "2",
     "PROTOACT_BROKER_VISIBILITY_TIMEOUT_S": "600",  # recovery must come from the sweep
     "PROTOACT_BACKEND_RETRY_BACKOFF_S": "0.2",
     "PROTOACT_BACKEND_MAX_RETRIES": "2",
     "PROTOACT_CALLBACK_BACKOFF_S": "0.2",
     "PROTOACT_CALLBACK_MAX_ATTEMPTS": "4",
-    "PROTOACT_CALLBACK_SECRET": "test-callback-secret",
+    "PROTOACT_CALLBACK_SECRET": CALLBACK_SECRET,
+    "PROTOACT_OUTBOUND_ALLOW": LOOPBACK,
     "PROTOACT_SIM_POLL_INTERVAL_S": "0.3",
 }
 
@@ -52,23 +58,33 @@ def redis_server(servers_available: None) -> Iterator[Redis]:
     r.stop()
 
 
+@pytest.fixture(scope="session")
+def chroma_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Chroma]:
+    """One Chroma server (`chroma run`) that the API and the workers of both stacks share."""
+    c = Chroma(tmp_path_factory.mktemp("chroma")).start()
+    yield c
+    c.stop()
+
+
 class Stack:
     """One database + its worker + the API app, with helpers that talk HTTP like a client would."""
 
-    def __init__(self, kind: str, db_url: str, broker_url: str, tmp: Path, sim_runner_url: str = "http://127.0.0.1:9"):
+    def __init__(self, kind: str, db_url: str, broker_url: str, tmp: Path, kb_url: str,
+                 sim_runner_url: str = "http://127.0.0.1:9"):
         from fastapi.testclient import TestClient
         from protoact_api.app import create_app
-        from protoact_api.settings import ApiSettings
 
         self.kind = kind
         self.db_url = db_url
         self.broker_url = broker_url
+        # Each stack its own collection on the shared Chroma server.
+        collection = f"protoact_{kind}_{uuid.uuid4().hex[:6]}"
         self.env = {**os.environ, **FAST_JOB_SETTINGS, "PROTOACT_DATABASE_URL": db_url,
-                    "PROTOACT_BROKER_URL": broker_url, "PROTOACT_KB_DIR": str(tmp / "kb"),
+                    "PROTOACT_BROKER_URL": broker_url, "PROTOACT_KB_URL": kb_url, "PROTOACT_KB_COLLECTION": collection,
+                    "PROTOACT_KB_DIR": str(tmp / "kb-unused"),
                     "PROTOACT_SIM_RUNNER_URL": sim_runner_url, "PYTHONPATH": str(REPO)}
-        self.settings = ApiSettings(database_url=db_url, broker_url=broker_url, kb_dir=tmp / "kb",
-                                    kb_uploads_dir=tmp / "kb_uploads", stale_after_s=18, api_key_cache_s=0.5,
-                                    webhook_tolerance_s=300)
+        self.settings = self.api_settings(kb_url=kb_url, kb_collection=collection, kb_dir=tmp / "kb-unused",
+                                          kb_uploads_dir=tmp / "kb_uploads")
         self.app = create_app(self.settings)
         self.client = TestClient(self.app, raise_server_exceptions=False)
         self.client.__enter__()
@@ -77,13 +93,38 @@ class Stack:
         self.lims_key = self.create_key("lims", ["lims"])
         self.reviewer_key = self.create_key("reviewer", ["reviewer"])
 
-    def _bootstrap_key(self) -> str:
+    def api_settings(self, **overrides: Any):
+        """The API's settings for this stack, as a deployment would have them (no development mode)."""
+        import json
+
+        from protoact_api.settings import ApiSettings
+
+        base = {"database_url": self.db_url, "broker_url": self.broker_url, "stale_after_s": 6,
+                "api_key_cache_s": 0.5, "webhook_tolerance_s": 300, "callback_secret": CALLBACK_SECRET,
+                "outbound_allow": json.loads(LOOPBACK), "rate_limit_per_ip": "100000/minute",
+                "rate_limit_per_key": "100000/minute", "rate_limit_auth_failures_per_ip": "100000/minute",
+                "metrics_token": "test-metrics-token"}
+        if hasattr(self, "settings"):
+            base.update(self.settings.model_dump(include={"kb_url", "kb_collection", "kb_dir", "kb_uploads_dir"}))
+        return ApiSettings(**{**base, **overrides})
+
+    def _bootstrap_key(self, tenant: str | None = None) -> str:
         from protoact.store.auth.service import AuthService
 
         with self.app.state.database.unit_of_work() as uow:
-            _, key = AuthService(uow.session).create_api_key("test-admin", ["admin"])
+            svc = AuthService(uow.session)
+            tenant_id = svc.create_tenant(tenant).id if tenant else svc.ensure_default_tenant().id
+            _, key = svc.create_api_key("test-admin", ["admin"], tenant_id=tenant_id)
             uow.commit()
         return key
+
+    def new_tenant(self) -> dict[str, str]:
+        """A fresh tenant with an admin key and a lims+reviewer key: {"admin": key, "user": key}."""
+        admin = self._bootstrap_key(f"tenant-{uuid.uuid4().hex[:8]}")
+        r = self.client.post("/v1/admin/api-keys", json={"name": "user", "scopes": ["lims", "reviewer"]},
+                             headers=self.h(admin))
+        assert r.status_code == 201, r.text
+        return {"admin": admin, "user": r.json()["key"]}
 
     def create_key(self, name: str, scopes: list[str]) -> str:
         r = self.client.post("/v1/admin/api-keys", json={"name": name, "scopes": scopes}, headers=self.h(self.admin_key))
@@ -115,15 +156,21 @@ class Stack:
         return r.json()
 
     def start_parse(self, protocol_id: str, **body: Any) -> str:
+        return self.start_parse_with(protocol_id, self.lims, **body)
+
+    def start_parse_with(self, protocol_id: str, headers: dict[str, str], **body: Any) -> str:
         r = self.client.post(f"/v1/protocols/{protocol_id}/parses", json={"backend": "rules", **body},
-                             headers=self.lims)
+                             headers=headers)
         assert r.status_code == 202, r.text
         return r.json()["id"]
 
     def wait_parse(self, parse_id: str, timeout: float = 60) -> dict[str, Any]:
+        return self.wait_parse_with(parse_id, self.lims, timeout)
+
+    def wait_parse_with(self, parse_id: str, headers: dict[str, str], timeout: float = 60) -> dict[str, Any]:
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
-            body = self.client.get(f"/v1/parses/{parse_id}", headers=self.lims).json()
+            body = self.client.get(f"/v1/parses/{parse_id}", headers=headers).json()
             if body["status"] in ("succeeded", "failed"):
                 return body
             time.sleep(0.1)
@@ -152,27 +199,29 @@ class Stack:
         self.client.__exit__(None, None, None)
 
 
-def _make_stack(kind: str, db_url: str, broker_url: str, tmp: Path) -> Stack:
+def _make_stack(kind: str, db_url: str, broker_url: str, tmp: Path, kb_url: str) -> Stack:
     from alembic import command
 
     command.upgrade(alembic_config(db_url), "head")
-    stack = Stack(kind, db_url, broker_url, tmp)
+    stack = Stack(kind, db_url, broker_url, tmp, kb_url)
     stack.worker.start()
     return stack
 
 
 @pytest.fixture(scope="session")
-def pg_stack(postgres: Postgres, redis_server: Redis, tmp_path_factory: pytest.TempPathFactory) -> Iterator[Stack]:
+def pg_stack(postgres: Postgres, redis_server: Redis, chroma_server: Chroma,
+             tmp_path_factory: pytest.TempPathFactory) -> Iterator[Stack]:
     stack = _make_stack("postgresql", postgres.create_database("protoact_stack"), redis_server.url(1),
-                        tmp_path_factory.mktemp("pg-stack"))
+                        tmp_path_factory.mktemp("pg-stack"), chroma_server.url)
     yield stack
     stack.close()
 
 
 @pytest.fixture(scope="session")
-def sqlite_stack(redis_server: Redis, tmp_path_factory: pytest.TempPathFactory) -> Iterator[Stack]:
+def sqlite_stack(redis_server: Redis, chroma_server: Chroma,
+                 tmp_path_factory: pytest.TempPathFactory) -> Iterator[Stack]:
     tmp = tmp_path_factory.mktemp("sqlite-stack")
-    stack = _make_stack("sqlite", f"sqlite:///{tmp / 'protoact.db'}", redis_server.url(2), tmp)
+    stack = _make_stack("sqlite", f"sqlite:///{tmp / 'protoact.db'}", redis_server.url(2), tmp, chroma_server.url)
     yield stack
     stack.close()
 

@@ -77,7 +77,9 @@ class Postgres:
         return f"postgresql://postgres@127.0.0.1:{self.port}/{db}"
 
     def url(self, db: str) -> str:
-        return f"postgresql+psycopg://postgres@127.0.0.1:{self.port}/{db}"
+        # The server trusts loopback, so the password is not checked; it is there because the
+        # services refuse a database URL without one outside development mode.
+        return f"postgresql+psycopg://postgres:test-only-pw-{self.port}@127.0.0.1:{self.port}/{db}"
 
     def create_database(self, name: str) -> str:
         import psycopg
@@ -120,6 +122,38 @@ class Redis:
             self.proc.terminate()
             self.proc.wait(10)
         shutil.rmtree(self.root, ignore_errors=True)
+
+
+class Chroma:
+    """A Chroma server (`chroma run`, the binary the chromadb package installs) on a free port."""
+
+    def __init__(self, root: Path):
+        self.root = root
+        self.port = free_port()
+        self.proc: subprocess.Popen | None = None
+
+    @property
+    def url(self) -> str:
+        return f"http://127.0.0.1:{self.port}"
+
+    def start(self) -> Chroma:
+        exe = Path(sys.executable).with_name("chroma")
+        self.log = open(self.root / "chroma.log", "wb")  # noqa: SIM115
+        self.proc = subprocess.Popen([str(exe), "run", "--path", str(self.root / "data"), "--host", "127.0.0.1",
+                                      "--port", str(self.port)], stdout=self.log, stderr=subprocess.STDOUT,
+                                     start_new_session=True, env={**os.environ, "ANONYMIZED_TELEMETRY": "False"})
+        import httpx
+
+        wait_for(lambda: httpx.get(f"{self.url}/api/v2/heartbeat", timeout=1).status_code == 200, 60, "chroma")
+        return self
+
+    def stop(self) -> None:
+        if self.proc and self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
 
 
 class Worker:

@@ -10,13 +10,17 @@ from typing import Any
 from fastapi import FastAPI
 from fastapi.exceptions import RequestValidationError
 from protoact.errors import ProtoActError
+from protoact.outbound import OutboundPolicy
+from protoact.store import values
 from protoact.store.db import Database
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from protoact_api.deps import KeyCache
 from protoact_api.errors import problem_handler
-from protoact_api.middleware import MetricsMiddleware, RequestGuardMiddleware
+from protoact_api.middleware import GateMiddleware, MetricsMiddleware
+from protoact_api.openapi import truthful_openapi
 from protoact_api.queue import TaskQueue
+from protoact_api.ratelimit import RateLimiter
 from protoact_api.settings import ApiSettings, get_settings
 
 
@@ -38,21 +42,32 @@ def _kb_factory(settings: ApiSettings) -> Any:
 def _bootstrap(settings: ApiSettings, db: Database) -> None:
     if not settings.bootstrap_admin_key:
         return
-    from protoact.store.auth.models import ApiKey
     from protoact.store.auth.repository import AuthRepository
-    from protoact.store.auth.service import hash_key
+    from protoact.store.auth.service import AuthService, hash_key
 
+    key = settings.bootstrap_admin_key.get_secret_value()
     with db.unit_of_work() as uow:
-        repo = AuthRepository(uow.session)
-        digest = hash_key(settings.bootstrap_admin_key)
-        if repo.key_by_hash(digest) is None:
-            repo.add(ApiKey(name="bootstrap-admin", prefix=settings.bootstrap_admin_key[:10], key_hash=digest,
-                            scopes=["admin", "lims", "reviewer"]))
+        if AuthRepository(uow.session).key_by_hash(hash_key(key)) is None:
+            svc = AuthService(uow.session)
+            tenant = svc.ensure_default_tenant()
+            svc.create_api_key("bootstrap-admin", ["admin", "lims", "reviewer"], tenant_id=tenant.id, key=key)
             uow.commit()
+
+
+def _authenticator(db: Database):
+    from protoact.store.auth.service import AuthService
+
+    def authenticate(key: str) -> Any:
+        with db.read_only() as uow:
+            return AuthService(uow.session).authenticate(key)
+
+    return authenticate
 
 
 def create_app(settings: ApiSettings | None = None) -> FastAPI:
     settings = settings or get_settings()
+    settings.require_secrets("the API")
+    values.configure(settings)
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
@@ -61,16 +76,24 @@ def create_app(settings: ApiSettings | None = None) -> FastAPI:
         app.state.database.dispose()
         app.state.queue.close()
 
-    app = FastAPI(title="ProtoAct", version="0.1.0", lifespan=lifespan,
+    app = FastAPI(title="ProtoAct", version="0.2.0", lifespan=lifespan,
                   description="Turn wet-lab protocols into schema-checked robot action programs. "
-                              "Authenticate with `Authorization: Bearer <API key>`; errors are RFC 9457 "
-                              "problem details.")
+                              "Authenticate with `Authorization: Bearer <API key>` (or `X-API-Key`); every "
+                              "row belongs to the key's tenant. Errors are RFC 9457 problem details "
+                              "(`application/problem+json`). Reviewer webhooks and callbacks follow "
+                              "Standard Webhooks.")
     app.state.settings = settings
     app.state.database = Database.from_settings(settings)
     app.state.queue = TaskQueue(settings.broker_url, settings.effective_result_backend,
-                                settings.broker_visibility_timeout_s)
+                                settings.broker_visibility_timeout_s, settings.broker_connect_timeout_s,
+                                settings.broker_unavailable_backoff_s)
     app.state.key_cache = KeyCache(settings.api_key_cache_s)
+    app.state.authenticate = _authenticator(app.state.database)
+    app.state.limiter = RateLimiter(settings.effective_rate_limit_storage_url, per_ip=settings.rate_limit_per_ip,
+                                    per_key=settings.rate_limit_per_key,
+                                    auth_failures_per_ip=settings.rate_limit_auth_failures_per_ip)
     app.state.kb = _kb_factory(settings)
+    app.state.outbound = OutboundPolicy.from_settings(settings)
 
     for exc_type in (ProtoActError, RequestValidationError, StarletteHTTPException, Exception):
         app.add_exception_handler(exc_type, problem_handler)
@@ -88,8 +111,9 @@ def create_app(settings: ApiSettings | None = None) -> FastAPI:
     for r in (health, protocols, parses, batches, webhooks, kb, evaluations, sim, admin):
         app.include_router(r)
 
-    app.add_middleware(RequestGuardMiddleware, max_request_bytes=settings.max_request_bytes)
+    app.add_middleware(GateMiddleware, max_request_bytes=settings.max_request_bytes, state=app.state)
     app.add_middleware(MetricsMiddleware)
+    app.openapi = lambda: truthful_openapi(app)  # type: ignore[method-assign]
     return app
 
 

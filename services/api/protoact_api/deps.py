@@ -1,5 +1,9 @@
 """Dependencies, as `Annotated` aliases. The request (the edge) owns the transaction: endpoints call
-`uow.commit()` themselves; tasks queued by services go out only after that commit."""
+`uow.commit()` themselves; tasks queued by services go out only after that commit.
+
+Authentication happens in `GateMiddleware` before the body is read; `Principal` here only picks up
+what it verified (and declares the security schemes for the OpenAPI document). Every store call an
+endpoint makes is scoped to `principal.tenant_id`."""
 
 from __future__ import annotations
 
@@ -8,8 +12,11 @@ import time
 from collections.abc import Iterator
 from typing import Annotated
 
-from fastapi import Depends, Header, Request
-from protoact.store.auth.service import AuthService, Principal, hash_key
+from fastapi import Depends, Request
+from fastapi.security import APIKeyHeader, HTTPAuthorizationCredentials, HTTPBearer
+from protoact.errors import Unauthorized
+from protoact.outbound import OutboundPolicy
+from protoact.store.auth.service import Principal, hash_key
 from protoact.store.db import Database, UnitOfWork
 
 from protoact_api.queue import TaskQueue
@@ -29,9 +36,14 @@ async def get_queue(request: Request) -> TaskQueue:
     return request.app.state.queue
 
 
+async def get_outbound(request: Request) -> OutboundPolicy:
+    return request.app.state.outbound
+
+
 Settings = Annotated[ApiSettings, Depends(get_settings_dep)]
 DB = Annotated[Database, Depends(get_database)]
 Queue = Annotated[TaskQueue, Depends(get_queue)]
+Outbound = Annotated[OutboundPolicy, Depends(get_outbound)]
 
 
 def get_uow(db: DB, queue: Queue) -> Iterator[UnitOfWork]:
@@ -53,42 +65,33 @@ class KeyCache:
         self._d: dict[str, tuple[Principal, float]] = {}
         self._lock = threading.Lock()
 
-    def get(self, digest: str) -> Principal | None:
-        hit = self._d.get(digest)
+    def get(self, key: str) -> Principal | None:
+        hit = self._d.get(hash_key(key))
         if hit and hit[1] > time.monotonic():
             return hit[0]
         return None
 
-    def put(self, digest: str, p: Principal) -> None:
+    def put(self, key: str, p: Principal) -> None:
         with self._lock:
             if len(self._d) > 10_000:
                 self._d.clear()
-            self._d[digest] = (p, time.monotonic() + self.ttl)
+            self._d[hash_key(key)] = (p, time.monotonic() + self.ttl)
 
     def clear(self) -> None:
         with self._lock:
             self._d.clear()
 
 
-async def get_principal(request: Request, db: DB, authorization: Annotated[str | None, Header()] = None,
-                        x_api_key: Annotated[str | None, Header()] = None) -> Principal:
-    from starlette.concurrency import run_in_threadpool
+bearer = HTTPBearer(auto_error=False, description="`Authorization: Bearer <API key>`")
+api_key_header = APIKeyHeader(name="X-API-Key", auto_error=False, description="The API key, as a header")
 
-    key = x_api_key
-    if not key and authorization and authorization.lower().startswith("bearer "):
-        key = authorization[7:].strip()
-    cache: KeyCache = request.app.state.key_cache
-    if key:
-        hit = cache.get(hash_key(key))
-        if hit is not None:
-            return hit
 
-    def lookup() -> Principal:
-        with db.unit_of_work() as uow:
-            return AuthService(uow.session).authenticate(key)
-
-    principal = await run_in_threadpool(lookup)
-    cache.put(hash_key(key), principal)
+async def get_principal(request: Request,
+                        _bearer: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer)],
+                        _header: Annotated[str | None, Depends(api_key_header)]) -> Principal:
+    principal = getattr(request.state, "principal", None)
+    if principal is None:  # only reachable if the gate was bypassed; never serve without a key
+        raise Unauthorized("missing API key")
     return principal
 
 

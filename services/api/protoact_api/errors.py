@@ -8,7 +8,7 @@ from typing import Any
 
 from fastapi import Request
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import JSONResponse
+from fastapi.responses import Response
 from protoact.errors import (
     Conflict,
     Forbidden,
@@ -20,6 +20,8 @@ from protoact.errors import (
     Unavailable,
 )
 from starlette.exceptions import HTTPException as StarletteHTTPException
+
+from protoact_api.encoding import encode_json
 
 log = logging.getLogger("protoact.api")
 PROBLEM_JSON = "application/problem+json"
@@ -40,6 +42,11 @@ class MethodNotAllowed(ProtoActError):
 _BY_STATUS: dict[int, type[ProtoActError]] = {400: InputError, 401: Unauthorized, 403: Forbidden, 404: NotFound,
                                               405: MethodNotAllowed, 409: Conflict, 413: PayloadTooLarge,
                                               415: UnsupportedMediaType, 422: InputError, 503: Unavailable}
+# The statuses any endpoint may answer with a problem body (the OpenAPI document lists them).
+COMMON_ERRORS = {401: "No, unknown or revoked API key", 403: "The key lacks the scope",
+                 413: "Body larger than the limit", 415: "Body not application/json",
+                 422: "Invalid input (every problem with its JSON pointer in `errors`)",
+                 429: "Rate limited (see Retry-After)", 500: "Internal error"}
 
 
 def _pointer(loc: tuple[Any, ...]) -> str:
@@ -77,13 +84,24 @@ def to_protoact_error(exc: BaseException) -> ProtoActError:
     return ProtoActError("internal error; see the server log")
 
 
-def problem_response(exc: BaseException, instance: str | None = None) -> JSONResponse:
+def problem_headers(exc: BaseException, err: ProtoActError) -> dict[str, str]:
+    headers: dict[str, str] = {}
+    if isinstance(exc, StarletteHTTPException) and exc.headers:
+        headers.update(exc.headers)  # e.g. Allow on a 405
+    if err.status == 401:
+        headers["WWW-Authenticate"] = 'Bearer realm="protoact"'
+    retry_after = getattr(err, "retry_after_s", None)
+    if retry_after is not None:
+        headers["Retry-After"] = str(int(retry_after))
+    return headers
+
+
+def problem_response(exc: BaseException, instance: str | None = None) -> Response:
     err = to_protoact_error(exc)
-    headers = {"WWW-Authenticate": 'Bearer realm="protoact"'} if err.status == 401 else None
-    return JSONResponse(err.to_problem(instance=instance), status_code=err.status, media_type=PROBLEM_JSON,
-                        headers=headers)
+    return Response(encode_json(err.to_problem(instance=instance)), status_code=err.status, media_type=PROBLEM_JSON,
+                    headers=problem_headers(exc, err))
 
 
-async def problem_handler(request: Request, exc: Exception) -> JSONResponse:
+async def problem_handler(request: Request, exc: Exception) -> Response:
     """The single exception handler (registered for every exception type the app can raise)."""
     return problem_response(exc, instance=request.url.path)

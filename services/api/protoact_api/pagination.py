@@ -14,7 +14,7 @@ class PageParams(BaseModel):
 
 
 def page_params(limit: Annotated[int, Query(ge=1, le=200)] = 50,
-                offset: Annotated[int, Query(ge=0)] = 0) -> PageParams:
+                offset: Annotated[int, Query(ge=0, le=1_000_000_000)] = 0) -> PageParams:
     return PageParams(limit=limit, offset=offset)
 
 

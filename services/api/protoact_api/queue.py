@@ -1,4 +1,5 @@
-"""The API's Celery *client*: it only sends tasks by name (the worker package is never imported)."""
+"""The API's Celery *client*: it only sends tasks by name (the worker package is never imported).
+Sending gives up fast when the broker is down (the outbox keeps the task, the sweep relays it)."""
 
 from __future__ import annotations
 
@@ -6,20 +7,29 @@ from typing import Any
 
 from celery import Celery
 from protoact.store import tasknames
-from protoact.store.outbox import OutgoingTask
+from protoact.store.outbox import Dispatcher, OutgoingTask
+
+
+def broker_options(visibility_timeout_s: float, connect_timeout_s: float) -> dict[str, Any]:
+    """Celery/kombu settings shared by every process that sends tasks."""
+    return {"broker_transport_options": {"visibility_timeout": visibility_timeout_s,
+                                         "socket_connect_timeout": connect_timeout_s,
+                                         "socket_timeout": max(2.0, connect_timeout_s * 2)},
+            "broker_connection_timeout": connect_timeout_s,
+            "task_publish_retry": False}
 
 
 class TaskQueue:
-    def __init__(self, broker_url: str, result_backend: str, visibility_timeout_s: float):
+    def __init__(self, broker_url: str, result_backend: str, visibility_timeout_s: float,
+                 connect_timeout_s: float = 1.0, unavailable_backoff_s: float = 5.0):
         self.app = Celery("protoact_api", broker=broker_url, backend=result_backend)
         self.app.conf.update(task_serializer="json", accept_content=["json"], result_serializer="json",
                              task_default_queue=tasknames.QUEUE, task_ignore_result=True,
-                             broker_transport_options={"visibility_timeout": visibility_timeout_s},
-                             task_publish_retry_policy={"max_retries": 2, "interval_start": 0,
-                                                        "interval_step": 0.5, "interval_max": 1})
+                             **broker_options(visibility_timeout_s, connect_timeout_s))
+        self.dispatch = Dispatcher(self._send, backoff_s=unavailable_backoff_s)
 
-    def dispatch(self, task: OutgoingTask) -> None:
-        self.app.send_task(task.name, kwargs=task.kwargs, queue=tasknames.QUEUE, **task.options)
+    def _send(self, task: OutgoingTask) -> None:
+        self.app.send_task(task.name, kwargs=task.kwargs, queue=tasknames.QUEUE, retry=False, **task.options)
 
     def ping(self, timeout: float = 2.0) -> None:
         with self.app.connection_for_write() as conn:

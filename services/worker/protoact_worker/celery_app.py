@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 from celery import Celery
-from protoact.store import tasknames
+from protoact.store import tasknames, values
 
 from protoact_worker.settings import get_settings
 
 
 def make_app() -> Celery:
     s = get_settings()
+    s.require_secrets("the worker")
+    values.configure(s)
     app = Celery("protoact_worker", broker=s.broker_url, backend=s.effective_result_backend)
     app.conf.update(
         task_serializer="json",
@@ -22,14 +24,17 @@ def make_app() -> Celery:
         task_acks_on_failure_or_timeout=True,
         worker_prefetch_multiplier=s.worker_prefetch_multiplier,
         worker_concurrency=s.worker_concurrency,
-        task_soft_time_limit=s.task_soft_time_limit_s,
-        task_time_limit=s.task_hard_time_limit_s,
         task_ignore_result=True,  # the SQL row is the result; nothing reads Celery results
         result_expires=3600,
         task_default_queue=tasknames.QUEUE,
         task_routes={tasknames.SWEEP: {"queue": tasknames.MAINTENANCE_QUEUE}},
-        broker_transport_options={"visibility_timeout": s.broker_visibility_timeout_s},
+        broker_transport_options={"visibility_timeout": s.broker_visibility_timeout_s,
+                                  "socket_connect_timeout": s.broker_connect_timeout_s,
+                                  "socket_timeout": max(2.0, s.broker_connect_timeout_s * 2)},
+        broker_connection_timeout=s.broker_connect_timeout_s,
         broker_connection_retry_on_startup=True,
+        broker_connection_max_retries=None,  # a worker outlives a Redis restart
+        task_publish_retry=False,
         worker_hijack_root_logger=False,
         timezone="UTC",
         beat_schedule={"sweep": {"task": tasknames.SWEEP, "schedule": s.sweep_interval_s}},

@@ -9,6 +9,7 @@ import threading
 from typing import Any
 
 from protoact.store.db import Database, UnitOfWork
+from protoact.store.outbox import Dispatcher
 
 from protoact_worker.settings import get_settings
 
@@ -33,10 +34,14 @@ def database() -> Database:
         return st["db"]
 
 
-def dispatch(task: Any) -> None:
+def _send(task: Any) -> None:
     from protoact_worker.celery_app import app
 
-    app.send_task(task.name, kwargs=task.kwargs, **task.options)
+    app.send_task(task.name, kwargs=task.kwargs, retry=False, **task.options)
+
+
+# Chained stages sent while the broker is down wait in pending_tasks (the sweep relays them).
+dispatch = Dispatcher(_send, backoff_s=get_settings().broker_unavailable_backoff_s)
 
 
 def unit_of_work() -> UnitOfWork:
@@ -54,9 +59,10 @@ def backend(name: str) -> Any:
         return cache[name]
 
 
-def retriever() -> Any | None:
-    """The knowledge base when it has entries (an empty one retrieves nothing, so skip opening the
-    embedding model for it); None when disabled."""
+def retriever(tenant_id: Any = None) -> Any | None:
+    """The tenant's view of the knowledge base when it has entries (an empty one retrieves nothing,
+    so skip opening the embedding model for it); None when disabled. Asked again for every job: with
+    a Chroma server (PROTOACT_KB_URL) an example added through the API is used by the next parse."""
     settings = get_settings()
     if not settings.kb_enabled:
         return None
@@ -67,4 +73,5 @@ def retriever() -> Any | None:
         if "kb" not in st:
             st["kb"] = KnowledgeBase.from_settings(settings)
         kb = st["kb"]
-    return kb if kb.count() > 0 else None
+    tenant = str(tenant_id) if tenant_id else None
+    return None if kb.is_empty(tenant) else kb.for_tenant(tenant)

@@ -3,7 +3,12 @@
 One *entry* is one annotated example (a BioP2E folder or a text file); it is identified by the
 first 16 hex digits of the SHA-256 of its normalised text, so adding the same content twice (from
 any path) is a no-op. An entry is stored as chunks (langchain-text-splitters, size and overlap
-configurable) in a Chroma PersistentClient collection, embedded with the offline MiniLM model.
+configurable) in a Chroma collection, embedded with the offline MiniLM model. One process alone
+(the CLI) opens the folder itself (`PersistentClient`); when several processes share the knowledge
+base (the API and its workers, on one host or many) they all talk to one Chroma server (`chroma
+run`, `url=`/PROTOACT_KB_URL, through `HttpClient`), so a write by one is seen by the others at
+once. Entries may belong to a tenant (metadata `tenant`): the service reads and writes only its
+caller's.
 `search(text, k)` returns the k chunks closest to the text (cosine distance) as `Reference`s, which
 makes a `KnowledgeBase` a `protoact.pipeline.Retriever`.
 
@@ -85,8 +90,10 @@ class KnowledgeBase:
     """A Chroma-backed store of annotated examples. Cheap to construct; opens the store lazily."""
 
     def __init__(self, path: Path | str, *, collection: str = "protoact_examples", chunk_size: int = 1200,
-                 chunk_overlap: int = 150, embedding: Any = None, batch_size: int | None = None) -> None:
+                 chunk_overlap: int = 150, embedding: Any = None, batch_size: int | None = None,
+                 url: str | None = None) -> None:
         self.path = Path(path).expanduser()
+        self.url = url
         self.collection_name = collection
         self.chunk_size = chunk_size
         self.chunk_overlap = chunk_overlap
@@ -98,7 +105,7 @@ class KnowledgeBase:
     def from_settings(cls, settings: ProtoActSettings | None = None, **overrides: Any) -> KnowledgeBase:
         s = settings or get_settings()
         kwargs: dict[str, Any] = {"collection": s.kb_collection, "chunk_size": s.kb_chunk_size,
-                                  "chunk_overlap": s.kb_chunk_overlap}
+                                  "chunk_overlap": s.kb_chunk_overlap, "url": s.kb_url}
         kwargs.update({k: v for k, v in overrides.items() if v is not None})
         return cls(kwargs.pop("path", s.kb_dir), **kwargs)
 
@@ -124,7 +131,7 @@ class KnowledgeBase:
             except ProtoActError:
                 raise
             except OSError as exc:
-                raise BackendError(f"cannot open the knowledge base: {exc}", source=str(self.path)) from exc
+                raise BackendError(f"cannot open the knowledge base: {exc}", source=self.location) from exc
             except Exception as exc:  # chromadb raises many types (ValueError, its own errors, sqlite3)
                 last = exc
                 # Chroma caches a process-wide "system" per path *before* starting it, so one failed
@@ -134,19 +141,37 @@ class KnowledgeBase:
                 time.sleep(0.2 * (attempt + 1))
         # Still failing after retries: most likely contention, so let callers (Celery) retry later.
         raise TransientBackendError(f"cannot open the knowledge base: {type(last).__name__}: {last}",
-                                    source=str(self.path)) from last
+                                    source=self.location) from last
 
     def _connect(self) -> Any:
         import chromadb
         from chromadb.config import Settings
 
-        self.path.mkdir(parents=True, exist_ok=True)
-        client = chromadb.PersistentClient(path=str(self.path),
-                                           settings=Settings(anonymized_telemetry=False, allow_reset=False))
+        settings = Settings(anonymized_telemetry=False, allow_reset=False)
+        if self.url:
+            from urllib.parse import urlsplit
+
+            u = urlsplit(self.url)
+            client = chromadb.HttpClient(host=u.hostname or "127.0.0.1", port=u.port or 8000,
+                                         ssl=u.scheme == "https", settings=settings)
+        else:
+            self.path.mkdir(parents=True, exist_ok=True)
+            client = chromadb.PersistentClient(path=str(self.path), settings=settings)
         return client.get_or_create_collection(
             self.collection_name, embedding_function=self.embedding,
             configuration={"hnsw": {"space": "cosine"}},
             metadata={"description": "ProtoAct annotated examples"})
+
+    @property
+    def location(self) -> str:
+        return self.url or str(self.path)
+
+    @staticmethod
+    def _where(tenant: str | None, **fields: Any) -> dict[str, Any] | None:
+        clauses = [{k: v} for k, v in fields.items()] + ([{"tenant": tenant}] if tenant else [])
+        if not clauses:
+            return None
+        return clauses[0] if len(clauses) == 1 else {"$and": clauses}
 
     def _metadatas(self, where: dict[str, Any] | None = None) -> tuple[list[str], list[dict[str, Any]]]:
         try:
@@ -154,17 +179,17 @@ class KnowledgeBase:
         except ProtoActError:
             raise
         except Exception as exc:
-            raise BackendError(f"knowledge base read failed: {type(exc).__name__}: {exc}", source=str(self.path)) from exc
+            raise BackendError(f"knowledge base read failed: {type(exc).__name__}: {exc}", source=self.location) from exc
         return list(got["ids"]), [dict(m or {}) for m in got["metadatas"]]
 
     # -- queries -----------------------------------------------------------------------------
 
-    def list(self) -> list[dict[str, Any]]:
+    def list(self, tenant: str | None = None) -> list[dict[str, Any]]:
         """Every entry (one per annotated example), sorted by title."""
-        return [e.to_dict() for e in self._entries().values()]
+        return [e.to_dict() for e in self._entries(tenant).values()]
 
-    def _entries(self) -> dict[str, KBEntry]:
-        _, metas = self._metadatas()
+    def _entries(self, tenant: str | None = None) -> dict[str, KBEntry]:
+        _, metas = self._metadatas(self._where(tenant))
         entries: dict[str, KBEntry] = {}
         for m in metas:
             eid = m.get("entry_id")
@@ -177,14 +202,34 @@ class KnowledgeBase:
                                    chunk_overlap=int(m.get("chunk_overlap", 0)))
         return dict(sorted(entries.items(), key=lambda kv: (kv[1].title, kv[0])))
 
-    def count(self) -> int:
+    def count(self, tenant: str | None = None) -> int:
         """Number of entries."""
-        return len(self._entries())
+        return len(self._entries(tenant))
 
-    def get(self, entry_id: str) -> dict[str, Any]:
-        return self._resolve(entry_id).to_dict()
+    def is_empty(self, tenant: str | None = None) -> bool:
+        """No chunk at all (of this tenant): one cheap call, for callers that poll it per job."""
+        collection = self._open()
+        try:
+            if tenant is None:
+                return collection.count() == 0
+            return not collection.get(where=self._where(tenant), limit=1, include=[])["ids"]
+        except Exception as exc:
+            raise BackendError(f"knowledge base read failed: {type(exc).__name__}: {exc}", source=self.location) from exc
 
-    def search(self, text: str, k: int = 5) -> list[Reference]:
+    def get(self, entry_id: str, tenant: str | None = None) -> dict[str, Any]:
+        return self._resolve(entry_id, tenant).to_dict()
+
+    def for_tenant(self, tenant: str | None) -> Any:
+        """A `protoact.pipeline.Retriever` over this tenant's entries only."""
+        kb = self
+
+        class TenantRetriever:
+            def search(self, text: str, k: int = 5) -> list[Reference]:
+                return kb.search(text, k, tenant=tenant)
+
+        return TenantRetriever()
+
+    def search(self, text: str, k: int = 5, tenant: str | None = None) -> list[Reference]:
         """The k chunks closest to `text` (cosine distance, nearest first)."""
         if not isinstance(text, str) or not text.strip():
             raise InputError("search text is empty")
@@ -196,13 +241,13 @@ class KnowledgeBase:
             if n == 0:
                 return []
             query = self.embedding.embed_query([text])
-            got = collection.query(query_embeddings=query, n_results=min(k, n),
+            got = collection.query(query_embeddings=query, n_results=min(k, n), where=self._where(tenant),
                                    include=["documents", "metadatas", "distances"])
         except ProtoActError:
             raise
         except Exception as exc:
             raise BackendError(f"knowledge base search failed: {type(exc).__name__}: {exc}",
-                               source=str(self.path)) from exc
+                               source=self.location) from exc
         refs = []
         for cid, doc, meta, dist in zip(got["ids"][0], got["documents"][0], got["metadatas"][0],
                                         got["distances"][0], strict=True):
@@ -213,7 +258,8 @@ class KnowledgeBase:
 
     # -- changes -----------------------------------------------------------------------------
 
-    def add(self, paths: Iterable[Path | str] | Path | str) -> AddReport:
+    def add(self, paths: Iterable[Path | str] | Path | str, *, tenant: str | None = None,
+            source: str | None = None) -> AddReport:
         """Add every example under `paths`. All inputs are read, chunked and embedded before anything
         is written; a failure at any point leaves the knowledge base as it was."""
         started = time.perf_counter()
@@ -225,7 +271,9 @@ class KnowledgeBase:
         for p in paths:
             documents.extend(documents_from_path(p))
 
-        existing = {e.id: e for e in self._entries().values()}
+        if source is not None:  # what to record instead of a server-side path (API uploads)
+            documents = [KBDocument(title=d.title, source=source, kind=d.kind, text=d.text) for d in documents]
+        existing = {e.id: e for e in self._entries(tenant).values()}
         report = AddReport()
         fresh: dict[str, KBDocument] = {}
         for doc in documents:
@@ -246,12 +294,14 @@ class KnowledgeBase:
                             chunk_size=self.chunk_size, chunk_overlap=self.chunk_overlap)
             report.added.append(entry)
             for i, chunk in enumerate(chunks):
-                ids.append(f"{doc.entry_id}-{i:03d}")
+                # Chunk ids are unique per tenant: two tenants may hold the same example.
+                ids.append(f"{tenant}:{doc.entry_id}-{i:03d}" if tenant else f"{doc.entry_id}-{i:03d}")
                 texts.append(chunk)
                 metas.append({"entry_id": doc.entry_id, "title": doc.title, "source": doc.source, "kind": doc.kind,
                               "chunk": i, "n_chunks": len(chunks), "chars": len(doc.text),
                               "content_hash": doc.content_hash, "added_at": now,
-                              "chunk_size": self.chunk_size, "chunk_overlap": self.chunk_overlap})
+                              "chunk_size": self.chunk_size, "chunk_overlap": self.chunk_overlap,
+                              **({"tenant": tenant} if tenant else {})})
         if ids:
             try:
                 vectors = self.embedding(texts)
@@ -280,13 +330,13 @@ class KnowledgeBase:
                     collection.delete(ids=written)
                 except Exception as undo_exc:
                     raise BackendError(f"knowledge base write failed ({exc}) and could not be undone: {undo_exc}",
-                                       source=str(self.path)) from exc
+                                       source=self.location) from exc
             raise BackendError(f"knowledge base write failed, nothing was added: {type(exc).__name__}: {exc}",
-                               source=str(self.path)) from exc
+                               source=self.location) from exc
 
-    def _resolve(self, entry_id: str) -> KBEntry:
+    def _resolve(self, entry_id: str, tenant: str | None = None) -> KBEntry:
         entry_id = (entry_id or "").strip()
-        entries = self._entries()
+        entries = self._entries(tenant)
         if entry_id in entries:
             return entries[entry_id]
         if len(entry_id) >= MIN_ID_PREFIX:
@@ -297,13 +347,13 @@ class KnowledgeBase:
                 raise InputError(f"id prefix {entry_id!r} matches {len(matches)} entries; give more characters")
         raise NotFound(f"no knowledge-base entry {entry_id!r} (see `protoact kb list`)")
 
-    def remove(self, entry_id: str) -> dict[str, Any]:
+    def remove(self, entry_id: str, tenant: str | None = None) -> dict[str, Any]:
         """Remove one entry (its id, or a unique prefix of at least 4 characters); returns it."""
-        entry = self._resolve(entry_id)
-        ids, _ = self._metadatas(where={"entry_id": entry.id})
+        entry = self._resolve(entry_id, tenant)
+        ids, _ = self._metadatas(where=self._where(tenant, entry_id=entry.id))
         try:
             self._open().delete(ids=ids)
         except Exception as exc:
             raise BackendError(f"knowledge base delete failed: {type(exc).__name__}: {exc}",
-                               source=str(self.path)) from exc
+                               source=self.location) from exc
         return entry.to_dict()

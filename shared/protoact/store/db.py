@@ -106,13 +106,20 @@ class UnitOfWork:
         hooks, self._after_commit = self._after_commit, []
         if tasks and self.dispatch is None:
             raise RuntimeError("tasks were enqueued but this unit of work has no dispatcher")
-        for task in tasks:
+        for i, task in enumerate(tasks):
             try:
                 self.dispatch(task)
-            except Exception:  # the row is committed; the sweep re-enqueues it
+            except Exception as exc:  # the rows are committed: keep the tasks for the sweep to relay
                 import logging
 
-                logging.getLogger("protoact.store").exception("enqueue of %s failed after commit", task.name)
+                logging.getLogger("protoact.store").warning(
+                    "broker did not take %d task(s) (%s); kept in pending_tasks for the sweep", len(tasks) - i, exc)
+                try:
+                    outbox.keep_unsent(self.session, tasks[i:])
+                except Exception:  # the sweep's stale-job pass is the last resort
+                    logging.getLogger("protoact.store").exception("could not keep unsent tasks")
+                    self.session.rollback()
+                break
         for fn in hooks:
             fn()
 

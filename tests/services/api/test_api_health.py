@@ -7,7 +7,8 @@ def test_healthz_readyz_metrics(stack):
     assert r.status_code == 200, r.text
     assert set(r.json()["checks"]) == {"database", "broker", "vector_store"}
     stack.client.get("/v1/protocols", headers=stack.lims)
-    text = stack.client.get("/metrics").text
+    assert stack.client.get("/metrics").status_code == 401
+    text = stack.client.get("/metrics", headers={"Authorization": "Bearer test-metrics-token"}).text
     assert 'protoact_http_requests_total{method="GET",route="/v1/protocols",status="200"}' in text
     assert "protoact_http_request_duration_seconds_bucket" in text
     assert "# TYPE protoact_jobs gauge" in text
@@ -21,4 +22,4 @@ def test_readyz_reports_a_dead_broker(pg_stack):
     with TestClient(create_app(settings)) as client:
         r = client.get("/readyz")
     assert r.status_code == 503
-    assert r.json()["checks"]["broker"]["ok"] is False and r.json()["checks"]["database"]["ok"] is True
+    assert r.json()["checks"]["broker"] == {"ok": False} and r.json()["checks"]["database"]["ok"] is True

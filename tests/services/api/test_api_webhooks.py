@@ -1,29 +1,40 @@
-"""Reviewer webhooks: signed notes -> RefineChecker on the latest revision -> ActSchema -> a new
-revision; stale/bad signatures rejected with nothing stored; repeats acknowledged, not re-run."""
+"""Reviewer webhooks (Standard Webhooks): signed notes -> RefineChecker on the latest revision ->
+ActSchema -> a new revision; a stale, future, malformed or wrongly signed request is refused with
+nothing stored, and the refusal does not tell which integrations exist; a replay is acknowledged,
+never run again; a rotated secret keeps working for its grace period."""
 
 from __future__ import annotations
 
 import json
 import time
 import uuid
+from datetime import UTC, datetime
 
-from protoact.store.auth.service import sign
+from standardwebhooks import Webhook
 
 
 def _integration(stack) -> tuple[str, str]:
-    name = f"review-{uuid.uuid4().hex[:6]}"
-    r = stack.client.post("/v1/admin/integrations", json={"name": name}, headers=stack.admin)
+    r = stack.client.post("/v1/admin/integrations", json={"name": f"review-{uuid.uuid4().hex[:6]}"},
+                          headers=stack.admin)
     assert r.status_code == 201, r.text
-    return name, r.json()["secret"]
+    assert r.json()["secret"].startswith("whsec_")
+    assert r.json()["webhook_path"] == f"/v1/webhooks/{r.json()['id']}/review-notes"
+    return r.json()["id"], r.json()["secret"]
 
 
-def _send(stack, name, secret, body: dict, *, delivery=None, ts=None, signature=None):
+def _signed(secret: str, msg_id: str, ts: int, raw: bytes) -> str:
+    """What any stock Standard Webhooks sender computes."""
+    return Webhook(secret).sign(msg_id, datetime.fromtimestamp(ts, tz=UTC), raw)
+
+
+def _send(stack, integration_id, secret, body: dict, *, delivery=None, ts=None, signature=None, headers=None):
     raw = json.dumps(body).encode()
-    ts = str(int(time.time())) if ts is None else str(ts)
-    headers = {"Content-Type": "application/json", "X-ProtoAct-Integration": name, "X-ProtoAct-Timestamp": ts,
-               "X-ProtoAct-Delivery": delivery or uuid.uuid4().hex,
-               "X-ProtoAct-Signature": signature or sign(secret, ts, raw)}
-    return stack.client.post("/v1/webhooks/review-notes", content=raw, headers=headers)
+    msg_id = delivery or f"msg_{uuid.uuid4().hex}"
+    ts = int(time.time()) if ts is None else ts
+    sent = {"Content-Type": "application/json", "webhook-id": msg_id, "webhook-timestamp": str(ts),
+            "webhook-signature": signature or _signed(secret, msg_id, int(ts) if str(ts).isdigit() else 0, raw),
+            **(headers or {})}
+    return stack.client.post(f"/v1/webhooks/{integration_id}/review-notes", content=raw, headers=sent)
 
 
 def _parsed(stack, text):
@@ -66,21 +77,72 @@ def test_signed_notes_make_a_new_revision_with_diffs(stack, protocol_text):
     assert _revision_count(stack, parse["id"]) == 2
 
 
-def test_bad_signature_and_stale_timestamp_are_401_and_store_nothing(pg_stack, protocol_text):
+def test_refused_requests_are_401_store_nothing_and_do_not_name_integrations(pg_stack, protocol_text):
     stack = pg_stack
     parse = _parsed(stack, protocol_text)
-    name, secret = _integration(stack)
+    iid, secret = _integration(stack)
     body = {"parse_id": parse["id"], "notes": "1. Use 10 mL PBS."}
-    bad = _send(stack, name, secret, body, signature="sha256=" + "0" * 64)
-    stale = _send(stack, name, secret, body, ts=int(time.time()) - 3600,
-                  signature=sign(secret, str(int(time.time()) - 3600), json.dumps(body).encode()))
-    unknown = _send(stack, "nobody", secret, body)
-    wrong_secret = _send(stack, name, "not-the-secret", body)
-    for r in (bad, stale, unknown, wrong_secret):
-        assert r.status_code == 401, r.text
-        assert r.headers["content-type"] == "application/problem+json" and r.json()["code"] == "unauthorized"
-    assert "stale" in stale.json()["detail"]
+    now = int(time.time())
+    raw = json.dumps(body).encode()
+    refused = {
+        "bad signature": _send(stack, iid, secret, body, signature="v1," + "A" * 44),
+        "stale": _send(stack, iid, secret, body, ts=now - 3600),
+        "future": _send(stack, iid, secret, body, ts=now + 3600),
+        "non-canonical timestamp": _send(stack, iid, secret, body, ts=f"{now}.0",
+                                         signature=_signed(secret, "m-1", now, raw), delivery="m-1"),
+        "unknown integration": _send(stack, str(uuid.uuid4()), secret, body),
+        "not a uuid": _send(stack, "nobody", secret, body),
+        "wrong secret": _send(stack, iid, "whsec_" + "QUJD" * 8, body),
+        "non-ASCII signature": _send(stack, iid, secret, body, signature="v1,été".encode()),
+        "id too long": _send(stack, iid, secret, body, delivery="x" * 201),
+        "old X-ProtoAct headers only": stack.client.post(f"/v1/webhooks/{iid}/review-notes", content=raw, headers={
+            "Content-Type": "application/json", "X-ProtoAct-Timestamp": str(now), "X-ProtoAct-Signature": "sha256=00"}),
+    }
+    for why, r in refused.items():
+        assert r.status_code == 401, (why, r.text)
+        assert r.headers["content-type"] == "application/problem+json" and r.json()["code"] == "unauthorized", why
+    assert "stale" in refused["stale"].json()["detail"] and "future" in refused["future"].json()["detail"]
+    # Unknown integrations and bad signatures read the same: names and ids cannot be probed.
+    same = {refused[k].json()["detail"] for k in ("bad signature", "unknown integration", "not a uuid", "wrong secret")}
+    assert len(same) == 1, same
     assert _revision_count(stack, parse["id"]) == 1
+
+
+def test_a_replayed_request_never_makes_a_second_revision(pg_stack, protocol_text):
+    stack = pg_stack
+    parse = _parsed(stack, protocol_text)
+    iid, secret = _integration(stack)
+    body = {"parse_id": parse["id"], "notes": "1. Use 10 mL PBS."}
+    raw = json.dumps(body).encode()
+    ts = int(time.time())
+    first = _send(stack, iid, secret, body, delivery="msg-replay", ts=ts)
+    assert first.status_code == 202, first.text
+    headers = {"Content-Type": "application/json", "webhook-id": "msg-replay", "webhook-timestamp": str(ts),
+               "webhook-signature": _signed(secret, "msg-replay", ts, raw)}
+    # The captured request, replayed as is: a duplicate. With a new id: the signature no longer matches.
+    same = stack.client.post(f"/v1/webhooks/{iid}/review-notes", content=raw, headers=headers)
+    assert same.status_code == 200 and same.json()["duplicate"] is True
+    other_id = stack.client.post(f"/v1/webhooks/{iid}/review-notes", content=raw,
+                                 headers={**headers, "webhook-id": "msg-replay-2"})
+    assert other_id.status_code == 401
+    stack.wait_revision(parse["id"], 2)
+    assert _revision_count(stack, parse["id"]) == 2
+
+
+def test_rotated_secret_keeps_working_during_its_grace_period(pg_stack, protocol_text):
+    stack = pg_stack
+    parse = _parsed(stack, protocol_text)
+    iid, old = _integration(stack)
+    r = stack.client.post(f"/v1/admin/integrations/{iid}/rotate-secret", headers=stack.admin)
+    assert r.status_code == 200, r.text
+    new = r.json()["secret"]
+    assert new != old and r.json()["previous_secret_expires_at"]
+    body = {"parse_id": parse["id"], "notes": "1. Use 10 mL PBS."}
+    assert _send(stack, iid, old, body).status_code == 202
+    assert _send(stack, iid, new, {**body, "notes": "1. Use 12 mL PBS."}).status_code == 202
+    other = stack.new_tenant()
+    assert stack.client.post(f"/v1/admin/integrations/{iid}/rotate-secret",
+                             headers=stack.h(other["admin"])).status_code == 404
 
 
 def test_reviewer_edits_program_and_y1(pg_stack, protocol_text):

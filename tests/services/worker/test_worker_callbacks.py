@@ -1,13 +1,13 @@
-"""A finished parse POSTs a signed callback to the protocol's callback URL, retried with backoff
-(receiver: a real HTTP server on loopback that fails twice, then accepts)."""
+"""A finished parse POSTs a Standard Webhooks-signed callback to the protocol's callback URL, retried
+with backoff (receiver: a real HTTP server on loopback that fails twice, then accepts)."""
 
 from __future__ import annotations
 
-import json
 import time
 
-from protoact.store.auth.service import verify_signature
+from conftest import CALLBACK_SECRET
 from service_servers import LoopbackHTTPServer
+from standardwebhooks import Webhook
 
 
 def test_signed_callback_retried_until_accepted_on_loopback_receiver(pg_stack, protocol_text):
@@ -30,8 +30,8 @@ def test_signed_callback_retried_until_accepted_on_loopback_receiver(pg_stack, p
     assert len(set(bodies)) == 1
     last = srv.requests[-1]
     headers = {k.lower(): v for k, v in last["headers"].items()}
-    verify_signature("test-callback-secret", headers["x-protoact-timestamp"], headers["x-protoact-signature"],
-                     last["body"], tolerance_s=300)
-    payload = json.loads(last["body"])
+    # A stock Standard Webhooks verifier accepts it; the id is the same on every retry.
+    payload = Webhook(CALLBACK_SECRET).verify(last["body"], headers)
     assert payload["event"] == "parse.succeeded" and payload["parse_id"] == pid and payload["revision_number"] == 1
-    assert last["path"] == "/lims/hook" and headers["x-protoact-delivery"] == payload["delivery_id"]
+    assert last["path"] == "/lims/hook" and headers["webhook-id"] == payload["delivery_id"]
+    assert len({r["headers"].get("webhook-id") for r in srv.requests}) == 1

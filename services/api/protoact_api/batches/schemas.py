@@ -4,8 +4,9 @@ import uuid
 from datetime import datetime
 from typing import Any, Literal
 
-from pydantic import AnyHttpUrl, BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from protoact_api.body import Body, OutboundUrl
 from protoact_api.parses.schemas import ParseOptions
 
 
@@ -19,8 +20,8 @@ class BatchItem(BaseModel):
     title: str | None = Field(default=None, max_length=500)
     text: str | None = None
     metadata: dict[str, Any] = Field(default_factory=dict)
-    callback_url: AnyHttpUrl | None = None
-    notes: str | None = None
+    callback_url: OutboundUrl | None = None
+    notes: str | None = Field(default=None, max_length=100_000)
 
     @model_validator(mode="after")
     def _shape(self) -> BatchItem:
@@ -29,13 +30,11 @@ class BatchItem(BaseModel):
         return self
 
 
-class BatchCreate(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-
+class BatchCreate(Body):
     name: str | None = Field(default=None, max_length=200)
     backend: Literal["rules", "openai"] = "rules"
     options: ParseOptions = Field(default_factory=ParseOptions)
-    notes: str | None = None
+    notes: str | None = Field(default=None, max_length=100_000)
     items: list[BatchItem] = Field(min_length=1)
 
 

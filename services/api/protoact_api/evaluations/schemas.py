@@ -4,15 +4,15 @@ import uuid
 from datetime import datetime
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, Field
+
+from protoact_api.body import Body
 
 
-class EvaluationCreate(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-
+class EvaluationCreate(Body):
     parse_id: str
     ground_truth: dict[str, Any] = Field(description="The ground-truth action program ({stages: [...]})")
-    revision: int | None = Field(default=None, ge=1, description="Default: the parse's current revision")
+    revision: int | None = Field(default=None, ge=1, le=2**31 - 1, description="Default: the parse's current revision")
 
 
 class EvaluationOut(BaseModel):

@@ -1,5 +1,6 @@
 """The knowledge base over REST: upload annotated examples, list, search, delete
-(protoact.kb.KnowledgeBase; a local Chroma store)."""
+(protoact.kb.KnowledgeBase: the Chroma server the workers use too, when PROTOACT_KB_URL is set).
+Every call sees only the caller's tenant's entries."""
 
 from __future__ import annotations
 
@@ -43,35 +44,31 @@ def _write_upload(body: ExampleUpload, root: Path) -> Path:
 async def add_example(body: ExampleUpload, request: Request, settings: Settings, principal: Admin) -> dict[str, Any]:
     def add() -> dict[str, Any]:
         path = _write_upload(body, settings.kb_uploads_dir)
-        try:
-            report = _kb(request).add([path]).to_dict()
-        except Exception:
+        try:  # the store keeps the text; the staged files are only its input
+            return _kb(request).add([path], tenant=str(principal.tenant_id), source=f"upload:{body.title}").to_dict()
+        finally:
             shutil.rmtree(path.parent, ignore_errors=True)
-            raise
-        if not report.get("added"):
-            shutil.rmtree(path.parent, ignore_errors=True)
-        return report
 
     return await run_in_threadpool(add)
 
 
 @router.get("/examples")
 async def list_examples(request: Request, principal: Reader) -> list[dict[str, Any]]:
-    return await run_in_threadpool(lambda: _kb(request).list())
+    return await run_in_threadpool(lambda: _kb(request).list(tenant=str(principal.tenant_id)))
 
 
 @router.get("/examples/{entry_id}")
 async def get_example(entry_id: str, request: Request, principal: Reader) -> dict[str, Any]:
-    return await run_in_threadpool(lambda: _kb(request).get(entry_id))
+    return await run_in_threadpool(lambda: _kb(request).get(entry_id, tenant=str(principal.tenant_id)))
 
 
 @router.get("/search", response_model=list[SearchHit])
 async def search(request: Request, principal: Reader, q: Annotated[str, Query(min_length=1, max_length=100_000)],
                  k: Annotated[int, Query(ge=1, le=50)] = 5) -> list[SearchHit]:
-    refs = await run_in_threadpool(lambda: _kb(request).search(q, k))
+    refs = await run_in_threadpool(lambda: _kb(request).search(q, k, tenant=str(principal.tenant_id)))
     return [SearchHit(**r.to_dict()) for r in refs]
 
 
 @router.delete("/examples/{entry_id}")
 async def delete_example(entry_id: str, request: Request, principal: Admin) -> dict[str, Any]:
-    return await run_in_threadpool(lambda: _kb(request).remove(entry_id))
+    return await run_in_threadpool(lambda: _kb(request).remove(entry_id, tenant=str(principal.tenant_id)))

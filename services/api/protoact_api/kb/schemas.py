@@ -2,14 +2,14 @@ from __future__ import annotations
 
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, Field, model_validator
+
+from protoact_api.body import Body
 
 
-class ExampleUpload(BaseModel):
+class ExampleUpload(Body):
     """An annotated example: a protocol and its Monitor/Subtask annotation (BioP2E form), or one
     annotated text ("Original Procedure: ... Parsing Result: ...")."""
-
-    model_config = ConfigDict(extra="forbid")
 
     title: str = Field(min_length=1, max_length=200, pattern=r"^[A-Za-z0-9][A-Za-z0-9._ -]*$")
     protocol_text: str | None = Field(default=None, max_length=2_000_000)

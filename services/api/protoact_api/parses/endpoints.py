@@ -5,12 +5,13 @@ import json
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Header, Response, status
-from fastapi.responses import JSONResponse
+from protoact.errors import Conflict
 from protoact.store.parses.service import ParseService, revision_diffs
 from protoact.store.protocols.service import ProtocolService
 from starlette.concurrency import run_in_threadpool
 
 from protoact_api.deps import DB, Lims, Reader, Reviewer, Settings, UoW
+from protoact_api.encoding import encode_json
 from protoact_api.parses.schemas import (
     EventOut,
     ParseAccepted,
@@ -21,83 +22,86 @@ from protoact_api.parses.schemas import (
 )
 
 router = APIRouter(tags=["parses"])
+NOT_MODIFIED = {304: {"description": "Not modified (If-None-Match matched the ETag)"}}
 
 
-def _service(uow: Any, settings: Any) -> ParseService:
-    return ParseService(uow.session, stale_after_s=settings.stale_after_s)
+def _service(uow: Any, settings: Any, principal: Any) -> ParseService:
+    return ParseService(uow.session, stale_after_s=settings.stale_after_s, tenant_id=principal.tenant_id)
+
+
+def _json(data: Any, status_code: int = 200, headers: dict[str, str] | None = None) -> Response:
+    return Response(encode_json(data), status_code=status_code, media_type="application/json", headers=headers)
+
+
+def _conditional(body: bytes, if_none_match: str | None, headers: dict[str, str]) -> Response:
+    etag = f'"{hashlib.sha256(body).hexdigest()[:32]}"'
+    headers = {**headers, "ETag": etag, "Cache-Control": "no-cache"}
+    if if_none_match and (if_none_match.strip() == "*" or etag in [t.strip() for t in if_none_match.split(",")]):
+        return Response(status_code=304, headers=headers)
+    return Response(content=body, media_type="application/json", headers=headers)
 
 
 @router.post("/v1/protocols/{protocol_id}/parses", status_code=status.HTTP_202_ACCEPTED,
              response_model=ParseAccepted)
-def create_parse(protocol_id: str, body: ParseCreate, uow: UoW, settings: Settings, principal: Lims,
-                 response: Response) -> ParseAccepted:
-    protocol = ProtocolService(uow.session).get(protocol_id)
-    parse = _service(uow, settings).create(protocol, backend=body.backend, options=body.options.model_dump(),
-                                           notes=body.notes)
+def create_parse(protocol_id: str, body: ParseCreate, uow: UoW, settings: Settings, principal: Lims) -> Response:
+    protocol = ProtocolService(uow.session, principal.tenant_id).get(protocol_id)
+    parse = _service(uow, settings, principal).create(protocol, backend=body.backend,
+                                                      options=body.options.model_dump(), notes=body.notes)
     uow.commit()
     location = f"/v1/parses/{parse.id}"
-    response.headers["Location"] = location
-    return ParseAccepted(id=parse.id, status=parse.status, location=location)
+    return _json({"id": parse.id, "status": parse.status, "location": location}, 202, {"Location": location})
 
 
 @router.get("/v1/protocols/{protocol_id}/parses", response_model=list[ParseOut])
-def list_protocol_parses(protocol_id: str, uow: UoW, settings: Settings, principal: Reader) -> list[ParseOut]:
-    from protoact.store.parses.repository import ParseRepository
-
-    protocol = ProtocolService(uow.session).get(protocol_id)
-    parses = ParseRepository(uow.session).list_for_protocol(protocol.id)
-    current = _service(uow, settings).current_revisions([p.id for p in parses])
-    return [ParseOut.of(p, current.get(p.id)) for p in parses]
+def list_protocol_parses(protocol_id: str, uow: UoW, settings: Settings, principal: Reader) -> Response:
+    protocol = ProtocolService(uow.session, principal.tenant_id).get(protocol_id)
+    return _json([ParseOut.data(p, rev) for p, rev in _service(uow, settings, principal).for_protocol(protocol)])
 
 
-@router.get("/v1/parses/{parse_id}", response_model=ParseOut)
-async def get_parse(parse_id: str, db: DB, settings: Settings, principal: Reader) -> Response:
-    # The hot polling endpoint: one thread-pool hop for the whole DB read, serialised once.
+@router.get("/v1/parses/{parse_id}", response_model=ParseOut, responses=NOT_MODIFIED)
+async def get_parse(parse_id: str, db: DB, settings: Settings, principal: Reader,
+                    if_none_match: Annotated[str | None, Header()] = None) -> Response:
+    # The hot polling endpoint: one thread-pool hop for one SQL statement, the stored JSON encoded
+    # once, and an ETag so that a poller that has seen this state gets a bodiless 304.
     def read() -> bytes:
         with db.read_only() as uow:
-            parse, rev = _service(uow, settings).get_with_current(parse_id)
-            return ParseOut.of(parse, rev).model_dump_json().encode("utf-8")
+            parse, rev = _service(uow, settings, principal).get_with_current(parse_id)
+            return encode_json(ParseOut.data(parse, rev))
 
-    return Response(content=await run_in_threadpool(read), media_type="application/json")
+    return _conditional(await run_in_threadpool(read), if_none_match, {})
 
 
-@router.get("/v1/parses/{parse_id}/program", responses={200: {"content": {"application/json": {}}},
-                                                        304: {"description": "Not modified (If-None-Match)"}})
+@router.get("/v1/parses/{parse_id}/program", responses={200: {"content": {"application/json": {}}}, **NOT_MODIFIED})
 def get_program(parse_id: str, uow: UoW, settings: Settings, principal: Reader,
                 if_none_match: Annotated[str | None, Header()] = None) -> Response:
-    from protoact.errors import Conflict
-
-    svc = _service(uow, settings)
+    svc = _service(uow, settings, principal)
     parse = svc.get(parse_id)
     rev = svc.current_revision(parse)
     if rev is None or rev.program is None:
         raise Conflict(f"parse {parse.id} has no program yet (status {parse.status})")
     body = json.dumps(rev.program, ensure_ascii=False, separators=(",", ":"), sort_keys=True).encode("utf-8")
-    etag = f'"{hashlib.sha256(body).hexdigest()[:32]}"'
-    headers = {"ETag": etag, "X-ProtoAct-Revision": str(rev.number), "Cache-Control": "no-cache"}
-    if if_none_match and etag in [t.strip() for t in if_none_match.split(",")]:
-        return Response(status_code=304, headers=headers)
-    return Response(content=body, media_type="application/json", headers=headers)
+    return _conditional(body, if_none_match, {"X-ProtoAct-Revision": str(rev.number)})
 
 
 @router.get("/v1/parses/{parse_id}/revisions", response_model=list[RevisionOut])
-def list_revisions(parse_id: str, uow: UoW, settings: Settings, principal: Reader) -> list[RevisionOut]:
-    svc = _service(uow, settings)
+def list_revisions(parse_id: str, uow: UoW, settings: Settings, principal: Reader) -> Response:
+    svc = _service(uow, settings, principal)
     revisions = svc.revisions(svc.get(parse_id))
-    return [RevisionOut.of(r, d) for r, d in zip(revisions, revision_diffs(revisions), strict=True)]
+    return _json([RevisionOut.of(r, d).model_dump(mode="json")
+                  for r, d in zip(revisions, revision_diffs(revisions), strict=True)])
 
 
 @router.get("/v1/parses/{parse_id}/revisions/{number}", response_model=RevisionOut)
-def get_revision(parse_id: str, number: int, uow: UoW, settings: Settings, principal: Reader) -> RevisionOut:
-    svc = _service(uow, settings)
-    return RevisionOut.of(svc.get_revision(svc.get(parse_id), number))
+def get_revision(parse_id: str, number: int, uow: UoW, settings: Settings, principal: Reader) -> Response:
+    svc = _service(uow, settings, principal)
+    return _json(RevisionOut.of(svc.get_revision(svc.get(parse_id), number)).model_dump(mode="json"))
 
 
 @router.post("/v1/parses/{parse_id}/revisions", response_model=RevisionOut, status_code=status.HTTP_201_CREATED,
-             responses={202: {"description": "An edited Y1: queued for ActSchema"}})
+             responses={202: {"description": "An edited Y1: queued for ActSchema", "model": RevisionOut}})
 def create_revision(parse_id: str, body: RevisionCreate, uow: UoW, settings: Settings,
-                    principal: Reviewer) -> JSONResponse:
-    svc = _service(uow, settings)
+                    principal: Reviewer) -> Response:
+    svc = _service(uow, settings, principal)
     parse = svc.get(parse_id)
     if body.program is not None:
         rev = svc.add_edited_program(parse, program=body.program, author=body.author, notes=body.notes)
@@ -107,11 +111,11 @@ def create_revision(parse_id: str, body: RevisionCreate, uow: UoW, settings: Set
         code = status.HTTP_202_ACCEPTED
     uow.commit()
     location = f"/v1/parses/{parse.id}/revisions/{rev.number}"
-    return JSONResponse(RevisionOut.of(rev).model_dump(mode="json"), status_code=code, headers={"Location": location})
+    return _json(RevisionOut.of(rev).model_dump(mode="json"), code, {"Location": location})
 
 
 @router.get("/v1/parses/{parse_id}/events", response_model=list[EventOut])
-def list_events(parse_id: str, uow: UoW, settings: Settings, principal: Reader) -> list[EventOut]:
-    svc = _service(uow, settings)
-    return [EventOut(kind=e.kind, stage=e.stage, revision_id=e.revision_id, detail=e.detail, created_at=e.created_at)
-            for e in svc.events(svc.get(parse_id))]
+def list_events(parse_id: str, uow: UoW, settings: Settings, principal: Reader) -> Response:
+    svc = _service(uow, settings, principal)
+    return _json([{"kind": e.kind, "stage": e.stage, "revision_id": e.revision_id, "detail": e.detail,
+                   "created_at": e.created_at} for e in svc.events(svc.get(parse_id))])

@@ -6,6 +6,8 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from protoact_api.body import Body
+
 
 class ParseOptions(BaseModel):
     model_config = ConfigDict(extra="forbid")
@@ -16,9 +18,7 @@ class ParseOptions(BaseModel):
                                                            "(reported in `validation`) instead of failing")
 
 
-class ParseCreate(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-
+class ParseCreate(Body):
     backend: Literal["rules", "openai"] = "rules"
     options: ParseOptions = Field(default_factory=ParseOptions)
     notes: str | None = Field(default=None, max_length=100_000, description="Reviewer notes U for RefineChecker")
@@ -52,22 +52,21 @@ class ParseOut(BaseModel):
     started_at: datetime | None
     finished_at: datetime | None
 
-    @classmethod
-    def of(cls, p: Any, rev: Any) -> ParseOut:
+    @staticmethod
+    def data(p: Any, rev: Any) -> dict[str, Any]:
+        """The response as plain data: stored JSON goes out as stored, encoded once (no model round trip)."""
         rag = p.rag_result or {}
         y1 = rev.y1 if rev else ((p.refine_result or {}).get("y1") if p.refine_result else None)
-        return cls(id=p.id, protocol_id=p.protocol_id, batch_id=p.batch_id, status=p.status, stage=p.stage,
-                   error=p.error, backend=p.backend, model=p.model, options=p.options, notes=p.notes,
-                   y0=rag.get("y0"), y1=y1, program=rev.program if rev else None,
-                   validation=rev.validation if rev else None, revision=rev.number if rev else None,
-                   timings=p.timings or {}, attempts=p.attempts, created_at=p.created_at, started_at=p.started_at,
-                   finished_at=p.finished_at)
+        return {"id": p.id, "protocol_id": p.protocol_id, "batch_id": p.batch_id, "status": p.status,
+                "stage": p.stage, "error": p.error, "backend": p.backend, "model": p.model, "options": p.options,
+                "notes": p.notes, "y0": rag.get("y0"), "y1": y1, "program": rev.program if rev else None,
+                "validation": rev.validation if rev else None, "revision": rev.number if rev else None,
+                "timings": p.timings or {}, "attempts": p.attempts, "created_at": p.created_at,
+                "started_at": p.started_at, "finished_at": p.finished_at}
 
 
-class RevisionCreate(BaseModel):
+class RevisionCreate(Body):
     """A reviewer's own edit: exactly one of `y1` (re-mapped by ActSchema) or `program` (validated)."""
-
-    model_config = ConfigDict(extra="forbid")
 
     author: str = Field(min_length=1, max_length=200)
     notes: str | None = Field(default=None, max_length=100_000)

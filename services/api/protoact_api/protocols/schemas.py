@@ -4,17 +4,19 @@ import uuid
 from datetime import datetime
 from typing import Any
 
-from pydantic import AnyHttpUrl, BaseModel, ConfigDict, Field
+from pydantic import BaseModel, Field
+
+from protoact_api.body import Body, OutboundUrl
 
 
-class ProtocolCreate(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-
+class ProtocolCreate(Body):
     external_id: str = Field(min_length=1, max_length=200, description="The LIMS's own id for the protocol")
     title: str = Field(min_length=1, max_length=500)
     text: str = Field(description="The protocol's free text (UTF-8; limit PROTOACT_MAX_PROTOCOL_BYTES)")
     metadata: dict[str, Any] = Field(default_factory=dict)
-    callback_url: AnyHttpUrl | None = Field(default=None, description="Gets a signed POST when a parse finishes")
+    callback_url: OutboundUrl | None = Field(default=None,
+                                            description="Gets a signed POST (Standard Webhooks) when a parse finishes; "
+                                                        "must pass the outbound URL policy")
 
 
 class ProtocolOut(BaseModel):
@@ -27,8 +29,9 @@ class ProtocolOut(BaseModel):
     created_at: datetime
     text: str | None = None
 
-    @classmethod
-    def of(cls, row: Any, *, with_text: bool = False) -> ProtocolOut:
-        return cls(id=row.id, external_id=row.external_id, title=row.title, metadata=row.meta,
-                   callback_url=row.callback_url, text_sha256=row.text_sha256, created_at=row.created_at,
-                   text=row.text if with_text else None)
+    @staticmethod
+    def data(row: Any, *, with_text: bool = False) -> dict[str, Any]:
+        """The response as plain data (encoded once by orjson, no second model round trip)."""
+        return {"id": row.id, "external_id": row.external_id, "title": row.title, "metadata": row.meta,
+                "callback_url": row.callback_url, "text_sha256": row.text_sha256, "created_at": row.created_at,
+                "text": row.text if with_text else None}

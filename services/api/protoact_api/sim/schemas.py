@@ -2,18 +2,18 @@ from __future__ import annotations
 
 import uuid
 from datetime import datetime
-from typing import Any
+from typing import Annotated, Any
 
-from pydantic import AnyHttpUrl, BaseModel, ConfigDict, Field
+from pydantic import BaseModel, Field
+
+from protoact_api.body import Body, Int32, OutboundUrl
 
 
-class SimEvaluationCreate(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-
-    policy_server_url: AnyHttpUrl
-    tasks: list[str] = Field(min_length=1, max_length=50)
+class SimEvaluationCreate(Body):
+    policy_server_url: OutboundUrl = Field(description="Reached by sim_runner; must pass the outbound URL policy")
+    tasks: list[Annotated[str, Field(min_length=1, max_length=100)]] = Field(min_length=1, max_length=50)
     episodes: int = Field(ge=1, le=10_000)
-    seed: int = 0
+    seed: Int32 = 0
 
 
 class SimEvaluationOut(BaseModel):

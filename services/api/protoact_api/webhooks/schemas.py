@@ -2,12 +2,12 @@ from __future__ import annotations
 
 import uuid
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, Field
+
+from protoact_api.body import Body
 
 
-class ReviewNotes(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-
+class ReviewNotes(Body):
     parse_id: str
     notes: str = Field(min_length=1, max_length=100_000, description="Numbered reviewer notes (1. ..., 2. ...)")
     author: str | None = Field(default=None, max_length=200)

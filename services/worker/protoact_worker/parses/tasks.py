@@ -12,8 +12,7 @@ from protoact.store.parses.models import Stage
 from protoact.store.parses.service import ClaimedStage
 
 from protoact_worker import runtime
-from protoact_worker.celery_app import app
-from protoact_worker.jobs import TASK_OPTIONS, run_stage
+from protoact_worker.jobs import job_task, run_stage
 from protoact_worker.settings import get_settings
 
 
@@ -21,15 +20,16 @@ def _parse_stage(task: Any, parse_id: str, stage: str, work: Any, record: Any) -
     return run_stage(task, job_id=parse_id, stage=stage,
                      claim=lambda svc: svc.claim(parse_id, stage), work=work, record=record,
                      fail=lambda svc, job, problem: svc.fail(job, problem),
-                     release=lambda svc, job, reason: svc.release(job, reason))
+                     release=lambda svc, job, reason: svc.release(job, reason),
+                     beat=lambda svc, job: svc.heartbeat(job))
 
 
-@app.task(name=tasknames.PARSE_PROTO_RAG, **TASK_OPTIONS)
+@job_task(tasknames.PARSE_PROTO_RAG)
 def proto_rag_task(self: Any, *, parse_id: str) -> str:
     def work(job: ClaimedStage) -> tuple[dict[str, Any], str | None]:
         backend = runtime.backend(job.backend)
         use_rag = bool(job.options.get("use_rag", True))
-        retriever = runtime.retriever() if use_rag else None
+        retriever = runtime.retriever(job.tenant_id) if use_rag else None
         top_k = int(job.options.get("top_k") or get_settings().retrieval_top_k)
         result = proto_rag(job.protocol_text, backend=backend, retriever=retriever, top_k=top_k if retriever else 0)
         return result.to_dict(), backend.model
@@ -38,7 +38,7 @@ def proto_rag_task(self: Any, *, parse_id: str) -> str:
                         lambda svc, job, res: svc.record_rag(job, res[0], res[1]))
 
 
-@app.task(name=tasknames.PARSE_REFINE_CHECKER, **TASK_OPTIONS)
+@job_task(tasknames.PARSE_REFINE_CHECKER)
 def refine_checker_task(self: Any, *, parse_id: str) -> str:
     def work(job: ClaimedStage) -> dict[str, Any]:
         rag = ProtoRAGResult.from_dict(job.rag_result)
@@ -50,7 +50,7 @@ def refine_checker_task(self: Any, *, parse_id: str) -> str:
                         lambda svc, job, res: svc.record_refine(job, res))
 
 
-@app.task(name=tasknames.PARSE_ACT_SCHEMA, **TASK_OPTIONS)
+@job_task(tasknames.PARSE_ACT_SCHEMA)
 def act_schema_task(self: Any, *, parse_id: str) -> str:
     from protoact.pipeline import RefineResult
 

@@ -13,18 +13,18 @@ from protoact.store.parses.models import Stage
 from protoact.store.parses.service import ClaimedStage
 
 from protoact_worker import runtime
-from protoact_worker.celery_app import app
-from protoact_worker.jobs import TASK_OPTIONS, run_stage
+from protoact_worker.jobs import job_task, run_stage
 
 
 def _revision_stage(task: Any, revision_id: str, stage: str, work: Any, record: Any) -> str:
     return run_stage(task, job_id=revision_id, stage=stage,
                      claim=lambda svc: svc.claim_revision(revision_id, stage), work=work, record=record,
                      fail=lambda svc, job, problem: svc.fail_revision(job, problem),
-                     release=lambda svc, job, reason: svc.release_revision(job, reason))
+                     release=lambda svc, job, reason: svc.release_revision(job, reason),
+                     beat=lambda svc, job: svc.heartbeat_revision(job))
 
 
-@app.task(name=tasknames.REVISION_REFINE_CHECKER, **TASK_OPTIONS)
+@job_task(tasknames.REVISION_REFINE_CHECKER)
 def revision_refine_checker_task(self: Any, *, revision_id: str) -> str:
     def work(job: ClaimedStage) -> dict[str, Any]:
         if job.base_y1 is None:
@@ -38,7 +38,7 @@ def revision_refine_checker_task(self: Any, *, revision_id: str) -> str:
                            lambda svc, job, res: svc.record_revision_refine(job, res))
 
 
-@app.task(name=tasknames.REVISION_ACT_SCHEMA, **TASK_OPTIONS)
+@job_task(tasknames.REVISION_ACT_SCHEMA)
 def revision_act_schema_task(self: Any, *, revision_id: str) -> str:
     def work(job: ClaimedStage) -> dict[str, Any]:
         y1 = parse_ir(job.y1 or "", strict=False)

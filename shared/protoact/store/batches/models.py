@@ -4,7 +4,7 @@ import uuid
 from datetime import datetime
 from typing import Any
 
-from sqlalchemy import Integer, String
+from sqlalchemy import ForeignKey, Integer, String
 from sqlalchemy.orm import Mapped, mapped_column
 
 from protoact.store.db import Base, IdMixin, utcnow
@@ -13,6 +13,7 @@ from protoact.store.db import Base, IdMixin, utcnow
 class Batch(IdMixin, Base):
     __tablename__ = "batches"
 
+    tenant_id: Mapped[uuid.UUID] = mapped_column(ForeignKey("tenants.id", ondelete="CASCADE"), index=True)
     name: Mapped[str | None] = mapped_column(String(200))
     backend: Mapped[str] = mapped_column(String(50))
     options: Mapped[dict[str, Any]]

@@ -9,6 +9,7 @@ from typing import Any
 from sqlalchemy.orm import Session
 
 from protoact.errors import InputError, NotFound, ProtoActError
+from protoact.store.auth.models import DEFAULT_TENANT_ID
 from protoact.store.batches.models import Batch
 from protoact.store.batches.repository import BatchRepository
 from protoact.store.ids import parse_id as to_uuid
@@ -20,14 +21,17 @@ STATES = ("queued", "running", "succeeded", "failed")
 
 
 class BatchService:
-    def __init__(self, session: Session, *, stale_after_s: float = 180.0):
+    def __init__(self, session: Session, *, stale_after_s: float = 20.0, tenant_id: uuid.UUID | None = None):
         self.session = session
+        self.tenant_id = tenant_id
         self.repo = BatchRepository(session)
-        self.parses = ParseService(session, stale_after_s=stale_after_s)
-        self.protocols = ProtocolService(session)
+        self.parses = ParseService(session, stale_after_s=stale_after_s, tenant_id=tenant_id)
+        self.protocols = ProtocolService(session, tenant_id)
 
     def create(self, items: list[dict[str, Any]], *, backend: str, options: dict[str, Any] | None,
-               notes: str | None, name: str | None, max_bytes: int, created_by: uuid.UUID | None = None) -> Batch:
+               notes: str | None, name: str | None, max_bytes: int, created_by: uuid.UUID | None = None,
+               refused: dict[int, ProtoActError] | None = None) -> Batch:
+        """`refused`: items the edge already turned down (index -> why); recorded as rejected."""
         if not items:
             raise InputError("a batch needs at least one item", details=[{"pointer": "/items", "message": "empty"}])
         # Refuse a bad backend for the whole batch before anything is written.
@@ -36,13 +40,16 @@ class BatchService:
         if backend not in BACKENDS:
             raise InputError(f"unknown backend {backend!r}", details=[{"pointer": "/backend",
                                                                        "message": f"one of {', '.join(BACKENDS)}"}])
-        batch = Batch(name=name, backend=backend, options=options or {}, item_count=len(items), created_by=created_by,
+        batch = Batch(tenant_id=self.tenant_id or DEFAULT_TENANT_ID, name=name, backend=backend, options=options or {}, item_count=len(items), created_by=created_by,
                       rejected=[], items=[])
         self.repo.add(batch)
         rejected: list[dict[str, Any]] = []
         entries: list[dict[str, Any]] = []
         for i, item in enumerate(items):
             pointer = f"/items/{i}"
+            if refused and i in refused:
+                rejected.append({"index": i, **refused[i].to_problem(instance=pointer)})
+                continue
             try:
                 with self.session.begin_nested():
                     if item.get("protocol_id"):
@@ -64,7 +71,7 @@ class BatchService:
 
     def get(self, batch_id: str | uuid.UUID) -> Batch:
         row = self.repo.get(to_uuid(batch_id, "batch"))
-        if row is None:
+        if row is None or (self.tenant_id is not None and row.tenant_id != self.tenant_id):
             raise NotFound(f"no batch {str(batch_id)!r}")
         return row
 

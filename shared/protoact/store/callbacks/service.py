@@ -1,29 +1,19 @@
-"""Signed POSTs to a protocol's callback URL when one of its parses or revisions finishes.
-The row is written in the same transaction as the state change (outbox); the worker delivers it."""
+"""Signed POSTs (Standard Webhooks) to a protocol's callback URL when one of its parses or revisions
+finishes. The row is written in the same transaction as the state change (outbox); the worker
+delivers it."""
 
 from __future__ import annotations
 
-import json
-import time
 import uuid
 from typing import Any
 
 from sqlalchemy.orm import Session
 
 from protoact.store import outbox, tasknames
-from protoact.store.auth.service import sign
 from protoact.store.callbacks.models import CallbackDelivery
 from protoact.store.callbacks.repository import CallbackRepository
 from protoact.store.db import utcnow
 from protoact.store.protocols.models import Protocol
-
-
-def signed_request(secret: str, delivery: CallbackDelivery) -> tuple[bytes, dict[str, str]]:
-    body = json.dumps(delivery.payload, separators=(",", ":"), sort_keys=True).encode("utf-8")
-    ts = str(int(time.time()))
-    return body, {"Content-Type": "application/json", "X-ProtoAct-Event": delivery.event,
-                  "X-ProtoAct-Delivery": str(delivery.id), "X-ProtoAct-Timestamp": ts,
-                  "X-ProtoAct-Signature": sign(secret, ts, body)}
 
 
 class CallbackService:

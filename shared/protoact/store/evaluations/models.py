@@ -13,6 +13,7 @@ from protoact.store.db import Base, IdMixin, utcnow
 class Evaluation(IdMixin, Base):
     __tablename__ = "evaluations"
 
+    tenant_id: Mapped[uuid.UUID] = mapped_column(ForeignKey("tenants.id", ondelete="CASCADE"), index=True)
     parse_id: Mapped[uuid.UUID] = mapped_column(ForeignKey("parses.id", ondelete="CASCADE"), index=True)
     revision_number: Mapped[int] = mapped_column(Integer)
     ground_truth: Mapped[dict[str, Any]]

@@ -34,6 +34,7 @@ class Parse(IdMixin, Base):
     __tablename__ = "parses"
     __table_args__ = (Index("ix_parses_status_heartbeat", "status", "heartbeat_at"),)
 
+    tenant_id: Mapped[uuid.UUID] = mapped_column(ForeignKey("tenants.id", ondelete="CASCADE"), index=True)
     protocol_id: Mapped[uuid.UUID] = mapped_column(ForeignKey("protocols.id", ondelete="CASCADE"), index=True)
     batch_id: Mapped[uuid.UUID | None] = mapped_column(ForeignKey("batches.id", ondelete="SET NULL"), index=True)
     backend: Mapped[str] = mapped_column(String(50))

@@ -19,13 +19,16 @@ class ParseRepository:
     def get(self, parse_id: uuid.UUID) -> Parse | None:
         return self.session.get(Parse, parse_id)
 
-    def get_with_current(self, parse_id: uuid.UUID) -> tuple[Parse, Revision | None] | None:
+    def get_with_current(self, parse_id: uuid.UUID, tenant_id: uuid.UUID | None = None
+                         ) -> tuple[Parse, Revision | None] | None:
         """The parse and its latest succeeded revision, in one statement."""
         latest = (select(func.max(Revision.number)).where(Revision.parse_id == Parse.id,
                                                          Revision.status == JobStatus.SUCCEEDED.value)
                   .correlate(Parse).scalar_subquery())
         q = (select(Parse, Revision).outerjoin(Revision, (Revision.parse_id == Parse.id) & (Revision.number == latest))
              .where(Parse.id == parse_id))
+        if tenant_id is not None:
+            q = q.where(Parse.tenant_id == tenant_id)
         row = self.session.execute(q).first()
         return (row[0], row[1]) if row else None
 
@@ -44,7 +47,8 @@ class ParseRepository:
             .values(status=JobStatus.RUNNING.value, claim_token=token, heartbeat_at=now, attempts=Parse.attempts + 1,
                     started_at=func.coalesce(Parse.started_at, now))
             .returning(Parse.backend, Parse.options, Parse.notes, Parse.rag_result, Parse.refine_result,
-                       Parse.attempts, Parse.timings, Parse.protocol_id, Parse.created_at, Parse.started_at)
+                       Parse.attempts, Parse.timings, Parse.protocol_id, Parse.created_at, Parse.started_at,
+                       Parse.tenant_id)
             .execution_options(synchronize_session=False))
         return res.first()
 

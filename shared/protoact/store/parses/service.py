@@ -24,6 +24,7 @@ from protoact.store.ids import parse_id as to_uuid
 from protoact.store.parses.models import ACTIVE, JobStatus, Parse, Revision, RevisionKind, Stage
 from protoact.store.parses.repository import ParseRepository
 from protoact.store.protocols.models import Protocol
+from protoact.store.values import check_value
 
 DEFAULT_OPTIONS = {"use_rag": True, "top_k": 5, "allow_invalid": False}
 
@@ -56,11 +57,15 @@ class ClaimedStage:
     created_at: datetime | None = None
     started_at: datetime | None = None
     callback_url: str | None = None
+    tenant_id: uuid.UUID | None = None
 
 
 class ParseService:
-    def __init__(self, session: Session, *, stale_after_s: float = 180.0, max_attempts: int = 30):
+    def __init__(self, session: Session, *, stale_after_s: float = 20.0, max_attempts: int = 30,
+                 tenant_id: uuid.UUID | None = None):
         self.session = session
+        # Reads by id are scoped to this tenant (None: internal callers such as the worker).
+        self.tenant_id = tenant_id
         self.repo = ParseRepository(session)
         self.stale_after = timedelta(seconds=stale_after_s)
         # Claims over all stages, retries and sweeps; past this a parse that keeps killing its worker
@@ -70,12 +75,12 @@ class ParseService:
     # -- reading -------------------------------------------------------------------------------
     def get(self, parse_id: str | uuid.UUID) -> Parse:
         row = self.repo.get(to_uuid(parse_id, "parse"))
-        if row is None:
+        if row is None or (self.tenant_id is not None and row.tenant_id != self.tenant_id):
             raise NotFound(f"no parse {str(parse_id)!r}")
         return row
 
     def get_with_current(self, parse_id: str | uuid.UUID) -> tuple[Parse, Revision | None]:
-        found = self.repo.get_with_current(to_uuid(parse_id, "parse"))
+        found = self.repo.get_with_current(to_uuid(parse_id, "parse"), self.tenant_id)
         if found is None:
             raise NotFound(f"no parse {str(parse_id)!r}")
         return found
@@ -98,6 +103,12 @@ class ParseService:
     def events(self, parse: Parse) -> list[Any]:
         return self.repo.events(parse.id)
 
+    def for_protocol(self, protocol: Protocol) -> list[tuple[Parse, Revision | None]]:
+        """The protocol's parses, oldest first, each with its current revision."""
+        parses = self.repo.list_for_protocol(protocol.id)
+        current = self.repo.latest_succeeded_many([p.id for p in parses])
+        return [(p, current.get(p.id)) for p in parses]
+
     # -- creating ------------------------------------------------------------------------------
     def create(self, protocol: Protocol, *, backend: str, options: dict[str, Any] | None = None,
                notes: str | None = None, batch_id: uuid.UUID | None = None, enqueue: bool = True) -> Parse:
@@ -106,7 +117,8 @@ class ParseService:
                              details=[{"pointer": "/backend", "message": f"one of {', '.join(BACKENDS)}"}])
         opts = {**DEFAULT_OPTIONS, **(options or {})}
         notes = notes if notes and notes.strip() else None
-        row = Parse(protocol_id=protocol.id, batch_id=batch_id, backend=backend, options=opts, notes=notes,
+        check_value({"notes": notes, "options": opts}, what="the parse")
+        row = Parse(tenant_id=protocol.tenant_id, protocol_id=protocol.id, batch_id=batch_id, backend=backend, options=opts, notes=notes,
                     status=JobStatus.QUEUED.value, stage=Stage.PROTO_RAG.value, timings={})
         self.repo.add(row)
         self.repo.event(row.id, "queued", stage=row.stage)
@@ -136,7 +148,14 @@ class ParseService:
         return ClaimedStage(id=pid, token=token, stage=stage, backend=row.backend, options=dict(row.options),
                             protocol_text=text, callback_url=callback_url, notes=row.notes,
                             rag_result=row.rag_result, refine_result=row.refine_result, timings=dict(row.timings or {}),
-                            created_at=row.created_at, started_at=row.started_at)
+                            created_at=row.created_at, started_at=row.started_at, tenant_id=row.tenant_id)
+
+    def heartbeat(self, job: ClaimedStage) -> bool:
+        """The worker holding the claim is alive (false: the claim was lost)."""
+        return self.repo.update_claimed(job.id, job.token)
+
+    def heartbeat_revision(self, job: ClaimedStage) -> bool:
+        return self.repo.update_claimed_revision(job.id, job.token)
 
     def release(self, job: ClaimedStage, reason: str) -> bool:
         """Give the stage back (a retry follows); the row stays `running` at that stage."""
@@ -212,6 +231,7 @@ class ParseService:
 
     # -- revisions -----------------------------------------------------------------------------
     def _new_revision(self, parse: Parse, **fields: Any) -> Revision:
+        check_value({k: fields.get(k) for k in ("author", "notes", "y1", "program")}, what="the revision")
         if parse.status != JobStatus.SUCCEEDED.value:
             raise Conflict(f"parse {parse.id} is {parse.status}; revisions need a succeeded parse")
         for _ in range(5):
@@ -326,22 +346,27 @@ class ParseService:
         return ok
 
     # -- the sweep -----------------------------------------------------------------------------
-    def sweep(self) -> dict[str, int]:
-        """Re-enqueue jobs whose worker died (claimed, no record for `stale_after`) or whose enqueue was
-        lost (queued, never claimed). Safe to run anywhere, any number of times: the claim guards."""
+    def sweep(self, *, queued_before: datetime | None = None, callbacks_before: datetime | None = None
+              ) -> dict[str, int]:
+        """Re-enqueue jobs whose worker died (claimed, no heartbeat for `stale_after`) or whose message
+        was lost (queued, never claimed, older than `queued_before`). Safe to run anywhere, any number
+        of times: the claim guards."""
         before = self._stale_before()
+        queued_before = queued_before or before
         n_parses = n_revisions = 0
         for p in self.repo.stale_parses(before):
-            if p.stage and self.repo.touch_if_stale(p.id, before):
+            cutoff = queued_before if p.claim_token is None else before  # waiting for its message
+            if p.stage and p.heartbeat_at < cutoff and self.repo.touch_if_stale(p.id, cutoff):
                 self.repo.event(p.id, "swept", stage=p.stage)
                 outbox.enqueue(self.session, tasknames.PARSE_STAGE_TASKS[p.stage], parse_id=p.id)
                 n_parses += 1
         for r in self.repo.stale_revisions(before):
-            if r.stage and self.repo.touch_revision_if_stale(r.id, before):
+            cutoff = queued_before if r.claim_token is None else before
+            if r.stage and r.heartbeat_at < cutoff and self.repo.touch_revision_if_stale(r.id, cutoff):
                 self.repo.event(r.parse_id, "revision_swept", stage=r.stage, revision_id=r.id)
                 outbox.enqueue(self.session, tasknames.REVISION_STAGE_TASKS[r.stage], revision_id=r.id)
                 n_revisions += 1
-        n_callbacks = CallbackService(self.session).resend_stale(before)
+        n_callbacks = CallbackService(self.session).resend_stale(callbacks_before or before)
         return {"parses": n_parses, "revisions": n_revisions, "callbacks": n_callbacks}
 
 

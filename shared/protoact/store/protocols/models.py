@@ -4,7 +4,7 @@ import uuid
 from datetime import datetime
 from typing import Any
 
-from sqlalchemy import Index, String, Text, UniqueConstraint
+from sqlalchemy import ForeignKey, Index, String, Text, UniqueConstraint
 from sqlalchemy.orm import Mapped, mapped_column
 
 from protoact.store.db import Base, IdMixin, utcnow
@@ -13,10 +13,11 @@ from protoact.store.db import Base, IdMixin, utcnow
 class Protocol(IdMixin, Base):
     __tablename__ = "protocols"
     __table_args__ = (
-        UniqueConstraint("external_id", "text_sha256"),
+        UniqueConstraint("tenant_id", "external_id", "text_sha256"),
         Index("ix_protocols_created_at", "created_at"),
     )
 
+    tenant_id: Mapped[uuid.UUID] = mapped_column(ForeignKey("tenants.id", ondelete="CASCADE"), index=True)
     external_id: Mapped[str] = mapped_column(String(200), index=True)
     title: Mapped[str] = mapped_column(String(500))
     text: Mapped[str] = mapped_column(Text)

@@ -1,9 +1,10 @@
 from __future__ import annotations
 
+import uuid
 from datetime import datetime
 from typing import Any
 
-from sqlalchemy import Integer, String
+from sqlalchemy import ForeignKey, Integer, String
 from sqlalchemy.orm import Mapped, mapped_column
 
 from protoact.store.db import Base, IdMixin, utcnow
@@ -14,6 +15,7 @@ class SimEvaluation(IdMixin, Base):
 
     __tablename__ = "sim_evaluations"
 
+    tenant_id: Mapped[uuid.UUID] = mapped_column(ForeignKey("tenants.id", ondelete="CASCADE"), index=True)
     policy_server_url: Mapped[str] = mapped_column(String(2000))
     tasks: Mapped[list[Any]]
     episodes: Mapped[int] = mapped_column(Integer)

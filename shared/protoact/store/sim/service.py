@@ -11,23 +11,28 @@ from sqlalchemy.orm import Session
 
 from protoact.errors import InputError, NotFound
 from protoact.store import outbox, tasknames
+from protoact.store.auth.models import DEFAULT_TENANT_ID
 from protoact.store.db import utcnow
 from protoact.store.ids import parse_id as to_uuid
 from protoact.store.sim.models import SimEvaluation
 from protoact.store.sim.repository import SimRepository
+from protoact.store.values import check_value
 
 TERMINAL = ("succeeded", "failed")
 
 
 class SimService:
-    def __init__(self, session: Session):
+    def __init__(self, session: Session, tenant_id: uuid.UUID | None = None):
         self.session = session
+        self.tenant_id = tenant_id
         self.repo = SimRepository(session)
 
     def create(self, *, policy_server_url: str, tasks: list[str], episodes: int, seed: int) -> SimEvaluation:
         if not tasks:
             raise InputError("tasks is empty", details=[{"pointer": "/tasks", "message": "at least one task"}])
-        row = SimEvaluation(policy_server_url=policy_server_url, tasks=tasks, episodes=episodes, seed=seed,
+        check_value({"policy_server_url": policy_server_url, "tasks": tasks, "episodes": episodes, "seed": seed},
+                    what="the sim evaluation")
+        row = SimEvaluation(tenant_id=self.tenant_id or DEFAULT_TENANT_ID, policy_server_url=policy_server_url, tasks=tasks, episodes=episodes, seed=seed,
                             status="queued", progress={"done": 0, "total": None})
         self.repo.add(row)
         outbox.enqueue(self.session, tasknames.SIM_SUBMIT, sim_id=row.id)
@@ -35,7 +40,7 @@ class SimService:
 
     def get(self, sim_id: str | uuid.UUID) -> SimEvaluation:
         row = self.repo.get(to_uuid(sim_id, "sim evaluation"))
-        if row is None:
+        if row is None or (self.tenant_id is not None and row.tenant_id != self.tenant_id):
             raise NotFound(f"no sim evaluation {str(sim_id)!r}")
         return row
 

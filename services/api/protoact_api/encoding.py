@@ -1,0 +1,25 @@
+"""JSON out: orjson (fast) for every body. A value orjson refuses - a lone surrogate stored before
+input was checked, say - falls back to the standard library with ASCII escapes, so one odd row can
+never turn a read into a 500."""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import orjson
+from protoact.store.values import finite_or_none
+
+
+def _default(value: Any) -> Any:
+    if hasattr(value, "isoformat"):
+        return value.isoformat()
+    return str(value)
+
+
+def encode_json(value: Any) -> bytes:
+    try:
+        return orjson.dumps(value, default=_default, option=orjson.OPT_NON_STR_KEYS)
+    except (TypeError, orjson.JSONEncodeError):
+        return json.dumps(finite_or_none(value), ensure_ascii=True, allow_nan=False, default=_default,
+                          separators=(",", ":")).encode("ascii")
