@@ -84,9 +84,8 @@ def create_app(settings: ApiSettings | None = None) -> FastAPI:
                               "Standard Webhooks.")
     app.state.settings = settings
     app.state.database = Database.from_settings(settings)
-    app.state.queue = TaskQueue(settings.broker_url, settings.effective_result_backend,
-                                settings.broker_visibility_timeout_s, settings.broker_connect_timeout_s,
-                                settings.broker_unavailable_backoff_s)
+    app.state.queue = TaskQueue(settings.broker_url, settings.broker_visibility_timeout_s,
+                                settings.broker_connect_timeout_s, settings.broker_unavailable_backoff_s)
     app.state.key_cache = KeyCache(settings.api_key_cache_s)
     app.state.authenticate = _authenticator(app.state.database)
     app.state.limiter = RateLimiter(settings.effective_rate_limit_storage_url, per_ip=settings.rate_limit_per_ip,

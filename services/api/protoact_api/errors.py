@@ -102,6 +102,23 @@ def problem_response(exc: BaseException, instance: str | None = None) -> Respons
                     headers=problem_headers(exc, err))
 
 
+def _allowed_methods(request: Request) -> str:
+    """Every method some operation accepts at this path (Starlette names only the first route's),
+    from the app's own OpenAPI paths."""
+    from starlette.routing import compile_path
+
+    table = getattr(request.app.state, "allowed_methods", None)
+    if table is None:
+        table = [(compile_path(path)[0], {m.upper() for m in item})
+                 for path, item in request.app.openapi().get("paths", {}).items()]
+        request.app.state.allowed_methods = table
+    methods = set().union(*(m for regex, m in table if regex.match(request.url.path)))
+    return ", ".join(sorted(methods))
+
+
 async def problem_handler(request: Request, exc: Exception) -> Response:
     """The single exception handler (registered for every exception type the app can raise)."""
-    return problem_response(exc, instance=request.url.path)
+    response = problem_response(exc, instance=request.url.path)
+    if response.status_code == 405:
+        response.headers["Allow"] = _allowed_methods(request)
+    return response

@@ -20,9 +20,11 @@ def broker_options(visibility_timeout_s: float, connect_timeout_s: float) -> dic
 
 
 class TaskQueue:
-    def __init__(self, broker_url: str, result_backend: str, visibility_timeout_s: float,
-                 connect_timeout_s: float = 1.0, unavailable_backoff_s: float = 5.0):
-        self.app = Celery("protoact_api", broker=broker_url, backend=result_backend)
+    def __init__(self, broker_url: str, visibility_timeout_s: float, connect_timeout_s: float = 1.0,
+                 unavailable_backoff_s: float = 5.0):
+        # No result backend: nothing reads Celery results (the SQL row is the result), and a Redis
+        # result backend would retry its reconnection for ~20 s inside every send while Redis is down.
+        self.app = Celery("protoact_api", broker=broker_url)
         self.app.conf.update(task_serializer="json", accept_content=["json"], result_serializer="json",
                              task_default_queue=tasknames.QUEUE, task_ignore_result=True,
                              **broker_options(visibility_timeout_s, connect_timeout_s))

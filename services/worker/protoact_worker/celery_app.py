@@ -12,7 +12,8 @@ def make_app() -> Celery:
     s = get_settings()
     s.require_secrets("the worker")
     values.configure(s)
-    app = Celery("protoact_worker", broker=s.broker_url, backend=s.effective_result_backend)
+    # No result backend unless one is configured: the SQL row is every task's result.
+    app = Celery("protoact_worker", broker=s.broker_url, backend=s.result_backend)
     app.conf.update(
         task_serializer="json",
         result_serializer="json",

@@ -14,6 +14,9 @@ from protoact.store.outbox import Dispatcher
 from protoact_worker.settings import get_settings
 
 log = logging.getLogger("protoact.worker")
+# Separate locks: building a backend can take long (imports, model loading), and the heartbeat
+# thread must reach the database meanwhile.
+_db_lock = threading.Lock()
 _lock = threading.Lock()
 _state: dict[str, Any] = {}
 
@@ -27,7 +30,7 @@ def _fresh() -> dict[str, Any]:
 
 
 def database() -> Database:
-    with _lock:
+    with _db_lock:
         st = _fresh()
         if "db" not in st:
             st["db"] = Database.from_settings(get_settings())

@@ -35,7 +35,8 @@ class StoreSettings(ProtoActSettings):
     database_echo: bool = False
     database_pool_size: int = 10
     broker_url: str = "redis://127.0.0.1:6379/0"
-    result_backend: str | None = Field(default=None, description="Celery result backend; defaults to broker_url")
+    result_backend: str | None = Field(default=None, description="Celery result backend (none by default: "
+                                                                  "the SQL rows are the results)")
     # The broker is asked with short timeouts: a request never waits long for a dead Redis (the
     # outbox keeps what could not be sent and the sweep relays it).
     broker_connect_timeout_s: float = 1.0
@@ -76,10 +77,6 @@ class StoreSettings(ProtoActSettings):
     # What one stored JSON value may hold (metadata, ground truths, programs)
     max_json_depth: int = 32
     max_metadata_bytes: int = 64_000
-
-    @property
-    def effective_result_backend(self) -> str:
-        return self.result_backend or self.broker_url
 
     @property
     def callback_secrets(self) -> list[str]:
