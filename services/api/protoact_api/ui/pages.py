@@ -21,7 +21,7 @@ from protoact.store.batches.service import BatchService
 from protoact.store.parses.models import ACTIVE, JobStatus
 from protoact.store.parses.service import ParseService, diff_revisions, revision_diff
 from protoact.store.protocols.service import ProtocolService
-from protoact.store.sessions.service import SessionService
+from protoact.store.sessions.service import SessionService, SignedIn
 from protoact.store.sim.service import SimService
 
 from protoact_api.deps import DB, Settings, UoW
@@ -70,8 +70,9 @@ def redirect(url: str) -> RedirectResponse:
     return RedirectResponse(url, status_code=303)
 
 
-def _service(uow: Any, settings: Any) -> ParseService:
-    return ParseService(uow.session, stale_after_s=settings.stale_after_s)
+def _service(uow: Any, settings: Any, who: SignedIn) -> ParseService:
+    """Every read and write of the pages is the signed-in key's tenant's, as for its REST calls."""
+    return ParseService(uow.session, stale_after_s=settings.stale_after_s, tenant_id=who.principal.tenant_id)
 
 
 def _pager(total: int, offset: int, params: dict[str, Any]) -> dict[str, Any]:
@@ -152,7 +153,7 @@ def logout(request: Request, who: ReviewerForm, uow: UoW, settings: Settings) ->
 def parse_list(request: Request, who: Reviewer, uow: UoW, settings: Settings,
                q: Annotated[str, Query(max_length=200)] = "", status: Annotated[str, Query(max_length=20)] = "",
                batch: Annotated[str, Query(max_length=64)] = "", offset: Offset = 0) -> HTMLResponse:
-    svc = _service(uow, settings)
+    svc = _service(uow, settings, who)
     if status and status not in PARSE_STATUSES:
         raise InputError(f"unknown status {status!r}; choose one of {', '.join(PARSE_STATUSES)}")
     batch_id = None
@@ -174,7 +175,7 @@ def parse_list(request: Request, who: Reviewer, uow: UoW, settings: Settings,
 @router.get("/protocols", response_class=HTMLResponse)
 def protocol_list(request: Request, who: Reviewer, uow: UoW, q: Annotated[str, Query(max_length=200)] = "",
                   offset: Offset = 0) -> HTMLResponse:
-    rows, total = ProtocolService(uow.session).list(title_contains=q.strip() or None, limit=PAGE_SIZE, offset=offset)
+    rows, total = ProtocolService(uow.session, who.principal.tenant_id).list(title_contains=q.strip() or None, limit=PAGE_SIZE, offset=offset)
     return render(request, "protocols.html", {"who": who, "nav": "protocols", "rows": rows, "q": q,
                                               "pager": _pager(total, offset, {"q": q})})
 
@@ -182,8 +183,8 @@ def protocol_list(request: Request, who: Reviewer, uow: UoW, q: Annotated[str, Q
 @router.get("/protocols/{protocol_id}", response_class=HTMLResponse)
 def protocol_page(request: Request, protocol_id: str, who: Reviewer, uow: UoW, settings: Settings,
                   offset: Offset = 0) -> HTMLResponse:
-    protocol = ProtocolService(uow.session).get(protocol_id)
-    svc = _service(uow, settings)
+    protocol = ProtocolService(uow.session, who.principal.tenant_id).get(protocol_id)
+    svc = _service(uow, settings, who)
     rows, total = svc.search(protocol_id=protocol.id, limit=PAGE_SIZE, offset=offset)
     return render(request, "protocol.html", {"who": who, "nav": "protocols", "protocol": protocol, "rows": rows,
                                              "current": svc.current_revisions([p.id for p in rows]),
@@ -193,15 +194,15 @@ def protocol_page(request: Request, protocol_id: str, who: Reviewer, uow: UoW, s
 
 @router.get("/batches", response_class=HTMLResponse)
 def batch_list(request: Request, who: Reviewer, uow: UoW, settings: Settings, offset: Offset = 0) -> HTMLResponse:
-    svc = BatchService(uow.session, stale_after_s=settings.stale_after_s)
+    svc = BatchService(uow.session, stale_after_s=settings.stale_after_s, tenant_id=who.principal.tenant_id)
     rows, total = svc.list(limit=PAGE_SIZE, offset=offset)
     summaries = {b.id: svc.summary(b, with_results=False) for b in rows}
     return render(request, "batches.html", {"who": who, "nav": "batches", "rows": rows, "summaries": summaries,
                                             "pager": _pager(total, offset, {})})
 
 
-def _batch_context(uow: Any, settings: Any, batch_id: str) -> dict[str, Any]:
-    svc = BatchService(uow.session, stale_after_s=settings.stale_after_s)
+def _batch_context(uow: Any, settings: Any, who: SignedIn, batch_id: str) -> dict[str, Any]:
+    svc = BatchService(uow.session, stale_after_s=settings.stale_after_s, tenant_id=who.principal.tenant_id)
     batch = svc.get(batch_id)
     summary = svc.summary(batch, with_results=False)
     counts = summary["counts"]
@@ -212,17 +213,17 @@ def _batch_context(uow: Any, settings: Any, batch_id: str) -> dict[str, Any]:
 
 @router.get("/batches/{batch_id}", response_class=HTMLResponse)
 def batch_page(request: Request, batch_id: str, who: Reviewer, uow: UoW, settings: Settings) -> HTMLResponse:
-    return render(request, "batch.html", {"who": who, "nav": "batches", **_batch_context(uow, settings, batch_id)})
+    return render(request, "batch.html", {"who": who, "nav": "batches", **_batch_context(uow, settings, who, batch_id)})
 
 
 @router.get("/batches/{batch_id}/progress", response_class=HTMLResponse)
 def batch_progress(request: Request, batch_id: str, who: Reviewer, uow: UoW, settings: Settings) -> HTMLResponse:
-    return render(request, "_batch_progress.html", {"who": who, **_batch_context(uow, settings, batch_id)})
+    return render(request, "_batch_progress.html", {"who": who, **_batch_context(uow, settings, who, batch_id)})
 
 
 # -- a parse ------------------------------------------------------------------------------------
-def _parse_context(uow: Any, settings: Any, parse_id: str, rev_number: int | None) -> dict[str, Any]:
-    svc = _service(uow, settings)
+def _parse_context(uow: Any, settings: Any, who: SignedIn, parse_id: str, rev_number: int | None) -> dict[str, Any]:
+    svc = _service(uow, settings, who)
     parse = svc.get(parse_id)
     protocol = parse.protocol
     revisions = svc.revisions(parse)
@@ -258,7 +259,7 @@ def _parse_context(uow: Any, settings: Any, parse_id: str, rev_number: int | Non
 
 def _parse_page(request: Request, who: Any, uow: Any, settings: Any, parse_id: str, rev: int | None, *,
                 status: int = 200, **extra: Any) -> HTMLResponse:
-    ctx = _parse_context(uow, settings, parse_id, rev)
+    ctx = _parse_context(uow, settings, who, parse_id, rev)
     return render(request, "parse.html", {"who": who, "nav": "parses", **ctx, **extra}, status=status)
 
 
@@ -272,7 +273,7 @@ def parse_page(request: Request, parse_id: str, who: Reviewer, uow: UoW, setting
 def parse_status(request: Request, parse_id: str, who: Reviewer, uow: UoW, settings: Settings,
                  rev: Annotated[int | None, Query(ge=1)] = None) -> HTMLResponse:
     """Polled by htmx while the parse (or revision `rev`) runs; once it has finished the page reloads."""
-    svc = _service(uow, settings)
+    svc = _service(uow, settings, who)
     parse = svc.get(parse_id)
     job = svc.get_revision(parse, rev) if rev is not None else parse
     if job.status not in ACTIVE:
@@ -293,7 +294,7 @@ def _act(request: Request, who: Any, uow: Any, settings: Any, parse_id: str, for
     """Run one form's service call; on success commit and show the revision it names, otherwise show
     the page again with the reason at the form (and the reviewer's input kept), storing nothing.
     A revision or parse that does not exist is the not-found page."""
-    svc = _service(uow, settings)
+    svc = _service(uow, settings, who)
     parse = svc.get(parse_id)
     try:
         number = action(svc, parse)
@@ -342,7 +343,7 @@ def approve(request: Request, parse_id: str, number: int, who: ReviewerForm, uow
 @router.get("/parses/{parse_id}/diff", response_class=HTMLResponse)
 def diff_page(request: Request, parse_id: str, who: Reviewer, uow: UoW, settings: Settings,
               a: Annotated[int, Query(ge=1)], b: Annotated[int, Query(ge=1)]) -> HTMLResponse:
-    svc = _service(uow, settings)
+    svc = _service(uow, settings, who)
     parse = svc.get(parse_id)
     old, new = svc.get_revision(parse, a), svc.get_revision(parse, b)
     for r in (old, new):
@@ -358,7 +359,7 @@ def diff_page(request: Request, parse_id: str, who: Reviewer, uow: UoW, settings
 # -- simulator evaluations ----------------------------------------------------------------------
 @router.get("/sim", response_class=HTMLResponse)
 def sim_list(request: Request, who: Reviewer, uow: UoW, offset: Offset = 0) -> HTMLResponse:
-    rows, total = SimService(uow.session).list(limit=PAGE_SIZE, offset=offset)
+    rows, total = SimService(uow.session, who.principal.tenant_id).list(limit=PAGE_SIZE, offset=offset)
     return render(request, "sim_list.html", {"who": who, "nav": "sim", "rows": rows,
                                              "pager": _pager(total, offset, {})})
 
@@ -377,7 +378,7 @@ def _videos(row: Any) -> list[dict[str, str]]:
 
 @router.get("/sim/{sim_id}", response_class=HTMLResponse)
 def sim_page(request: Request, sim_id: str, who: Reviewer, uow: UoW) -> HTMLResponse:
-    row = SimService(uow.session).get(sim_id)
+    row = SimService(uow.session, who.principal.tenant_id).get(sim_id)
     return render(request, "sim.html", {"who": who, "nav": "sim", "sim": row, "videos": _videos(row),
                                         "running": row.status in ("queued", "running")})
 
@@ -391,7 +392,7 @@ async def sim_video(sim_id: str, name: str, who: Reviewer, db: DB, settings: Set
 
     def lookup() -> tuple[str, list[dict[str, str]]]:
         with db.read_only() as uow:
-            row = SimService(uow.session).get(sim_id)
+            row = SimService(uow.session, who.principal.tenant_id).get(sim_id)
             return row.remote_id or "", _videos(row)
 
     remote_id, videos = await run_in_threadpool(lookup)

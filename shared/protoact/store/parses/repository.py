@@ -19,7 +19,8 @@ class ParseRepository:
     def get(self, parse_id: uuid.UUID) -> Parse | None:
         return self.session.get(Parse, parse_id)
 
-    def get_with_current(self, parse_id: uuid.UUID) -> tuple[Parse, Revision | None, Approval | None] | None:
+    def get_with_current(self, parse_id: uuid.UUID, tenant_id: uuid.UUID | None = None
+                         ) -> tuple[Parse, Revision | None, Approval | None] | None:
         """The parse, its latest succeeded revision and its latest approval, in one statement."""
         latest = (select(func.max(Revision.number)).where(Revision.parse_id == Parse.id,
                                                          Revision.status == JobStatus.SUCCEEDED.value)
@@ -31,6 +32,8 @@ class ParseRepository:
              .outerjoin(Revision, (Revision.parse_id == Parse.id) & (Revision.number == latest))
              .outerjoin(Approval, Approval.id == approved)
              .where(Parse.id == parse_id))
+        if tenant_id is not None:
+            q = q.where(Parse.tenant_id == tenant_id)
         row = self.session.execute(q).first()
         return (row[0], row[1], row[2]) if row else None
 
@@ -49,7 +52,8 @@ class ParseRepository:
             .values(status=JobStatus.RUNNING.value, claim_token=token, heartbeat_at=now, attempts=Parse.attempts + 1,
                     started_at=func.coalesce(Parse.started_at, now))
             .returning(Parse.backend, Parse.options, Parse.notes, Parse.rag_result, Parse.refine_result,
-                       Parse.attempts, Parse.timings, Parse.protocol_id, Parse.created_at, Parse.started_at)
+                       Parse.attempts, Parse.timings, Parse.protocol_id, Parse.created_at, Parse.started_at,
+                       Parse.tenant_id)
             .execution_options(synchronize_session=False))
         return res.first()
 
@@ -95,12 +99,15 @@ class ParseRepository:
         return list(self.session.scalars(select(Parse).where(Parse.protocol_id == protocol_id)
                                          .order_by(Parse.created_at)))
 
-    def search(self, *, status: str | None = None, text: str | None = None, batch_id: uuid.UUID | None = None,
-               protocol_id: uuid.UUID | None = None, limit: int = 50, offset: int = 0) -> tuple[list[Parse], int]:
+    def search(self, *, tenant_id: uuid.UUID | None, status: str | None = None, text: str | None = None,
+               batch_id: uuid.UUID | None = None, protocol_id: uuid.UUID | None = None, limit: int = 50,
+               offset: int = 0) -> tuple[list[Parse], int]:
         """Newest first; `text` matches the protocol's title or external id (case-insensitive)."""
         from protoact.store.protocols.models import Protocol
 
         q = select(Parse).join(Protocol, Protocol.id == Parse.protocol_id)
+        if tenant_id is not None:
+            q = q.where(Parse.tenant_id == tenant_id)
         if status:
             q = q.where(Parse.status == status)
         if batch_id is not None:

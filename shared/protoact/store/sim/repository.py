@@ -24,8 +24,11 @@ class SimRepository:
         return list(self.session.scalars(select(SimEvaluation).where(SimEvaluation.status.in_(("queued", "running")),
                                                                      SimEvaluation.updated_at < before).limit(limit)))
 
-    def list(self, *, limit: int = 50, offset: int = 0) -> tuple[list[SimEvaluation], int]:
-        total = self.session.scalar(select(func.count()).select_from(SimEvaluation)) or 0
-        rows = self.session.scalars(select(SimEvaluation).order_by(SimEvaluation.created_at.desc(), SimEvaluation.id)
+    def list(self, *, tenant_id: uuid.UUID | None, limit: int = 50, offset: int = 0) -> tuple[list[SimEvaluation], int]:
+        q = select(SimEvaluation)
+        if tenant_id is not None:
+            q = q.where(SimEvaluation.tenant_id == tenant_id)
+        total = self.session.scalar(select(func.count()).select_from(q.subquery())) or 0
+        rows = self.session.scalars(q.order_by(SimEvaluation.created_at.desc(), SimEvaluation.id)
                                     .limit(limit).offset(offset))
         return list(rows), total

@@ -186,8 +186,22 @@ def test_batch_progress_updates_live_without_reloading(page, sqlite_stack):
     assert page.locator("table.list tbody tr").count() == 6
 
 
-@pytest.mark.skip(reason="tenancy (issue 11, branch `service`) has not landed: API keys have no tenant yet, "
-                         "so there is no other tenant whose reviewer could be kept out")
-def test_a_reviewer_of_another_tenant_sees_nothing():
-    raise AssertionError("write once tenancy lands: a second tenant's reviewer key signs in, finds no "
-                         "protocols or parses in the lists, and gets 404 on the first tenant's parse page")
+def test_a_reviewer_of_another_tenant_sees_nothing(page, sqlite_stack):
+    stack = sqlite_stack
+    built = parse_with_provenance(stack)
+    pid, protocol_id = built["parse_id"], built["protocol_id"]
+    other = stack.new_tenant()["user"]  # lims + reviewer, in a tenant of its own
+    _sign_in(page, other)
+    for url in ("/ui/parses", "/ui/protocols", "/ui/batches", "/ui/sim"):
+        page.goto(url)
+        assert pid[:8] not in page.content() and protocol_id[:8] not in page.content()
+        assert page.locator("table.list tbody tr a").count() == 0, url
+    for url in (f"/ui/parses/{pid}", f"/ui/protocols/{protocol_id}", f"/ui/parses/{pid}/diff?a=1&b=1"):
+        response = page.goto(url)
+        assert response.status == 404 and "Not found" in page.locator("h1").inner_text(), url
+    # A form posted at the other tenant's parse stores nothing either.
+    csrf = page.locator('input[name="csrf_token"]').first.get_attribute("value")
+    posted = page.request.post(f"/ui/parses/{pid}/notes", form={"notes": "1. Spin longer.", "csrf_token": csrf})
+    assert posted.status == 404
+    revisions = stack.client.get(f"/v1/parses/{pid}/revisions", headers=stack.reviewer).json()
+    assert [r["number"] for r in revisions] == [1]
