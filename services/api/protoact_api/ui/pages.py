@@ -16,7 +16,7 @@ from urllib.parse import urlencode
 from fastapi import APIRouter, Form, Query, Request
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from fastapi.templating import Jinja2Templates
-from protoact.errors import Conflict, InputError, NotFound, ProtoActError
+from protoact.errors import Conflict, InputError, NotFound, ProtoActError, Unauthorized
 from protoact.store.batches.service import BatchService
 from protoact.store.parses.models import ACTIVE, JobStatus
 from protoact.store.parses.service import ParseService, diff_revisions, revision_diff
@@ -120,19 +120,36 @@ def login_form(request: Request, settings: Settings, reason: str | None = None,
 
 
 @router.post("/login", response_class=HTMLResponse)
-def login(request: Request, uow: UoW, settings: Settings, api_key: Annotated[str, Form(max_length=500)] = "",
-          csrf_token: Annotated[str, Form(max_length=200)] = "",
-          next: Annotated[str, Form(max_length=2000)] = "") -> Response:
+async def login(request: Request, uow: UoW, settings: Settings, api_key: Annotated[str, Form(max_length=500)] = "",
+                csrf_token: Annotated[str, Form(max_length=200)] = "",
+                next: Annotated[str, Form(max_length=2000)] = "") -> Response:
+    from starlette.concurrency import run_in_threadpool
+
     next_url = _safe_next(next)
     if not tokens_match(csrf_token, request.cookies.get(LOGIN_CSRF_COOKIE)):
         return _login_page(request, settings, message=None, next_url=next_url, status=403,
                            error="The sign-in form was stale or incomplete (security token). Try again.")
-    try:
+    # The REST gate's limit on failed authentications per address holds here too.
+    limiter, client = request.app.state.limiter, (request.client.host if request.client else "unknown")
+    verdict = await limiter.failures_exhausted(client)
+    if not verdict.allowed:
+        resp = _login_page(request, settings, message=None, next_url=next_url, status=429,
+                           error=f"Too many failed sign-ins from this address; try again in {verdict.retry_after_s} s.")
+        resp.headers["Retry-After"] = str(verdict.retry_after_s)
+        return resp
+
+    def sign_in() -> str:
         _, token = SessionService(uow.session, ttl_s=settings.ui_session_ttl_s).sign_in(api_key)
+        uow.commit()
+        return token
+
+    try:
+        token = await run_in_threadpool(sign_in)
     except ProtoActError as exc:
+        if isinstance(exc, Unauthorized):
+            await limiter.failed(client)
         return _login_page(request, settings, message=None, next_url=next_url, status=exc.status,
                            error=f"Not signed in: {exc}")
-    uow.commit()
     resp = redirect(next_url)
     set_cookie(resp, SESSION_COOKIE, token, secure=settings.ui_cookie_secure, max_age=int(settings.ui_session_ttl_s))
     clear_cookie(resp, LOGIN_CSRF_COOKIE, secure=settings.ui_cookie_secure)

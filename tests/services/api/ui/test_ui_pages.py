@@ -264,3 +264,18 @@ def test_edit_y1_then_compare_the_two_revisions_and_see_problems_at_their_item(p
     assert "amount: amount is not a volume" in item
     refused = browser.post(f"/ui/parses/{pid}/revisions/2/approve", data={"csrf_token": csrf_of(html)})
     assert refused.status_code == 409 and "1 validation problem" in refused.text
+
+
+def test_failed_sign_ins_count_against_the_same_limit_as_rest(pg_stack):
+    from protoact_api.app import create_app
+
+    stack = pg_stack
+    app = create_app(stack.api_settings(rate_limit_auth_failures_per_ip="3/minute", rate_limit_storage_url="memory://"))
+    browser = TestClient(app, raise_server_exceptions=False)
+    for _ in range(3):
+        assert sign_in(browser, "pak_wrong-key").status_code == 401
+    refused = sign_in(browser, stack.reviewer_key)  # even the right key, until the window passes
+    assert refused.status_code == 429 and int(refused.headers["retry-after"]) >= 1
+    assert "Too many failed sign-ins" in refused.text
+    rest = browser.get("/v1/protocols", headers={"Authorization": "Bearer pak_wrong-again"})
+    assert rest.status_code == 429  # one budget for the pages and the REST gate
