@@ -68,10 +68,11 @@ def text_blocks(text: str, sentences: Sequence[Mapping[str, Any]], trace: Sequen
                 opens[span[0]].append(("item", str(entry["path"])))
                 closes[span[1]].append(("item", str(entry["path"])))
         for origin in (entry.get("values") or {}).values():
-            span = _span(origin.get("span"), size) if origin.get("origin") == "text" else None
-            if span and entry.get("path"):
-                opens[span[0]].append(("value", str(entry["path"])))
-                closes[span[1]].append(("value", str(entry["path"])))
+            for part in origin.get("parts") or (origin,):  # a composite value: each part read
+                span = _span(part.get("span"), size) if part.get("origin") == "text" else None
+                if span and entry.get("path"):
+                    opens[span[0]].append(("value", str(entry["path"])))
+                    closes[span[1]].append(("value", str(entry["path"])))
     cuts = sorted({0, size, *opens, *closes})
     active: Counter[tuple[str, Any]] = Counter()
     blocks: list[TextBlock] = []
@@ -146,9 +147,14 @@ def _quote(text: str, span: tuple[int, int]) -> str:
 
 
 def describe_origin(origin: Mapping[str, Any] | None, text: str) -> tuple[str, str]:
-    """(kind, human-readable description) of one `ValueOrigin` dict."""
+    """(kind, human-readable description) of one `ValueOrigin` dict; a composite value (`parts`)
+    lists the origin of each part, and its kind is "mixed" when the parts differ."""
     if not origin:
         return "unrecorded", "origin not recorded"
+    if origin.get("parts"):
+        described = [describe_origin(part, text) for part in origin["parts"]]
+        kinds = {k for k, _ in described}
+        return (kinds.pop() if len(kinds) == 1 else "mixed"), "; ".join(label for _, label in described)
     kind = str(origin.get("origin"))
     if kind == "text":
         span = _span(origin.get("span"), len(text))

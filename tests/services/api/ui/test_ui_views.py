@@ -76,3 +76,12 @@ def test_status_counts_and_diff_lines():
         "mapped": 2, "not_procedural": 0, "unsupported": 1, "not_understood": 0}
     kinds = [d.kind for d in diff_lines("--- a\n+++ b\n@@ -1 +1 @@\n-old\n+new\n same")]
     assert kinds == ["file", "file", "hunk", "del", "add", "same"]
+
+
+def test_a_composite_value_names_the_origin_of_each_part_and_highlights_its_text_parts():
+    volume = {"origin": "text", "span": [17, 18], "parts": [{"origin": "text", "span": [17, 18]},
+                                                            {"origin": "convention", "convention": "unit-default"}]}
+    assert describe_origin(volume, TEXT) == ("mixed", "protocol text: “3”; convention: unit-default")
+    blocks = text_blocks(TEXT, [], [{"path": "/stages/0/subtasks/0", "source": [], "values": {"amount": volume}}])
+    marked = [s.text for b in blocks for s in b.segments if s.values]
+    assert marked == ["3"]
