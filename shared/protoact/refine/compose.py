@@ -18,10 +18,11 @@ import re
 from dataclasses import dataclass, field
 from typing import Any
 
+from protoact import quantities as _quantities
 from protoact.pipeline.rules import lexicon as _lx
 from protoact.pipeline.rules import mapper as _mapper
 from protoact.pipeline.rules import phrasing as _ph
-from protoact.pipeline.rules import quantities as _q
+from protoact.quantities import Kind
 from protoact.refine.draft import Draft
 
 Action = dict[str, Any]
@@ -327,48 +328,106 @@ GENERAL_DEVICES = _lx.DEVICE_HEADS
 
 
 # ---------------------------------------------------------------------------- quantities
-# Every quantity a note states is read here (the parser core's shared quantity reader replaces
-# these calls when it lands).
+# Every quantity a note states is read with the project's one quantity reader (`protoact.quantities`),
+# in the action space's spelling (2mL, 300g, 5min, 37℃).
+
+def _first(text: str, kind: Kind) -> str | None:
+    q = _quantities.first(text, kind)
+    return q.canonical() if q is not None else None
+
+
+def _all(text: str, kind: Kind) -> list[str]:
+    return [c for q in _quantities.find(text, [kind]) if not q.attributive and (c := q.canonical())]
+
 
 def volume(text: str) -> str | None:
-    return _q.find_volume(text)
+    return _first(text, Kind.VOLUME)
 
 
 def volumes(text: str) -> list[str]:
-    return _q.find_volumes(text)
+    return _all(text, Kind.VOLUME)
 
 
 def force(text: str) -> str | None:
-    return _q.find_force(text)
+    return _first(text, Kind.FORCE)
 
 
 def speed(text: str) -> str | None:
-    return _q.find_speed(text)
+    return _first(text, Kind.SPEED)
 
 
 def duration(text: str) -> str | None:
-    return _q.find_duration(text)
+    return _first(text, Kind.DURATION)
 
 
 def durations(text: str) -> list[str]:
-    return _q.find_durations(text)
+    return _all(text, Kind.DURATION)
 
 
 def temperature(text: str) -> str | None:
-    return _q.find_temperature(text)
+    return _first(text, Kind.TEMPERATURE)
 
 
 def co2(text: str) -> str | None:
-    return _q.find_co2(text)
+    """A percentage that is the CO2 of an atmosphere ("5% CO2", "CO₂ 5%")."""
+    for q in _quantities.find(text, [Kind.PERCENT]):
+        a, b = q.span
+        if re.match(r"\s*CO\s?[2₂]", text[b:], re.I) or re.search(r"CO\s?[2₂]\s*(?:concentration\s*)?(?:of|at|to|:)?\s*$", text[:a], re.I):
+            return q.canonical()
+    return None
 
 
 def density(text: str) -> str | None:
-    return _q.find_density(text)
+    return _first(text, Kind.DENSITY)
 
 
 def wavelength(text: str) -> str | None:
-    return _q.find_wavelength(text)
+    return _first(text, Kind.WAVELENGTH)
+
+
+def masses(text: str) -> list[tuple[float, str, tuple[int, int]]]:
+    """Masses (value, unit, span) as written ("0.1 g", "250 mg")."""
+    return [(q.value, q.unit, q.span) for q in _quantities.find(text, [Kind.MASS])]
+
+
+def volume_ratio(text: str) -> tuple[float, str, float, str, tuple[int, int]] | None:
+    """A volume per mass ("5 mL/g", "1 mL per 0.1 g"): (volume, unit, mass, mass unit, span)."""
+    found = _quantities.find_quantities(text)
+    for k, q in enumerate(found):
+        if q.kind is not Kind.VOLUME:
+            continue
+        if q.per in ("g", "mg"):
+            return q.value, q.unit, 1.0, q.per, q.span
+        nxt = found[k + 1] if k + 1 < len(found) else None
+        if nxt is not None and nxt.kind is Kind.MASS and re.fullmatch(r"\s*(?:/|per|for each|for every|for)\s*", text[q.span[1]:nxt.span[0]], re.I):
+            return q.value, q.unit, nxt.value, nxt.unit, (q.span[0], nxt.span[1])
+    return None
+
+
+# the program parameter a quantity of each kind would be written in
+PARAMETER_OF = {Kind.VOLUME: "amount", Kind.DURATION: "time", Kind.TEMPERATURE: "temp", Kind.FORCE: "force",
+                Kind.SPEED: "speed", Kind.WAVELENGTH: "wavelength", Kind.DENSITY: "density", Kind.PERCENT: "CO2"}
+
+
+def stated(text: str) -> list[tuple[str, str, str]]:
+    """The amounts a text states that a program parameter could hold: (parameter, value, as written).
+    Container sizes ("a 15 mL tube") and percentages in names ("10% FBS") are not amounts."""
+    out = []
+    for q in _quantities.find_quantities(text):
+        key = PARAMETER_OF.get(q.kind)
+        if key is None or q.attributive or (q.kind is Kind.PERCENT and co2(text[q.span[0]:q.span[1] + 6]) is None):
+            continue
+        value = q.canonical()
+        if value:
+            out.append((key, value, q.text))
+    return out
 
 
 def repeat_total(text: str) -> int | None:
-    return _q.repeat_total(text)
+    q = _quantities.first(text, Kind.COUNT)
+    if q is None:
+        return None
+    try:
+        return int(q.value)
+    except (TypeError, ValueError):
+        return None

@@ -711,31 +711,29 @@ def _anchors(sentence: str, device_hint: str | None) -> tuple[Anchor | None, str
 
 # ---------------------------------------------------------------------------- values
 
-_RATIO = re.compile(r"(?P<v>\d+(?:\.\d+)?)\s*(?P<vu>mL|ml|μL|µL|uL)\s*(?:/|per|for each|for every)\s*(?P<m>\d+(?:\.\d+)?)?\s*(?P<mu>g|mg)\b", re.I)
-_MASS = re.compile(r"(?P<m>\d+(?:\.\d+)?)\s*(?P<mu>g|mg)\s+(?:of\s+)?(?:\w+\s+){0,3}?(?:tissue|sample|material|cells|pellet)", re.I)
-
-
 def inferred_volume(text: str) -> tuple[str, str] | None:
     """(volume, how) from "1 mL per 0.1 g" and "3 g of tissue"; None when there is no ratio."""
-    r = _RATIO.search(text)
-    if not r:
+    ratio = compose.volume_ratio(text)
+    if ratio is None:
         return None
-    rest = text[: r.start()] + text[r.end():]
-    mass = _MASS.search(rest)
-    if not mass:
+    v, vunit, per, per_unit, span = ratio
+    others = [m for m in compose.masses(text) if not (span[0] <= m[2][0] < span[1])]
+    amount = next((m for m in others if re.match(r"\s*(?:of\s+)?(?:[\w-]+\s+){0,3}?(?:tissue|sample|material|cells|pellet)", text[m[2][1]:], re.I)),
+                  others[0] if others else None)
+    if amount is None:
         return None
-    per = float(r.group("m") or 1)
-    if r.group("mu").lower() != mass.group("mu").lower():
+    grams = {"g": 1.0, "mg": 0.001}
+    if per_unit not in grams or amount[1] not in grams or per <= 0:
         return None
-    value = float(r.group("v")) * float(mass.group("m")) / per
-    unit = "mL" if r.group("vu").lower() == "ml" else "μL"
-    text_value = f"{value:g}{unit}"
-    return text_value, f"{r.group(0)} for {mass.group('m')} {mass.group('mu')}"
+    value = v * amount[0] * grams[amount[1]] / (per * grams[per_unit])
+    unit = "mL" if vunit.lower() == "ml" else vunit
+    return f"{value:g}{unit}", f"{text[span[0]:span[1]]} for {amount[0]:g} {amount[1]}"
 
 
 def _stated_volume(text: str) -> str | None:
     """A volume stated outright (not the numerator of a ratio)."""
-    cleaned = _RATIO.sub(" ", text)
+    ratio = compose.volume_ratio(text)
+    cleaned = text if ratio is None else text[: ratio[4][0]] + " " + text[ratio[4][1]:]
     cleaned = re.sub(r"\btotal volume\b[^,.;]*", " ", cleaned, flags=re.I)
     return compose.volume(cleaned)
 
@@ -977,11 +975,6 @@ def _read_sentence(rest: str, sentence: str, scope: Scope, plan: NotePlan, state
     return result or None
 
 
-_CONTAINER_AFTER = re.compile(r"^\s*(?:[\w-]+\s+){0,2}?(?:tubes?|flasks?|dish(?:es)?|plates?|bottles?|vials?|beakers?|conical)\b", re.I)
-_QUANTITY = re.compile(r"\d+(?:[.,]\d+)?\s*(?:mL|ml|μL|µL|ul|uL|L|nL|min|minutes?|h|hours?|hrs?|s|sec|seconds?|days?|°C|℃|"
-                       r"rpm|r/min|(?:x|×)\s?g|g(?!\s+of)|nm|%)(?![\w/])", re.I)
-
-
 def _unplaced(body: str, clauses: list[Clause]) -> list[str]:
     """Quantities the note states that no clause uses: a note whose numbers are dropped is not
     done, whatever else of it is (the part is reported as not understood)."""
@@ -995,27 +988,11 @@ def _unplaced(body: str, clauses: list[Clause]) -> list[str]:
             used.append((c.key, c.value))
         if isinstance(c, Monitor):
             used += [(k, str(v)) for k, v in c.monitor.items()]
-        if getattr(c, "total", None):
-            used.append(("count", str(c.total)))
     out = []
-    for m in _QUANTITY.finditer(text):
-        if _CONTAINER_AFTER.match(text[m.end():]) or (re.match(r"\s*(?:of\s+)?(?:tissue|sample)", text[m.end():]) and "g" in m.group(0)):
-            continue
-        q = m.group(0)
-        if q.endswith("%") and not re.match(r"\s*CO\s?[2₂]", text[m.end():], re.I):
-            continue  # a concentration that is part of a name ("10% FBS")
-        if not any(_same_quantity(q, v) for _, v in used):
-            out.append(f"“{q}” in “{body.strip()[:80]}” (no operation of the note takes this value)")
+    for key, value, written in compose.stated(text):
+        if not any(same_value(key, value, v) for k, v in used if k == key or (key == "amount" and k in ("amount", "volume"))):
+            out.append(f"“{written}” in “{body.strip()[:80]}” (no operation of the note takes this value)")
     return out
-
-
-def _same_quantity(q: str, value: str) -> bool:
-    for key in ("amount", "time", "temp", "force", "speed", "wavelength", "CO2"):
-        v = {"amount": compose.volume, "time": compose.duration, "temp": compose.temperature, "force": compose.force,
-             "speed": compose.speed, "wavelength": compose.wavelength, "CO2": lambda t: t if t.endswith("%") else None}[key](q)
-        if v and same_value(key, v, value):
-            return True
-    return q.strip() in value
 
 
 _RELATION = re.compile(r"\s+\b(?P<side>before|after|prior to|following|until)\s+(?P<what>(?:the\s+|a\s+|an\s+|\d|cell|each|every)[^,;]*|\w+ing\b[^,;]*)$", re.I)
