@@ -18,7 +18,7 @@ import re
 from typing import Any, ClassVar
 
 from protoact.config import ProtoActSettings, get_settings
-from protoact.errors import BackendError, TransientBackendError
+from protoact.errors import BackendError, ConfigurationError, TransientBackendError
 from protoact.ir import IntermediateParse, write_ir
 from protoact.pipeline.types import Message, Note, NoteAccount, NoteOutcome, Reference, StageInfo
 
@@ -43,7 +43,11 @@ class HybridBackend:
         from protoact.pipeline.llm import OpenAIBackend
 
         s = settings or get_settings()
-        return cls(OpenAIBackend.from_settings(s), llm_sentences=bool(getattr(s, "hybrid_llm_sentences", False)))
+        try:
+            llm = OpenAIBackend.from_settings(s)
+        except ConfigurationError as exc:
+            raise ConfigurationError(f"the hybrid backend reads the notes the rules cannot with an LLM: {exc}") from exc
+        return cls(llm, llm_sentences=bool(getattr(s, "hybrid_llm_sentences", False)))
 
     @property
     def model(self) -> str | None:
