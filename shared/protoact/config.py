@@ -24,6 +24,7 @@ class ProtoActSettings(BaseSettings):
     data_root: Path = Field(default=PROJECT_ROOT.parent / "shared", description="The team's read-only data folder")
     examples_dir: Path = Field(default=PROJECT_ROOT / "examples")
     scibert_model_path: Path | None = Field(default=None, description="Local SciBERT model folder for SciBERTScore")
+    tagger_model_dir: Path | None = Field(default=None, description="Entity tagger model folder (default: the shipped one)")
 
     # Knowledge base / retrieval
     kb_dir: Path = Field(default=Path.home() / ".protoact" / "kb")

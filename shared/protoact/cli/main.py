@@ -254,6 +254,9 @@ def _mount_optional() -> None:
         app.command(name="judge")(judge_command)
     except ImportError:
         pass
+    from protoact.cli.annotate import annotate_command
+
+    app.command(name="annotate")(annotate_command)
 
 
 _mount_optional()

@@ -1,0 +1,238 @@
+"""The linear-chain CRF entity tagger: trained with python-crfsuite, run with numpy.
+
+Training writes the CRF's non-zero weights (`weights.npz`: attribute names, state weights,
+label-transition weights). Tagging sums, per token, the weights of its features and runs Viterbi
+over all segments of a text at once. The weights of the features a token takes from the words
+around it depend only on those words, so they are summed once per (word, offset) and cached; only
+the few features that depend on the whole segment (position, gazetteer, glued chunk, bigrams) are
+looked up per token. The result is what crfsuite's own tagger returns, in a fraction of its time.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from protoact.nlp.brat import Entity
+from protoact.nlp.corpus import OUTSIDE, Document, sentences, spans_from_labels
+from protoact.nlp.features import FeatureExtractor, Gazetteer, WordClusters
+from protoact.nlp.tokenize import Token, segments, tokenize
+
+WEIGHTS_FILE = "weights.npz"
+CLUSTERS_FILE = "clusters.tsv"
+GAZETTEER_FILE = "gazetteer.tsv"
+META_FILE = "meta.json"
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """What the tagger read in one text (offsets into the text as given, end exclusive)."""
+
+    text: str
+    tokens: list[Token]
+    entities: list[Entity]
+    segments: list[tuple[int, int]]
+
+
+class CRFTagger:
+    name = "crf"
+
+    def __init__(self, model_dir: Path):
+        self.model_dir = Path(model_dir)
+        self.meta = json.loads((self.model_dir / META_FILE).read_text(encoding="utf-8"))
+        clusters_path = self.model_dir / CLUSTERS_FILE
+        gazetteer_path = self.model_dir / GAZETTEER_FILE
+        clusters = WordClusters.read(clusters_path.read_text(encoding="utf-8")) if clusters_path.exists() else None
+        gazetteer = Gazetteer.read(gazetteer_path.read_text(encoding="utf-8")) if gazetteer_path.exists() else None
+        self.features = FeatureExtractor(clusters, gazetteer)
+        with np.load(self.model_dir / WEIGHTS_FILE) as npz:
+            attributes = npz["attributes"].tobytes().decode("utf-8").split("\n")
+            self.labels = npz["labels"].tobytes().decode("utf-8").split("\n")
+            self.transitions = npz["transitions"].astype(np.float64)
+            rows, cols, values = npz["rows"], npz["cols"], npz["values"]
+        self.attribute_ids = {a: i for i, a in enumerate(attributes)}
+        # one extra all-zero row: every token points at it at least once (reduceat needs non-empty groups)
+        self.state = np.zeros((len(attributes) + 1, len(self.labels)))
+        self.state[rows, cols] = values
+        self._zero = len(attributes)
+        self._cached_rows: dict[tuple[str, int], int] = {}
+        self._cached = np.zeros((1024, len(self.labels)))
+        self._outside = self.labels.index(OUTSIDE) if OUTSIDE in self.labels else 0
+
+    @property
+    def types(self) -> list[str]:
+        return list(self.meta["types"])
+
+    def analyse(self, text: str) -> Analysis:
+        spans = segments(text)
+        pieces = [tokenize(text, start, end) for start, end in spans]
+        pieces = [p for p in pieces if p]
+        labels = self.tag_segments(text, pieces)
+        entities: list[Entity] = []
+        for tokens, tags in zip(pieces, labels, strict=True):
+            entities += spans_from_labels(tokens, tags, text)
+        return Analysis(text, [t for p in pieces for t in p], entities, spans)
+
+    def tag_segments(self, text: str, pieces: Sequence[Sequence[Token]]) -> list[list[str]]:
+        """BIO labels of each token sequence."""
+        if not pieces:
+            return []
+        emissions = self._emissions(text, pieces)
+        bounds = np.cumsum([0] + [len(p) for p in pieces])
+        paths = _viterbi([emissions[bounds[k]:bounds[k + 1]] for k in range(len(pieces))], self.transitions)
+        labels = self.labels
+        return [[labels[j] for j in path] for path in paths]
+
+    def _emissions(self, text: str, pieces: Sequence[Sequence[Token]]) -> np.ndarray:
+        """(tokens, labels) state scores of all tokens of all pieces, in order."""
+        ids, rows, zero = self.attribute_ids, self._cached_rows, self._zero
+        cached_ids: list[int] = []
+        state_ids: list[int] = []
+        cached_starts: list[int] = []
+        state_starts: list[int] = []
+        for tokens in pieces:
+            for keys, feats in self.features.sequence_parts(text, tokens):
+                cached_starts.append(len(cached_ids))
+                state_starts.append(len(state_ids))
+                for key in keys:
+                    row = rows.get(key)
+                    cached_ids.append(row if row is not None else self._cache(key))
+                state_ids.append(zero)
+                state_ids += [i for i in map(ids.get, feats) if i is not None]
+        return (np.add.reduceat(self._cached[cached_ids], cached_starts)
+                + np.add.reduceat(self.state[state_ids], state_starts))
+
+    def _cache(self, key: tuple[str, int]) -> int:
+        ids = [i for i in map(self.attribute_ids.get, self.features.context(*key)) if i is not None]
+        row = len(self._cached_rows)
+        if row == len(self._cached):
+            self._cached = np.concatenate([self._cached, np.zeros_like(self._cached)])
+        self._cached[row] = self.state[ids].sum(axis=0)
+        self._cached_rows[key] = row
+        return row
+
+
+def _viterbi(emissions: Sequence[np.ndarray], transitions: np.ndarray) -> list[list[int]]:
+    """Best label paths of several sequences at once (emissions: one (length, labels) array each).
+
+    The sequences are sorted by length, so at step t the ones still running are a suffix of the
+    batch and each step works on that suffix only.
+    """
+    order = sorted(range(len(emissions)), key=lambda s: len(emissions[s]))
+    lengths = [len(emissions[s]) for s in order]
+    count, longest, k = len(order), lengths[-1], transitions.shape[0]
+    padded = np.zeros((count, longest, k))
+    for row, s in enumerate(order):
+        padded[row, :lengths[row]] = emissions[s]
+    delta = padded[:, 0].copy()
+    final = np.empty_like(delta)
+    back = np.zeros((count, longest, k), dtype=np.intp)
+    first = 0  # sequences before `first` have ended
+    for t in range(1, longest + 1):
+        ended = first
+        while ended < count and lengths[ended] == t:
+            ended += 1
+        if ended > first:
+            final[first:ended] = delta[:ended - first]
+            delta = delta[ended - first:]
+            first = ended
+        if t == longest:
+            break
+        scores = delta[:, :, None] + transitions
+        best = scores.argmax(axis=1)
+        back[first:, t] = best
+        delta = scores.max(axis=1) + padded[first:, t]
+    out: list[list[int]] = [[] for _ in order]
+    ends = final.argmax(axis=1).tolist()
+    for row, s in enumerate(order):
+        current, steps = ends[row], back[row]
+        path = [current]
+        for t in range(lengths[row] - 1, 0, -1):
+            current = int(steps[t, current])
+            path.append(current)
+        path.reverse()
+        out[s] = path
+    return out
+
+
+def export_weights(crfsuite_model: Path, out: Path) -> None:
+    """The non-zero weights of a crfsuite model as `weights.npz`."""
+    import pycrfsuite
+
+    tagger = pycrfsuite.Tagger()
+    tagger.open(str(crfsuite_model))
+    info = tagger.info()
+    labels = sorted(info.labels.keys(), key=info.labels.get)
+    label_index = {label: i for i, label in enumerate(labels)}
+    attributes = sorted({a for a, _ in info.state_features})
+    attribute_index = {a: i for i, a in enumerate(attributes)}
+    items = sorted(info.state_features.items())
+    transitions = np.zeros((len(labels), len(labels)), dtype=np.float32)
+    for (a, b), w in info.transitions.items():
+        transitions[label_index[a], label_index[b]] = w
+    tagger.close()
+    np.savez_compressed(
+        out,
+        attributes=np.frombuffer("\n".join(attributes).encode("utf-8"), dtype=np.uint8),
+        labels=np.frombuffer("\n".join(labels).encode("utf-8"), dtype=np.uint8),
+        rows=np.array([attribute_index[a] for (a, _), _ in items], dtype=np.int32),
+        cols=np.array([label_index[label] for (_, label), _ in items], dtype=np.int16),
+        values=np.array([w for _, w in items], dtype=np.float32),
+        transitions=transitions,
+    )
+
+
+def train_crf(docs: Sequence[Document], out_dir: Path, *, clusters: WordClusters | None = None,
+              types: Iterable[str] | None = None, gazetteer_folds: int = 5,
+              c1: float = 0.05, c2: float = 0.01, max_iterations: int = 200, meta: dict | None = None,
+              verbose: bool = False) -> Path:
+    """Train on `docs` and write the CRF weights, the gazetteer and meta.json to `out_dir`.
+
+    The gazetteer features of the training text come from a gazetteer built on the other folds
+    (jackknife), so the CRF learns how far a phrase list built on other protocols can be trusted;
+    the shipped gazetteer is built on all of `docs`. `gazetteer_folds=0` trains without one.
+    """
+    import tempfile
+
+    import pycrfsuite
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    keep = set(types) if types is not None else None
+    per_doc = [(doc, sentences(doc, keep)) for doc in docs]
+
+    def labelled(items) -> list[tuple[list[str], list[str]]]:
+        return [([t.text.lower() for t in s.tokens], s.labels) for _, sents in items for s in sents]
+
+    trainer = pycrfsuite.Trainer(verbose=verbose)
+    seen_types: set[str] = set()
+    folds = max(gazetteer_folds, 1)
+    for fold in range(folds):
+        part = [item for i, item in enumerate(per_doc) if i % folds == fold]
+        gazetteer = None
+        if gazetteer_folds:
+            gazetteer = Gazetteer.build(labelled(item for i, item in enumerate(per_doc) if i % folds != fold))
+        extractor = FeatureExtractor(clusters, gazetteer)
+        for doc, sents in part:
+            for s in sents:
+                trainer.append(extractor.sequence(doc.text, s.tokens), s.labels)
+                seen_types.update(label[2:] for label in s.labels if label != OUTSIDE)
+    trainer.set_params({"c1": c1, "c2": c2, "max_iterations": max_iterations,
+                        "feature.possible_transitions": True})
+    with tempfile.TemporaryDirectory() as tmp:
+        model = Path(tmp) / "model.crfsuite"
+        trainer.train(str(model))
+        export_weights(model, out_dir / WEIGHTS_FILE)
+    gazetteer_path = out_dir / GAZETTEER_FILE
+    if gazetteer_folds:
+        gazetteer_path.write_text(Gazetteer.build(labelled(per_doc)).to_text(), encoding="utf-8")
+    elif gazetteer_path.exists():
+        gazetteer_path.unlink()
+    info = {"types": sorted(seen_types), "c1": c1, "c2": c2, "max_iterations": max_iterations,
+            "gazetteer_folds": gazetteer_folds, "training_documents": len(docs), **(meta or {})}
+    (out_dir / META_FILE).write_text(json.dumps(info, indent=2) + "\n", encoding="utf-8")
+    return out_dir
