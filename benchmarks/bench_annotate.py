@@ -2,8 +2,10 @@
 
 Runs the real command on `wlp/dev` into a temporary folder (whole-process wall time), scores its
 `.ann` files against the gold ones (exact and partial span match, per type and micro P/R/F1, over
-the 11 main types and over every WLP type), and measures in process: model load time (import +
-load), protocols/s and tokens/s. Says what the shipped model was trained and tuned on.
+the 11 main types and over every WLP type), scores the relations of `analysis.relations`, and
+measures in process: model load time (import + load), protocols/s and tokens/s, beside a fixed
+pure-Python loop so that figures from a busy machine can be compared. Says what the shipped model
+was trained and tuned on.
 
     .venv/bin/python benchmarks/bench_annotate.py [--data ../shared/wlp/dev] [--repeat 3]
 """
@@ -21,7 +23,7 @@ from pathlib import Path
 from protoact.config import get_settings
 from protoact.nlp.brat import read_ann
 from protoact.nlp.corpus import read_folder
-from protoact.nlp.scoring import EntityScores, format_table, score_entities
+from protoact.nlp.scoring import EntityScores, format_table, score_entities, score_relations
 from protoact.nlp.train import MAIN_TYPES
 
 LOAD_SNIPPET = ("import time; t = time.perf_counter(); from protoact.nlp import get_tagger; get_tagger(); "
@@ -51,7 +53,7 @@ def main() -> None:
         started = time.perf_counter()
         run = subprocess.run([str(protoact), "annotate", str(args.data), "--out", tmp, "--no-progress"],
                              capture_output=True, text=True, env=os.environ.copy())
-        wall = time.perf_counter() - started
+        annotate_wall = time.perf_counter() - started
         if run.returncode:
             sys.exit(f"annotate failed ({run.returncode}): {run.stderr.strip()}")
         predicted = {d.name: read_ann(Path(tmp) / f"{d.name}.ann", d.text) for d in docs}
@@ -70,6 +72,17 @@ def main() -> None:
         print(format_table(exact, f"\n`protoact annotate` on {args.data} ({len(docs)} protocols), {label}: exact span match"))
         print(format_table(partial, f"\n{label}: partial span match (overlap, same type)"))
 
+    if tagger.linker is not None:
+        from protoact.nlp.corpus import relation_examples
+
+        end_to_end, on_gold = EntityScores(), EntityScores()
+        for d in docs:
+            end_to_end.add(score_relations(d.relations, tagger.analyse(d.text).relations))
+            for entities, tokens, links in relation_examples(d):
+                on_gold.add(score_relations(links, tagger.linker.link(entities, tokens)))
+        print(format_table(end_to_end, "\nrelations (analysis.relations, in process), on the predicted entities"))
+        print(format_table(on_gold, "\nrelations linking the gold entities (the linker alone)"))
+
     loads = []
     for _ in range(3):
         out = subprocess.run([sys.executable, "-c", LOAD_SNIPPET], capture_output=True, text=True, check=True)
@@ -77,20 +90,28 @@ def main() -> None:
         loads.append(float(seconds))
     print(f"\nload (import protoact.nlp + model), fresh process: best {min(loads) * 1000:.0f} ms of 3; "
           f"torch imported: {torch_loaded}")
+    started = time.process_time()
+    total = 0
+    for i in range(10_000_000):
+        total += i
+    print(f"machine reference: a 10M-step Python loop takes {time.process_time() - started:.2f} s of CPU here "
+          "(about 0.4 s on an idle modern core)")
     texts = [d.text for d in docs]
     fresh = type(tagger)(tagger.model_dir)  # empty feature caches: the first pass pays for them
-    started = time.perf_counter()
+    wall, cpu = time.perf_counter(), time.process_time()
     tokens = sum(len(fresh.analyse(t).tokens) for t in texts)
-    cold = time.perf_counter() - started
-    started = time.perf_counter()
+    cold_wall, cold_cpu = time.perf_counter() - wall, time.process_time() - cpu
+    wall, cpu = time.perf_counter(), time.process_time()
     for _ in range(args.repeat):
         for t in texts:
             fresh.analyse(t)
-    warm = (time.perf_counter() - started) / args.repeat
-    print(f"throughput, first pass (cold caches): {len(texts) / cold:.0f} protocols/s, {tokens / cold:.0f} tokens/s")
-    print(f"throughput, warm ({args.repeat} passes): {len(texts) / warm:.0f} protocols/s, {tokens / warm:.0f} tokens/s "
-          f"({tokens / len(texts):.0f} tokens per protocol, {warm / len(texts) * 1000:.1f} ms each)")
-    print(f"`protoact annotate` whole process: {wall:.2f} s for {len(docs)} protocols; {wall_one:.2f} s for one")
+    warm_wall, warm_cpu = (time.perf_counter() - wall) / args.repeat, (time.process_time() - cpu) / args.repeat
+    print(f"{tokens / len(texts):.0f} tokens per protocol on average")
+    for label, w, c in (("first pass (cold caches)", cold_wall, cold_cpu), (f"warm ({args.repeat} passes)", warm_wall, warm_cpu)):
+        print(f"throughput, {label}: {len(texts) / w:.0f} protocols/s, {tokens / w:.0f} tokens/s wall "
+              f"({w / len(texts) * 1000:.1f} ms each); CPU time {c / len(texts) * 1000:.1f} ms each "
+              f"({len(texts) / c:.0f} protocols/s of CPU)")
+    print(f"`protoact annotate` whole process: {annotate_wall:.2f} s for {len(docs)} protocols; {wall_one:.2f} s for one")
 
 
 if __name__ == "__main__":

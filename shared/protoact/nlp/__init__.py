@@ -8,6 +8,7 @@ Interface (stable; the parser core and `protoact annotate` use it)::
     analysis.tokens     # [Token(start, end, text)], in text order
     analysis.entities   # [Entity(type, start, end, text)], in text order, never overlapping
     analysis.segments   # [(start, end)]: the lines / sentences / table cells the tagger read
+    analysis.relations  # [Relation(type, head, argument)]: links between two entities of a segment
 
 Offsets are character offsets into `text` exactly as given, end exclusive, so
 `text[e.start:e.end] == e.text` for every token and entity. Any layout works: one step per line
@@ -19,9 +20,15 @@ Action, Reagent, Amount, Concentration, Time, Temperature, Speed, Device, Locati
 Modifier, Measure-Type, Numerical, Generic-Measure, Size, Seal, pH, Mention
 (`get_tagger().types`).
 
-`get_tagger()` loads the shipped model once per process (cached): a linear-chain CRF
-(python-crfsuite, no torch) over hand-designed token features and word clusters, trained on
-`wlp/train` by `scripts/train_tagger.sh`. The model folder is chosen by the setting
+Relations follow WLP: for an action, `Acts-on`, `Site`, `Using`, `Setting` (its Time, Temperature,
+Speed...), `Count`, `Product`, `Measure-Type-Link`; between other entities `Measure` (a reagent or
+location -> its Amount / Concentration), `Mod-Link` (-> its Modifier), `Meronym`, `Or`... Each
+argument has at most one incoming link from an action and one from another entity; links stay inside
+one segment.
+
+`get_tagger()` loads the shipped model once per process (cached): a linear-chain CRF over token
+features, word clusters and a gazetteer (trained with python-crfsuite, run with numpy: no torch)
+and a linear relation classifier, trained on `wlp/train` by `scripts/train_tagger.sh`. The model folder is chosen by the setting
 `PROTOACT_TAGGER_MODEL_DIR` (default: the shipped `models/wlp-crf`). The model is trained on the
 WLP corpus (MIT), whose texts come from protocols.io (CC BY 4.0); see `models/wlp-crf/NOTICE.md`.
 """
@@ -31,13 +38,13 @@ from __future__ import annotations
 from functools import lru_cache
 from pathlib import Path
 
-from protoact.nlp.brat import Entity
+from protoact.nlp.brat import Entity, Relation
 from protoact.nlp.crf import Analysis, CRFTagger
 from protoact.nlp.tokenize import Token
 
 SHIPPED_MODEL_DIR = Path(__file__).resolve().parent / "models" / "wlp-crf"
 
-__all__ = ["SHIPPED_MODEL_DIR", "Analysis", "CRFTagger", "Entity", "Token", "get_tagger", "load_tagger"]
+__all__ = ["SHIPPED_MODEL_DIR", "Analysis", "CRFTagger", "Entity", "Relation", "Token", "get_tagger", "load_tagger"]
 
 
 def load_tagger(model_dir: Path | None = None) -> CRFTagger:

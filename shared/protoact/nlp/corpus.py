@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
-from protoact.nlp.brat import Entity, read_ann
+from protoact.nlp.brat import Entity, Relation, parse_ann, parse_relations
 from protoact.nlp.tokenize import Token, segments, tokenize
 
 OUTSIDE = "O"
@@ -17,6 +17,7 @@ class Document:
     name: str
     text: str
     entities: list[Entity]
+    relations: list[Relation] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
@@ -35,7 +36,10 @@ def read_folder(folder: Path, names: Iterable[str] | None = None) -> list[Docume
     docs = []
     for name in wanted:
         text = (folder / f"{name}.txt").read_text(encoding="utf-8")
-        docs.append(Document(name, text, read_ann(folder / f"{name}.ann", text)))
+        path = folder / f"{name}.ann"
+        content = path.read_text(encoding="utf-8")
+        docs.append(Document(name, text, parse_ann(content, text, source=str(path)),
+                             parse_relations(content, text, source=str(path))))
     return docs
 
 
@@ -85,3 +89,17 @@ def spans_from_labels(tokens: Sequence[Token], labels: Sequence[str], text: str)
     if current:
         out.append(current)
     return [Entity(t, s, e, text[s:e]) for t, s, e in out]
+
+
+def relation_examples(doc: Document) -> list[tuple[list[Entity], list[Token], list[Relation]]]:
+    """Per segment of `doc`: its entities, tokens and the relations between two of its entities."""
+    relations = doc.relations
+    out = []
+    for start, end in segments(doc.text):
+        inside = sorted((e for e in doc.entities if e.start >= start and e.end <= end), key=lambda e: e.start)
+        if len(inside) < 2:
+            continue
+        members = set(inside)
+        links = [r for r in relations if r.head in members and r.argument in members]
+        out.append((inside, tokenize(doc.text, start, end), links))
+    return out

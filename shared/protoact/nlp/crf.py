@@ -17,9 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
-from protoact.nlp.brat import Entity
+from protoact.nlp.brat import Entity, Relation
 from protoact.nlp.corpus import OUTSIDE, Document, sentences, spans_from_labels
 from protoact.nlp.features import FeatureExtractor, Gazetteer, WordClusters
+from protoact.nlp.relations import RELATIONS_FILE, RelationLinker
 from protoact.nlp.tokenize import Token, segments, tokenize
 
 WEIGHTS_FILE = "weights.npz"
@@ -36,6 +37,7 @@ class Analysis:
     tokens: list[Token]
     entities: list[Entity]
     segments: list[tuple[int, int]]
+    relations: list[Relation]
 
 
 class CRFTagger:
@@ -61,7 +63,8 @@ class CRFTagger:
         self._zero = len(attributes)
         self._cached_rows: dict[tuple[str, int], int] = {}
         self._cached = np.zeros((1024, len(self.labels)))
-        self._outside = self.labels.index(OUTSIDE) if OUTSIDE in self.labels else 0
+        linker_path = self.model_dir / RELATIONS_FILE
+        self.linker = RelationLinker(linker_path) if linker_path.exists() else None
 
     @property
     def types(self) -> list[str]:
@@ -73,9 +76,13 @@ class CRFTagger:
         pieces = [p for p in pieces if p]
         labels = self.tag_segments(text, pieces)
         entities: list[Entity] = []
+        relations: list[Relation] = []
         for tokens, tags in zip(pieces, labels, strict=True):
-            entities += spans_from_labels(tokens, tags, text)
-        return Analysis(text, [t for p in pieces for t in p], entities, spans)
+            found = spans_from_labels(tokens, tags, text)
+            entities += found
+            if self.linker is not None and len(found) > 1:
+                relations += self.linker.link(found, tokens)
+        return Analysis(text, [t for p in pieces for t in p], entities, spans, relations)
 
     def tag_segments(self, text: str, pieces: Sequence[Sequence[Token]]) -> list[list[str]]:
         """BIO labels of each token sequence."""

@@ -13,7 +13,7 @@ from collections import Counter
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
-from protoact.nlp.brat import Entity
+from protoact.nlp.brat import Entity, Relation
 
 
 @dataclass
@@ -113,3 +113,24 @@ def format_table(scores: EntityScores, title: str) -> str:
     m = scores.micro
     rows.append(f"{'micro':<16}{m.gold:>7}{m.predicted:>7}{m.precision:>8.3f}{m.recall:>8.3f}{m.f1:>8.3f}")
     return "\n".join(rows)
+
+
+def score_relations(gold: Sequence[Relation], predicted: Sequence[Relation]) -> EntityScores:
+    """Per relation type: a predicted link counts when a gold one has the same type and the same
+    head and argument entities (type and exact span)."""
+    scores = EntityScores()
+    for r in gold:
+        scores.per_type.setdefault(r.type, Counts()).gold += 1
+    for r in predicted:
+        scores.per_type.setdefault(r.type, Counts()).predicted += 1
+    remaining = Counter(_relation_key(r) for r in gold)
+    for r in predicted:
+        key = _relation_key(r)
+        if remaining[key] > 0:
+            remaining[key] -= 1
+            scores.per_type[r.type].matched += 1
+    return scores
+
+
+def _relation_key(r: Relation) -> tuple:
+    return (r.type, r.head.type, r.head.start, r.head.end, r.argument.type, r.argument.start, r.argument.end)

@@ -15,23 +15,34 @@ import time
 from pathlib import Path
 
 from protoact.nlp.corpus import Document, read_folder
-from protoact.nlp.scoring import EntityScores, format_table, score_entities
+from protoact.nlp.scoring import EntityScores, format_table, score_entities, score_relations
 
+# what the feature set, the word clusters and the CRF's settings were chosen on
+TUNED_ON = ("wlp/dev (the feature set, gazetteer and word clusters were kept for their scores there; "
+            "c1, c2 and iterations were set once, not searched); the held-out fifth of wlp/train "
+            "(--holdout-every 5) was used for no choice")
 # the types the team's target is stated over (issue 9); the model learns all WLP types
 MAIN_TYPES = ("Action", "Reagent", "Amount", "Concentration", "Time", "Temperature", "Speed", "Device",
               "Location", "Method", "Modifier")
 
 
-def evaluate(model_dir: Path, docs: list[Document], types=MAIN_TYPES) -> tuple[EntityScores, EntityScores]:
+def evaluate(model_dir: Path, docs: list[Document], types=MAIN_TYPES) -> dict[str, EntityScores]:
+    """Entities (exact, partial) and relations (end to end, and linking the gold entities)."""
     from protoact.nlp import load_tagger
+    from protoact.nlp.corpus import relation_examples
 
     tagger = load_tagger(model_dir)
-    exact, partial = EntityScores(), EntityScores()
+    out = {"exact": EntityScores(), "partial": EntityScores(), "relations": EntityScores(),
+           "relations_on_gold_entities": EntityScores()}
     for doc in docs:
-        predicted = tagger.analyse(doc.text).entities
-        exact.add(score_entities(doc.entities, predicted, types=types))
-        partial.add(score_entities(doc.entities, predicted, partial=True, types=types))
-    return exact, partial
+        analysis = tagger.analyse(doc.text)
+        out["exact"].add(score_entities(doc.entities, analysis.entities, types=types))
+        out["partial"].add(score_entities(doc.entities, analysis.entities, partial=True, types=types))
+        if tagger.linker is not None:
+            out["relations"].add(score_relations(doc.relations, analysis.relations))
+            for entities, tokens, links in relation_examples(doc):
+                out["relations_on_gold_entities"].add(score_relations(links, tagger.linker.link(entities, tokens)))
+    return out
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -43,8 +54,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--holdout-every", type=int, default=0, help="Leave every N-th protocol out and score on it")
     parser.add_argument("--c1", type=float, default=0.05)
     parser.add_argument("--c2", type=float, default=0.01)
-    parser.add_argument("--iterations", type=int, default=200)
+    parser.add_argument("--iterations", type=int, default=150)
     parser.add_argument("--limit", type=int, default=0, help="Train on the first N protocols only (smoke runs)")
+    parser.add_argument("--no-relations", action="store_true", help="Train the entity tagger only")
+    parser.add_argument("--relations-only", action="store_true",
+                        help="Keep the tagger in --out and train (or retrain) its relation linker only")
     args = parser.parse_args(argv)
 
     from protoact.nlp.crf import CLUSTERS_FILE, train_crf
@@ -58,28 +72,42 @@ def main(argv: list[str] | None = None) -> None:
         docs = [d for i, d in enumerate(docs) if (i + 1) % args.holdout_every]
     if args.limit:
         docs = docs[:args.limit]
-    if args.clusters:
-        content = args.clusters.read_text(encoding="utf-8")
-    else:
-        from protoact.nlp.clusters import build_cluster_table, vocabulary
+    if not args.relations_only:
+        if args.clusters:
+            content = args.clusters.read_text(encoding="utf-8")
+        else:
+            from protoact.nlp.clusters import build_cluster_table, vocabulary
 
-        content = build_cluster_table(vocabulary(d.text for d in docs))
-        print(f"cluster table built in {time.perf_counter() - started:.0f} s", flush=True)
-    (args.out).mkdir(parents=True, exist_ok=True)
-    (args.out / CLUSTERS_FILE).write_text(content, encoding="utf-8")
-    meta = {"trained_on": f"{args.train.name} ({len(docs)} protocols)"
-            + (f", every {args.holdout_every}th left out" if args.holdout_every else "")}
-    train_crf(docs, args.out, clusters=WordClusters.read(content), c1=args.c1, c2=args.c2,
-              max_iterations=args.iterations, meta=meta)
-    print(f"trained on {len(docs)} protocols in {time.perf_counter() - started:.0f} s -> {args.out}", flush=True)
+            content = build_cluster_table(vocabulary(d.text for d in docs))
+            print(f"cluster table built in {time.perf_counter() - started:.0f} s", flush=True)
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / CLUSTERS_FILE).write_text(content, encoding="utf-8")
+        meta = {"trained_on": f"{args.train.name} ({len(docs)} protocols)"
+                + (f", every {args.holdout_every}th left out" if args.holdout_every else ""),
+                "tuned_on": TUNED_ON}
+        train_crf(docs, args.out, clusters=WordClusters.read(content), c1=args.c1, c2=args.c2,
+                  max_iterations=args.iterations, meta=meta)
+        print(f"tagger trained on {len(docs)} protocols in {time.perf_counter() - started:.0f} s -> {args.out}",
+              flush=True)
+    if not args.no_relations:
+        from protoact.nlp.corpus import relation_examples
+        from protoact.nlp.relations import RELATIONS_FILE, train_linker
+
+        train_linker([x for d in docs for x in relation_examples(d)], args.out / RELATIONS_FILE)
+        print(f"relation linker trained ({time.perf_counter() - started:.0f} s in all)", flush=True)
     results = {}
     sets = [(f"held-out part of {args.train.name} ({len(held_out)} protocols)", held_out)] if held_out else []
     sets += [(f"{folder.name} ({folder})", read_folder(folder)) for folder in args.eval]
     for label, eval_docs in sets:
-        exact, partial = evaluate(args.out, eval_docs)
-        print(format_table(exact, f"\n{label}: exact span match, {len(MAIN_TYPES)} types"))
-        print(format_table(partial, f"\n{label}: partial span match, {len(MAIN_TYPES)} types"))
-        results[label] = {"exact_micro_f1": exact.micro.f1, "partial_micro_f1": partial.micro.f1}
+        scores = evaluate(args.out, eval_docs)
+        print(format_table(scores["exact"], f"\n{label}: exact span match, {len(MAIN_TYPES)} types"))
+        print(format_table(scores["partial"], f"\n{label}: partial span match, {len(MAIN_TYPES)} types"))
+        results[label] = {"exact_micro_f1": scores["exact"].micro.f1, "partial_micro_f1": scores["partial"].micro.f1}
+        if scores["relations"].per_type:
+            print(format_table(scores["relations"], f"\n{label}: relations, predicted entities"))
+            print(format_table(scores["relations_on_gold_entities"], f"\n{label}: relations linking the gold entities"))
+            results[label]["relations_micro_f1"] = scores["relations"].micro.f1
+            results[label]["relations_on_gold_entities_micro_f1"] = scores["relations_on_gold_entities"].micro.f1
     if results:
         meta_path = args.out / "meta.json"
         info = json.loads(meta_path.read_text(encoding="utf-8"))

@@ -1,6 +1,6 @@
 import pytest
 from protoact.errors import InputFileError
-from protoact.nlp.brat import Entity, format_ann, parse_ann, read_ann, write_ann
+from protoact.nlp.brat import Entity, Relation, format_ann, parse_ann, parse_relations, read_ann, write_ann
 
 
 def test_written_entities_read_back_the_same(tmp_path):
@@ -34,3 +34,21 @@ def test_bad_lines_and_spans_outside_the_text_are_clear_errors():
         parse_ann("T1\tAction 0 4\tSpin\nT2\tAction zero four\tSpin", source="x.ann")
     with pytest.raises(InputFileError, match="outside the text"):
         parse_ann("T1\tAction 0 40\tSpin", "Spin it", source="x.ann")
+
+
+def test_events_and_relations_are_read_as_links_between_entities():
+    text = "Mix 5 ml buffer at 20 °C"
+    content = ("T1\tAction 0 3\tMix\nT2\tAmount 4 8\t5 ml\nT3\tReagent 9 15\tbuffer\nT4\tTemperature 19 24\t20 °C\n"
+               "E1\tAction:T1 Acts-on:T3\nR1\tMeasure Arg1:T3 Arg2:T2\nR2\tSetting Arg1:E1 Arg2:T4\n"
+               "R3\tMeasure Arg1:T3 Arg2:T99\n")
+    entities = {e.text: e for e in parse_ann(content, text)}
+    assert parse_relations(content, text) == [
+        Relation("Acts-on", entities["Mix"], entities["buffer"]),
+        Relation("Measure", entities["buffer"], entities["5 ml"]),
+        Relation("Setting", entities["Mix"], entities["20 °C"]),
+    ]
+
+
+def test_numbered_roles_lose_their_number():
+    content = "T1\tAction 0 3\tMix\nT2\tReagent 4 5\ta\nT3\tReagent 10 11\tb\nE1\tAction:T1 Acts-on:T2 Acts-on2:T3\n"
+    assert [r.type for r in parse_relations(content)] == ["Acts-on", "Acts-on"]

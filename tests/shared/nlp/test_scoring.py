@@ -1,6 +1,6 @@
 import pytest
-from protoact.nlp.brat import Entity
-from protoact.nlp.scoring import EntityScores, format_table, score_entities
+from protoact.nlp.brat import Entity, Relation
+from protoact.nlp.scoring import EntityScores, format_table, score_entities, score_relations
 
 
 def e(entity_type: str, start: int, end: int) -> Entity:
@@ -45,3 +45,14 @@ def test_documents_add_up_and_nothing_predicted_scores_zero():
     assert (total.micro.gold, total.micro.matched) == (8, 2)
     assert score_entities(GOLD, []).micro.f1 == 0.0
     assert "micro" in format_table(total, "exact").splitlines()[-1]
+
+
+def test_relations_match_on_type_and_both_entities():
+    mix, buffer, amount = e("Action", 0, 3), e("Reagent", 9, 15), e("Amount", 4, 8)
+    gold = [Relation("Acts-on", mix, buffer), Relation("Measure", buffer, amount)]
+    predicted = [Relation("Acts-on", mix, buffer), Relation("Site", mix, buffer),
+                 Relation("Measure", e("Reagent", 9, 14), amount)]
+    scores = score_relations(gold, predicted)
+    assert (scores.micro.gold, scores.micro.predicted, scores.micro.matched) == (2, 3, 1)
+    assert scores.per_type["Site"].precision == 0.0
+    assert scores.per_type["Acts-on"].f1 == 1.0

@@ -70,3 +70,12 @@ def test_a_folder_without_a_model_is_a_clear_error(tmp_path):
     with pytest.raises(InputError, match="no trained tagger model"):
         load_tagger(tmp_path)
     assert (SHIPPED_MODEL_DIR / "NOTICE.md").is_file()
+
+
+def test_links_an_action_to_its_object_and_a_reagent_to_its_amount(tagger):
+    analysis = tagger.analyse("Add 250 µl of lysis buffer to each pellet.")
+    links = {(r.type, r.head.text, r.argument.text) for r in analysis.relations}
+    assert ("Acts-on", "Add", "lysis buffer") in links
+    assert ("Measure", "lysis buffer", "250 µl") in links
+    entities = set(analysis.entities)
+    assert all(r.head in entities and r.argument in entities for r in analysis.relations)
