@@ -27,7 +27,7 @@ def write_corpus(folder, copies=5):
     for n in range(copies):
         lines = LINES[n % len(LINES):] + LINES[:n % len(LINES)]
         text = "\n".join(line for line, _ in lines) + "\n"
-        entities, rels, pos = [], [], 0
+        entities, pos = [], 0
         for line, spans in lines:
             found = []
             for entity_type, surface in spans:
