@@ -9,10 +9,14 @@ import threading
 from typing import Any
 
 from protoact.store.db import Database, UnitOfWork
+from protoact.store.outbox import Dispatcher
 
 from protoact_worker.settings import get_settings
 
 log = logging.getLogger("protoact.worker")
+# Separate locks: building a backend can take long (imports, model loading), and the heartbeat
+# thread must reach the database meanwhile.
+_db_lock = threading.Lock()
 _lock = threading.Lock()
 _state: dict[str, Any] = {}
 
@@ -26,17 +30,21 @@ def _fresh() -> dict[str, Any]:
 
 
 def database() -> Database:
-    with _lock:
+    with _db_lock:
         st = _fresh()
         if "db" not in st:
             st["db"] = Database.from_settings(get_settings())
         return st["db"]
 
 
-def dispatch(task: Any) -> None:
+def _send(task: Any) -> None:
     from protoact_worker.celery_app import app
 
-    app.send_task(task.name, kwargs=task.kwargs, **task.options)
+    app.send_task(task.name, kwargs=task.kwargs, retry=False, **task.options)
+
+
+# Chained stages sent while the broker is down wait in pending_tasks (the sweep relays them).
+dispatch = Dispatcher(_send, backoff_s=get_settings().broker_unavailable_backoff_s)
 
 
 def unit_of_work() -> UnitOfWork:
@@ -54,9 +62,10 @@ def backend(name: str) -> Any:
         return cache[name]
 
 
-def retriever() -> Any | None:
-    """The knowledge base when it has entries (an empty one retrieves nothing, so skip opening the
-    embedding model for it); None when disabled."""
+def retriever(tenant_id: Any = None) -> Any | None:
+    """The tenant's view of the knowledge base when it has entries (an empty one retrieves nothing,
+    so skip opening the embedding model for it); None when disabled. Asked again for every job: with
+    a Chroma server (PROTOACT_KB_URL) an example added through the API is used by the next parse."""
     settings = get_settings()
     if not settings.kb_enabled:
         return None
@@ -67,4 +76,5 @@ def retriever() -> Any | None:
         if "kb" not in st:
             st["kb"] = KnowledgeBase.from_settings(settings)
         kb = st["kb"]
-    return kb if kb.count() > 0 else None
+    tenant = str(tenant_id) if tenant_id else None
+    return None if kb.is_empty(tenant) else kb.for_tenant(tenant)
