@@ -19,7 +19,7 @@ import numpy as np
 
 from protoact.nlp.brat import Entity, Relation
 from protoact.nlp.corpus import OUTSIDE, Document, sentences, spans_from_labels
-from protoact.nlp.features import FeatureExtractor, Gazetteer, WordClusters
+from protoact.nlp.features import FAR_FEATURES, NEAR_FEATURES, FeatureExtractor, Gazetteer, WordClusters
 from protoact.nlp.relations import RELATIONS_FILE, RelationLinker
 from protoact.nlp.tokenize import Token, segments, tokenize
 
@@ -50,7 +50,8 @@ class CRFTagger:
         gazetteer_path = self.model_dir / GAZETTEER_FILE
         clusters = WordClusters.read(clusters_path.read_text(encoding="utf-8")) if clusters_path.exists() else None
         gazetteer = Gazetteer.read(gazetteer_path.read_text(encoding="utf-8")) if gazetteer_path.exists() else None
-        self.features = FeatureExtractor(clusters, gazetteer)
+        self.features = FeatureExtractor(clusters, gazetteer, self.meta.get("near_features", NEAR_FEATURES),
+                                         self.meta.get("far_features", FAR_FEATURES))
         with np.load(self.model_dir / WEIGHTS_FILE) as npz:
             attributes = npz["attributes"].tobytes().decode("utf-8").split("\n")
             self.labels = npz["labels"].tobytes().decode("utf-8").split("\n")
@@ -240,6 +241,7 @@ def train_crf(docs: Sequence[Document], out_dir: Path, *, clusters: WordClusters
     elif gazetteer_path.exists():
         gazetteer_path.unlink()
     info = {"types": sorted(seen_types), "c1": c1, "c2": c2, "max_iterations": max_iterations,
-            "gazetteer_folds": gazetteer_folds, "training_documents": len(docs), **(meta or {})}
+            "gazetteer_folds": gazetteer_folds, "clusters": clusters is not None,
+            "near_features": list(NEAR_FEATURES), "far_features": list(FAR_FEATURES), "training_documents": len(docs), **(meta or {})}
     (out_dir / META_FILE).write_text(json.dumps(info, indent=2) + "\n", encoding="utf-8")
     return out_dir

@@ -2,9 +2,9 @@
 
 Everything a token says on its own (its form, shape, affixes, word clusters) is computed once per
 distinct token text and cached; a token's feature list joins its own features with its neighbours'
-under position prefixes. Word clusters come from the shipped cluster table (`WordClusters`): k-means
-groups of the MiniLM encoder's word-piece embeddings, so words never seen in training still share
-features with similar seen ones.
+under position prefixes. Optional extras (a model folder has them or not): word clusters
+(`WordClusters`, k-means groups of the offline MiniLM encoder's embeddings of single words, so
+unseen words share features with similar seen ones) and a jackknifed gazetteer (`Gazetteer`).
 """
 
 from __future__ import annotations
@@ -73,9 +73,10 @@ class WordClusters:
         return cls(table, levels)
 
 
-# which of a neighbour's own features it lends to the tagged token
-_NEAR = ("w=", "sh=", "k", "s3=", "num", "cap", "caps")
-_FAR = ("w=", "sh=", "k")
+# which of a neighbour's own features (by prefix) it lends to the tagged token, one and two tokens
+# away; a model records the sets it was trained with in its meta.json
+NEAR_FEATURES = ("w=", "sh=", "k", "s3=", "num", "cap", "cat=")
+FAR_FEATURES = ("w=", "sh=", "k", "cap", "cat=")
 
 
 def _is_punct(word: str) -> bool:
@@ -83,9 +84,11 @@ def _is_punct(word: str) -> bool:
 
 
 class FeatureExtractor:
-    def __init__(self, clusters: WordClusters | None = None, gazetteer: Gazetteer | None = None):
+    def __init__(self, clusters: WordClusters | None = None, gazetteer: Gazetteer | None = None,
+                 near: Sequence[str] = NEAR_FEATURES, far: Sequence[str] = FAR_FEATURES):
         self.clusters = clusters
         self.gazetteer = gazetteer
+        self.near, self.far = tuple(near), tuple(far)
         self._own: dict[str, list[str]] = {}
         self._context: dict[tuple[str, int], list[str]] = {}
         self._chunks: dict[str, list[str]] = {}
@@ -132,7 +135,7 @@ class FeatureExtractor:
         if hit is not None:
             return hit
         prefix = f"{offset:+d}:"
-        keep = _NEAR if abs(offset) == 1 else _FAR
+        keep = self.near if abs(offset) == 1 else self.far
         feats = [prefix + f for f in self.own(word) if f.startswith(keep)]
         self._context[key] = feats
         return feats

@@ -1,8 +1,11 @@
 """Train the entity tagger: `python -m protoact.nlp.train --train DIR --out MODEL_DIR` (see scripts/train_tagger.sh).
 
-Steps: read the annotated protocols (`NAME.txt` + brat `NAME.ann`), build the word-cluster table
-from the offline MiniLM encoder (or reuse one with `--clusters`), train the CRF, and optionally
-score the result on other annotated folders (`--eval`). `--holdout-every N` leaves every N-th
+Steps: read the annotated protocols (`NAME.txt` + brat `NAME.ann`), train the CRF and the relation
+linker, and optionally score the result on other annotated folders (`--eval`). Word clusters
+(`--build-clusters` from the offline MiniLM encoder, or `--clusters TABLE`) and a jackknifed
+gazetteer (`--gazetteer-folds 5`) are options; in the runs made (which also lent fewer neighbour
+features) neither improved wlp/dev (0.764 and 0.767 exact against 0.773 without them), so the
+shipped model uses neither. `--holdout-every N` leaves every N-th
 training protocol (sorted by name) out of training and scores on it, which gives a figure on data
 that played no part in choosing anything.
 """
@@ -49,12 +52,16 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--train", type=Path, required=True, help="Folder of NAME.txt + NAME.ann (wlp/train)")
     parser.add_argument("--out", type=Path, required=True, help="Model folder to write")
-    parser.add_argument("--clusters", type=Path, help="Reuse this cluster table instead of building one")
+    parser.add_argument("--clusters", type=Path, help="Word-cluster features from this table (clusters.tsv)")
+    parser.add_argument("--build-clusters", action="store_true",
+                        help="Build a word-cluster table from the offline MiniLM encoder and use it")
     parser.add_argument("--eval", type=Path, action="append", default=[], help="Score on this annotated folder too")
     parser.add_argument("--holdout-every", type=int, default=0, help="Leave every N-th protocol out and score on it")
     parser.add_argument("--c1", type=float, default=0.05)
     parser.add_argument("--c2", type=float, default=0.01)
     parser.add_argument("--iterations", type=int, default=150)
+    parser.add_argument("--gazetteer-folds", type=int, default=0,
+                        help="Jackknife folds of the gazetteer features (0: no gazetteer)")
     parser.add_argument("--limit", type=int, default=0, help="Train on the first N protocols only (smoke runs)")
     parser.add_argument("--no-relations", action="store_true", help="Train the entity tagger only")
     parser.add_argument("--relations-only", action="store_true",
@@ -73,20 +80,25 @@ def main(argv: list[str] | None = None) -> None:
     if args.limit:
         docs = docs[:args.limit]
     if not args.relations_only:
+        content = None
         if args.clusters:
             content = args.clusters.read_text(encoding="utf-8")
-        else:
+        elif args.build_clusters:
             from protoact.nlp.clusters import build_cluster_table, vocabulary
 
             content = build_cluster_table(vocabulary(d.text for d in docs))
             print(f"cluster table built in {time.perf_counter() - started:.0f} s", flush=True)
         args.out.mkdir(parents=True, exist_ok=True)
-        (args.out / CLUSTERS_FILE).write_text(content, encoding="utf-8")
+        clusters_path = args.out / CLUSTERS_FILE
+        if content is not None:
+            clusters_path.write_text(content, encoding="utf-8")
+        elif clusters_path.exists():
+            clusters_path.unlink()
         meta = {"trained_on": f"{args.train.name} ({len(docs)} protocols)"
                 + (f", every {args.holdout_every}th left out" if args.holdout_every else ""),
                 "tuned_on": TUNED_ON}
-        train_crf(docs, args.out, clusters=WordClusters.read(content), c1=args.c1, c2=args.c2,
-                  max_iterations=args.iterations, meta=meta)
+        train_crf(docs, args.out, clusters=WordClusters.read(content) if content else None, c1=args.c1, c2=args.c2,
+                  max_iterations=args.iterations, gazetteer_folds=args.gazetteer_folds, meta=meta)
         print(f"tagger trained on {len(docs)} protocols in {time.perf_counter() - started:.0f} s -> {args.out}",
               flush=True)
     if not args.no_relations:
