@@ -8,7 +8,7 @@ Interface (stable; the parser core and `protoact annotate` use it)::
     analysis.tokens     # [Token(start, end, text)], in text order
     analysis.entities   # [Entity(type, start, end, text)], in text order, never overlapping
     analysis.segments   # [(start, end)]: the lines / sentences / table cells the tagger read
-    analysis.relations  # [Relation(type, head, argument)]: links between two entities of a segment
+    analysis.relations  # [Relation(type, head, argument)]: links inside a segment (computed on first use)
 
 Offsets are character offsets into `text` exactly as given, end exclusive, so
 `text[e.start:e.end] == e.text` for every token and entity. Any layout works: one step per line

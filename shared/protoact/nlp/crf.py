@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import json
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -31,13 +32,25 @@ META_FILE = "meta.json"
 
 @dataclass(frozen=True)
 class Analysis:
-    """What the tagger read in one text (offsets into the text as given, end exclusive)."""
+    """What the tagger read in one text (offsets into the text as given, end exclusive).
+
+    `relations` are linked on first access only (linking costs about as much as tagging), so a
+    caller that needs entities alone does not pay for them.
+    """
 
     text: str
     tokens: list[Token]
     entities: list[Entity]
     segments: list[tuple[int, int]]
-    relations: list[Relation]
+    _linker: RelationLinker | None = field(default=None, repr=False, compare=False)
+    _pieces: list[tuple[list[Entity], list[Token]]] = field(default_factory=list, repr=False, compare=False)
+
+    @cached_property
+    def relations(self) -> list[Relation]:
+        if self._linker is None:
+            return []
+        return [r for entities, tokens in self._pieces if len(entities) > 1
+                for r in self._linker.link(entities, tokens)]
 
 
 class CRFTagger:
@@ -77,13 +90,12 @@ class CRFTagger:
         pieces = [p for p in pieces if p]
         labels = self.tag_segments(text, pieces)
         entities: list[Entity] = []
-        relations: list[Relation] = []
+        linked: list[tuple[list[Entity], list[Token]]] = []
         for tokens, tags in zip(pieces, labels, strict=True):
             found = spans_from_labels(tokens, tags, text)
             entities += found
-            if self.linker is not None and len(found) > 1:
-                relations += self.linker.link(found, tokens)
-        return Analysis(text, [t for p in pieces for t in p], entities, spans, relations)
+            linked.append((found, list(tokens)))
+        return Analysis(text, [t for p in pieces for t in p], entities, spans, self.linker, linked)
 
     def tag_segments(self, text: str, pieces: Sequence[Sequence[Token]]) -> list[list[str]]:
         """BIO labels of each token sequence."""
