@@ -23,6 +23,10 @@ class ApiSettings(StoreSettings):
                                                   description="Ensure an admin key with this value exists (default tenant)")
     kb_uploads_dir: Path = Field(default=Path.home() / ".protoact" / "kb_uploads")
     readyz_check_kb: bool = True
+    # Reviewer pages (/ui)
+    ui_session_ttl_s: float = Field(default=8 * 3600.0, description="A reviewer web session lasts this long")
+    ui_cookie_secure: bool = Field(default=False, description="Send the session cookie over HTTPS only "
+                                                              "(set true behind TLS)")
     # Rate limits (the `limits` notation), kept in Redis so that every API process shares them.
     rate_limit_storage_url: str | None = Field(default=None, description="redis://... (default: the broker); memory://")
     rate_limit_per_ip: str = "1200/minute"

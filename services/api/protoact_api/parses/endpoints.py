@@ -4,20 +4,23 @@ import hashlib
 import json
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Header, Response, status
+from fastapi import APIRouter, Header, Query, Response, status
 from protoact.errors import Conflict
-from protoact.store.parses.service import ParseService, revision_diffs
+from protoact.store.parses.service import ParseService, diff_revisions, revision_diff, revision_diffs
 from protoact.store.protocols.service import ProtocolService
 from starlette.concurrency import run_in_threadpool
 
 from protoact_api.deps import DB, Lims, Reader, Reviewer, Settings, UoW
 from protoact_api.encoding import encode_json
 from protoact_api.parses.schemas import (
+    ApprovalOut,
     EventOut,
     ParseAccepted,
     ParseCreate,
     ParseOut,
+    RevertCreate,
     RevisionCreate,
+    RevisionDiffOut,
     RevisionOut,
 )
 
@@ -55,7 +58,10 @@ def create_parse(protocol_id: str, body: ParseCreate, uow: UoW, settings: Settin
 @router.get("/v1/protocols/{protocol_id}/parses", response_model=list[ParseOut])
 def list_protocol_parses(protocol_id: str, uow: UoW, settings: Settings, principal: Reader) -> Response:
     protocol = ProtocolService(uow.session, principal.tenant_id).get(protocol_id)
-    return _json([ParseOut.data(p, rev) for p, rev in _service(uow, settings, principal).for_protocol(protocol)])
+    svc = _service(uow, settings, principal)
+    found = svc.for_protocol(protocol)
+    approvals = svc.latest_approvals([p.id for p, _ in found])
+    return _json([ParseOut.data(p, rev, approvals.get(p.id)) for p, rev in found])
 
 
 @router.get("/v1/parses/{parse_id}", response_model=ParseOut, responses=NOT_MODIFIED)
@@ -65,36 +71,90 @@ async def get_parse(parse_id: str, db: DB, settings: Settings, principal: Reader
     # once, and an ETag so that a poller that has seen this state gets a bodiless 304.
     def read() -> bytes:
         with db.read_only() as uow:
-            parse, rev = _service(uow, settings, principal).get_with_current(parse_id)
-            return encode_json(ParseOut.data(parse, rev))
+            parse, rev, approval = _service(uow, settings, principal).get_with_current(parse_id)
+            return encode_json(ParseOut.data(parse, rev, approval))
 
     return _conditional(await run_in_threadpool(read), if_none_match, {})
 
 
-@router.get("/v1/parses/{parse_id}/program", responses={200: {"content": {"application/json": {}}}, **NOT_MODIFIED})
+@router.get("/v1/parses/{parse_id}/program", responses={200: {"content": {"application/json": {}}}, **NOT_MODIFIED,
+                                                        404: {"description": "approved=true and none approved"}})
 def get_program(parse_id: str, uow: UoW, settings: Settings, principal: Reader,
+                approved: Annotated[bool, Query(description="Only the program of the latest approved "
+                                                            "revision (404 until a reviewer approves one)")] = False,
                 if_none_match: Annotated[str | None, Header()] = None) -> Response:
     svc = _service(uow, settings, principal)
     parse = svc.get(parse_id)
-    rev = svc.current_revision(parse)
+    extra: dict[str, str] = {}
+    if approved:
+        rev, approval = svc.approved_revision(parse)
+        extra = {"X-ProtoAct-Approved-By": approval.approved_by,
+                 "X-ProtoAct-Approved-At": approval.approved_at.isoformat()}
+    else:
+        rev = svc.current_revision(parse)
     if rev is None or rev.program is None:
         raise Conflict(f"parse {parse.id} has no program yet (status {parse.status})")
     body = json.dumps(rev.program, ensure_ascii=False, separators=(",", ":"), sort_keys=True).encode("utf-8")
-    return _conditional(body, if_none_match, {"X-ProtoAct-Revision": str(rev.number)})
+    return _conditional(body, if_none_match, {"X-ProtoAct-Revision": str(rev.number), **extra})
 
 
 @router.get("/v1/parses/{parse_id}/revisions", response_model=list[RevisionOut])
 def list_revisions(parse_id: str, uow: UoW, settings: Settings, principal: Reader) -> Response:
     svc = _service(uow, settings, principal)
-    revisions = svc.revisions(svc.get(parse_id))
-    return _json([RevisionOut.of(r, d).model_dump(mode="json")
+    parse = svc.get(parse_id)
+    revisions = svc.revisions(parse)
+    approvals = {a.revision_number: a for a in svc.approvals(parse)}
+    return _json([RevisionOut.of(r, d, approvals.get(r.number)).model_dump(mode="json")
                   for r, d in zip(revisions, revision_diffs(revisions), strict=True)])
 
 
 @router.get("/v1/parses/{parse_id}/revisions/{number}", response_model=RevisionOut)
 def get_revision(parse_id: str, number: int, uow: UoW, settings: Settings, principal: Reader) -> Response:
+    """One revision, with its diff against the previous succeeded revision (`diff.against`)."""
     svc = _service(uow, settings, principal)
-    return _json(RevisionOut.of(svc.get_revision(svc.get(parse_id), number)).model_dump(mode="json"))
+    parse = svc.get(parse_id)
+    rev = svc.get_revision(parse, number)
+    approvals = {a.revision_number: a for a in svc.approvals(parse)}
+    return _json(RevisionOut.of(rev, revision_diff(rev, svc.previous_succeeded(rev)),
+                                approvals.get(number)).model_dump(mode="json"))
+
+
+@router.get("/v1/parses/{parse_id}/diff", response_model=RevisionDiffOut)
+def diff_two_revisions(parse_id: str, uow: UoW, settings: Settings, principal: Reader,
+                       from_revision: Annotated[int, Query(alias="from", ge=1, le=2**31 - 1)],
+                       to_revision: Annotated[int, Query(alias="to", ge=1, le=2**31 - 1)]) -> Response:
+    """Unified diffs of Y1 and of the program between any two revisions of a parse."""
+    svc = _service(uow, settings, principal)
+    parse = svc.get(parse_id)
+    d = diff_revisions(svc.get_revision(parse, from_revision), svc.get_revision(parse, to_revision))
+    return _json({"parse_id": parse.id, "from_revision": from_revision, "to_revision": to_revision, "y1": d["y1"],
+                  "program": d["program"]})
+
+
+@router.post("/v1/parses/{parse_id}/revisions/{number}/revert", response_model=RevisionOut,
+             status_code=status.HTTP_201_CREATED)
+def revert_to_revision(parse_id: str, number: int, uow: UoW, settings: Settings, principal: Reviewer,
+                       body: RevertCreate | None = None) -> Response:
+    """A new revision equal to revision `number`; the revisions in between are kept."""
+    body = body or RevertCreate()
+    svc = _service(uow, settings, principal)
+    parse = svc.get(parse_id)
+    rev = svc.revert(parse, number, author=body.author or principal.name, notes=body.notes)
+    uow.commit()
+    return _json(RevisionOut.of(rev, revision_diff(rev, svc.previous_succeeded(rev))).model_dump(mode="json"), 201,
+                 {"Location": f"/v1/parses/{parse.id}/revisions/{rev.number}"})
+
+
+@router.post("/v1/parses/{parse_id}/revisions/{number}/approval", response_model=ApprovalOut,
+             status_code=status.HTTP_201_CREATED,
+             responses={200: {"description": "Approved before: the recorded approval", "model": ApprovalOut},
+                        409: {"description": "The revision has not succeeded or has validation problems"}})
+def approve_revision(parse_id: str, number: int, uow: UoW, settings: Settings, principal: Reviewer) -> Response:
+    """Approve revision `number` (recorded with the approving key's name and the time)."""
+    svc = _service(uow, settings, principal)
+    approval, created = svc.approve(svc.get(parse_id), number, approved_by=principal.name, key_id=principal.key_id)
+    uow.commit()
+    return _json(ApprovalOut.data(approval), 201 if created else 200)
 
 
 @router.post("/v1/parses/{parse_id}/revisions", response_model=RevisionOut, status_code=status.HTTP_201_CREATED,

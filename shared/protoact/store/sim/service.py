@@ -44,6 +44,9 @@ class SimService:
             raise NotFound(f"no sim evaluation {str(sim_id)!r}")
         return row
 
+    def list(self, *, limit: int = 50, offset: int = 0) -> tuple[list[SimEvaluation], int]:
+        return self.repo.list(tenant_id=self.tenant_id, limit=limit, offset=offset)
+
     def record_submitted(self, row: SimEvaluation, remote_id: str, poll_in: float) -> None:
         row.remote_id = remote_id
         row.status = "running"
@@ -58,6 +61,8 @@ class SimService:
         row.progress = remote.get("progress") or row.progress
         if status == "succeeded":
             row.status, row.table, row.finished_at = "succeeded", remote.get("table") or {}, utcnow()
+            # file names only: the reviewer pages fetch each one from sim_runner by name
+            row.videos = [str(v).replace("\\", "/").rsplit("/", 1)[-1] for v in remote.get("videos") or []]
         elif status == "failed":
             row.status, row.finished_at = "failed", utcnow()
             row.error = {"detail": str(remote.get("error") or "sim_runner reported failure"), "code": "sim_failed"}
