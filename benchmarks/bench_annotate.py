@@ -46,7 +46,7 @@ def main() -> None:
     meta = tagger.meta
     print(f"model: {tagger.model_dir}")
     print(f"trained on: {meta.get('trained_on')}; features and hyper-parameters tuned on: {meta.get('tuned_on')}")
-    for label, s in (meta.get("scores") or {}).items():
+    for label, s in {**(meta.get("scores") or {}), **(meta.get("held_out_scores") or {})}.items():
         print(f"  recorded at training time on {label}: exact {s['exact_micro_f1']:.3f}, partial {s['partial_micro_f1']:.3f}")
 
     with tempfile.TemporaryDirectory() as tmp:

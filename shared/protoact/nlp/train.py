@@ -21,8 +21,8 @@ from protoact.nlp.corpus import Document, read_folder
 from protoact.nlp.scoring import EntityScores, format_table, score_entities, score_relations
 
 # what the feature set, the word clusters and the CRF's settings were chosen on
-TUNED_ON = ("wlp/dev (the feature set, gazetteer and word clusters were kept for their scores there; "
-            "c1, c2 and iterations were set once, not searched); the held-out fifth of wlp/train "
+TUNED_ON = ("wlp/dev (the feature set was chosen, and word clusters and gazetteer left out, by scores "
+            "there; c1, c2 and iterations were set once, not searched); the held-out fifth of wlp/train "
             "(--holdout-every 5) was used for no choice")
 # the types the team's target is stated over (issue 9); the model learns all WLP types
 MAIN_TYPES = ("Action", "Reagent", "Amount", "Concentration", "Time", "Temperature", "Speed", "Device",
