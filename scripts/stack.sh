@@ -1,9 +1,13 @@
 #!/usr/bin/env bash
 # Start the ProtoAct stack on embedded defaults and keep it serving until interrupted:
-#   - a Redis-compatible broker (redis-server, installed by scripts/setup_services.sh if missing),
-#   - SQLite (migrated with Alembic) and a local Chroma knowledge base under $PROTOACT_STACK_DIR,
+#   - a Redis broker with AOF persistence (redis-server, installed by scripts/setup_services.sh if missing),
+#   - SQLite (migrated with Alembic) under $PROTOACT_STACK_DIR,
+#   - a Chroma server (`chroma run`) holding the knowledge base, shared by the API and the worker,
 #   - a Celery worker (with the beat scheduler for the sweep),
 #   - the API on http://127.0.0.1:8000 (OpenAPI docs at /docs).
+# Each service is supervised: one that exits is started again (the others keep serving).
+# Secrets: outside development mode (PROTOACT_DEV_MODE=1, which scripts/run.sh sets) the API and the
+# worker refuse to start without PROTOACT_CALLBACK_SECRET (whsec_<base64>).
 # Then it sends a bundled example protocol (examples/<slug>/original_protocol.txt) through the API
 # and prints the resulting program. The same services run under docker-compose.yml for deployments;
 # only settings (PROTOACT_* variables) differ.
@@ -30,7 +34,14 @@ try: s.bind(("127.0.0.1",p))
 except OSError: s=socket.socket(); s.bind(("127.0.0.1",0))
 print(s.getsockname()[1]); s.close()' "$1"; }
 
+if [ "${PROTOACT_DEV_MODE:-0}" != "1" ] && [ -z "${PROTOACT_CALLBACK_SECRET:-}" ]; then
+  echo "stack: set PROTOACT_CALLBACK_SECRET (whsec_<base64 of 32 random bytes>), or PROTOACT_DEV_MODE=1 on a" \
+       "development machine (scripts/run.sh does)" >&2
+  exit 2
+fi
+
 REDIS_PORT="$(free_port "${STACK_REDIS_PORT:-6379}")"
+CHROMA_PORT="$(free_port "${STACK_CHROMA_PORT:-8001}")"
 if ! "$PY" -c "import socket; s=socket.socket(); s.bind(('127.0.0.1', $API_PORT))" 2>/dev/null; then
   echo "stack: port $API_PORT is taken; set PROTOACT_API_PORT" >&2; exit 1
 fi
@@ -38,6 +49,7 @@ fi
 export PROTOACT_DATABASE_URL="${PROTOACT_DATABASE_URL:-sqlite:///$STATE/protoact.db}"
 export PROTOACT_BROKER_URL="${PROTOACT_BROKER_URL:-redis://127.0.0.1:$REDIS_PORT/0}"
 export PROTOACT_KB_DIR="${PROTOACT_KB_DIR:-$STATE/kb}"
+export PROTOACT_KB_URL="${PROTOACT_KB_URL:-http://127.0.0.1:$CHROMA_PORT}"
 export PROTOACT_KB_UPLOADS_DIR="${PROTOACT_KB_UPLOADS_DIR:-$STATE/kb_uploads}"
 export PROTOACT_API_PORT="$API_PORT"
 export PYTHONPATH="$ROOT${PYTHONPATH:+:$PYTHONPATH}"
@@ -52,22 +64,39 @@ cleanup() {
 trap 'cleanup; exit 130' INT TERM
 trap cleanup EXIT
 
-redis-server --port "$REDIS_PORT" --bind 127.0.0.1 --save "" --appendonly no --dir "$STATE" \
-  >"$STATE/redis.log" 2>&1 &
-PIDS+=($!)
-echo "stack: redis on 127.0.0.1:$REDIS_PORT (log $STATE/redis.log)"
+# supervise NAME LOG CMD...: run CMD, and run it again whenever it exits, until the stack stops.
+supervise() {
+  local name="$1" log="$2"; shift 2
+  (
+    child=""
+    trap '[ -n "$child" ] && kill -TERM "$child" 2>/dev/null; wait "$child" 2>/dev/null; exit 0' TERM INT
+    while true; do
+      "$@" >>"$log" 2>&1 &
+      child=$!
+      wait "$child" && rc=0 || rc=$?
+      echo "stack: $name exited (status $rc); starting it again in 1 s (log $log)" >&2
+      sleep 1
+    done
+  ) &
+  PIDS+=($!)
+}
+
+supervise redis "$STATE/redis.log" redis-server --port "$REDIS_PORT" --bind 127.0.0.1 --save "" \
+  --appendonly yes --appendfsync everysec --dir "$STATE"
+echo "stack: redis on 127.0.0.1:$REDIS_PORT with AOF persistence (log $STATE/redis.log)"
+
+supervise chroma "$STATE/chroma.log" env ANONYMIZED_TELEMETRY=False "$(dirname "$PY")/chroma" run \
+  --path "$PROTOACT_KB_DIR" --host 127.0.0.1 --port "$CHROMA_PORT"
+echo "stack: chroma server on $PROTOACT_KB_URL (data $PROTOACT_KB_DIR, log $STATE/chroma.log)"
 
 "$PY" -m protoact_api.cli migrate
 echo "stack: database $PROTOACT_DATABASE_URL migrated"
 
-"$PY" -m celery -A protoact_worker.celery_app:app worker -B --schedule "$STATE/beat-schedule" \
-  -c "${PROTOACT_WORKER_CONCURRENCY:-2}" -Q protoact,protoact.maintenance -l info \
-  >"$STATE/worker.log" 2>&1 &
-PIDS+=($!)
+supervise worker "$STATE/worker.log" "$PY" -m celery -A protoact_worker.celery_app:app worker -B \
+  --schedule "$STATE/beat-schedule" -c "${PROTOACT_WORKER_CONCURRENCY:-2}" -Q protoact,protoact.maintenance -l info
 echo "stack: celery worker started (log $STATE/worker.log)"
 
-"$PY" -m protoact_api.cli serve --host 127.0.0.1 --port "$API_PORT" >"$STATE/api.log" 2>&1 &
-PIDS+=($!)
+supervise api "$STATE/api.log" "$PY" -m protoact_api.cli serve --host 127.0.0.1 --port "$API_PORT"
 
 "$PY" - "$API_PORT" <<'PYEOF'
 import sys, time, httpx
@@ -132,5 +161,4 @@ PYEOF
 fi
 
 echo "stack: serving on http://127.0.0.1:$API_PORT; Ctrl-C to stop"
-wait -n "${PIDS[@]}" || true
-echo "stack: a service exited; see the logs in $STATE" >&2
+wait
