@@ -100,14 +100,17 @@ class Postgres:
 
 
 class Redis:
-    def __init__(self) -> None:
+    def __init__(self, appendonly: bool = False) -> None:
         self.port = free_port()
         self.root = Path(tempfile.mkdtemp(prefix="protoact-redis-"))
         self.proc: subprocess.Popen | None = None
+        self.appendonly = appendonly
 
     def start(self) -> Redis:
+        """Start (again, on the same port and folder: with AOF the data comes back)."""
         self.proc = subprocess.Popen(["redis-server", "--port", str(self.port), "--bind", "127.0.0.1", "--save", "",
-                                      "--appendonly", "no", "--dir", str(self.root)],
+                                      "--appendonly", "yes" if self.appendonly else "no", "--appendfsync", "everysec",
+                                      "--dir", str(self.root)],
                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
         import redis
 
@@ -116,6 +119,11 @@ class Redis:
 
     def url(self, db: int = 0) -> str:
         return f"redis://127.0.0.1:{self.port}/{db}"
+
+    def kill9(self) -> None:
+        assert self.proc is not None
+        self.proc.kill()
+        self.proc.wait(10)
 
     def stop(self) -> None:
         if self.proc and self.proc.poll() is None:

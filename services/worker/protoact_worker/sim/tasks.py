@@ -13,7 +13,7 @@ from protoact.errors import TransientBackendError
 from protoact.outbound import OutboundPolicy
 from protoact.store import tasknames
 from protoact.store.db import utcnow
-from protoact.store.sim.service import TERMINAL, SimService
+from protoact.store.sim.service import TERMINAL, SimService, code_of
 
 from protoact_worker import runtime
 from protoact_worker.jobs import job_task
@@ -66,8 +66,10 @@ def submit_sim_task(self: Any, *, sim_id: str) -> str:
             return "skipped"
         remote = _json(resp)
         if resp.status_code not in (200, 201, 202) or "id" not in remote:
-            svc.fail(row, f"sim_runner refused the job: HTTP {resp.status_code}: {resp.text[:500]}",
-                     code="sim_refused")
+            # sim_runner answers RFC 9457 problem details: keep its code and detail.
+            svc.fail(row, f"sim_runner refused the job: {remote.get('detail') or resp.text[:500]}",
+                     code=code_of(remote) if remote.get("type") else "sim_refused",
+                     status=int(remote.get("status") or resp.status_code), title=remote.get("title") or "Refused")
         else:
             svc.record_submitted(row, str(remote["id"]), poll_in=s.sim_poll_interval_s)
         uow.commit()

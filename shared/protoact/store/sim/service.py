@@ -21,6 +21,19 @@ from protoact.store.values import check_value
 TERMINAL = ("succeeded", "failed")
 
 
+def sim_problem(detail: str, *, code: str, status: int = 502, title: str = "Simulation failed") -> dict[str, Any]:
+    return {"type": f"https://protoact.dev/problems/{code.replace('_', '-')}", "title": title, "status": status,
+            "detail": detail, "code": code}
+
+
+def code_of(problem: dict[str, Any]) -> str:
+    """The problem's `code`; sim_runner bodies without one are named by their `type`'s last part."""
+    if problem.get("code"):
+        return str(problem["code"])
+    slug = str(problem.get("type") or "").rstrip("/").rsplit("/", 1)[-1]
+    return slug.replace("-", "_") or "sim_refused"
+
+
 class SimService:
     def __init__(self, session: Session, tenant_id: uuid.UUID | None = None):
         self.session = session
@@ -60,7 +73,7 @@ class SimService:
             row.status, row.table, row.finished_at = "succeeded", remote.get("table") or {}, utcnow()
         elif status == "failed":
             row.status, row.finished_at = "failed", utcnow()
-            row.error = {"detail": str(remote.get("error") or "sim_runner reported failure"), "code": "sim_failed"}
+            row.error = sim_problem(str(remote.get("error") or "sim_runner reported failure"), code="sim_failed")
         elif utcnow() > deadline:
             self.fail(row, "sim evaluation did not finish in time")
             return
@@ -70,9 +83,11 @@ class SimService:
             outbox.enqueue(self.session, tasknames.SIM_POLL, sim_id=row.id, countdown=poll_in)
         self.session.flush()
 
-    def fail(self, row: SimEvaluation, detail: str, code: str = "sim_failed") -> None:
+    def fail(self, row: SimEvaluation, detail: str, code: str = "sim_failed", status: int = 502,
+             title: str = "Simulation failed") -> None:
+        """Record the failure as a problem-details object (the same shape the API and sim_runner use)."""
         row.status, row.finished_at = "failed", utcnow()
-        row.error = {"detail": detail, "code": code}
+        row.error = sim_problem(detail, code=code, status=status, title=title)
         self.session.flush()
 
     def resend_stale(self, before: datetime) -> int:
