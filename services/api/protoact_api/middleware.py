@@ -50,13 +50,7 @@ class GateMiddleware:
         if scope["type"] != "http" or not path.startswith(API_PREFIX):
             await self.app(scope, receive, send)
             return
-        limiter = self.state.limiter
         client = (scope.get("client") or ("unknown", 0))[0]
-        verdict = await limiter.client(client)
-        if not verdict.allowed:
-            await self._refuse(RateLimited(f"too many requests from this address (limit {verdict.limit})",
-                                           retry_after_s=verdict.retry_after_s), scope, receive, send)
-            return
         query = scope.get("query_string", b"")
         if b"%00" in query.lower() or b"\x00" in query:
             await self._refuse(InputError("the query string contains a NUL character",
@@ -77,7 +71,12 @@ class GateMiddleware:
                                            f"{headers.get('content-type') or 'no content type'!r}")
                 await self._refuse(err, scope, receive, send)
                 return
-        if not path.startswith(SIGNED_PREFIX):
+        if path.startswith(SIGNED_PREFIX):
+            verdict = await self.state.limiter.client(client)
+            if not verdict.allowed:
+                await self._refuse(self._limited_by(verdict, "this address"), scope, receive, send)
+                return
+        else:
             principal = await self._authenticate(client, api_key_of(headers), scope, receive, send)
             if principal is None:
                 return
@@ -91,6 +90,10 @@ class GateMiddleware:
         limiter = self.state.limiter
         principal = self.state.key_cache.get(key) if key else None
         if principal is None:
+            verdict = await limiter.client(client)  # counted before any lookup
+            if not verdict.allowed:
+                await self._refuse(self._limited_by(verdict, "this address"), scope, receive, send)
+                return None
             if not key:
                 await self._refuse(Unauthorized("missing API key: send `Authorization: Bearer <key>` or "
                                                 "`X-API-Key: <key>`"), scope, receive, send)
@@ -110,12 +113,17 @@ class GateMiddleware:
                 await self._refuse(exc, scope, receive, send)
                 return None
             self.state.key_cache.put(key, principal)
-        verdict = await limiter.key(principal.key_id)
+            verdict = await limiter.hit((limiter.per_key, "key", principal.key_id))
+        else:  # the hot path: address and key counted in one round trip
+            verdict = await limiter.client_and_key(client, principal.key_id)
         if not verdict.allowed:
-            await self._refuse(RateLimited(f"too many requests with this API key (limit {verdict.limit})",
-                                           retry_after_s=verdict.retry_after_s), scope, receive, send)
+            await self._refuse(self._limited_by(verdict, "this address or API key"), scope, receive, send)
             return None
         return principal
+
+    @staticmethod
+    def _limited_by(verdict: Any, what: str) -> RateLimited:
+        return RateLimited(f"too many requests from {what} (limit {verdict.limit})", retry_after_s=verdict.retry_after_s)
 
     def _limited(self, receive: Any) -> Any:
         seen = 0
