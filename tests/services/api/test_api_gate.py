@@ -81,11 +81,14 @@ def test_method_not_allowed_says_what_is(pg_stack):
 
 
 def test_services_refuse_to_start_on_default_secrets_outside_development_mode(pg_stack):
+    from sqlalchemy.engine import make_url
+
+    url = make_url(pg_stack.db_url)
+    no_password = url.set(password=None).render_as_string(hide_password=False)
+    default_password = url.set(password="protoact").render_as_string(hide_password=False)
     for overrides in ({"callback_secret": None}, {"callback_secret": "change-me"},
                       {"callback_secret": "protoact-dev-callback-secret"},
-                      {"database_url": pg_stack.db_url.replace("test-only-pw-", "").split("@")[0].rsplit(":", 1)[0]
-                       + "@" + pg_stack.db_url.split("@", 1)[1]},
-                      {"database_url": pg_stack.db_url.replace(pg_stack.db_url.split(":")[2].split("@")[0], "protoact")}):
+                      {"database_url": no_password}, {"database_url": default_password}):
         with pytest.raises(ConfigurationError, match="refuses to start"):
             create_app(pg_stack.api_settings(**overrides))
     # Development mode (what scripts/run.sh sets) starts, with the built-in secret.

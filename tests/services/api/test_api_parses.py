@@ -22,6 +22,12 @@ def test_create_parse_poll_and_fetch_program(stack, protocol_text):
     assert {"proto_rag_ms", "act_schema_ms", "total_ms", "queue_wait_ms"} <= set(parse["timings"])
     assert validate_program(parse["program"]) == []
 
+    # The poll itself is conditional: the same state again is a bodiless 304.
+    polled = stack.client.get(f"/v1/parses/{parse['id']}", headers=stack.lims)
+    assert polled.json() == parse and polled.headers["ETag"]
+    same = stack.client.get(f"/v1/parses/{parse['id']}", headers={**stack.lims, "If-None-Match": polled.headers["ETag"]})
+    assert same.status_code == 304 and same.content == b""
+
     prog = stack.client.get(f"/v1/parses/{parse['id']}/program", headers=stack.lims)
     assert prog.status_code == 200 and prog.headers["content-type"].startswith("application/json")
     assert prog.json() == parse["program"]

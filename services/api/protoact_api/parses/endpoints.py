@@ -61,12 +61,12 @@ def list_protocol_parses(protocol_id: str, uow: UoW, settings: Settings, princip
 @router.get("/v1/parses/{parse_id}", response_model=ParseOut, responses=NOT_MODIFIED)
 async def get_parse(parse_id: str, db: DB, settings: Settings, principal: Reader,
                     if_none_match: Annotated[str | None, Header()] = None) -> Response:
-    # The hot polling endpoint: one thread-pool hop for one SQL statement, the stored JSON encoded
-    # once, and an ETag so that a poller that has seen this state gets a bodiless 304.
+    # The hot polling endpoint: one thread-pool hop for one SQL statement, the stored JSON passed
+    # through as stored (never decoded and re-encoded), and an ETag so that a poller that has seen
+    # this state gets a bodiless 304.
     def read() -> bytes:
         with db.read_only() as uow:
-            parse, rev = _service(uow, settings, principal).get_with_current(parse_id)
-            return encode_json(ParseOut.data(parse, rev))
+            return encode_json(_service(uow, settings, principal).current_view(parse_id))
 
     return _conditional(await run_in_threadpool(read), if_none_match, {})
 

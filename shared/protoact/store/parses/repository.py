@@ -4,7 +4,7 @@ import uuid
 from datetime import datetime
 from typing import Any
 
-from sqlalchemy import func, or_, select, update
+from sqlalchemy import Text, cast, func, or_, select, update
 from sqlalchemy.orm import Session
 
 from protoact.store.db import utcnow
@@ -31,6 +31,25 @@ class ParseRepository:
             q = q.where(Parse.tenant_id == tenant_id)
         row = self.session.execute(q).first()
         return (row[0], row[1]) if row else None
+
+    def current_view(self, parse_id: uuid.UUID, tenant_id: uuid.UUID | None = None) -> Any | None:
+        """What GET /v1/parses/{id} shows, in one statement: scalar columns, the two texts pulled out of
+        the stage results by the database (not the whole results), and the JSON columns as their
+        stored text, to be passed on without decoding."""
+        latest = (select(func.max(Revision.number)).where(Revision.parse_id == Parse.id,
+                                                         Revision.status == JobStatus.SUCCEEDED.value)
+                  .correlate(Parse).scalar_subquery())
+        raw = lambda column: cast(column, Text)  # noqa: E731
+        q = (select(Parse.id, Parse.protocol_id, Parse.batch_id, Parse.status, Parse.stage, raw(Parse.error),
+                    Parse.backend, Parse.model, raw(Parse.options), Parse.notes,
+                    Parse.rag_result["y0"].as_string(), Parse.refine_result["y1"].as_string(),
+                    raw(Parse.timings), Parse.attempts, Parse.created_at, Parse.started_at, Parse.finished_at,
+                    Revision.number, Revision.y1, raw(Revision.program), raw(Revision.validation))
+             .outerjoin(Revision, (Revision.parse_id == Parse.id) & (Revision.number == latest))
+             .where(Parse.id == parse_id))
+        if tenant_id is not None:
+            q = q.where(Parse.tenant_id == tenant_id)
+        return self.session.execute(q).first()
 
     def add(self, row: Parse | Revision | JobEvent) -> None:
         self.session.add(row)

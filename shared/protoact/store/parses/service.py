@@ -29,6 +29,29 @@ from protoact.store.values import check_value
 DEFAULT_OPTIONS = {"use_rag": True, "top_k": 5, "allow_invalid": False}
 
 
+class RawJSON:
+    """A JSON value exactly as the database stored it (valid JSON text), for encoders that can embed
+    it without parsing (orjson.Fragment). A plain class, not a dataclass: encoders must not take it
+    apart."""
+
+    __slots__ = ("text",)
+
+    def __init__(self, text: str):
+        self.text = text
+
+    @classmethod
+    def of(cls, text: str | None) -> RawJSON | None:
+        return None if text is None or text == "null" else cls(text)
+
+
+def _utc(value: datetime | None) -> datetime | None:
+    from datetime import UTC
+
+    if value is None:
+        return None
+    return value.replace(tzinfo=UTC) if value.tzinfo is None else value.astimezone(UTC)
+
+
 def _ms(a: datetime | None, b: datetime | None) -> float | None:
     return round((b - a).total_seconds() * 1000, 3) if a and b else None
 
@@ -84,6 +107,20 @@ class ParseService:
         if found is None:
             raise NotFound(f"no parse {str(parse_id)!r}")
         return found
+
+    def current_view(self, parse_id: str | uuid.UUID) -> dict[str, Any]:
+        """The parse as GET /v1/parses/{id} shows it; JSON values are `RawJSON` (stored text, undecoded)."""
+        row = self.repo.current_view(to_uuid(parse_id, "parse"), self.tenant_id)
+        if row is None:
+            raise NotFound(f"no parse {str(parse_id)!r}")
+        (pid, protocol_id, batch_id, status, stage, error, backend, model, options, notes, y0, refine_y1, timings,
+         attempts, created_at, started_at, finished_at, number, rev_y1, program, validation) = row
+        return {"id": pid, "protocol_id": protocol_id, "batch_id": batch_id, "status": status, "stage": stage,
+                "error": RawJSON.of(error), "backend": backend, "model": model, "options": RawJSON.of(options),
+                "notes": notes, "y0": y0, "y1": rev_y1 if number is not None else refine_y1,
+                "program": RawJSON.of(program), "validation": RawJSON.of(validation), "revision": number,
+                "timings": RawJSON.of(timings) or {}, "attempts": attempts, "created_at": _utc(created_at),
+                "started_at": _utc(started_at), "finished_at": _utc(finished_at)}
 
     def current_revision(self, parse: Parse) -> Revision | None:
         return self.repo.latest_succeeded(parse.id)
@@ -390,4 +427,4 @@ def revision_diffs(revisions: list[Revision]) -> list[dict[str, Any]]:
     return out
 
 
-__all__ = ["ACTIVE", "ClaimedStage", "ParseService", "revision_diffs", "validation_report"]
+__all__ = ["ACTIVE", "ClaimedStage", "ParseService", "RawJSON", "revision_diffs", "validation_report"]
