@@ -117,7 +117,12 @@ def _allowed_methods(request: Request) -> str:
 
 
 async def problem_handler(request: Request, exc: Exception) -> Response:
-    """The single exception handler (registered for every exception type the app can raise)."""
+    """The single exception handler (registered for every exception type the app can raise). The
+    reviewer pages get the same error as an HTML page (or a redirect to sign in)."""
+    from protoact_api.ui.errors import error_page, is_ui_request
+
+    if is_ui_request(request):
+        return error_page(request, to_protoact_error(exc))
     response = problem_response(exc, instance=request.url.path)
     if response.status_code == 405:
         response.headers["Allow"] = _allowed_methods(request)

@@ -8,7 +8,7 @@ from sqlalchemy import Text, cast, func, or_, select, update
 from sqlalchemy.orm import Session
 
 from protoact.store.db import utcnow
-from protoact.store.parses.models import ACTIVE, JobEvent, JobStatus, Parse, Revision
+from protoact.store.parses.models import ACTIVE, Approval, JobEvent, JobStatus, Parse, Revision
 
 
 class ParseRepository:
@@ -20,17 +20,22 @@ class ParseRepository:
         return self.session.get(Parse, parse_id)
 
     def get_with_current(self, parse_id: uuid.UUID, tenant_id: uuid.UUID | None = None
-                         ) -> tuple[Parse, Revision | None] | None:
-        """The parse and its latest succeeded revision, in one statement."""
+                         ) -> tuple[Parse, Revision | None, Approval | None] | None:
+        """The parse, its latest succeeded revision and its latest approval, in one statement."""
         latest = (select(func.max(Revision.number)).where(Revision.parse_id == Parse.id,
                                                          Revision.status == JobStatus.SUCCEEDED.value)
                   .correlate(Parse).scalar_subquery())
-        q = (select(Parse, Revision).outerjoin(Revision, (Revision.parse_id == Parse.id) & (Revision.number == latest))
+        approved = (select(Approval.id).where(Approval.parse_id == Parse.id)
+                    .order_by(Approval.approved_at.desc(), Approval.revision_number.desc()).limit(1)
+                    .correlate(Parse).scalar_subquery())
+        q = (select(Parse, Revision, Approval)
+             .outerjoin(Revision, (Revision.parse_id == Parse.id) & (Revision.number == latest))
+             .outerjoin(Approval, Approval.id == approved)
              .where(Parse.id == parse_id))
         if tenant_id is not None:
             q = q.where(Parse.tenant_id == tenant_id)
         row = self.session.execute(q).first()
-        return (row[0], row[1]) if row else None
+        return (row[0], row[1], row[2]) if row else None
 
     def current_view(self, parse_id: uuid.UUID, tenant_id: uuid.UUID | None = None) -> Any | None:
         """What GET /v1/parses/{id} shows, in one statement: scalar columns, the two texts pulled out of
@@ -39,13 +44,19 @@ class ParseRepository:
         latest = (select(func.max(Revision.number)).where(Revision.parse_id == Parse.id,
                                                          Revision.status == JobStatus.SUCCEEDED.value)
                   .correlate(Parse).scalar_subquery())
+        approved = (select(Approval.id).where(Approval.parse_id == Parse.id)
+                    .order_by(Approval.approved_at.desc(), Approval.revision_number.desc()).limit(1)
+                    .correlate(Parse).scalar_subquery())
         raw = lambda column: cast(column, Text)  # noqa: E731
         q = (select(Parse.id, Parse.protocol_id, Parse.batch_id, Parse.status, Parse.stage, raw(Parse.error),
                     Parse.backend, Parse.model, raw(Parse.options), Parse.notes,
                     Parse.rag_result["y0"].as_string(), Parse.refine_result["y1"].as_string(),
                     raw(Parse.timings), Parse.attempts, Parse.created_at, Parse.started_at, Parse.finished_at,
-                    Revision.number, Revision.y1, raw(Revision.program), raw(Revision.validation))
+                    Revision.number, Revision.y1, raw(Revision.program), raw(Revision.validation),
+                    raw(Revision.trace), raw(Revision.sentences), Approval.revision_number, Approval.approved_by,
+                    Approval.approved_by_key_id, Approval.approved_at)
              .outerjoin(Revision, (Revision.parse_id == Parse.id) & (Revision.number == latest))
+             .outerjoin(Approval, Approval.id == approved)
              .where(Parse.id == parse_id))
         if tenant_id is not None:
             q = q.where(Parse.tenant_id == tenant_id)
@@ -113,6 +124,29 @@ class ParseRepository:
         return list(self.session.scalars(select(Parse).where(Parse.protocol_id == protocol_id)
                                          .order_by(Parse.created_at)))
 
+    def search(self, *, tenant_id: uuid.UUID | None, status: str | None = None, text: str | None = None,
+               batch_id: uuid.UUID | None = None, protocol_id: uuid.UUID | None = None, limit: int = 50,
+               offset: int = 0) -> tuple[list[Parse], int]:
+        """Newest first; `text` matches the protocol's title or external id (case-insensitive)."""
+        from protoact.store.protocols.models import Protocol
+
+        q = select(Parse).join(Protocol, Protocol.id == Parse.protocol_id)
+        if tenant_id is not None:
+            q = q.where(Parse.tenant_id == tenant_id)
+        if status:
+            q = q.where(Parse.status == status)
+        if batch_id is not None:
+            q = q.where(Parse.batch_id == batch_id)
+        if protocol_id is not None:
+            q = q.where(Parse.protocol_id == protocol_id)
+        if text:
+            needle = text.lower()
+            q = q.where(or_(func.lower(Protocol.title).contains(needle, autoescape=True),
+                            func.lower(Protocol.external_id).contains(needle, autoescape=True)))
+        total = self.session.scalar(select(func.count()).select_from(q.subquery())) or 0
+        rows = self.session.scalars(q.order_by(Parse.created_at.desc(), Parse.id).limit(limit).offset(offset))
+        return list(rows), total
+
     # -- revisions -----------------------------------------------------------------------------
     def get_revision(self, revision_id: uuid.UUID) -> Revision | None:
         return self.session.get(Revision, revision_id)
@@ -120,6 +154,10 @@ class ParseRepository:
     def revisions(self, parse_id: uuid.UUID) -> list[Revision]:
         return list(self.session.scalars(select(Revision).where(Revision.parse_id == parse_id)
                                          .order_by(Revision.number)))
+
+    def revision_by_number(self, parse_id: uuid.UUID, number: int) -> Revision | None:
+        return self.session.scalars(select(Revision).where(Revision.parse_id == parse_id,
+                                                           Revision.number == number)).first()
 
     def latest_succeeded(self, parse_id: uuid.UUID, before_number: int | None = None) -> Revision | None:
         q = select(Revision).where(Revision.parse_id == parse_id, Revision.status == JobStatus.SUCCEEDED.value)
@@ -165,6 +203,27 @@ class ParseRepository:
                                    Revision.heartbeat_at < stale_before)
             .values(claim_token=None, heartbeat_at=utcnow()).execution_options(synchronize_session=False))
         return res.rowcount == 1
+
+    # -- approvals -----------------------------------------------------------------------------
+    def approval_of(self, revision_id: uuid.UUID) -> Approval | None:
+        return self.session.scalars(select(Approval).where(Approval.revision_id == revision_id)).first()
+
+    def approvals(self, parse_id: uuid.UUID) -> list[Approval]:
+        return list(self.session.scalars(select(Approval).where(Approval.parse_id == parse_id)
+                                         .order_by(Approval.approved_at, Approval.revision_number)))
+
+    def latest_approval(self, parse_id: uuid.UUID) -> Approval | None:
+        return self.session.scalars(select(Approval).where(Approval.parse_id == parse_id)
+                                    .order_by(Approval.approved_at.desc(), Approval.revision_number.desc())
+                                    .limit(1)).first()
+
+    def latest_approvals(self, parse_ids: list[uuid.UUID]) -> dict[uuid.UUID, Approval]:
+        out: dict[uuid.UUID, Approval] = {}
+        if parse_ids:
+            for a in self.session.scalars(select(Approval).where(Approval.parse_id.in_(parse_ids))
+                                          .order_by(Approval.approved_at)):
+                out[a.parse_id] = a
+        return out
 
     # -- events --------------------------------------------------------------------------------
     def event(self, parse_id: uuid.UUID, kind: str, *, stage: str | None = None,
