@@ -12,11 +12,17 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from service_servers import REPO, Chroma, Postgres, Redis, Worker, alembic_config, missing_binaries
+from service_servers import (
+    CALLBACK_SECRET,
+    REPO,
+    Chroma,
+    Postgres,
+    Redis,
+    Worker,
+    alembic_config,
+    missing_binaries,
+)
 
-# A Standard Webhooks secret made for the tests (not a published default: the stacks run outside
-# development mode, as a deployment would).
-CALLBACK_SECRET = "whsec_dGVzdC1vbmx5LWNhbGxiYWNrLXNlY3JldC1mb3ItcHJvdG9hY3Q="
 LOOPBACK = '["127.0.0.0/8", "::1/128", "localhost"]'
 FAST_JOB_SETTINGS = {
     # Short limits so that a killed worker's stages are swept within seconds.

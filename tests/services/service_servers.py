@@ -16,6 +16,9 @@ from collections.abc import Callable
 from pathlib import Path
 
 PG_BIN = Path("/usr/lib/postgresql/15/bin")
+# A Standard Webhooks secret made for the tests (not a published default: the stacks run outside
+# development mode, as a deployment would).
+CALLBACK_SECRET = "whsec_dGVzdC1vbmx5LWNhbGxiYWNrLXNlY3JldC1mb3ItcHJvdG9hY3Q="
 REPO = Path(__file__).resolve().parents[2]
 
 

@@ -5,8 +5,7 @@ from __future__ import annotations
 
 import time
 
-from conftest import CALLBACK_SECRET
-from service_servers import LoopbackHTTPServer
+from service_servers import CALLBACK_SECRET, LoopbackHTTPServer
 from standardwebhooks import Webhook
 
 
