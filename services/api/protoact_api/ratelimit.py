@@ -27,12 +27,46 @@ class Verdict:
 ALLOW = Verdict(True)
 
 
+class _MemoryCounter:
+    """The three Redis calls the limiter makes, on a dict (windows expire when their key changes)."""
+
+    def __init__(self) -> None:
+        self.counts: dict[str, int] = {}
+
+    def pipeline(self, transaction: bool = False) -> _MemoryCounter:
+        self.ops: list[str] = []
+        return self
+
+    def incr(self, key: str) -> None:
+        self.ops.append(key)
+
+    def expire(self, key: str, seconds: int, nx: bool = False) -> None:
+        self.ops.append("")
+
+    async def execute(self) -> list[int]:
+        if len(self.counts) > 100_000:
+            self.counts.clear()
+        out = []
+        for key in self.ops:
+            if key:
+                self.counts[key] = self.counts.get(key, 0) + 1
+                out.append(self.counts[key])
+            else:
+                out.append(1)
+        return out
+
+    async def get(self, key: str) -> int | None:
+        return self.counts.get(key)
+
+
 class RateLimiter:
     def __init__(self, storage_url: str, *, per_ip: str, per_key: str, auth_failures_per_ip: str,
                  timeout_s: float = 0.5, pause_s: float = 5.0):
         import redis.asyncio as aioredis
 
-        self.redis = aioredis.Redis.from_url(storage_url, socket_timeout=timeout_s, socket_connect_timeout=timeout_s)
+        # memory://: counted in this process only (a single-process API, tests).
+        self.redis = (_MemoryCounter() if storage_url.startswith("memory://") else
+                      aioredis.Redis.from_url(storage_url, socket_timeout=timeout_s, socket_connect_timeout=timeout_s))
         self.per_ip = parse(per_ip)
         self.per_key = parse(per_key)
         self.auth_failures = parse(auth_failures_per_ip)

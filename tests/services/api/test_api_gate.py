@@ -84,7 +84,7 @@ def test_services_refuse_to_start_on_default_secrets_outside_development_mode(pg
     from sqlalchemy.engine import make_url
 
     url = make_url(pg_stack.db_url)
-    no_password = url.set(password=None).render_as_string(hide_password=False)
+    no_password = f"{url.drivername}://{url.username}@{url.host}:{url.port}/{url.database}"
     default_password = url.set(password="protoact").render_as_string(hide_password=False)
     for overrides in ({"callback_secret": None}, {"callback_secret": "change-me"},
                       {"callback_secret": "protoact-dev-callback-secret"},
