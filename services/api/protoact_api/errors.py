@@ -80,6 +80,13 @@ def to_protoact_error(exc: BaseException) -> ProtoActError:
         if cls is ProtoActError:
             err.status = exc.status_code
         return err
+    from sqlalchemy.exc import DBAPIError, OperationalError
+
+    if isinstance(exc, OperationalError) or (isinstance(exc, DBAPIError) and exc.connection_invalidated):
+        log.warning("database unavailable: %s", exc)
+        err = Unavailable("the database connection was lost or refused; try again")
+        err.retry_after_s = 1
+        return err
     log.exception("unhandled error", exc_info=exc)
     return ProtoActError("internal error; see the server log")
 

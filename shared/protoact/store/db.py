@@ -83,7 +83,11 @@ def make_engine(url: str, *, echo: bool = False, pool_size: int = 10) -> Engine:
         engine = create_engine(url, echo=echo, connect_args={"timeout": 30, "check_same_thread": False})
         event.listen(engine, "connect", _sqlite_pragmas)
         return engine
-    return create_engine(url, echo=echo, pool_size=pool_size, max_overflow=pool_size, pool_pre_ping=True)
+    # No pre-ping (it doubled the round trips of every request): a connection that died with the
+    # server fails its statement once, SQLAlchemy then drops the pool's older connections, the API
+    # answers that one request 503 (Retry-After) and the worker retries the task.
+    return create_engine(url, echo=echo, pool_size=pool_size, max_overflow=pool_size, pool_pre_ping=False,
+                         pool_recycle=1800)
 
 
 class UnitOfWork:
