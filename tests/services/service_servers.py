@@ -16,6 +16,9 @@ from collections.abc import Callable
 from pathlib import Path
 
 PG_BIN = Path("/usr/lib/postgresql/15/bin")
+# A Standard Webhooks secret made for the tests (not a published default: the stacks run outside
+# development mode, as a deployment would).
+CALLBACK_SECRET = "whsec_dGVzdC1vbmx5LWNhbGxiYWNrLXNlY3JldC1mb3ItcHJvdG9hY3Q="
 REPO = Path(__file__).resolve().parents[2]
 
 
@@ -100,14 +103,17 @@ class Postgres:
 
 
 class Redis:
-    def __init__(self) -> None:
+    def __init__(self, appendonly: bool = False) -> None:
         self.port = free_port()
         self.root = Path(tempfile.mkdtemp(prefix="protoact-redis-"))
         self.proc: subprocess.Popen | None = None
+        self.appendonly = appendonly
 
     def start(self) -> Redis:
+        """Start (again, on the same port and folder: with AOF the data comes back)."""
         self.proc = subprocess.Popen(["redis-server", "--port", str(self.port), "--bind", "127.0.0.1", "--save", "",
-                                      "--appendonly", "no", "--dir", str(self.root)],
+                                      "--appendonly", "yes" if self.appendonly else "no", "--appendfsync", "everysec",
+                                      "--dir", str(self.root)],
                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
         import redis
 
@@ -116,6 +122,11 @@ class Redis:
 
     def url(self, db: int = 0) -> str:
         return f"redis://127.0.0.1:{self.port}/{db}"
+
+    def kill9(self) -> None:
+        assert self.proc is not None
+        self.proc.kill()
+        self.proc.wait(10)
 
     def stop(self) -> None:
         if self.proc and self.proc.poll() is None:
