@@ -24,9 +24,12 @@ class ProtoActSettings(BaseSettings):
     data_root: Path = Field(default=PROJECT_ROOT.parent / "shared", description="The team's read-only data folder")
     examples_dir: Path = Field(default=PROJECT_ROOT / "examples")
     scibert_model_path: Path | None = Field(default=None, description="Local SciBERT model folder for SciBERTScore")
+    tagger_model_dir: Path | None = Field(default=None, description="Entity tagger model folder (default: the shipped one)")
 
     # Knowledge base / retrieval
     kb_dir: Path = Field(default=Path.home() / ".protoact" / "kb")
+    kb_url: str | None = Field(default=None, description="A Chroma server (`chroma run`) shared by several processes; "
+                                                         "unset: open kb_dir in this process")
     kb_collection: str = "protoact_examples"
     kb_chunk_size: int = 1200
     kb_chunk_overlap: int = 150
@@ -44,6 +47,8 @@ class ProtoActSettings(BaseSettings):
     llm_structured_output: str = Field(
         default="auto", description="auto | json_schema | json_object_schema | tool_call | json_object")
     llm_max_tokens: int | None = None
+    # hybrid backend: also send the protocol sentences the rules parser leaves out to the LLM
+    hybrid_llm_sentences: bool = False
 
     @property
     def action_space_path(self) -> Path:

@@ -16,6 +16,9 @@ from collections.abc import Callable
 from pathlib import Path
 
 PG_BIN = Path("/usr/lib/postgresql/15/bin")
+# A Standard Webhooks secret made for the tests (not a published default: the stacks run outside
+# development mode, as a deployment would).
+CALLBACK_SECRET = "whsec_dGVzdC1vbmx5LWNhbGxiYWNrLXNlY3JldC1mb3ItcHJvdG9hY3Q="
 REPO = Path(__file__).resolve().parents[2]
 
 
@@ -77,7 +80,9 @@ class Postgres:
         return f"postgresql://postgres@127.0.0.1:{self.port}/{db}"
 
     def url(self, db: str) -> str:
-        return f"postgresql+psycopg://postgres@127.0.0.1:{self.port}/{db}"
+        # The server trusts loopback, so the password is not checked; it is there because the
+        # services refuse a database URL without one outside development mode.
+        return f"postgresql+psycopg://postgres:test-only-pw-{self.port}@127.0.0.1:{self.port}/{db}"
 
     def create_database(self, name: str) -> str:
         import psycopg
@@ -98,14 +103,17 @@ class Postgres:
 
 
 class Redis:
-    def __init__(self) -> None:
+    def __init__(self, appendonly: bool = False) -> None:
         self.port = free_port()
         self.root = Path(tempfile.mkdtemp(prefix="protoact-redis-"))
         self.proc: subprocess.Popen | None = None
+        self.appendonly = appendonly
 
     def start(self) -> Redis:
+        """Start (again, on the same port and folder: with AOF the data comes back)."""
         self.proc = subprocess.Popen(["redis-server", "--port", str(self.port), "--bind", "127.0.0.1", "--save", "",
-                                      "--appendonly", "no", "--dir", str(self.root)],
+                                      "--appendonly", "yes" if self.appendonly else "no", "--appendfsync", "everysec",
+                                      "--dir", str(self.root)],
                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
         import redis
 
@@ -115,11 +123,48 @@ class Redis:
     def url(self, db: int = 0) -> str:
         return f"redis://127.0.0.1:{self.port}/{db}"
 
+    def kill9(self) -> None:
+        assert self.proc is not None
+        self.proc.kill()
+        self.proc.wait(10)
+
     def stop(self) -> None:
         if self.proc and self.proc.poll() is None:
             self.proc.terminate()
             self.proc.wait(10)
         shutil.rmtree(self.root, ignore_errors=True)
+
+
+class Chroma:
+    """A Chroma server (`chroma run`, the binary the chromadb package installs) on a free port."""
+
+    def __init__(self, root: Path):
+        self.root = root
+        self.port = free_port()
+        self.proc: subprocess.Popen | None = None
+
+    @property
+    def url(self) -> str:
+        return f"http://127.0.0.1:{self.port}"
+
+    def start(self) -> Chroma:
+        exe = Path(sys.executable).with_name("chroma")
+        self.log = open(self.root / "chroma.log", "wb")  # noqa: SIM115
+        self.proc = subprocess.Popen([str(exe), "run", "--path", str(self.root / "data"), "--host", "127.0.0.1",
+                                      "--port", str(self.port)], stdout=self.log, stderr=subprocess.STDOUT,
+                                     start_new_session=True, env={**os.environ, "ANONYMIZED_TELEMETRY": "False"})
+        import httpx
+
+        wait_for(lambda: httpx.get(f"{self.url}/api/v2/heartbeat", timeout=1).status_code == 200, 60, "chroma")
+        return self
+
+    def stop(self) -> None:
+        if self.proc and self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
 
 
 class Worker:

@@ -96,7 +96,7 @@ def bench(
     out: Annotated[Path, typer.Option("--out", help="Output folder (summary.json, report.html, ...)")],
     pred_dir: Annotated[Path | None, typer.Option("--pred-dir", help="Score these predictions (<slug>.json) instead of running the pipeline")] = None,
     kb: Annotated[list[Path] | None, typer.Option("--kb", help="Annotated-example folder(s) for retrieval")] = None,
-    backend: Annotated[str, typer.Option("--backend", help="rules | openai")] = "rules",
+    backend: Annotated[str, typer.Option("--backend", help="rules | openai | hybrid")] = "rules",
     no_rag: Annotated[bool, typer.Option("--no-rag")] = False,
     no_refine: Annotated[bool, typer.Option("--no-refine")] = False,
     no_schema: Annotated[bool, typer.Option("--no-schema")] = False,
@@ -195,7 +195,7 @@ def parse(
     protocol: Annotated[Path, typer.Argument(help="Free-text protocol file")],
     notes: Annotated[Path | None, typer.Option("--notes", help="Numbered reviewer notes (RefineChecker input)")] = None,
     kb: Annotated[list[Path] | None, typer.Option("--kb", help="Annotated-example folder(s) for retrieval")] = None,
-    backend: Annotated[str, typer.Option("--backend", help="rules | openai")] = "rules",
+    backend: Annotated[str, typer.Option("--backend", help="rules | openai | hybrid")] = "rules",
     fmt: Annotated[OutputFormat, typer.Option("--format", help="text | json | both")] = OutputFormat.both,
     out: Annotated[Path | None, typer.Option("--out", help="Write the output here instead of stdout")] = None,
     no_rag: Annotated[bool, typer.Option("--no-rag", help="Skip retrieval")] = False,
@@ -221,9 +221,9 @@ def parse(
         parts.append("# Y0 (ProtoRAG)\n" + write_ir(result.rag.y0))
         if result.refine is not None:
             parts.append("# Y1 (RefineChecker)\n" + write_ir(result.refine.y1))
-            parts.append("# Notes\n" + "\n".join(
-                f"{n.number}. {n.outcome}" + (f" (subtasks {', '.join(map(str, n.subtasks))})" if n.subtasks else "")
-                + (f": {n.reason}" if n.reason else "") for n in result.refine.notes))
+            from protoact.refine.accounting import describe
+
+            parts.append("# Notes\n" + "\n".join(line for n in result.refine.notes for line in describe(n)))
     if fmt == OutputFormat.json:
         parts.append(json.dumps(result.schema.program, indent=2, ensure_ascii=False))
     elif fmt == OutputFormat.both:
@@ -254,6 +254,9 @@ def _mount_optional() -> None:
         app.command(name="judge")(judge_command)
     except ImportError:
         pass
+    from protoact.cli.annotate import annotate_command
+
+    app.command(name="annotate")(annotate_command)
 
 
 _mount_optional()

@@ -83,7 +83,11 @@ def make_engine(url: str, *, echo: bool = False, pool_size: int = 10) -> Engine:
         engine = create_engine(url, echo=echo, connect_args={"timeout": 30, "check_same_thread": False})
         event.listen(engine, "connect", _sqlite_pragmas)
         return engine
-    return create_engine(url, echo=echo, pool_size=pool_size, max_overflow=pool_size, pool_pre_ping=True)
+    # No pre-ping (it doubled the round trips of every request): a connection that died with the
+    # server fails its statement once, SQLAlchemy then drops the pool's older connections, the API
+    # answers that one request 503 (Retry-After) and the worker retries the task.
+    return create_engine(url, echo=echo, pool_size=pool_size, max_overflow=pool_size, pool_pre_ping=False,
+                         pool_recycle=1800)
 
 
 class UnitOfWork:
@@ -106,13 +110,20 @@ class UnitOfWork:
         hooks, self._after_commit = self._after_commit, []
         if tasks and self.dispatch is None:
             raise RuntimeError("tasks were enqueued but this unit of work has no dispatcher")
-        for task in tasks:
+        for i, task in enumerate(tasks):
             try:
                 self.dispatch(task)
-            except Exception:  # the row is committed; the sweep re-enqueues it
+            except Exception as exc:  # the rows are committed: keep the tasks for the sweep to relay
                 import logging
 
-                logging.getLogger("protoact.store").exception("enqueue of %s failed after commit", task.name)
+                logging.getLogger("protoact.store").warning(
+                    "broker did not take %d task(s) (%s); kept in pending_tasks for the sweep", len(tasks) - i, exc)
+                try:
+                    outbox.keep_unsent(self.session, tasks[i:])
+                except Exception:  # the sweep's stale-job pass is the last resort
+                    logging.getLogger("protoact.store").exception("could not keep unsent tasks")
+                    self.session.rollback()
+                break
         for fn in hooks:
             fn()
 

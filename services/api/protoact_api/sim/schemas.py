@@ -2,18 +2,18 @@ from __future__ import annotations
 
 import uuid
 from datetime import datetime
-from typing import Any
+from typing import Annotated, Any
 
-from pydantic import AnyHttpUrl, BaseModel, ConfigDict, Field
+from pydantic import BaseModel, Field
+
+from protoact_api.body import Body, Int32, OutboundUrl
 
 
-class SimEvaluationCreate(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-
-    policy_server_url: AnyHttpUrl
-    tasks: list[str] = Field(min_length=1, max_length=50)
+class SimEvaluationCreate(Body):
+    policy_server_url: OutboundUrl = Field(description="Reached by sim_runner; must pass the outbound URL policy")
+    tasks: list[Annotated[str, Field(min_length=1, max_length=100)]] = Field(min_length=1, max_length=50)
     episodes: int = Field(ge=1, le=10_000)
-    seed: int = 0
+    seed: Int32 = 0
 
 
 class SimEvaluationOut(BaseModel):
@@ -27,6 +27,8 @@ class SimEvaluationOut(BaseModel):
     progress: dict[str, Any] | None
     table: dict[str, Any] | None
     error: dict[str, Any] | None
+    videos: list[str] = Field(default_factory=list, description="Episode videos recorded by sim_runner (names; "
+                                                                 "played on the reviewer pages)")
     created_at: datetime
     finished_at: datetime | None
 
@@ -34,4 +36,4 @@ class SimEvaluationOut(BaseModel):
     def of(cls, r: Any) -> SimEvaluationOut:
         return cls(id=r.id, status=r.status, policy_server_url=r.policy_server_url, tasks=r.tasks, episodes=r.episodes,
                    seed=r.seed, remote_id=r.remote_id, progress=r.progress, table=r.table, error=r.error,
-                   created_at=r.created_at, finished_at=r.finished_at)
+                   videos=r.videos or [], created_at=r.created_at, finished_at=r.finished_at)

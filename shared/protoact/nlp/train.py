@@ -1,0 +1,131 @@
+"""Train the entity tagger: `python -m protoact.nlp.train --train DIR --out MODEL_DIR` (see scripts/train_tagger.sh).
+
+Steps: read the annotated protocols (`NAME.txt` + brat `NAME.ann`), train the CRF and the relation
+linker, and optionally score the result on other annotated folders (`--eval`). Word clusters
+(`--build-clusters` from the offline MiniLM encoder, or `--clusters TABLE`) and a jackknifed
+gazetteer (`--gazetteer-folds 5`) are options; in the runs made (which also lent fewer neighbour
+features) neither improved wlp/dev (0.764 and 0.767 exact against 0.773 without them), so the
+shipped model uses neither. `--holdout-every N` leaves every N-th
+training protocol (sorted by name) out of training and scores on it, which gives a figure on data
+that played no part in choosing anything.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+from protoact.nlp.corpus import Document, read_folder
+from protoact.nlp.scoring import EntityScores, format_table, score_entities, score_relations
+
+# what the feature set, the word clusters and the CRF's settings were chosen on
+TUNED_ON = ("wlp/dev (the feature set was chosen, and word clusters and gazetteer left out, by scores "
+            "there; c1, c2 and iterations were set once, not searched); the held-out fifth of wlp/train "
+            "(--holdout-every 5) was used for no choice")
+# the types the team's target is stated over (issue 9); the model learns all WLP types
+MAIN_TYPES = ("Action", "Reagent", "Amount", "Concentration", "Time", "Temperature", "Speed", "Device",
+              "Location", "Method", "Modifier")
+
+
+def evaluate(model_dir: Path, docs: list[Document], types=MAIN_TYPES) -> dict[str, EntityScores]:
+    """Entities (exact, partial) and relations (end to end, and linking the gold entities)."""
+    from protoact.nlp import load_tagger
+    from protoact.nlp.corpus import relation_examples
+
+    tagger = load_tagger(model_dir)
+    out = {"exact": EntityScores(), "partial": EntityScores(), "relations": EntityScores(),
+           "relations_on_gold_entities": EntityScores()}
+    for doc in docs:
+        analysis = tagger.analyse(doc.text)
+        out["exact"].add(score_entities(doc.entities, analysis.entities, types=types))
+        out["partial"].add(score_entities(doc.entities, analysis.entities, partial=True, types=types))
+        if tagger.linker is not None:
+            out["relations"].add(score_relations(doc.relations, analysis.relations))
+            for entities, tokens, links in relation_examples(doc):
+                out["relations_on_gold_entities"].add(score_relations(links, tagger.linker.link(entities, tokens)))
+    return out
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--train", type=Path, required=True, help="Folder of NAME.txt + NAME.ann (wlp/train)")
+    parser.add_argument("--out", type=Path, required=True, help="Model folder to write")
+    parser.add_argument("--clusters", type=Path, help="Word-cluster features from this table (clusters.tsv)")
+    parser.add_argument("--build-clusters", action="store_true",
+                        help="Build a word-cluster table from the offline MiniLM encoder and use it")
+    parser.add_argument("--eval", type=Path, action="append", default=[], help="Score on this annotated folder too")
+    parser.add_argument("--holdout-every", type=int, default=0, help="Leave every N-th protocol out and score on it")
+    parser.add_argument("--c1", type=float, default=0.05)
+    parser.add_argument("--c2", type=float, default=0.01)
+    parser.add_argument("--iterations", type=int, default=150)
+    parser.add_argument("--gazetteer-folds", type=int, default=0,
+                        help="Jackknife folds of the gazetteer features (0: no gazetteer)")
+    parser.add_argument("--limit", type=int, default=0, help="Train on the first N protocols only (smoke runs)")
+    parser.add_argument("--no-relations", action="store_true", help="Train the entity tagger only")
+    parser.add_argument("--relations-only", action="store_true",
+                        help="Keep the tagger in --out and train (or retrain) its relation linker only")
+    args = parser.parse_args(argv)
+
+    from protoact.nlp.crf import CLUSTERS_FILE, train_crf
+    from protoact.nlp.features import WordClusters
+
+    started = time.perf_counter()
+    docs = read_folder(args.train)
+    held_out: list[Document] = []
+    if args.holdout_every:
+        held_out = docs[args.holdout_every - 1::args.holdout_every]
+        docs = [d for i, d in enumerate(docs) if (i + 1) % args.holdout_every]
+    if args.limit:
+        docs = docs[:args.limit]
+    if not args.relations_only:
+        content = None
+        if args.clusters:
+            content = args.clusters.read_text(encoding="utf-8")
+        elif args.build_clusters:
+            from protoact.nlp.clusters import build_cluster_table, vocabulary
+
+            content = build_cluster_table(vocabulary(d.text for d in docs))
+            print(f"cluster table built in {time.perf_counter() - started:.0f} s", flush=True)
+        args.out.mkdir(parents=True, exist_ok=True)
+        clusters_path = args.out / CLUSTERS_FILE
+        if content is not None:
+            clusters_path.write_text(content, encoding="utf-8")
+        elif clusters_path.exists():
+            clusters_path.unlink()
+        meta = {"trained_on": f"{args.train.name} ({len(docs)} protocols)"
+                + (f", every {args.holdout_every}th left out" if args.holdout_every else ""),
+                "tuned_on": TUNED_ON}
+        train_crf(docs, args.out, clusters=WordClusters.read(content) if content else None, c1=args.c1, c2=args.c2,
+                  max_iterations=args.iterations, gazetteer_folds=args.gazetteer_folds, meta=meta)
+        print(f"tagger trained on {len(docs)} protocols in {time.perf_counter() - started:.0f} s -> {args.out}",
+              flush=True)
+    if not args.no_relations:
+        from protoact.nlp.corpus import relation_examples
+        from protoact.nlp.relations import RELATIONS_FILE, train_linker
+
+        train_linker([x for d in docs for x in relation_examples(d)], args.out / RELATIONS_FILE)
+        print(f"relation linker trained ({time.perf_counter() - started:.0f} s in all)", flush=True)
+    results = {}
+    sets = [(f"held-out part of {args.train.name} ({len(held_out)} protocols)", held_out)] if held_out else []
+    sets += [(f"{folder.name} ({folder})", read_folder(folder)) for folder in args.eval]
+    for label, eval_docs in sets:
+        scores = evaluate(args.out, eval_docs)
+        print(format_table(scores["exact"], f"\n{label}: exact span match, {len(MAIN_TYPES)} types"))
+        print(format_table(scores["partial"], f"\n{label}: partial span match, {len(MAIN_TYPES)} types"))
+        results[label] = {"exact_micro_f1": scores["exact"].micro.f1, "partial_micro_f1": scores["partial"].micro.f1}
+        if scores["relations"].per_type:
+            print(format_table(scores["relations"], f"\n{label}: relations, predicted entities"))
+            print(format_table(scores["relations_on_gold_entities"], f"\n{label}: relations linking the gold entities"))
+            results[label]["relations_micro_f1"] = scores["relations"].micro.f1
+            results[label]["relations_on_gold_entities_micro_f1"] = scores["relations_on_gold_entities"].micro.f1
+    if results:
+        meta_path = args.out / "meta.json"
+        info = json.loads(meta_path.read_text(encoding="utf-8"))
+        info["scores"] = results
+        meta_path.write_text(json.dumps(info, indent=2) + "\n", encoding="utf-8")
+
+
+if __name__ == "__main__":
+    main()
