@@ -9,6 +9,10 @@ protocol retrieves leave-one-out from dev + the other 4 kb protocols (never itse
 examples (third split, `examples/`) retrieve from dev + kb. `--no-rag` skips
 the knowledge bases and the with-references rows.
 
+The rules were written and tuned on all three sets (dev, kb and examples/): none of these figures
+is a held-out measure. Held-out figures come from data the rules never saw (benchmarks/bench_faithfulness.py
+on WLP, and the team's hidden sets).
+
     .venv/bin/python benchmarks/bench_rules.py [--repeat 20] [--no-rag] [--top-k 5]
 """
 
@@ -140,6 +144,7 @@ def scores(backend: RulesBackend, retrievers: dict | None, top_k: int) -> None:
 
 
 def _print(title: str, rows: dict, invalid: int) -> None:
+    title = f"{title} [tuned on: dev, kb, examples]"
     agg = aggregate(rows)
     print(f"{title} (n={len(rows)}, invalid programs={invalid}):")
     print("  " + "  ".join(f"{k}={agg[k]['mean']:.3f}" for k in KEYS))

@@ -23,7 +23,7 @@ def test_registry_returns_rules_backend():
     assert be.name == "rules" and be.ablation_support["refine"] is True
 
 
-def test_unseen_synthetic_protocol_yields_sensible_actions(backend):
+def test_made_up_protocol_yields_sensible_actions(backend):
     result = run_pipeline(SYNTHETIC, None, backend=backend)
     program = result.schema.program
     assert validate_program(program) == []
@@ -66,18 +66,14 @@ def test_text_without_steps_raises(backend):
         backend.parse("The weather was lovely and everyone went home.", [])
 
 
-def test_huge_protocol_is_rejected_or_handled_quickly(backend):
-    import time
-
+def test_huge_protocol_is_refused_and_a_long_one_is_parsed(backend):
+    # Speed is measured by benchmarks/bench_parse_speed.py, not asserted here.
     big = SYNTHETIC * (10_000_000 // len(SYNTHETIC))
-    started = time.perf_counter()
     with pytest.raises(InputError, match="limit"):
         backend.parse(big, [])
-    assert time.perf_counter() - started < 2.0
-    medium = SYNTHETIC * 200  # ~200 kB, under the limit: must parse in linear-ish time
-    started = time.perf_counter()
+    medium = SYNTHETIC * 200  # ~200 kB, under the limit
     y0, info, _ = backend.parse(medium, [])
-    assert y0.subtask_count > 100 and time.perf_counter() - started < 30
+    assert y0.subtask_count > 100
 
 
 def test_contradicting_notes_are_accounted_not_dropped(backend):
@@ -136,7 +132,7 @@ def test_dev_mean_scores_stay_above_floor(backend):
 
 
 def test_kb_mean_scores_stay_above_floor(backend):
-    """The held-out kb split (never used as input) has its own floor, a little below round 3."""
+    """The kb split has its own floor. It is not held out: the rules were tuned on dev and kb alike."""
     require_data()
     m = _mean_scores(backend, with_notes=True, split="kb")
     assert m["action_f1"] >= 0.935

@@ -1,4 +1,4 @@
-"""Round-5 rules (generalisation to unseen wording), each on made-up protocol text in varied styles:
+"""Round-5 rules (wording not in the development set), each on made-up protocol text in varied styles:
 imperative and passive, numbered and prose, rpm / × g / g, min / minutes, °C / ℃, twice / 3x."""
 
 import re
