@@ -18,8 +18,11 @@ class LiveServer:
 
         self.port = free_port()
         # lifespan off: the stack's TestClient already ran it, and its shutdown would close the database.
+        # Pure-Python loop and HTTP parser: this server runs in a thread of the test process beside
+        # Playwright's greenlet loop and the TestClient's portal, and a CI run died of a segmentation
+        # fault there with uvloop/httptools (the C defaults of uvicorn[standard]) in that thread.
         config = uvicorn.Config(app, host="127.0.0.1", port=self.port, lifespan="off", log_level="warning",
-                                access_log=False)
+                                access_log=False, loop="asyncio", http="h11", ws="none")
         self.server = uvicorn.Server(config)
         self.thread = threading.Thread(target=self.server.run, daemon=True)
 
