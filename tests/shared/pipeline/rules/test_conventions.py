@@ -84,13 +84,13 @@ def test_already_cultured_is_a_wait_and_take_out():
     assert "Place the culture dish into the incubator" not in text
     assert "cultured for 48 h" in text
     acts = actions("1. After the fibroblasts have been cultured for 48 h, observe them under a microscope.")
-    assert acts[:2] == ["take_out_incubator", "transfer"] or "take_out_incubator" in acts
+    assert acts[0] == "take_out_incubator" and "microscopic_observe" in acts
 
 
 def test_time_then_state_condition_and_bare_time_ends_open_incubation():
     text = y0_text("1. Add 3 mL of MEM to the T25 flask and culture in an incubator. "
                    "After 4 days, when the fibroblasts reach confluence, replace the culture medium.")
-    assert "The cells have been cultured for 4 days." in text or "cultured for 4 days" in text
+    assert "Monitor Condition: The cells have been cultured for 4 days." in text
     assert "Remove the T25 flask from the incubator and place it in the microscopic observation area." in text
     acts = actions("1. Add 3 mL of MEM to the T25 flask and culture in an incubator. "
                    "After 4 days, when the fibroblasts reach confluence, replace the culture medium.")
@@ -215,5 +215,5 @@ def test_bare_volume_to_wells_and_dilution_as_noun():
             "2. Add 100 μL of each dilution to the wells of the 96-well plate.")
     out = y0_text(text)
     assert "100 μL of 100 μL" not in out
-    assert "100 μL of the cell suspension" in out or "100 μL of cell suspension" in out
+    assert "add 100 μL of cell suspension to each well" in out
     assert out.count("V mL") <= 2  # only the cell dilution computes V

@@ -308,7 +308,7 @@ def test_seed_without_volume_takes_the_whole_resuspension():
 def test_serial_dilution_in_terse_style():
     acts = actions("Initial state: cells are attached in a 96-well plate.\n"
                    "1. Make 3-fold serial dilutions of doxorubicin in RPMI + 10% FBS.")
-    assert acts == ["gradient_dilution"] or "gradient_dilution" in acts
+    assert acts == ["gradient_dilution"]
 
 
 # ================================================================ round 7: bench-note layout and wording

@@ -33,7 +33,7 @@ def test_culture_convention_three_subtasks_then_wait():
     assert "Place the T75 flask into the incubator." in text
     assert "Set the incubator to 37°C and 5% CO₂" in text
     assert "Start the incubator." in text
-    assert "The cells have been cultured for 24 h." in text or "has been cultured for 24 h" in text
+    assert "Monitor Condition: The cells have been cultured for 24 h." in text
 
 
 def test_dilution_to_density_needs_counting_first():
