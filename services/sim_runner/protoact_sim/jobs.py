@@ -29,6 +29,7 @@ from pydantic import BaseModel, Field, field_validator
 
 from .errors import NotFoundError, SimError, UnknownTaskError
 from .http_common import BodySizeLimit, install_error_handlers
+from .outbound import check_policy_url
 from .runner import empty_row
 from .tasks import resolve_tasks
 
@@ -116,6 +117,7 @@ class JobStore:
 
         self.update(job_id, status="running")
         try:
+            check_policy_url(req.policy_server_url, get_settings().policy_allow)  # again: DNS may have changed
             client = PolicyClient(req.policy_server_url, get_settings().http_timeout_s)
             md = client.metadata()
             size = next((int(v["shape"][0]) for k, v in md["observation"].items()
@@ -162,6 +164,7 @@ def create_app(jobs_dir: str | None = None) -> FastAPI:
         except UnknownTaskError as exc:
             exc.status = 422
             raise
+        check_policy_url(req.policy_server_url, get_settings().policy_allow)
         doc = s.create(req, tasks)
         return JSONResponse(doc, status_code=202, headers={"Location": f"/v1/evaluations/{doc['id']}"})
 

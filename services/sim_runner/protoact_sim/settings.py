@@ -17,6 +17,7 @@ class SimSettings(BaseSettings):
     max_workers: int = 1          # runner job service: evaluations run one at a time
     max_body_bytes: int = 8 << 20  # policy server / job service: larger request bodies get 413
     max_sessions: int = 64        # policy server: per-client policy states kept (LRU)
+    policy_allow: str = ""        # job service: policy servers it may reach (see outbound.py); empty = default policy
 
     def resolve_device(self) -> str:
         if self.device != "auto":

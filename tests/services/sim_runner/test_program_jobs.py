@@ -125,6 +125,31 @@ def test_evaluation_job_bad_input(runner):
     assert r.status_code == 404 and r.json()["title"] == "Not found"
 
 
+@pytest.mark.parametrize("url", ["http://169.254.169.254/latest", "http://user:pw@127.0.0.1:9", "http://[fe80::1]:80",
+                                 "http://0.0.0.0:9", "http://metadata.google.internal/"])
+def test_evaluation_job_refuses_policy_urls_no_policy_server_has(runner, url):
+    # No name here is resolved: metadata names are refused by name, the rest are literals.
+    r = httpx.post(runner.url + "/v1/evaluations", json={"policy_server_url": url, "episodes": 1})
+    assert r.status_code == 422, r.text
+    assert r.json()["code"] == "policy_url_refused"
+
+
+def test_policy_allowlist_names_what_may_be_reached(monkeypatch):
+    from protoact_sim.outbound import PolicyUrlRefused, check_policy_url
+
+    check_policy_url("http://127.0.0.1:8100", "127.0.0.0/8")
+    check_policy_url("http://10.1.2.3:8100", "")  # private addresses are allowed by default (a lab's GPU box)
+    with pytest.raises(PolicyUrlRefused, match="allowlist"):
+        check_policy_url("http://10.1.2.3:8100", "127.0.0.0/8")
+    with pytest.raises(PolicyUrlRefused, match="allowlist"):
+        check_policy_url("http://2130706433:8100", "10.0.0.0/8")  # decimal spelling of 127.0.0.1
+    resolved = []
+    monkeypatch.setattr("socket.getaddrinfo", lambda *a, **k: resolved.append(a) or [])
+    with pytest.raises(PolicyUrlRefused, match="not in the allowlist"):
+        check_policy_url("http://policy.example.org:8100", "127.0.0.1,*.lab.internal")
+    assert resolved == []  # a name the allowlist does not list is refused before any lookup
+
+
 def test_evaluation_job_with_server_down_fails_clearly(runner):
     r = httpx.post(runner.url + "/v1/evaluations", json={"policy_server_url": "http://127.0.0.1:9", "episodes": 1})
     doc = poll(runner.url + f"/v1/evaluations/{r.json()['id']}")
