@@ -14,11 +14,17 @@ pour off...) acts on such a liquid and no keep verb appears is a "discards a liq
 checker should flag `discard_supernatant` on the first and pass it on the second. The verb lists of
 these labels are the benchmark's own, but the verb-object links come from WLP's annotators.
 
+`--biop2e` reviews the gold action items of BioP2E dev and kb (and the project's examples/), each
+against the protocol sentence that best matches it (shared content words and the item's verbs, in
+program order: a heuristic alignment, as the annotations carry no spans). The gold items are right, so
+every flag there is a false alarm or an alignment miss: the figure bounds how often the checker would
+turn a correct BioP2E item into `not_understood`.
+
 `--lexicon` mines WLP train (never dev) for Action verbs whose Acts-on argument is a liquid or a
 sample and prints those the cue tables do not know yet, with counts: the evidence the tables were
 checked against.
 
-    .venv/bin/python benchmarks/bench_safety.py [--data ../shared/wlp/dev] [--sample 15] [--lexicon]
+    .venv/bin/python benchmarks/bench_safety.py [--data ../shared/wlp/dev] [--sample 15] [--biop2e] [--lexicon]
 
 The cue tables were written by hand and checked against WLP train; WLP dev was used to read flagged
 lines while developing (so dev figures are not held-out figures); the test split was never seen.
@@ -27,6 +33,7 @@ lines while developing (so dev figures are not held-out figures); the test split
 from __future__ import annotations
 
 import argparse
+import os
 import random
 import sys
 import time
@@ -112,12 +119,54 @@ def mine_lexicon(train: Path) -> None:
     print("  " + ", ".join(f"{v} {c}" for v, c in samples.most_common() if c >= 3 and v not in known))
 
 
+def review_biop2e(roots: list[Path], sample: int) -> None:
+    from protoact.biop2e.loader import find_protocol_dirs, load_protocol_folder
+    from protoact.safety.reading import content_lemmas
+
+    items = flagged_items = 0
+    shown = []
+    for root in roots:
+        for folder in find_protocol_dirs(root):
+            protocol = load_protocol_folder(folder)
+            text, program = protocol.protocol_text, protocol.program
+            if not text or not program:
+                continue
+            sentences = [text[a:b] for a, b in segments(text)]
+            words = [set(read(x).lemmas) for x in sentences]
+            previous = 0
+            for stage in program.get("stages", []):
+                for body in stage.get("subtasks", []):
+                    action = body.get("action")
+                    triggers = {e if isinstance(e, str) else e[0] for e in lx.TRIGGERS.get(action, ())}
+                    values = set()
+                    for v in body.values():
+                        if isinstance(v, str) and v != action:
+                            values |= set(content_lemmas(v))
+                    best, best_score = previous, -1.0
+                    for k, w in enumerate(words):
+                        score = len(values & w) + 2 * bool(triggers & w) - 0.1 * abs(k - previous) - (k < previous)
+                        if score > best_score:
+                            best, best_score = k, score
+                    previous = best
+                    items += 1
+                    reason = review(body, sentences[best])
+                    if reason:
+                        flagged_items += 1
+                        shown.append((protocol.slug, body, sentences[best], reason))
+    print(f"\nBioP2E gold items ({', '.join(str(r) for r in roots)}): {items} reviewed, {flagged_items} flagged "
+          f"({flagged_items / max(1, items):.1%}); the gold items are right, so these are false alarms or "
+          "alignment misses:")
+    for slug, body, sentence, reason in shown[:sample]:
+        print(f"- {slug}: {body}\n    sentence: {sentence}\n    {reason}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", type=Path, default=get_settings().data_root / "wlp" / "dev")
     parser.add_argument("--sample", type=int, default=15, help="Flagged lines printed for a human to read")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--lexicon", action="store_true", help="Also mine WLP train for verbs the tables lack")
+    parser.add_argument("--biop2e", action="store_true", help="Also review BioP2E gold items (false alarms)")
     args = parser.parse_args()
     if not args.data.is_dir():
         sys.exit(f"error: {args.data}: WLP folder not found (set PROTOACT_DATA_ROOT)")
@@ -194,8 +243,18 @@ def main() -> None:
         read.cache_clear()
         review(item, sentence)
     cold = (time.perf_counter() - t) / max(1, len(calls))
+    t = time.perf_counter()
+    total = 0
+    for k in range(200_000):  # a fixed pure-Python loop, to compare figures taken on a busy machine
+        total += k % 7
+    reference = time.perf_counter() - t
     print(f"\nreview(): {len(calls)} calls; {warm * 1e6:.1f} µs per call with the sentence read before, "
-          f"{cold * 1e6:.1f} µs per call reading the sentence afresh")
+          f"{cold * 1e6:.1f} µs per call reading the sentence afresh (reference loop: {reference * 1e3:.1f} ms; "
+          f"os.getloadavg: {os.getloadavg()[0]:.1f})")
+    if args.biop2e:
+        root = get_settings().data_root / "biop2e"
+        repo_examples = Path(__file__).resolve().parent.parent / "examples"
+        review_biop2e([root / "dev", root / "kb", repo_examples], args.sample)
     if args.lexicon:
         print()
         mine_lexicon(args.data.parent / "train")

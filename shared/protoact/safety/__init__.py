@@ -70,10 +70,17 @@ def _discard(action: str, r: Reading) -> str | None:
     if discards and not live:
         return f"the sentence says not to discard ({_said(r, discards[0])}); {_name(action)} would"
     keeps = [e for e in r.liquid if e.kind in ("keep", "take_keep") and not e.negated and e.object is not None]
+    things = r.things
+    if r.spin_position is not None:
+        # "move the suspension into a tube and centrifuge": the supernatant discarded after the spin is
+        # a new one, so what was kept before it says nothing
+        keeps = [e for e in keeps if e.position > r.spin_position]
+        things = [t for t in things if t.position > r.spin_position]
     wasted = {e.object.text for e in live if e.object is not None and e.object.category == "waste"}
     for e in keeps:
         for thing in coordinated(r, e.object):
-            if thing.category in ("waste", "neutral", "sample_liquid") and not wasted - {thing.text}:
+            if (thing.category in ("waste", "neutral", "sample_liquid") and thing.text not in wasted
+                    and not wasted - {thing.text}):
                 return (f"the sentence keeps {_the(thing.text)} ({e.verb!r}); {_name(action)} would "
                         f"send it to waste")
     with_object = [e for e in live if e.object is not None]
@@ -87,7 +94,8 @@ def _discard(action: str, r: Reading) -> str | None:
             e = drawn[0]
             return (f"the sentence takes up {_the(e.object.text)} to keep ({e.verb!r}), it does not discard "
                     f"{liquid}")
-        kept = [t for t in r.things if t.category == "sample_liquid"]
+        kept = [t for t in things if t.category == "sample_liquid"
+                and set(t.text.split()[-1:]) & {e if isinstance(e, str) else e[-1] for e in lx.PRODUCT_LIQUIDS}]
         if kept:
             return (f"the liquid of this sentence is {_the(kept[0].text)}, which is kept; {_name(action)} "
                     f"would discard it")
@@ -124,19 +132,26 @@ def _take_out(action: str, body: Mapping[str, Any], r: Reading) -> str | None:
     into = [e for e in events if e.kind == "into" and not e.negated]
     if not into or any(e.kind == "from" and not e.negated for e in events):
         return None
+    if not any(r.stays(e.position) for e in into):
+        return None  # "place it in the thawing device": taking it out once done is implied
     if r.has_duration or any(pos > min(e.position for e in into) or v in ("centrifuge", "spin")
                              for v, pos in r.run_verbs):
-        return None  # put in for a while: taking it out afterwards is implied
+        return None  # put back for a while: taking it out afterwards is implied
     return f"the sentence puts the object into the {name} and leaves it there; {_name(action)} would take it out"
 
 
 # --- directions ----------------------------------------------------------------------------------
 
 def _score(value: Any, phrases: list[list[str]]) -> int:
+    """How much of `value` the best of `phrases` names (shared words, "new"/"fresh" counting double);
+    a phrase that names half of the value or less counts as nothing ("culture dish" against "fresh
+    culture medium")."""
     if not isinstance(value, str) or not phrases:
         return 0
     words = set(content_lemmas(value))
-    return max(sum(2 if w in lx.FRESH else 1 for w in words & set(p)) for p in phrases)
+    total = sum(2 if w in lx.FRESH else 1 for w in words)
+    best = max(sum(2 if w in lx.FRESH else 1 for w in words & set(p)) for p in phrases)
+    return best if total and best / total > 0.5 else 0
 
 
 def _direction(action: str, body: Mapping[str, Any], r: Reading) -> str | None:

@@ -30,7 +30,7 @@ TAKE_VERBS = frozenset({
 # keep something (or move it somewhere it is kept)
 KEEP_VERBS = frozenset({
     "keep", "save", "retain", "collect", "recover", "harvest", "pool", "store", "preserve", "reserve",
-    "transfer", "move", "combine", "aliquot", "elute", "isolate", "obtain", "gather", "leave",
+    "transfer", "move", "combine", "aliquot", "elute", "isolate", "gather", "leave",
     ("set", "aside"), ("hold", "on"),
 })
 # words after a TAKE verb that send the liquid to waste
@@ -40,6 +40,9 @@ DELIVER_VERBS = frozenset({
     "transfer", "move", "add", "dispense", "expel", "release", "place", "put", "seed", "plate",
     "deposit", "load", "layer", "pour", "combine", "pool", "aliquot", "distribute", "inoculate",
 })
+# deliver verbs that bring something new rather than what was just taken up ("remove the medium and
+# add fresh medium": the medium added is not the one removed)
+NEW_MATERIAL_VERBS = frozenset({"add", "layer", "inoculate", "fill", "top"})
 # containers that hold what is taken to keep it ("into a tip", "into a new tube")
 KEEP_CONTAINERS = frozenset({
     "tip", "pipette", "tube", "flask", "well", "plate", "dish", "vial", "cryovial", "bottle",
@@ -58,6 +61,10 @@ REMOVE_VERBS = frozenset({
     "remove", "removal", "take", "withdraw", "retrieve", "lift", "unload", "pull", "get", "extract",
     ("take", "out"), ("pull", "out"), ("lift", "out"), ("bring", "out"),
 })
+# placing verbs after which the object stays in the device (so a take-out contradicts the sentence)
+STAY_VERBS = frozenset({"return", "leave", "keep", "store", ("put", "back"), "stand"})
+# verbs after which a new supernatant forms: a liquid kept before them is not the one discarded after
+SPIN_VERBS = frozenset({"centrifuge", "spin", "centrifugation", ("spin", "down")})
 # a verb that runs the device (its take-out is implied once the run is over)
 RUN_VERBS = frozenset({"centrifuge", "spin", "incubate", "run", "start", "culture", "grow", "heat",
                        "chill", "cool", "freeze", "shake", "rotate", "wait", "leave"})
@@ -84,6 +91,9 @@ SAMPLES = frozenset({
 # among SAMPLES, the liquids: keeping them is what a discard of the liquid contradicts
 SAMPLE_LIQUIDS = frozenset({"eluate", "elution", "lysate", "filtrate", "suspension", ("cell", "suspension"),
                             "dna", "rna", "cdna", "plasmid", "virus", "library"})
+# among them, those that are the product of a step: naming one is enough to make a discard suspicious
+PRODUCT_LIQUIDS = frozenset({"eluate", "elution", "lysate", "filtrate", "dna", "rna", "cdna", "plasmid", "virus",
+                             "library"})
 # a sample word that follows one of these is what is thrown away ("the contaminating DNA")
 WASTE_MODIFIERS = frozenset({"contaminating", "residual", "excess", "unbound", "dead", "floating", "unused",
                              "old", "spent", "used", "unattached", "nonadherent", "leftover", "unwanted",

@@ -137,6 +137,8 @@ ANY_VERB = _Index(lx.DISCARD_VERBS, lx.TAKE_VERBS, lx.KEEP_VERBS, lx.DELIVER_VER
                   lx.REMOVE_VERBS, lx.RUN_VERBS)
 DEVICES = {name: _Index(terms) for name, terms in lx.DEVICES.items()}
 RUN = _Index(lx.RUN_VERBS)
+STAY = _Index(lx.STAY_VERBS)
+SPIN = _Index(lx.SPIN_VERBS)
 REMOVE = _Index(lx.REMOVE_VERBS)
 PLACE = _Index(lx.PLACE_VERBS)
 PRONOUNS = frozenset({"it", "them", "this", "these", "those"})
@@ -185,6 +187,7 @@ class Reading:
     targets: list[list[str]] = field(default_factory=list)
     hits: list[dict[int, int]] = field(default_factory=list)
     thing_at: dict[int, Thing] = field(default_factory=dict)  # every word position of a thing -> it
+    spin_position: int | None = None  # the last centrifugation verb
     option: str | None = None
     condition: str | None = None
     has_duration: bool = False
@@ -192,6 +195,15 @@ class Reading:
     def hit(self, i: int, index: _Index) -> int:
         """Length of the entry of `index` starting at word i (0: none)."""
         return self.hits[i].get(index.id, 0) if 0 <= i < len(self.hits) else 0
+
+    def stays(self, i: int) -> bool:
+        """The verb that governs the preposition at i leaves the object where it is put ("return it to")."""
+        for j in range(i - 1, max(-1, i - 9), -1):
+            if self.lemmas[j] in HARD_BREAK or self.lemmas[j] in (",", "and"):
+                return False
+            if STAY.id in self.hits[j]:
+                return True
+        return False
 
     def negated(self, i: int) -> bool:
         """A negation cue within reach before position i, in the same clause."""
@@ -206,6 +218,12 @@ class Reading:
 
 _DURATION_UNITS = frozenset({"s", "sec", "second", "min", "minute", "h", "hr", "hour", "d", "day", "overnight",
                              "night", "week", "o/n"})
+
+
+_DETERMINERS = frozenset({"the", "a", "an", "this", "these", "each", "all", "of"})
+_OUTCOMES = frozenset({"collect", "harvest", "isolate", "recover", "gather", "elute", "obtain"})
+_STATE = frozenset({"already", "previously", "earlier"})
+_NOT_A_VERB_AFTER = _DETERMINERS | {"into", "in", "to", "from", "of", "the"}
 
 
 @lru_cache(maxsize=2048)
@@ -227,6 +245,9 @@ def read(sentence: str) -> Reading:
             r.has_duration = True
         if r.hits[i].get(RUN.id, 0):
             r.run_verbs.append((lem, i))
+        if SPIN.id in r.hits[i] and not (i > 0 and words[i - 1] in _NOT_A_VERB_AFTER) and not (
+                i + 1 < n and lemmas[i + 1] in lx.KEEP_CONTAINERS):
+            r.spin_position = i  # a verb: not "the centrifuge", not "a centrifuge tube"
     _liquid_events(r, n)
     _device_events(r, n)
     _phrases(r, n)
@@ -356,6 +377,12 @@ def _liquid_events(r: Reading, n: int) -> None:
         if not k:
             i += 1
             continue
+        if i > 0 and ((r.words[i - 1] in _DETERMINERS or r.words[i - 1] in _STATE) and r.words[i].endswith("ed")
+                      or (r.words[i - 1] == "to" and k_k == k and not k_d and lemmas[i] in _OUTCOMES)):
+            # "the collected fraction" (an adjective), "organs already removed" (a state, not a step),
+            # "... to collect the cells" (a purpose)
+            i += k
+            continue
         verb = " ".join(r.words[i:i + k])
         negated = r.negated(i)
         obj = _object(r, i, k, n)
@@ -368,6 +395,8 @@ def _liquid_events(r: Reading, n: int) -> None:
         elif obj is not None:
             r.liquid.append(LiquidEvent("keep", verb, i, negated, obj))
         i += k
+
+
 
 
 def _take_kind(r: Reading, i: int, k: int, n: int, obj: Thing | None) -> str | None:
@@ -388,6 +417,8 @@ def _take_kind(r: Reading, i: int, k: int, n: int, obj: Thing | None) -> str | N
             at_end = j + kk >= n or lemmas[j + kk] in HARD_BREAK
             if at_end or lemmas[j + kk] in PRONOUNS or r.hits[j + kk].get(TARGET.id, 0):
                 return "take_keep"
+            if lemmas[j] in lx.NEW_MATERIAL_VERBS:
+                continue  # "remove the medium and add fresh medium": what is added is new
             moved = _thing_at_or_after(r, j + kk, _clause_end(r, j + kk, n))
             if obj is not None and moved is not None and moved.text == obj.text:
                 return "take_keep"
@@ -400,21 +431,31 @@ def _take_kind(r: Reading, i: int, k: int, n: int, obj: Thing | None) -> str | N
 
 
 def _device_events(r: Reading, n: int) -> None:
-    lemmas = r.lemmas
+    def named(a: int) -> str | None:
+        name = next((d for d, index in DEVICES.items() if r.hits[a].get(index.id, 0)), None)
+        if name is not None and r.lemmas[a + 1:a + 2] and r.lemmas[a + 1] in lx.KEEP_CONTAINERS:
+            return None  # "a microcentrifuge tube" is a tube, not the centrifuge
+        return name
+
+    r.devices.extend(_after_prepositions(r, named))
+
+
+def _after_prepositions(r: Reading, named) -> list[DeviceEvent]:
+    """A device (`named(position)` -> its name) a few words after a source or destination preposition."""
+    lemmas, hits, n, out = r.lemmas, r.hits, len(r.lemmas), []
     for i in range(n):
-        k_src, k_dst = r.hits[i].get(SOURCE.id, 0), r.hits[i].get(DEVICE_PREP.id, 0)
+        k_src, k_dst = hits[i].get(SOURCE.id, 0), hits[i].get(DEVICE_PREP.id, 0)
         if not (k_src or k_dst):
             continue
         k = max(k_src, k_dst)
         for a in range(i + k, min(n, i + k + 6)):
-            if lemmas[a] in _DEVICE_PHRASE_END or r.hits[a].get(SOURCE.id, 0) or r.hits[a].get(DEVICE_PREP.id, 0):
+            if lemmas[a] in _DEVICE_PHRASE_END or SOURCE.id in hits[a] or DEVICE_PREP.id in hits[a]:
                 break
-            name = next((d for d, index in DEVICES.items() if r.hits[a].get(index.id, 0)), None)
-            if name is not None and a + 1 < n and lemmas[a + 1] in lx.KEEP_CONTAINERS:
-                break  # "a microcentrifuge tube" is a tube, not the centrifuge
+            name = named(a)
             if name is not None:
-                r.devices.append(DeviceEvent("from" if k_src == k else "into", name, i, _negated_clause(r, i)))
+                out.append(DeviceEvent("from" if k_src == k else "into", name, i, _negated_clause(r, i)))
                 break
+    return out
 
 
 _DEVICE_PHRASE_END = HARD_BREAK | lx.KEEP_CONTAINERS | {",", "and", "or", "with", "for", "at"}
@@ -432,23 +473,11 @@ def _negated_clause(r: Reading, i: int) -> bool:
 
 
 def device_terms_in(r: Reading, terms: list[str]) -> list[DeviceEvent]:
-    """Device events for a device named by the item itself ("water bath"): its content lemmas."""
+    """Device events for a device named by the item itself ("water bath"): its last content lemma."""
     if not terms:
         return []
-    lemmas, n, out = r.lemmas, len(r.lemmas), []
     head = terms[-1]
-    for i in range(n):
-        k_src, k_dst = r.hits[i].get(SOURCE.id, 0), r.hits[i].get(DEVICE_PREP.id, 0)
-        if not (k_src or k_dst):
-            continue
-        k = max(k_src, k_dst)
-        for a in range(i + k, min(n, i + k + 6)):
-            if lemmas[a] in _DEVICE_PHRASE_END or r.hits[a].get(SOURCE.id, 0) or r.hits[a].get(DEVICE_PREP.id, 0):
-                break
-            if lemmas[a] == head:
-                out.append(DeviceEvent("from" if k_src == k else "into", head, i, _negated_clause(r, i)))
-                break
-    return out
+    return _after_prepositions(r, lambda a: head if r.lemmas[a] == head else None)
 
 
 def _phrases(r: Reading, n: int) -> None:
