@@ -253,3 +253,41 @@ def test_the_cue_tables_name_only_primitives_of_the_action_space():
 def test_review_of_one_sentence_gives_the_same_answer_every_time():
     sentence = "Move the supernatant to a new tube."
     assert review(SUP, sentence) == review(SUP, sentence)
+
+
+# --- everyday cell-culture sentences: what passes and what is flagged ------------------------------
+
+PI = {"action": "put_into_incubator", "object": "flask"}
+TI = {"action": "take_out_incubator", "object": "flask"}
+
+
+@pytest.mark.parametrize(("body", "sentence", "expected"), [
+    (SUP, "Spin at 300 × g for five minutes, then discard the supernatant.", False),
+    (SUP, "Aspirate the supernatant, leaving the pellet undisturbed.", False),
+    (MED, "Carefully aspirate the medium without aspirating the cells.", False),
+    (MED, "Add 2 mL trypsin and incubate for 3 min; then remove the trypsin.", False),
+    (MED, "Pipette the cell suspension up and down and transfer it to a 15 mL tube.", True),
+    (SUP, "Transfer the cells to a 15 mL tube and centrifuge at 200 g for 5 min.", False),
+    (SUP, "After centrifugation, take off the supernatant and bring the cells up in fresh medium.", False),
+    (SUP, "Spin down the cells and keep the supernatant for ELISA.", True),
+    (SUP, "Centrifuge the lysate and move the cleared supernatant into a fresh tube.", True),
+    (MED, "When the cells reach 80% confluence, aspirate the medium.", False),
+    (MED, "Gently tap the flask to detach the cells, then draw them up with a pipette.", True),
+    (SUP, "The pellet should not be discarded.", True),
+    (SUP, "Discard the supernatant but not the pellet.", False),
+    (MED, "Harvest the cells and spin them at 300 g.", False),
+    (PI, "Take the plate out of the incubator and remove the medium.", True),
+    (TI, "Remove the dish from the incubator and look at it under the microscope.", False),
+    (TI, "Put the flask back in the incubator.", True),
+    (TI, "Incubate the cells in the incubator at 37 °C for 24 h.", False),
+    (PI, "Incubate the cells in the incubator at 37 °C for 24 h.", False),
+    ({"action": "transfer", "object": "flask", "source": "incubator", "target": "biosafety cabinet"},
+     "Move the flask from the incubator to the biosafety cabinet.", False),
+    ({"action": "transfer", "object": "flask", "source": "biosafety cabinet", "target": "incubator"},
+     "Move the flask from the incubator to the biosafety cabinet.", True),
+    ({"action": "pick_and_place", "object": "flask", "place": "incubator"}, "Take the flask out of the incubator.", True),
+    ({"action": "pick_and_place", "object": "flask", "place": "bench"},
+     "Take the flask out of the incubator and set it on the bench.", False),
+])
+def test_everyday_sentences(body, sentence, expected):
+    assert flagged(body, sentence) is expected

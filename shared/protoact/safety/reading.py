@@ -197,7 +197,10 @@ class Reading:
         return self.hits[i].get(index.id, 0) if 0 <= i < len(self.hits) else 0
 
     def stays(self, i: int) -> bool:
-        """The verb that governs the preposition at i leaves the object where it is put ("return it to")."""
+        """The verb that governs the preposition at i leaves the object where it is put ("return it to",
+        "put it back in")."""
+        if self.lemmas[i] == "back":
+            return True
         for j in range(i - 1, max(-1, i - 9), -1):
             if self.lemmas[j] in HARD_BREAK or self.lemmas[j] in (",", "and"):
                 return False
