@@ -62,6 +62,13 @@ def test_an_eluate_is_kept():
     assert not flagged(SUP, "Spin once more, discard the wash and dry the column.")
 
 
+def test_discarding_a_column_after_elution_is_not_discarding_a_liquid():
+    # the eluate is what the step makes; the only thing thrown away is solid
+    assert flagged(SUP, "Elute with 40 µL of water and throw away the spin column.")
+    assert "column" in review(SUP, "Throw away the spent column.")
+    assert not flagged(SUP, "Spin the column for a minute and throw away the flow-through.")
+
+
 # --- cells vs medium -----------------------------------------------------------------------------
 
 @pytest.mark.parametrize("sentence", [

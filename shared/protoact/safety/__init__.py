@@ -83,6 +83,8 @@ def _discard(action: str, r: Reading) -> str | None:
                     and not wasted - {thing.text}):
                 return (f"the sentence keeps {_the(thing.text)} ({e.verb!r}); {_name(action)} would "
                         f"send it to waste")
+    if live and all(e.object is None and e.solid for e in live):
+        return f"the sentence discards the {live[0].solid} ({live[0].verb!r}), not {liquid}"
     with_object = [e for e in live if e.object is not None]
     if with_object and all(e.object.category in ("sample", "sample_liquid") for e in with_object):
         e = with_object[0]

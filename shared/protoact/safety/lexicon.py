@@ -48,6 +48,11 @@ KEEP_CONTAINERS = frozenset({
     "tip", "pipette", "tube", "flask", "well", "plate", "dish", "vial", "cryovial", "bottle",
     "column", "cuvette", "slide", "microtube", "eppendorf", "falcon", "conical",
 })
+# solid things a discard verb may act on: discarding one of them is not discarding a liquid
+SOLIDS = KEEP_CONTAINERS | frozenset({"column", "filter", "syringe", "membrane", "gel", "strainer", "glove",
+                                      "cap", "lid", "needle", "cartridge", "mesh", "insert", "spin"})
+# verbs whose product is a liquid that is kept even when the sentence does not name it ("elute")
+PRODUCT_VERBS = {"elute": "eluate"}
 # adjectives that mark a fresh destination container ("a new tube")
 FRESH = frozenset({"new", "fresh", "clean", "empty", "second", "third", "another", "sterile", "labeled",
                    "separate", "receiving", "collection"})

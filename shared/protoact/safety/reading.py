@@ -104,16 +104,23 @@ class _Index:
 _INDEXES: list[_Index] = []
 
 
+_NO_HITS: dict[int, int] = {}  # shared, never written
+
+
 def _hits(lemmas: list[str]) -> list[dict[int, int]]:
     """For every position, the cue tables with an entry starting there -> the entry's length (longest)."""
     out = []
     for i, lem in enumerate(lemmas):
+        entries = _COMBINED.get(lem)
+        if entries is None:
+            out.append(_NO_HITS)
+            continue
         here: dict[int, int] = {}
-        for index_id, e in _COMBINED.get(lem, ()):
+        for index_id, e in entries:
             if index_id not in here and (len(e) == 1 or tuple(lemmas[i:i + len(e)]) == e):
                 here[index_id] = len(e)
         out.append(here)
-    out.append({})  # one past the end: look-ups at n find nothing
+    out.append(_NO_HITS)  # one past the end: look-ups at n find nothing
     return out
 
 
@@ -165,6 +172,7 @@ class LiquidEvent:
     position: int
     negated: bool
     object: Thing | None
+    solid: str | None = None  # a discard of a column, a tip, a tube...: the solid's word
 
 
 @dataclass(frozen=True)
@@ -224,7 +232,7 @@ _DURATION_UNITS = frozenset({"s", "sec", "second", "min", "minute", "h", "hr", "
 
 
 _DETERMINERS = frozenset({"the", "a", "an", "this", "these", "each", "all", "of"})
-_OUTCOMES = frozenset({"collect", "harvest", "isolate", "recover", "gather", "elute", "obtain"})
+_OUTCOMES = frozenset({"collect", "harvest", "isolate", "recover", "gather", "obtain"})
 _STATE = frozenset({"already", "previously", "earlier"})
 _NOT_A_VERB_AFTER = _DETERMINERS | {"into", "in", "to", "from", "of", "the"}
 
@@ -240,12 +248,14 @@ def read(sentence: str) -> Reading:
     r.thing_at = {t.position + k: t for t in r.things for k in range(len(t.text.split()))}
     for i in range(n):
         lem = lemmas[i]
+        if lem in _DURATION_UNITS and i > 0 and words[i - 1][0].isdigit() or lem in ("overnight",):
+            r.has_duration = True
+        if not r.hits[i]:
+            continue
         if r.option is None and (k := r.hits[i].get(OPTION.id, 0)):
             r.option = " ".join(words[i:i + k])
         if r.condition is None and (k := r.hits[i].get(CONDITION.id, 0)) and not (lem == "if" and r.hits[i].get(OPTION.id, 0)):
             r.condition = " ".join(words[i:i + k])
-        if lem in _DURATION_UNITS and i > 0 and words[i - 1][0].isdigit() or lem in ("overnight",):
-            r.has_duration = True
         if r.hits[i].get(RUN.id, 0):
             r.run_verbs.append((lem, i))
         if SPIN.id in r.hits[i] and not (i > 0 and words[i - 1] in _NOT_A_VERB_AFTER) and not (
@@ -260,6 +270,9 @@ def read(sentence: str) -> Reading:
 def _things(r: Reading, n: int) -> None:
     lemmas, i = r.lemmas, 0
     while i < n:
+        if not r.hits[i]:
+            i += 1
+            continue
         best = 0
         category = ""
         for cat, index in (("none", NOT_THING), ("sample", SAMPLE), ("waste", WASTE), ("neutral", NEUTRAL)):
@@ -375,6 +388,9 @@ def _liquid_events(r: Reading, n: int) -> None:
     lemmas = r.lemmas
     i = 0
     while i < n:
+        if not r.hits[i]:
+            i += 1
+            continue
         k_d, k_t, k_k = r.hits[i].get(DISCARD.id, 0), r.hits[i].get(TAKE.id, 0), r.hits[i].get(KEEP.id, 0)
         k = max(k_d, k_t, k_k)
         if not k:
@@ -390,16 +406,27 @@ def _liquid_events(r: Reading, n: int) -> None:
         negated = r.negated(i)
         obj = _object(r, i, k, n)
         if k_d == k:
-            r.liquid.append(LiquidEvent("discard", verb, i, negated, obj))
+            r.liquid.append(LiquidEvent("discard", verb, i, negated, obj, None if obj else _solid(r, i + k, n)))
         elif k_t == k:
             kind = _take_kind(r, i, k, n, obj)
             if kind:
                 r.liquid.append(LiquidEvent(kind, verb, i, negated, obj))
         elif obj is not None:
             r.liquid.append(LiquidEvent("keep", verb, i, negated, obj))
+        elif lemmas[i] in lx.PRODUCT_VERBS:  # "elute": the eluate is kept, named or not
+            r.liquid.append(LiquidEvent("keep", verb, i, negated, Thing("sample_liquid", lx.PRODUCT_VERBS[lemmas[i]], i)))
         i += k
 
 
+def _solid(r: Reading, j: int, n: int) -> str | None:
+    """The solid a discard verb acts on ("discard the column"), when the next noun is one."""
+    for a in range(j, min(n, j + 4)):
+        lem = r.lemmas[a]
+        if lem in lx.SOLIDS:
+            return r.words[a]
+        if lem not in lx.FUNCTION_WORDS and lem not in lx.WASTE_MODIFIERS and lem not in ("empty", "dirty"):
+            return None
+    return None
 
 
 def _take_kind(r: Reading, i: int, k: int, n: int, obj: Thing | None) -> str | None:
@@ -434,6 +461,9 @@ def _take_kind(r: Reading, i: int, k: int, n: int, obj: Thing | None) -> str | N
 
 
 def _device_events(r: Reading, n: int) -> None:
+    ids = [index.id for index in DEVICES.values()]
+    if not any(h and any(d in h for d in ids) for h in r.hits):
+        return
     def named(a: int) -> str | None:
         name = next((d for d, index in DEVICES.items() if r.hits[a].get(index.id, 0)), None)
         if name is not None and r.lemmas[a + 1:a + 2] and r.lemmas[a + 1] in lx.KEEP_CONTAINERS:
