@@ -14,6 +14,12 @@ pour off...) acts on such a liquid and no keep verb appears is a "discards a liq
 checker should flag `discard_supernatant` on the first and pass it on the second. The verb lists of
 these labels are the benchmark's own, but the verb-object links come from WLP's annotators.
 
+Device direction, also from the gold structure: a line where a removing verb (remove, take,
+retrieve...) has a Device as its Site is a "takes out of D" line; one where a placing verb (place,
+put, return, insert, load, transfer...) has a Device as its Site is a "puts into D" line (lines with
+both are left out). The checker reviews `put_into_device` with that device D, and should flag it on
+the first kind and pass it on the second.
+
 `--biop2e` reviews the gold action items of BioP2E dev and kb (and the project's examples/), each
 against the protocol sentence that best matches it (shared content words and the item's verbs, in
 program order: a heuristic alignment, as the annotations carry no spans). The gold items are right, so
@@ -81,6 +87,27 @@ def lines_of(doc):
         actions = [e for e in doc.entities if e.type == "Action" and start <= e.start < end]
         relations = [r for r in doc.relations if start <= r.head.start < end]
         yield start, end, actions, relations
+
+
+REMOVING = {"remove", "take", "retrieve", "withdraw", "lift", "unload", "pull", "get"}
+PLACING = {"place", "put", "return", "insert", "load", "transfer", "move", "set", "position", "store", "keep",
+           "leave"}
+
+
+def device_label(relations) -> tuple[str, str] | None:
+    out = into = None
+    for r in relations:
+        if r.type == "Site" and r.head.type == "Action" and r.argument.type == "Device":
+            verb = lemma(r.head.text.lower().split()[0]) if r.head.text.split() else ""
+            if verb in REMOVING:
+                out = r.argument.text
+            elif verb in PLACING:
+                into = r.argument.text
+    if out and not into:
+        return "out", out
+    if into and not out:
+        return "into", into
+    return None
 
 
 def gold_label(actions, relations) -> str | None:
@@ -178,6 +205,7 @@ def main() -> None:
     reasons = Counter()
     flagged = []
     labels, label_flags = Counter(), Counter()
+    devices, device_flags = Counter(), Counter()
     calls = []
     for doc in docs:
         for start, end, actions, relations in lines_of(doc):
@@ -186,8 +214,18 @@ def main() -> None:
             label = gold_label(actions, relations)
             if label:
                 labels[label] += 1
-                if review(PROBES[0], sentence):
+                reason = review(PROBES[0], sentence)
+                if reason:
                     label_flags[label] += 1
+                    label_flags[label, "optional"] += reason.startswith("the sentence is optional")
+            dlabel = device_label(relations)
+            if dlabel:
+                kind, device = dlabel
+                devices[kind] += 1
+                reason = review({"action": "put_into_device", "device": device, "object": "sample"}, sentence)
+                if reason:
+                    device_flags[kind] += 1
+                    device_flags[kind, "optional"] += reason.startswith("the sentence is optional")
             if not fams:
                 continue
             probes = list(PROBES)
@@ -223,7 +261,14 @@ def main() -> None:
         n = labels[label]
         f = label_flags[label]
         rate = f / n if n else 0.0
-        print(f"  lines that {label} a liquid: {n:4}; flagged {f:4} ({rate:.0%}; should {want})")
+        print(f"  lines that {label} a liquid: {n:4}; flagged {f:4} ({rate:.0%}; should {want}; "
+              f"{label_flags[label, 'optional']} of them as optional)")
+
+    print("device direction agreement for put_into_device (device named as in the gold Site):")
+    for kind, want in (("out", "flag"), ("into", "pass")):
+        n, f = devices[kind], device_flags[kind]
+        print(f"  lines that take something {'out of' if kind == 'out' else 'into'} a device: {n:4}; flagged "
+              f"{f:4} ({f / n if n else 0:.0%}; should {want}; {device_flags[kind, 'optional']} of them as optional)")
 
     print(f"\nsample of flagged lines (seed {args.seed}), printed at run time only:")
     for name, sentence, out in random.Random(args.seed).sample(flagged, min(args.sample, len(flagged))):

@@ -102,7 +102,7 @@ PRODUCT_LIQUIDS = frozenset({"eluate", "elution", "lysate", "filtrate", "dna", "
 # a sample word that follows one of these is what is thrown away ("the contaminating DNA")
 WASTE_MODIFIERS = frozenset({"contaminating", "residual", "excess", "unbound", "dead", "floating", "unused",
                              "old", "spent", "used", "unattached", "nonadherent", "leftover", "unwanted",
-                             "extra", "waste"})
+                             "extra", "waste", "excessive", "surplus"})
 # a sample word followed by one of these names equipment or a property, not the sample ("cell strainer")
 NOT_SAMPLE_AFTER = frozenset({"strainer", "scraper", "counter", "holder", "hood", "line", "bank", "count",
                               "number", "density", "viability", "type", "cabinet", "lifter", "sorter",

@@ -246,8 +246,10 @@ def read(sentence: str) -> Reading:
     n = len(lemmas)
     _things(r, n)
     r.thing_at = {t.position + k: t for t in r.things for k in range(len(t.text.split()))}
+    depth = 0  # inside brackets: a remark, not a step
     for i in range(n):
         lem = lemmas[i]
+        depth += (lem == "(") - (lem == ")")
         if lem in _DURATION_UNITS and i > 0 and words[i - 1][0].isdigit() or lem in ("overnight",):
             r.has_duration = True
         if not r.hits[i]:
@@ -258,7 +260,7 @@ def read(sentence: str) -> Reading:
             r.condition = " ".join(words[i:i + k])
         if r.hits[i].get(RUN.id, 0):
             r.run_verbs.append((lem, i))
-        if SPIN.id in r.hits[i] and not (i > 0 and words[i - 1] in _NOT_A_VERB_AFTER) and not (
+        if SPIN.id in r.hits[i] and depth <= 0 and not (i > 0 and words[i - 1] in _NOT_A_VERB_AFTER) and not (
                 i + 1 < n and lemmas[i + 1] in lx.KEEP_CONTAINERS):
             r.spin_position = i  # a verb: not "the centrifuge", not "a centrifuge tube"
     _liquid_events(r, n)
@@ -310,6 +312,8 @@ def _carries_sample(r: Reading, j: int, n: int) -> bool:
     for a in range(j, min(n, j + 2)):
         if lemmas[a] in lx.CARRIES:
             for b in range(a + 1, min(n, a + 4)):
+                if lemmas[b] in lx.WASTE_MODIFIERS or (lemmas[a] == "with" and lemmas[b] in ("a", "an")):
+                    return False  # "containing unwanted DNA"; "with a tissue" is an instrument
                 if r.hits[b].get(SAMPLE.id, 0):
                     return True
                 if lemmas[b] in HARD_BREAK:
@@ -367,6 +371,8 @@ def _object(r: Reading, i: int, k: int, n: int) -> Thing | None:
     content = False
     for a in range(j, end):
         lem = lemmas[a]
+        if lem == "to" and a > j and lemmas[a - 1] == "up" and r.words[a + 1:a + 2] and r.words[a + 1][0].isdigit():
+            continue  # "transfer up to 600 µL of supernatant": a quantity, not a destination
         if lem == "," or lem in lx.OBJECT_STOP or ((lem == "and" or lem == "or") and content):
             comma = a
             break
