@@ -32,8 +32,9 @@ checked against.
 
     .venv/bin/python benchmarks/bench_safety.py [--data ../shared/wlp/dev] [--sample 15] [--biop2e] [--lexicon]
 
-The cue tables were written by hand and checked against WLP train; WLP dev was used to read flagged
-lines while developing (so dev figures are not held-out figures); the test split was never seen.
+The cue tables were written by hand and checked against WLP train; flagged and missed lines of WLP dev
+and (once, after a first measurement) of WLP train were read while developing, so neither gives
+held-out figures; the test split was never seen.
 """
 
 from __future__ import annotations
@@ -140,10 +141,15 @@ def mine_lexicon(train: Path) -> None:
                 liquids[verb] += 1
             elif any(w in arg for w in ("pellet", "cells", "dna", "rna", "sample")):
                 samples[verb] += 1
+    def unknown(verb: str) -> bool:  # "remove and discard" is two known verbs
+        return verb not in known and not any(w in known for w in verb.split() if w not in ("and", "or"))
+
     print(f"WLP train ({len(docs)} protocols): Action verbs acting on a liquid, not in the cue tables (count >= 3):")
-    print("  " + ", ".join(f"{v} {c}" for v, c in liquids.most_common() if c >= 3 and v not in known))
+    print("  " + ", ".join(f"{v} {c}" for v, c in liquids.most_common() if c >= 3 and unknown(v)))
     print("acting on a sample (pellet, cells, DNA...), not in the cue tables (count >= 3):")
-    print("  " + ", ".join(f"{v} {c}" for v, c in samples.most_common() if c >= 3 and v not in known))
+    print("  " + ", ".join(f"{v} {c}" for v, c in samples.most_common() if c >= 3 and unknown(v)))
+    print("cue-table verbs seen acting on a liquid / a sample in train:")
+    print("  " + ", ".join(f"{v} {liquids[v]}/{samples[v]}" for v in sorted(known) if liquids[v] or samples[v]))
 
 
 def review_biop2e(roots: list[Path], sample: int) -> None:
@@ -198,8 +204,8 @@ def main() -> None:
     if not args.data.is_dir():
         sys.exit(f"error: {args.data}: WLP folder not found (set PROTOACT_DATA_ROOT)")
     docs = read_folder(args.data)
-    print(f"data: {args.data} ({len(docs)} protocols); cue tables hand-written, checked against WLP train; "
-          "dev lines were read while developing (not held out)")
+    print(f"data: {args.data} ({len(docs)} protocols); cue tables hand-written and checked against WLP train "
+          "verbs; flagged and missed lines of dev and of train were read while developing, so neither is held out")
 
     per_family, flagged_family = Counter(), Counter()
     reasons = Counter()

@@ -156,8 +156,7 @@ NEGATION = frozenset({"not", "never", "no", "without", "avoid", "nor", "dont", (
 NEGATION_SCOPE = 4
 OPTION = frozenset({"optionally", "optional", "alternatively", "alternative", ("if", "desired"),
                     ("if", "preferred"), ("if", "wished"), ("if", "you", "wish"), ("you", "may"),
-                    ("you", "can"), ("can", "also"), ("or", "instead"), ("may", "also"), ("if", "needed"),
-                    ("if", "required")})
+                    ("you", "can"), ("can", "also"), ("or", "instead"), ("may", "also")})
 CONDITION = frozenset({"if", "unless", "whether", ("in", "case"), ("provided", "that"), ("only", "when"),
                        "otherwise", ("depending", "on")})
 # words that close a clause (negation scope and prepositional phrases stop there)
