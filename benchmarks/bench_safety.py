@@ -55,7 +55,8 @@ from protoact.safety import review
 from protoact.safety.reading import lemma, read
 
 FAMILIES = {
-    "discard": {e if isinstance(e, str) else e[0] for e in lx.DISCARD_VERBS},
+    "discard": {"discard", "decant", "dispose", "dump", "drain", "throw", "pour off", "pipette off", "pipet off",
+                "pour out", "remove and discard", "waste"},
     "aspirate": {"aspirate", "suck", "siphon", "draw"},
     "transfer": {"transfer", "move"},
     "remove": {"remove", "removal", "withdraw", "take"},

@@ -6,7 +6,6 @@ Every sentence here was written for these tests.
 from __future__ import annotations
 
 import pytest
-
 from protoact.action_space import load_action_space
 from protoact.safety import lexicon as lx
 from protoact.safety import review
@@ -301,4 +300,47 @@ TI = {"action": "take_out_incubator", "object": "flask"}
      "Take the flask out of the incubator and set it on the bench.", False),
 ])
 def test_everyday_sentences(body, sentence, expected):
+    assert flagged(body, sentence) is expected
+
+
+PC = {"action": "put_into_centrifuge", "object": "tube"}
+TC = {"action": "take_out_centrifuge", "object": "tube"}
+
+
+@pytest.mark.parametrize(("body", "sentence", "expected"), [
+    (MED, "Discard the medium and wash the cells with 5 mL PBS, then discard the PBS.", False),
+    (MED, "Aspirate the medium, add trypsin and incubate for 5 min, then neutralise and transfer the cells to a tube.", False),
+    (MED, "Aspirate the cell suspension with a 5 mL pipette.", True),
+    (SUP, "Resuspend the pellet in 1 mL and transfer the suspension to a cryovial.", True),
+    (MED, "Remove 10 µL of the cell suspension for counting.", True),
+    (SUP, "Remove the supernatant down to 100 µL and resuspend the pellet.", False),
+    (SUP, "Remove the supernatant by aspiration.", False),
+    (SUP, "The supernatant is removed and the pellet is resuspended in medium.", False),
+    (SUP, "The cells were harvested and the supernatant was discarded.", False),
+    (MED, "The medium is not removed.", True),
+    (SUP, "Never discard the flow-through before checking it.", True),
+    (TI, "Keep the flask in the incubator until the cells are confluent.", False),
+    (TI, "Return the flask to the incubator and culture overnight.", False),
+    (TC, "Put the tubes in the centrifuge, balance them, and spin at 300 g for 5 min.", False),
+    (PC, "Take the tubes from the rack and place them in the centrifuge.", False),
+    ({"action":"put_into_device","device":"water bath","object":"vial"},"Cells were taken from the liquid nitrogen tank and placed in a 37 °C water bath.", False),
+    ({"action":"take_out_device","device":"water bath","object":"vial"},"Cells were taken from the liquid nitrogen tank and placed in a 37 °C water bath.", False),
+    ({"action":"pick_and_place","object":"tube","place":"rack"},"Move the tube from the rack to the centrifuge.", True),
+    ({"action":"cell_seed","source":"T25 flask","plate":"6-well plate","volume":"1mL"},"Transfer 1 mL of cells from the T25 flask into each well of a 6-well plate.", False),
+    ({"action":"cell_seed","source":"6-well plate","plate":"T25 flask","volume":"1mL"},"Transfer 1 mL of cells from the T25 flask into each well of a 6-well plate.", True),
+    ({"action":"filter_cell_suspension","source":"dish","filter_tool":"strainer","target":"new 50 mL tube"},"Filter the suspension through a 40 µm strainer into a new 50 mL tube.", False),
+    ({"action":"filter_cell_suspension","source":"new 50 mL tube","filter_tool":"strainer","target":"dish"},"Filter the suspension through a 40 µm strainer into a new 50 mL tube.", True),
+    (SUP, "Centrifuge the tubes, decant the supernatant and resuspend the pellet in buffer.", False),
+    (SUP, "Pipette off and keep the supernatant.", True),
+    (SUP, "Pour off the supernatant into a fresh tube.", True),
+    (SUP, "Pour off the supernatant.", False),
+    (SUP, "Decant the supernatant into a waste bottle.", False),
+    (SUP, "Decant.", False),
+    (MED, "Tip off the old medium.", False),
+    (SUP, "Remove and discard the supernatant.", False),
+    (MED, "Discard the remaining medium and keep the cells on ice.", False),
+    (SUP, "Carefully remove the upper aqueous phase and place it in a new tube.", True),
+    (SUP, "Collect the cells by spinning at 300 g and throw away the supernatant.", False),
+])
+def test_more_sentences_both_ways(body, sentence, expected):
     assert flagged(body, sentence) is expected

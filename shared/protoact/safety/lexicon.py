@@ -17,16 +17,20 @@ from __future__ import annotations
 
 # send a liquid (or whatever the object is) to waste, whatever the object
 DISCARD_VERBS = frozenset({
-    "discard", "dispose", "decant", "waste", "drain", "dump", "trash", "eliminate",
-    ("throw", "away"), ("throw", "out"), ("pour", "off"), ("pour", "out"), ("pour", "away"),
-    ("pipette", "off"), ("pipette", "out"), ("draw", "off"), ("suck", "off"), ("suck", "out"),
-    ("wipe", "away"), ("drain", "away"), ("dump", "out"), ("tip", "off"), ("flick", "off"),
+    "discard", "dispose", "waste", "drain", "dump", "trash", "eliminate",
+    ("throw", "away"), ("throw", "out"), ("pour", "away"),
+    ("wipe", "away"), ("drain", "away"), ("dump", "out"), ("flick", "off"),
 })
 # take something out of its container: waste or keep depending on the object and what follows
+# ("pour off the supernatant" discards it; "pour off the supernatant into a fresh tube" keeps it)
 TAKE_VERBS = frozenset({
-    "aspirate", "remove", "removal", "withdraw", "draw", "suck", "take", "siphon",
+    "aspirate", "remove", "removal", "withdraw", "draw", "suck", "take", "siphon", "decant",
     ("take", "up"), ("take", "off"), ("draw", "up"), ("take", "out"), ("pull", "off"), ("pull", "out"),
+    ("pour", "off"), ("pour", "out"), ("pipette", "off"), ("pipette", "out"), ("draw", "off"),
+    ("suck", "off"), ("suck", "out"), ("tip", "off"),
 })
+# take verbs that empty what they are used on even with no object named ("aspirate", "pour off")
+TAKE_EMPTIES = frozenset({"aspirate", "suck", "siphon", "decant", "off", "out"})
 # keep something (or move it somewhere it is kept)
 KEEP_VERBS = frozenset({
     "keep", "save", "retain", "collect", "recover", "harvest", "pool", "store", "preserve", "reserve",
@@ -137,7 +141,7 @@ TARGET_PREPS = frozenset({"into", "to", "onto", "inside", ("back", "into"), ("ba
 DEVICE_PREPS = TARGET_PREPS | {"in", "within", ("back", "in")}
 # words after which a verb's object is no longer sought ("transfer the filters to PBS": not PBS)
 OBJECT_STOP = frozenset({"from", "into", "to", "onto", "in", "on", "with", "for", "at", "by", "using", "through",
-                         "via", "until", "before", "after", "inside", "under", "over", "onto", "while", "if",
+                         "via", "until", "before", "after", "inside", "under", "over", "while", "if",
                          "when", "unless", "as"})
 # words that end a prepositional phrase
 PHRASE_STOP = frozenset({"and", "or", "then", "with", "for", "at", "until", "by", "using", "while", "before",

@@ -250,7 +250,7 @@ def read(sentence: str) -> Reading:
     for i in range(n):
         lem = lemmas[i]
         depth += (lem == "(") - (lem == ")")
-        if lem in _DURATION_UNITS and i > 0 and words[i - 1][0].isdigit() or lem in ("overnight",):
+        if (lem in _DURATION_UNITS and i > 0 and words[i - 1][0].isdigit()) or lem in ("overnight", "until"):
             r.has_duration = True
         if not r.hits[i]:
             continue
@@ -291,9 +291,7 @@ def _things(r: Reading, n: int) -> None:
         if best:
             entry = tuple(lemmas[i:i + best])
             key = entry if len(entry) > 1 else entry[0]
-            if category == "sample" and key in lx.SAMPLE_LIQUIDS:
-                category = "sample_liquid"
-            elif category in ("waste", "neutral") and _carries_sample(r, i + best, n):
+            if (category == "sample" and key in lx.SAMPLE_LIQUIDS) or (category in ("waste", "neutral") and _carries_sample(r, i + best, n)):
                 category = "sample_liquid"
             previous = r.things[-1] if r.things else None
             if previous is not None and previous.position + len(previous.text.split()) == i:
@@ -402,7 +400,7 @@ def _liquid_events(r: Reading, n: int) -> None:
         if not k:
             i += 1
             continue
-        if i > 0 and ((r.words[i - 1] in _DETERMINERS or r.words[i - 1] in _STATE) and r.words[i].endswith("ed")
+        if i > 0 and (((r.words[i - 1] in _DETERMINERS or r.words[i - 1] in _STATE) and r.words[i].endswith("ed"))
                       or (r.words[i - 1] == "to" and k_k == k and not k_d and lemmas[i] in _OUTCOMES)):
             # "the collected fraction" (an adjective), "organs already removed" (a state, not a step),
             # "... to collect the cells" (a purpose)
@@ -442,17 +440,24 @@ def _take_kind(r: Reading, i: int, k: int, n: int, obj: Thing | None) -> str | N
     for j in range(i + k, end):
         if r.hits[j].get(TO_WASTE.id, 0) or r.hits[j].get(DISCARD.id, 0):
             return "take_discard"
+    other_verb = False  # a destination after another verb is that verb's ("... and add PBS into the flask")
     for j in range(i + k, n):
         if lemmas[j] == ";":
             break
-        if r.hits[j].get(TARGET.id, 0) and j < end:
+        if not other_verb and r.hits[j].get(TARGET.id, 0) and j < end:
             for a in range(j + 1, min(end, j + 6)):
                 if lemmas[a] in lx.KEEP_CONTAINERS or lemmas[a] in lx.FRESH:
                     return "take_keep"
+        if j in r.thing_at:
+            continue  # "the upper layer": a noun, not the verb "layer"
+        if ANY_VERB.id in r.hits[j]:
+            other_verb = True
         if (kk := r.hits[j].get(DELIVER.id, 0)) or (kk := r.hits[j].get(KEEP.id, 0)):
+            if lemmas[j + kk] in PRONOUNS or r.hits[j + kk].get(TARGET.id, 0):
+                return "take_keep"  # "... and transfer it", "... and move to a new tube"
             at_end = j + kk >= n or lemmas[j + kk] in HARD_BREAK
-            if at_end or lemmas[j + kk] in PRONOUNS or r.hits[j + kk].get(TARGET.id, 0):
-                return "take_keep"
+            if at_end and not any(i + k <= t.position < j and t is not obj for t in r.things):
+                return "take_keep"  # "aspirate the cells and transfer." (not "... and the pellet kept.")
             if lemmas[j] in lx.NEW_MATERIAL_VERBS:
                 continue  # "remove the medium and add fresh medium": what is added is new
             moved = _thing_at_or_after(r, j + kk, _clause_end(r, j + kk, n))
@@ -460,7 +465,7 @@ def _take_kind(r: Reading, i: int, k: int, n: int, obj: Thing | None) -> str | N
                 return "take_keep"
     if obj is None:
         # "aspirate" alone empties what it is used on; "remove"/"take" alone names nothing
-        return "take_discard" if lemmas[i] in ("aspirate", "suck", "siphon") else None
+        return "take_discard" if lemmas[i] in lx.TAKE_EMPTIES or lemmas[i + k - 1] in lx.TAKE_EMPTIES else None
     if obj.category in ("sample", "sample_liquid"):
         return "take_keep"
     return "take_discard" if obj.category == "waste" else None
