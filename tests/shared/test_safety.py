@@ -265,6 +265,8 @@ def test_review_of_one_sentence_gives_the_same_answer_every_time():
 
 PI = {"action": "put_into_incubator", "object": "flask"}
 TI = {"action": "take_out_incubator", "object": "flask"}
+PC = {"action": "put_into_centrifuge", "object": "tube"}
+TC = {"action": "take_out_centrifuge", "object": "tube"}
 
 
 @pytest.mark.parametrize(("body", "sentence", "expected"), [
@@ -298,16 +300,6 @@ TI = {"action": "take_out_incubator", "object": "flask"}
     ({"action": "pick_and_place", "object": "flask", "place": "incubator"}, "Take the flask out of the incubator.", True),
     ({"action": "pick_and_place", "object": "flask", "place": "bench"},
      "Take the flask out of the incubator and set it on the bench.", False),
-])
-def test_everyday_sentences(body, sentence, expected):
-    assert flagged(body, sentence) is expected
-
-
-PC = {"action": "put_into_centrifuge", "object": "tube"}
-TC = {"action": "take_out_centrifuge", "object": "tube"}
-
-
-@pytest.mark.parametrize(("body", "sentence", "expected"), [
     (MED, "Discard the medium and wash the cells with 5 mL PBS, then discard the PBS.", False),
     (MED, "Aspirate the medium, add trypsin and incubate for 5 min, then neutralise and transfer the cells to a tube.", False),
     (MED, "Aspirate the cell suspension with a 5 mL pipette.", True),
@@ -342,5 +334,6 @@ TC = {"action": "take_out_centrifuge", "object": "tube"}
     (SUP, "Carefully remove the upper aqueous phase and place it in a new tube.", True),
     (SUP, "Collect the cells by spinning at 300 g and throw away the supernatant.", False),
 ])
-def test_more_sentences_both_ways(body, sentence, expected):
+def test_everyday_sentences(body, sentence, expected):
     assert flagged(body, sentence) is expected
+
