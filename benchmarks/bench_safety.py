@@ -149,6 +149,26 @@ def mine_lexicon(train: Path) -> None:
     print("  " + ", ".join(f"{v} {c}" for v, c in liquids.most_common() if c >= 3 and unknown(v)))
     print("acting on a sample (pellet, cells, DNA...), not in the cue tables (count >= 3):")
     print("  " + ", ".join(f"{v} {c}" for v, c in samples.most_common() if c >= 3 and unknown(v)))
+    # the nouns: head words of what discard verbs and keep verbs act on, that no noun table knows
+    from protoact.safety.reading import content_lemmas
+
+    discarding = {"discard", "decant", "pour off", "pipette off", "dump out", "drain", "dispose", "pour out",
+                  "remove and discard", "drain away", "throw away", "aspirate"}
+    keeping = {"resuspend", "transfer", "collect", "save", "keep", "retain", "store", "recover", "pool", "elute"}
+    nouns: dict[str, Counter] = {}
+    for doc in docs:
+        for r in doc.relations:
+            if r.type == "Acts-on" and r.head.type == "Action" and r.argument.type == "Reagent":
+                verb = " ".join(lemma(w) for w in r.head.text.lower().split())
+                words = content_lemmas(r.argument.text)
+                if words and words[-1].isalpha() and (verb in discarding or verb in keeping):
+                    nouns.setdefault(words[-1], Counter())["discard" if verb in discarding else "keep"] += 1
+    tables = set()
+    for table in (lx.WASTE_LIQUIDS, lx.SAMPLES, lx.NEUTRAL_LIQUIDS, lx.NOT_THINGS):
+        tables |= {e if isinstance(e, str) else e[-1] for e in table}
+    print("head nouns that discard / keep verbs act on in train, not in the noun tables (count >= 3):")
+    print("  " + ", ".join(f"{w} {c['discard']}/{c['keep']}" for w, c in sorted(nouns.items(), key=lambda x: -sum(x[1].values()))
+                           if sum(c.values()) >= 3 and w not in tables))
     print("cue-table verbs seen acting on a liquid / a sample in train:")
     print("  " + ", ".join(f"{v} {liquids[v]}/{samples[v]}" for v in sorted(known) if liquids[v] or samples[v]))
 

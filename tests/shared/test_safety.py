@@ -337,3 +337,10 @@ TC = {"action": "take_out_centrifuge", "object": "tube"}
 def test_everyday_sentences(body, sentence, expected):
     assert flagged(body, sentence) is expected
 
+
+
+def test_nouns_that_are_also_verbs():
+    # "plate", "layer", "spin" are verbs elsewhere; here they name things
+    assert not flagged(SUP, "Gently decant the staining solution from the plate.")
+    assert not flagged(SUP, "Pipette off the upper ethanol layer.")
+    assert "column" in review(SUP, "Throw away the spin column.")

@@ -54,7 +54,7 @@ KEEP_CONTAINERS = frozenset({
 })
 # solid things a discard verb may act on: discarding one of them is not discarding a liquid
 SOLIDS = KEEP_CONTAINERS | frozenset({"column", "filter", "syringe", "membrane", "gel", "strainer", "glove",
-                                      "cap", "lid", "needle", "cartridge", "mesh", "insert", "spin"})
+                                      "cap", "lid", "needle", "cartridge", "mesh", "insert"})
 # verbs whose product is a liquid that is kept even when the sentence does not name it ("elute")
 PRODUCT_VERBS = {"elute": "eluate"}
 # adjectives that mark a fresh destination container ("a new tube")
@@ -86,7 +86,7 @@ WASTE_LIQUIDS = frozenset({
     ("old", "medium"), ("growth", "medium"), "flowthrough", ("flow", "through"), "wash",
     ("wash", "buffer"), ("wash", "solution"), ("washing", "solution"), ("washing", "buffer"), "liquid",
     "fluid", "trypsin", "pbs", "dpbs", "hbss", "ethanol", "isopropanol", "buffer", "solution",
-    "residue", "excess", ("residual", "liquid"), ("dead", "cell"), ("floating", "cell"),
+    "residue", "excess", ("residual", "liquid"), "xylene", "phenol", "chloroform", ("dead", "cell"), ("floating", "cell"),
     ("unattached", "cell"), ("nonadherent", "cell"), ("non", "adherent", "cell"), "debris", "lipid",
     ("upper", "layer"), ("fat", "layer"), "methanol", "fixative", "blocking", "stain",
 })
@@ -95,14 +95,14 @@ SAMPLES = frozenset({
     "cell", "pellet", ("cell", "pellet"), "suspension", ("cell", "suspension"), "eluate", "elution",
     "dna", "rna", "cdna", "plasmid", "protein", "lysate", "filtrate", "sample", "tissue", "organoid",
     "colony", "interphase", "interface", ("buffy", "coat"), "virus",
-    "bead", "precipitate", "spheroid", "embryo", "library",
+    "bead", "precipitate", "spheroid", "embryo", "library", "homogenate", "eluant", "blood", "culture",
 })
 # among SAMPLES, the liquids: keeping them is what a discard of the liquid contradicts
 SAMPLE_LIQUIDS = frozenset({"eluate", "elution", "lysate", "filtrate", "suspension", ("cell", "suspension"),
-                            "dna", "rna", "cdna", "plasmid", "virus", "library"})
+                            "dna", "rna", "cdna", "plasmid", "virus", "library", "homogenate", "eluant"})
 # among them, those that are the product of a step: naming one is enough to make a discard suspicious
-PRODUCT_LIQUIDS = frozenset({"eluate", "elution", "lysate", "filtrate", "dna", "rna", "cdna", "plasmid", "virus",
-                             "library"})
+PRODUCT_LIQUIDS = frozenset({"eluate", "elution", "eluant", "lysate", "filtrate", "dna", "rna", "cdna", "plasmid",
+                             "virus", "library", "homogenate"})
 # a sample word that follows one of these is what is thrown away ("the contaminating DNA")
 WASTE_MODIFIERS = frozenset({"contaminating", "residual", "excess", "unbound", "dead", "floating", "unused",
                              "old", "spent", "used", "unattached", "nonadherent", "leftover", "unwanted",

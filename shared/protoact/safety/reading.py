@@ -204,6 +204,10 @@ class Reading:
         """Length of the entry of `index` starting at word i (0: none)."""
         return self.hits[i].get(index.id, 0) if 0 <= i < len(self.hits) else 0
 
+    def noun_at(self, i: int) -> bool:
+        """The word at i follows a determiner or a preposition ("the plate", "into culture"): not a verb."""
+        return i > 0 and self.words[i - 1] in _NOT_A_VERB_AFTER
+
     def stays(self, i: int) -> bool:
         """The verb that governs the preposition at i leaves the object where it is put ("return it to",
         "put it back in")."""
@@ -234,7 +238,8 @@ _DURATION_UNITS = frozenset({"s", "sec", "second", "min", "minute", "h", "hr", "
 _DETERMINERS = frozenset({"the", "a", "an", "this", "these", "each", "all", "of"})
 _OUTCOMES = frozenset({"collect", "harvest", "isolate", "recover", "gather", "obtain"})
 _STATE = frozenset({"already", "previously", "earlier"})
-_NOT_A_VERB_AFTER = _DETERMINERS | {"into", "in", "to", "from", "of", "the"}
+_NOT_A_VERB_AFTER = _DETERMINERS | {"into", "in", "from", "onto", "on", "per", "your", "its", "their",
+                                    "fresh", "new", "another", "second"}
 
 
 @lru_cache(maxsize=2048)
@@ -400,6 +405,9 @@ def _liquid_events(r: Reading, n: int) -> None:
         if not k:
             i += 1
             continue
+        if r.noun_at(i) and not r.words[i].endswith("ed"):
+            i += k  # "after the transfer": a noun
+            continue
         if i > 0 and (((r.words[i - 1] in _DETERMINERS or r.words[i - 1] in _STATE) and r.words[i].endswith("ed"))
                       or (r.words[i - 1] == "to" and k_k == k and not k_d and lemmas[i] in _OUTCOMES)):
             # "the collected fraction" (an adjective), "organs already removed" (a state, not a step),
@@ -428,7 +436,7 @@ def _solid(r: Reading, j: int, n: int) -> str | None:
         lem = r.lemmas[a]
         if lem in lx.SOLIDS:
             return r.words[a]
-        if lem not in lx.FUNCTION_WORDS and lem not in lx.WASTE_MODIFIERS and lem not in ("empty", "dirty"):
+        if lem not in lx.FUNCTION_WORDS and lem not in lx.WASTE_MODIFIERS and lem not in ("empty", "dirty", "spin"):
             return None
     return None
 
@@ -448,8 +456,8 @@ def _take_kind(r: Reading, i: int, k: int, n: int, obj: Thing | None) -> str | N
             for a in range(j + 1, min(end, j + 6)):
                 if lemmas[a] in lx.KEEP_CONTAINERS or lemmas[a] in lx.FRESH:
                     return "take_keep"
-        if j in r.thing_at:
-            continue  # "the upper layer": a noun, not the verb "layer"
+        if j in r.thing_at or r.noun_at(j):
+            continue  # "the upper layer", "from the plate": a noun, not the verb "layer" or "plate"
         if ANY_VERB.id in r.hits[j]:
             other_verb = True
         if (kk := r.hits[j].get(DELIVER.id, 0)) or (kk := r.hits[j].get(KEEP.id, 0)):
