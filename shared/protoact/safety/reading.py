@@ -268,6 +268,9 @@ def read(sentence: str) -> Reading:
         if SPIN.id in r.hits[i] and depth <= 0 and not (i > 0 and words[i - 1] in _NOT_A_VERB_AFTER) and not (
                 i + 1 < n and lemmas[i + 1] in lx.KEEP_CONTAINERS):
             r.spin_position = i  # a verb: not "the centrifuge", not "a centrifuge tube"
+    first = next((w for w in words if w[0].isalpha()), "")
+    if r.condition is None and first in ("should", "were", "had"):
+        r.condition = first  # "Should the pellet be loose, ...": an inverted condition
     _liquid_events(r, n)
     _device_events(r, n)
     _phrases(r, n)
