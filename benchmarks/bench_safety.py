@@ -49,7 +49,7 @@ from pathlib import Path
 
 from protoact.config import get_settings
 from protoact.nlp.corpus import read_folder
-from protoact.nlp.tokenize import segments
+from protoact.nlp.tokenize import segments, tokenize
 from protoact.safety import lexicon as lx
 from protoact.safety import review
 from protoact.safety.reading import lemma, read
@@ -316,12 +316,17 @@ def main() -> None:
         review(item, sentence)
     cold = (time.perf_counter() - t) / max(1, len(calls))
     t = time.perf_counter()
+    for _, sentence in calls:
+        tokenize(sentence)
+    tokenising = (time.perf_counter() - t) / max(1, len(calls))
+    t = time.perf_counter()
     total = 0
     for k in range(200_000):  # a fixed pure-Python loop, to compare figures taken on a busy machine
         total += k % 7
     reference = time.perf_counter() - t
     print(f"\nreview(): {len(calls)} calls; {warm * 1e6:.1f} µs per call with the sentence read before, "
-          f"{cold * 1e6:.1f} µs per call reading the sentence afresh (reference loop: {reference * 1e3:.1f} ms; "
+          f"{cold * 1e6:.1f} µs per call reading the sentence afresh; the project tokeniser alone "
+          f"{tokenising * 1e6:.1f} µs per sentence (reference loop: {reference * 1e3:.1f} ms; "
           f"os.getloadavg: {os.getloadavg()[0]:.1f})")
     if args.biop2e:
         root = get_settings().data_root / "biop2e"

@@ -369,3 +369,11 @@ def test_nouns_that_are_also_verbs():
     assert not flagged(SUP, "Gently decant the staining solution from the plate.")
     assert not flagged(SUP, "Pipette off the upper ethanol layer.")
     assert "column" in review(SUP, "Throw away the spin column.")
+
+
+def test_passives_with_adverbs_and_a_be_verb_further_back():
+    assert flagged(SUP, "The supernatant is then moved to a fresh tube.")
+    assert flagged(SUP, "The supernatant was then gently collected.")
+    assert not flagged(SUP, "The supernatant was carefully poured off.")
+    # the "is" of an earlier clause does not make a later verb passive
+    assert not flagged(MED, "Once the sample is through the filter, take out the membrane with tweezers.")

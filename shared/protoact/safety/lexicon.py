@@ -30,7 +30,8 @@ TAKE_VERBS = frozenset({
     ("suck", "off"), ("suck", "out"), ("tip", "off"),
 })
 # take verbs that empty what they are used on even with no object named ("aspirate", "pour off")
-TAKE_EMPTIES = frozenset({"aspirate", "suck", "siphon", "decant", "off", "out"})
+TAKE_EMPTIES = frozenset({"aspirate", "suck", "siphon", "decant", ("pour", "off"), ("pour", "out"), ("pipette", "off"),
+                          ("pipette", "out"), ("draw", "off"), ("suck", "off"), ("suck", "out"), ("tip", "off")})
 # keep something (or move it somewhere it is kept)
 KEEP_VERBS = frozenset({
     "keep", "save", "retain", "collect", "recover", "harvest", "pool", "store", "preserve", "reserve",

@@ -237,6 +237,8 @@ _DURATION_UNITS = frozenset({"s", "sec", "second", "min", "minute", "h", "hr", "
 
 _DETERMINERS = frozenset({"the", "a", "an", "this", "these", "each", "all", "of"})
 _OUTCOMES = frozenset({"collect", "harvest", "isolate", "recover", "gather", "obtain"})
+_ADVERBS = frozenset({"then", "also", "now", "again", "first", "immediately", "subsequently", "next", "further",
+                      "not", "never"})
 _STATE = frozenset({"already", "previously", "earlier"})
 _NOT_A_VERB_AFTER = _DETERMINERS | {"into", "in", "from", "onto", "on", "per", "your", "its", "their",
                                     "fresh", "new", "another", "second"}
@@ -365,10 +367,13 @@ def _object(r: Reading, i: int, k: int, n: int) -> Thing | None:
     if j < n and lemmas[j] in PRONOUNS:
         before = [t for t in r.things if t.position < i]
         return before[-1] if before else None
-    start = max((a for a in range(0, i) if lemmas[a] in HARD_BREAK), default=-1)
-    before = [t for t in r.things if start < t.position < i]
     # passive ("the supernatant was carefully discarded"): what it acts on comes before the verb
-    if before and any(r.words[a] in BE for a in range(max(0, i - 3), i)):
+    a = i - 1
+    while a >= 0 and a > i - 3 and (r.words[a] in _ADVERBS or r.words[a].endswith("ly")):
+        a -= 1  # "was then carefully removed"
+    start = max((b for b in range(0, a + 1) if lemmas[b] in HARD_BREAK), default=-1)
+    before = [t for t in r.things if start < t.position < i]
+    if before and a >= 0 and r.words[a] in BE:
         return before[-1]
     # the first thing after the verb in its clause, before a comma, a preposition, or an "and" that
     # follows other words ("aspirate and discard the medium" reaches the medium; "discard the column
@@ -476,7 +481,8 @@ def _take_kind(r: Reading, i: int, k: int, n: int, obj: Thing | None) -> str | N
                 return "take_keep"
     if obj is None:
         # "aspirate" alone empties what it is used on; "remove"/"take" alone names nothing
-        return "take_discard" if lemmas[i] in lx.TAKE_EMPTIES or lemmas[i + k - 1] in lx.TAKE_EMPTIES else None
+        phrase = lemmas[i] if k == 1 else tuple(lemmas[i:i + k])
+        return "take_discard" if phrase in lx.TAKE_EMPTIES else None
     if obj.category in ("sample", "sample_liquid"):
         return "take_keep"
     return "take_discard" if obj.category == "waste" else None
