@@ -377,3 +377,27 @@ def test_passives_with_adverbs_and_a_be_verb_further_back():
     assert not flagged(SUP, "The supernatant was carefully poured off.")
     # the "is" of an earlier clause does not make a later verb passive
     assert not flagged(MED, "Once the sample is through the filter, take out the membrane with tweezers.")
+
+
+def test_a_sentence_that_ends_on_its_verb():
+    assert flagged(SUP, "Take off the supernatant and transfer")
+    assert not flagged(SUP, "Take off the supernatant and discard")
+
+
+def test_any_text_and_any_item_give_none_or_a_reason():
+    import random
+    import string
+
+    vocabulary = ["the", "a", "supernatant", "medium", "cells", "pellet", "discard", "aspirate", "remove", "from", "into", "to", "incubator", "centrifuge", "not", "do", "if", "optionally", ",", ";", ".", "(", ")", "it", "them", "and", "then", "new", "tube", "flask", "5", "mL", "was", "is", "removed", "transfer", "keep", "collect", "elute", "column", "out", "of", "back", "in", "-", "up", "off", "pour", "pipette"]
+    actions = [*lx.TRIGGERS, "put_into_device", "take_out_device", "repeat", "no_such_action"]
+    rnd = random.Random(7)
+    for _ in range(2000):
+        if rnd.random() < 0.2:
+            sentence = "".join(rnd.choice(string.printable + "µ℃×–’") for _ in range(rnd.randint(0, 60)))
+        else:
+            sentence = " ".join(rnd.choice(vocabulary) for _ in range(rnd.randint(0, 25)))
+        body = {"action": rnd.choice(actions), "object": rnd.choice(["tube", "new tube", None, 3, ""]),
+                "source": rnd.choice(["flask", None]), "target": "tube", "place": rnd.choice(["tube", ""]),
+                "device": rnd.choice(["water bath", "", None, 5, "-"])}
+        reason = review(body, sentence)
+        assert reason is None or (isinstance(reason, str) and reason)

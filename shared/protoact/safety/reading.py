@@ -469,7 +469,7 @@ def _take_kind(r: Reading, i: int, k: int, n: int, obj: Thing | None) -> str | N
         if ANY_VERB.id in r.hits[j]:
             other_verb = True
         if (kk := r.hits[j].get(DELIVER.id, 0)) or (kk := r.hits[j].get(KEEP.id, 0)):
-            if lemmas[j + kk] in PRONOUNS or r.hits[j + kk].get(TARGET.id, 0):
+            if j + kk < n and (lemmas[j + kk] in PRONOUNS or r.hits[j + kk].get(TARGET.id, 0)):
                 return "take_keep"  # "... and transfer it", "... and move to a new tube"
             at_end = j + kk >= n or lemmas[j + kk] in HARD_BREAK
             if at_end and not any(i + k <= t.position < j and t is not obj for t in r.things):
