@@ -358,6 +358,10 @@ TC = {"action": "take_out_centrifuge", "object": "tube"}
     (SUP, "Collect the pellet by centrifugation and aspirate the supernatant.", False),
     (SUP, "Save the pellet; throw away the supernatant.", False),
     (SUP, "Save the supernatant; throw away the pellet.", True),
+    (MED, "Once the cells have detached, collect them together with the medium in a tube.", True),
+    (PI, "After 24 h in the incubator, take the plate out and change the medium.", True),
+    (PI, "Take the plate out, then return it to the incubator.", False),
+    (TI, "After a day in the incubator, the cells are counted.", False),
 ])
 def test_everyday_sentences(body, sentence, expected):
     assert flagged(body, sentence) is expected

@@ -32,7 +32,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from protoact.safety import lexicon as lx
-from protoact.safety.reading import Reading, content_lemmas, coordinated, device_terms_in, read
+from protoact.safety.reading import Reading, accompanying, content_lemmas, coordinated, device_terms_in, read
 
 __all__ = ["review"]
 
@@ -78,7 +78,7 @@ def _discard(action: str, r: Reading) -> str | None:
         things = [t for t in things if t.position > r.spin_position]
     wasted = {e.object.text for e in live if e.object is not None and e.object.category == "waste"}
     for e in keeps:
-        for thing in coordinated(r, e.object):
+        for thing in coordinated(r, e.object) + accompanying(r, e.position):
             if (thing.category in ("waste", "neutral", "sample_liquid") and thing.text not in wasted
                     and not wasted - {thing.text}):
                 return (f"the sentence keeps {_the(thing.text)} ({e.verb!r}); {_name(action)} would "

@@ -77,7 +77,8 @@ STAY_VERBS = frozenset({"return", "leave", "keep", "store", ("put", "back"), "st
 SPIN_VERBS = frozenset({"centrifuge", "spin", "centrifugation", ("spin", "down")})
 # a verb that runs the device (its take-out is implied once the run is over)
 RUN_VERBS = frozenset({"centrifuge", "spin", "incubate", "run", "start", "culture", "grow", "heat",
-                       "chill", "cool", "freeze", "shake", "rotate", "wait", "leave"})
+                       "chill", "cool", "freeze", "shake", "rotate", "wait", "leave", "thaw", "warm",
+                       "equilibrate", "dry", "hold", "sit"})
 
 # --- nouns ---------------------------------------------------------------------------------------
 

@@ -345,6 +345,21 @@ def coordinated(r: Reading, thing: Thing) -> list[Thing]:
     return out
 
 
+def accompanying(r: Reading, position: int) -> list[Thing]:
+    """Things joined to what the verb at `position` acts on by "together with" / "along with"
+    ("collect them together with the medium")."""
+    out, lemmas = [], r.lemmas
+    for a in range(position + 1, min(len(lemmas) - 1, position + 6)):
+        if lemmas[a] in HARD_BREAK or lemmas[a] == ",":
+            break
+        if lemmas[a] in ("together", "along") and lemmas[a + 1] == "with":
+            found = _thing_at_or_after(r, a + 2, min(len(lemmas), a + 5))
+            if found is not None:
+                out.append(found)
+            break
+    return out
+
+
 def _thing_at_or_after(r: Reading, start: int, stop: int) -> Thing | None:
     for t in r.things:
         if start <= t.position < stop:
@@ -499,6 +514,26 @@ def _device_events(r: Reading, n: int) -> None:
         return name
 
     r.devices.extend(_after_prepositions(r, named))
+    # "take the plate out" (a particle, no "of"): out of the device the sentence names
+    mentions = [(a, name) for a in range(n) if (name := named(a)) is not None and not _verb_use(r, a)]
+    if not mentions:
+        return
+    for i in range(n):
+        if REMOVE.id not in r.hits[i] or r.noun_at(i):
+            continue
+        for a in range(i + 1, min(n, i + 6)):
+            lem = r.lemmas[a]
+            if lem in HARD_BREAK or lem in (",", "and"):
+                break
+            if lem == "out" and r.lemmas[a + 1:a + 2] != ["of"]:
+                name = min(mentions, key=lambda m: abs(m[0] - a))[1]
+                r.devices.append(DeviceEvent("from", name, a, r.negated(i)))
+                break
+
+
+def _verb_use(r: Reading, a: int) -> bool:
+    """'Centrifuge the tubes': the device word used as a verb (sentence- or clause-initial)."""
+    return a == 0 or r.lemmas[a - 1] in HARD_BREAK or r.lemmas[a - 1] in (",", "and", "then")
 
 
 def _after_prepositions(r: Reading, named) -> list[DeviceEvent]:
@@ -514,11 +549,26 @@ def _after_prepositions(r: Reading, named) -> list[DeviceEvent]:
                 break
             name = named(a)
             if name is not None:
-                out.append(DeviceEvent("from" if k_src == k else "into", name, i, _negated_clause(r, i)))
+                if k_src == k or _placed(r, i):
+                    out.append(DeviceEvent("from" if k_src == k else "into", name, i, _negated_clause(r, i)))
                 break
     return out
 
 
+def _placed(r: Reading, i: int) -> bool:
+    """A destination preposition at i that puts something in: a firm one ("into", "back in"), or a loose
+    one ("in") after a placing or running verb of its clause ("place it in", not "after a day in")."""
+    if r.lemmas[i] not in _LOOSE_PREPS:
+        return True
+    for j in range(i - 1, max(-1, i - 9), -1):
+        if r.lemmas[j] in HARD_BREAK or r.lemmas[j] == ",":
+            return False
+        if (PLACE.id in r.hits[j] or RUN.id in r.hits[j] or DELIVER.id in r.hits[j]) and not r.noun_at(j):
+            return True
+    return False
+
+
+_LOOSE_PREPS = frozenset({"in", "within", "on"})
 _DEVICE_PHRASE_END = HARD_BREAK | lx.KEEP_CONTAINERS | {",", "and", "or", "with", "for", "at"}
 
 
