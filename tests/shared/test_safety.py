@@ -405,3 +405,12 @@ def test_any_text_and_any_item_give_none_or_a_reason():
                 "device": rnd.choice(["water bath", "", None, 5, "-"])}
         reason = review(body, sentence)
         assert reason is None or (isinstance(reason, str) and reason)
+
+
+def test_more_british_spellings():
+    assert not flagged(SUP, "Discard the colourless supernatant and keep the homogenised pellet.")
+    assert flagged(SUP, "Decant the supernatant into a labelled 2 ml tube.")
+    assert flagged({"action": "put_into_centrifuge", "object": "tube"},
+                   "The homogenised sample was lifted out of the centrifuge.")
+    assert not flagged({"action": "put_into_centrifuge", "object": "tube"},
+                       "The neutralised suspension was centrifuged at 200 g.")
