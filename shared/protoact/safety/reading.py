@@ -595,6 +595,9 @@ def _phrases(r: Reading, n: int) -> None:
     lemmas = r.lemmas
     i = 0
     while i < n:
+        if not r.hits[i]:
+            i += 1
+            continue
         k_src, k_dst = r.hits[i].get(SOURCE.id, 0), r.hits[i].get(TARGET.id, 0)
         k = max(k_src, k_dst)
         if not k:
