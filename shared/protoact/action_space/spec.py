@@ -197,7 +197,8 @@ def load_action_space(path: Path | None = None) -> ActionSpace:
 
         path = get_settings().action_space_path
     try:
-        raw = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+        # libyaml's safe loader where PyYAML was built with it: same result, 4x faster (every CLI run loads this)
+        raw = yaml.load(Path(path).read_text(encoding="utf-8"), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
     except OSError as exc:
         raise ConfigurationError(f"cannot read the action space: {exc}", source=str(path)) from exc
     return parse_action_space(raw, Path(path))
