@@ -6,6 +6,7 @@ calls these one task per stage; the CLI and the benchmark call `run_pipeline`.
 
 from __future__ import annotations
 
+import re
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -27,6 +28,8 @@ from protoact.pipeline.types import (
 )
 
 MAX_PROTOCOL_CHARS = 1_000_000
+# control characters other than tab, newline and carriage return, and the replacement character
+_BINARY_CHARS = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ufffd]")
 
 
 def check_protocol_text(protocol: str | bytes) -> str:
@@ -44,7 +47,7 @@ def check_protocol_text(protocol: str | bytes) -> str:
         raise InputError("protocol text is empty")
     if len(protocol) > MAX_PROTOCOL_CHARS:
         raise InputError(f"protocol text is {len(protocol)} characters; the limit is {MAX_PROTOCOL_CHARS}")
-    bad = sum(1 for ch in protocol[:10000] if (ord(ch) < 32 and ch not in "\n\r\t") or ch == "\ufffd")
+    bad = len(_BINARY_CHARS.findall(protocol, 0, 10000))
     if bad > 20:
         raise InputError("protocol text looks binary (many control or replacement characters)")
     return protocol

@@ -5,6 +5,7 @@ with a leading zero run ("000g", read off "14,000xg"), a leading separator (",5m
 from __future__ import annotations
 
 import re
+from functools import lru_cache
 
 from protoact.quantities.reader import find_quantities
 
@@ -12,6 +13,7 @@ _LEADING_ZEROS = re.compile(r"^-?0\d")
 _LEADING_SEPARATOR = re.compile(r"^[,.]\d")
 
 
+@lru_cache(maxsize=4096)  # pure; the validator asks about the same values many times per program
 def malformed_reason(kind: str, value: str) -> str | None:
     """Why `value` (of the action-space value kind `kind`) is malformed, or None."""
     text = value.strip()

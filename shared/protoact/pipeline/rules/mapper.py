@@ -13,6 +13,7 @@ from __future__ import annotations
 import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any
 
 from protoact.ir import IntermediateParse
@@ -102,8 +103,11 @@ def _amount(sub: Sub) -> str:
     return q.find_volume(sub.text) or DEFAULT_VOLUME
 
 
+_rx = lru_cache(maxsize=None)(re.compile)  # cheaper per call than re.search's own cache lookup
+
+
 def _has(sub: Sub, *patterns: str) -> bool:
-    return any(re.search(p, sub.low) for p in patterns)
+    return any(_rx(p).search(sub.low) for p in patterns)
 
 
 def _suspension_source(sub: Sub, state: MapperState) -> str:

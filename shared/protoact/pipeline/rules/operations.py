@@ -11,6 +11,7 @@ from __future__ import annotations
 import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 from protoact.pipeline.rules import lexicon as lx
 from protoact.pipeline.rules import quantities as q
@@ -55,8 +56,11 @@ def _source(c: Clause) -> str | None:
     return lx.container_after(c.text, ("from", "in", "of"))
 
 
+_rx = lru_cache(maxsize=None)(re.compile)  # cheaper per call than re.search's own cache lookup
+
+
 def _has(c: Clause, pattern: str) -> bool:
-    return re.search(pattern, c.low) is not None
+    return _rx(pattern).search(c.low) is not None
 
 
 # ------------------------------------------------------------------------------- recognisers
