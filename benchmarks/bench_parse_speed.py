@@ -65,11 +65,11 @@ def run_once(cmd: list[str], env: dict[str, str]) -> tuple[float, float, int, in
 
 def whole_process(protocol: Path, runs: int) -> None:
     print(f"== whole process: protoact parse {protocol.relative_to(REPO) if protocol.is_relative_to(REPO) else protocol}")
-    base = protoact_command() + ["parse", str(protocol)]
+    base = [*protoact_command(), "parse", str(protocol)]
     with tempfile.TemporaryDirectory(prefix="bench_parse_pyc_") as pyc:
         cached = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
         cached["PYTHONPYCACHEPREFIX"] = pyc
-        setups = [("default (retrieval from examples/)", base, cached), ("--no-rag", base + ["--no-rag"], cached)]
+        setups = [("default (retrieval from examples/)", base, cached), ("--no-rag", [*base, "--no-rag"], cached)]
         if os.environ.get("PYTHONDONTWRITEBYTECODE"):
             setups.append(("default, PYTHONDONTWRITEBYTECODE=1 (as set here)", base, dict(os.environ)))
         for name, cmd, env in setups:

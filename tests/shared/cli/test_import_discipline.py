@@ -71,6 +71,6 @@ def test_rules_parse_with_retrieval_uses_the_numpy_encoder_only(tmp_path: Path, 
     assert first.isdisjoint(set(NEVER) - {"langchain_core"}), sorted(first & set(NEVER))
     assert list((tmp_path / "kb-cache").glob("index-*.npz"))
     loaded = _modules_after(tmp_path, *argv)  # the index is cached now: no splitter either
-    assert loaded.isdisjoint(NEVER + ("langchain_text_splitters",)), sorted(loaded & set(NEVER))
+    assert loaded.isdisjoint((*NEVER, "langchain_text_splitters")), sorted(loaded & set(NEVER))
     assert set(RETRIEVAL) <= loaded  # it did retrieve
     assert json.loads((tmp_path / "p.json").read_text(encoding="utf-8"))["stages"]
