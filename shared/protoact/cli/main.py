@@ -22,6 +22,12 @@ class OutputFormat(StrEnum):
     text = "text"
     json = "json"
     both = "both"
+    record = "record"  # {"program", "trace", "sentences", "notes", "warnings"} (protoact.pipeline.record)
+
+
+class ConventionSet(StrEnum):
+    biop2e = "biop2e"
+    none = "none"
 
 
 @app.command()
@@ -105,6 +111,9 @@ def bench(
     top_k: Annotated[int, typer.Option("--top-k", min=0)] = 5,
     scibert_model: ScibertOpt = None,
     progress: Annotated[bool, typer.Option("--progress/--no-progress")] = True,
+    conventions: Annotated[ConventionSet, typer.Option("--conventions", help="Annotation conventions that may supply values "
+                                                       "the text does not state (protoact.conventions); biop2e is the "
+                                                       "BioP2E gold style")] = ConventionSet.biop2e,
 ) -> None:
     """Score predictions, or run the pipeline on every protocol and score it."""
     from protoact.bench import read_prediction_dir, score_predictions, write_report
@@ -123,10 +132,12 @@ def bench(
         return
 
     from protoact.bench.pipeline_run import ABLATIONS, Configuration, ablation_note, run_on_folder
+    from protoact.conventions import apply as apply_conventions
     from protoact.pipeline.backends import get_backend
     from protoact.pipeline.retrieval import open_retriever
 
-    engine = get_backend(backend)
+    engine = apply_conventions(get_backend(backend), conventions.value)
+    typer.echo(f"conventions: {conventions.value}" + (" (the BioP2E annotation style)" if conventions.value == "biop2e" else ""), err=True)
     retriever = open_retriever(kb)
     configs = list(ABLATIONS) if ablation else [
         Configuration("custom" if (no_rag or no_refine or no_schema) else "ProtoAct (full)",
@@ -140,7 +151,7 @@ def bench(
         target = out if main_report is None else out / "ablation" / config.name.replace(" ", "_").replace("/", "")
         report = run_on_folder(protocols, backend=engine, retriever=retriever, config=config, top_k=top_k,
                                out_dir=target, scibert=scibert, progress=progress)
-        report.config.update({"data": str(data), "kb": [str(k) for k in kb or []]})
+        report.config.update({"data": str(data), "kb": [str(k) for k in kb or []], "conventions": conventions.value})
         rows.append({"name": config.name, "note": None, "metrics": report.metrics})
         if main_report is None:
             main_report = report
@@ -192,16 +203,41 @@ def _finish(report, summary: Path, html: Path) -> None:
 @app.command()
 @cli_errors
 def parse(
-    protocol: Annotated[Path, typer.Argument(help="Free-text protocol file")],
+    protocol: Annotated[Path | None, typer.Argument(help="Free-text protocol file (or use --batch DIR)")] = None,
     notes: Annotated[Path | None, typer.Option("--notes", help="Numbered reviewer notes (RefineChecker input)")] = None,
     kb: Annotated[list[Path] | None, typer.Option("--kb", help="Annotated-example folder(s) for retrieval")] = None,
     backend: Annotated[str, typer.Option("--backend", help="rules | openai | hybrid")] = "rules",
-    fmt: Annotated[OutputFormat, typer.Option("--format", help="text | json | both")] = OutputFormat.both,
-    out: Annotated[Path | None, typer.Option("--out", help="Write the output here instead of stdout")] = None,
+    fmt: Annotated[OutputFormat | None, typer.Option("--format", help="text | json | both | record (default: both; "
+                                                      "json with --batch)")] = None,
+    out: Annotated[Path | None, typer.Option("--out", help="Write the output here instead of stdout (--batch: the output folder)")] = None,
     no_rag: Annotated[bool, typer.Option("--no-rag", help="Skip retrieval")] = False,
     top_k: Annotated[int, typer.Option("--top-k", min=0)] = 5,
+    conventions: Annotated[ConventionSet, typer.Option("--conventions", help="none (default): values the text does not state "
+                                                       "are left out or symbolic; biop2e: the BioP2E annotation conventions "
+                                                       "supply them, marked in the trace")] = ConventionSet.none,
+    batch: Annotated[Path | None, typer.Option("--batch", help="Parse every NAME.txt or <slug>/original_protocol.txt under "
+                                               "this folder into --out/NAME.json")] = None,
+    progress: Annotated[bool, typer.Option("--progress/--no-progress", help="Progress bar (--batch)")] = True,
 ) -> None:
-    """Parse a protocol into Y0 (and Y1 with notes) and a validated action program."""
+    """Parse a protocol into Y0 (and Y1 with notes) and a validated action program.
+
+    With --batch, every protocol under the folder is parsed in one process; a file that fails gets
+    OUTDIR/NAME.error.json and the rest go on; the exit code is 1 only when every file failed."""
+    if batch is not None:
+        from protoact.cli.batch import run_batch
+
+        if protocol is not None or out is None:
+            fail("--batch DIR needs --out OUTDIR and no protocol argument")
+        if fmt not in (None, OutputFormat.json, OutputFormat.record):
+            fail("--batch writes --format json or record")
+        ok = run_batch(batch, out, backend=backend, fmt=(fmt or OutputFormat.json).value, conventions=conventions.value,
+                       kb=kb, no_rag=no_rag, top_k=top_k, progress=progress)
+        if not ok:
+            raise typer.Exit(1)
+        return
+    if protocol is None:
+        fail("give a protocol file (or --batch DIR --out OUTDIR)")
+    fmt = fmt or OutputFormat.both
     from protoact.ir import write_ir
     from protoact.pipeline import run_pipeline
     from protoact.pipeline.backends import get_backend
@@ -211,7 +247,9 @@ def parse(
 
     text = read_text_file(protocol, max_bytes=4 * MAX_PROTOCOL_CHARS)
     notes_text = read_text_file(notes) if notes else None
-    engine = get_backend(backend)
+    from protoact.conventions import apply as apply_conventions
+
+    engine = apply_conventions(get_backend(backend), conventions.value)
     retriever = None if no_rag else open_retriever(kb)
     started = time.perf_counter()
     result = run_pipeline(text, notes_text, backend=engine, retriever=retriever, top_k=top_k, use_rag=not no_rag)
@@ -224,7 +262,11 @@ def parse(
             from protoact.refine.accounting import describe
 
             parts.append("# Notes\n" + "\n".join(line for n in result.refine.notes for line in describe(n)))
-    if fmt == OutputFormat.json:
+    if fmt == OutputFormat.record:
+        from protoact.pipeline.record import build_record
+
+        parts.append(json.dumps(build_record(result), indent=2, ensure_ascii=False))
+    elif fmt == OutputFormat.json:
         parts.append(json.dumps(result.schema.program, indent=2, ensure_ascii=False))
     elif fmt == OutputFormat.both:
         parts.append("# Action program (ActSchema)\n" + json.dumps(result.schema.program, indent=2, ensure_ascii=False))

@@ -59,7 +59,8 @@ def proto_rag(protocol: str, *, backend: Backend, retriever: Retriever | None = 
     info.duration_ms = (time.perf_counter() - started) * 1000
     info.extra["retrieval_ms"] = retrieval_ms
     info.extra["reference_ids"] = [r.id for r in references]
-    return ProtoRAGResult(y0=y0, references=references, info=info, history=history)
+    sentences = info.extra.pop("sentences", None) or []  # backends that record provenance put them here
+    return ProtoRAGResult(y0=y0, references=references, info=info, history=history, sentences=sentences)
 
 
 def refine_checker(y0: IntermediateParse, notes: list[Note] | str, history: list[Message], *, backend: Backend,
@@ -80,7 +81,10 @@ def refine_checker(y0: IntermediateParse, notes: list[Note] | str, history: list
     return RefineResult(y1=y1, notes=sorted(accounts, key=lambda a: a.number), info=info, history=new_history)
 
 
-def act_schema(y1: IntermediateParse, *, backend: Backend, require_valid: bool = True) -> ActSchemaResult:
+def act_schema(y1: IntermediateParse, *, backend: Backend, require_valid: bool = True,
+               sentences: list[dict[str, Any]] | None = None) -> ActSchemaResult:
+    """`sentences`: ProtoRAG's sentence records; with a backend that records a trace they come back
+    with program pointers (`protoact.pipeline.record.link_sentences`)."""
     started = time.perf_counter()
     program, info = backend.to_program(y1)
     info.duration_ms = (time.perf_counter() - started) * 1000
@@ -88,8 +92,15 @@ def act_schema(y1: IntermediateParse, *, backend: Backend, require_valid: bool =
     if violations and require_valid:
         raise ValidationFailed(f"{backend.name} produced an invalid program: {len(violations)} violation(s)",
                                details=violations)
+    trace = info.extra.pop("trace", None) or []
+    dropped = info.extra.pop("dropped", None) or []
+    linked: list[dict[str, Any]] = []
+    if sentences and trace:
+        from protoact.pipeline.record import link_sentences
+
+        linked = link_sentences(sentences, trace, dropped)
     return ActSchemaResult(program=program, info=info, violations=violations,
-                           repair_rounds=int(info.extra.get("repair_rounds", 0)))
+                           repair_rounds=int(info.extra.get("repair_rounds", 0)), trace=trace, sentences=linked)
 
 
 @dataclass
@@ -120,7 +131,7 @@ def run_pipeline(protocol: str, notes: str | list[Note] | None = None, *, backen
         refine = refine_checker(rag.y0, notes, rag.history, backend=backend, protocol=protocol)
     final = refine.y1 if refine else rag.y0
     if use_schema:
-        schema = act_schema(final, backend=backend)
+        schema = act_schema(final, backend=backend, sentences=rag.sentences)
     else:
         to_raw = getattr(backend, "to_program_unconstrained", None)
         if to_raw is None:

@@ -9,13 +9,14 @@ to_program: Y1 TEXT -> action program (`mapper.py`), valid against the action sp
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
-from protoact.action_space import validate_program
+from protoact import conventions as conv
 from protoact.errors import InputError
 from protoact.ir import IntermediateParse
-from protoact.pipeline.rules import exemplars
-from protoact.pipeline.rules.clauses import read_protocol
+from protoact.pipeline.rules import exemplars, faithful
+from protoact.pipeline.rules.clauses import read_protocol_spans
 from protoact.pipeline.rules.mapper import ir_to_program
 from protoact.pipeline.rules.operations import (
     is_noise,
@@ -43,19 +44,31 @@ class RulesBackend:
     # References: object naming learned from the retrieved annotated examples (exemplars.py).
     ablation_support: ClassVar[dict[str, bool]] = {"rag": True, "refine": True, "schema": False}
 
+    def __init__(self, conventions: str = "biop2e") -> None:
+        # which annotation conventions (protoact.conventions) may supply values the text does not state
+        self.conventions = conv.check_set(conventions)
+
     # ------------------------------------------------------------------ ProtoRAG
     def parse(self, protocol: str, references: list[Reference]) -> tuple[IntermediateParse, StageInfo, list[Message]]:
         started = time.perf_counter()
         text = check_protocol_text(protocol)
         info = StageInfo(stage="proto_rag", backend=self.name)
-        y0, warnings, counts, unrecognised = _rules_y0(text)
-        if references:
+        run = _rules_run(text)
+        y0, warnings, counts, unrecognised = run.y0, run.warnings, run.counts, run.unrecognised
+        if references and y0.blocks:
             lexicon = exemplars.lexicon_from(references, _plain_y0, _program)
             y0, renamed = exemplars.apply_names(y0, lexicon, _program)
             info.extra["exemplar_renames"] = len(renamed)
             warnings = [*warnings, *renamed]
-        if not y0.blocks:
-            raise NoRecognisableSteps("the recognised operations produced no subtasks")
+        problems: list[tuple[tuple[tuple[int, int], ...], str]] = []
+        if y0.blocks:
+            y0 = faithful.itemise(y0, run.block_sources, text, self.conventions, problems)
+        else:
+            warnings = [*warnings, "no laboratory operation recognised: the program is empty (see the sentence records)"]
+        for _src, reason in problems:
+            warnings.append(f"item not emitted: {reason}")
+        info.extra["sentences"] = faithful.sentence_records(text, run.clause_units, run.op_units, run.initial_span, y0, problems)
+        info.extra["conventions"] = self.conventions
         info.warnings.extend(warnings)
         for t in unrecognised[:20]:
             info.warnings.append(f"clause not recognised, left out: {t[:100]!r}")
@@ -83,75 +96,80 @@ class RulesBackend:
     # ------------------------------------------------------------------ ActSchema
     def to_program(self, y1: IntermediateParse) -> tuple[dict[str, Any], StageInfo]:
         info = StageInfo(stage="act_schema", backend=self.name)
-        if not isinstance(y1, IntermediateParse) or not y1.blocks:
-            raise InputError("the intermediate representation has no blocks")
-        program, warnings, stats = ir_to_program(y1)
-        program = _ensure_valid(program, warnings)
+        if not isinstance(y1, IntermediateParse):
+            raise InputError("the intermediate representation is not an IntermediateParse")
+        if not y1.blocks:  # nothing recognised: the minimal valid program (one empty stage), no invented item
+            info.warnings.append("the intermediate representation has no blocks: the program has one empty stage")
+            info.extra.update(trace=[], dropped=[], conventions=self.conventions)
+            return {"stages": [{"monitor": [], "subtasks": []}]}, info
+        program, trace, warnings, dropped = faithful.assemble(y1, self.conventions)
+        if len(warnings) > 12:
+            warnings = [*warnings[:12], f"... and {len(warnings) - 12} more"]
         info.warnings.extend(warnings)
-        info.extra.update(stats)
+        info.extra.update(trace=trace, dropped=dropped, conventions=self.conventions)
         return program, info
 
     def to_program_unconstrained(self, y1: IntermediateParse) -> tuple[dict[str, Any], StageInfo]:
         """Same mapping without the final validity repair (what the rules produce as they are)."""
         info = StageInfo(stage="act_schema", backend=self.name)
         program, warnings, stats = ir_to_program(y1)
+        stats.pop("owners", None)
         info.warnings.extend(warnings)
         info.extra.update(stats)
         return program, info
 
 
-def _rules_y0(text: str) -> tuple[IntermediateParse, list[str], tuple[int, int], list[str]]:
-    """(Y0, warnings, (clauses, operations), unrecognised clause texts) from the rules alone."""
-    initial, clauses = read_protocol(text)
+@dataclass
+class _Run:
+    y0: IntermediateParse
+    warnings: list[str]
+    counts: tuple[int, int]
+    unrecognised: list[str]
+    block_sources: list = field(default_factory=list)
+    clause_units: dict = field(default_factory=dict)  # source span -> clause texts read from it
+    op_units: dict = field(default_factory=dict)  # source span -> operation kinds read from it
+    initial_span: tuple[int, int] | None = None
+
+
+def _rules_run(text: str) -> _Run:
+    """Y0 from the rules alone, with the provenance of each line (see faithful.py)."""
+    parsed, clauses = read_protocol_spans(text)
     ops = []
     unrecognised = []
+    clause_units: dict = {}
+    op_units: dict = {}
     for clause in clauses:
+        for span in clause.source:
+            clause_units.setdefault(span, []).append(clause.text)
+        if clause.source and faithful.is_aside(" ".join(text[a:b] for a, b in clause.source)):
+            continue  # a note, warning or optional branch: recorded as not_procedural, not planned
         found, _rule = recognise(clause)
         if found:
             ops.extend(found)
+            for span in clause.source:
+                op_units.setdefault(span, []).extend(o.kind for o in found)
         elif not is_noise(clause):
             unrecognised.append(clause.text)
     ops = split_culture_at_medium_change(merge_repeated_culture(merge_device_settings(merge_aspirate_then_transfer(ops))))
     if not ops:
+        return _Run(IntermediateParse(), [], (len(clauses), 0), unrecognised, [], clause_units, op_units, parsed.initial_span)
+    block_sources: list = []
+    y0, warnings = plan(parsed.initial_state, ops, text, parsed.initial_span, block_sources)
+    return _Run(y0, warnings, (len(clauses), len(ops)), unrecognised, block_sources, clause_units, op_units, parsed.initial_span)
+
+
+def _rules_y0(text: str) -> tuple[IntermediateParse, list[str], tuple[int, int], list[str]]:
+    """(Y0, warnings, (clauses, operations), unrecognised clause texts) from the rules alone."""
+    run = _rules_run(text)
+    if not run.y0.blocks:
         raise NoRecognisableSteps("no recognisable protocol steps (no pipetting, centrifugation, incubation, "
                                   "washing, seeding or other laboratory operation found)")
-    y0, warnings = plan(initial, ops, text)
-    return y0, warnings, (len(clauses), len(ops)), unrecognised
+    return run.y0, run.warnings, run.counts, run.unrecognised
 
 
 def _plain_y0(text: str) -> IntermediateParse:
-    return _rules_y0(text)[0]
+    return _rules_run(text).y0
 
 
 def _program(ir: IntermediateParse) -> dict[str, Any]:
     return ir_to_program(ir)[0]
-
-
-
-
-def _ensure_valid(program: dict[str, Any], warnings: list[str]) -> dict[str, Any]:
-    """Drop any item the action space rejects (a rule bug must not make the stage fail) and say so."""
-    violations = validate_program(program)
-    if not violations:
-        return program
-    bad: set[tuple[int, str, int]] = set()
-    for v in violations:
-        parts = v.pointer.strip("/").split("/")
-        if len(parts) >= 4 and parts[0] == "stages":
-            bad.add((int(parts[1]), parts[2], int(parts[3])))
-        warnings.append(f"dropped invalid item: {v}")
-    stages = []
-    for s, stage in enumerate(program["stages"]):
-        stages.append({"monitor": [m for i, m in enumerate(stage["monitor"]) if (s, "monitor", i) not in bad],
-                       "subtasks": [a for i, a in enumerate(stage["subtasks"]) if (s, "subtasks", i) not in bad]})
-    stages = [st for st in stages if st["monitor"] or st["subtasks"]]
-    for st in stages:
-        if not st["monitor"]:
-            st["monitor"] = [{"type": "visual_state", "observe": "previous subtasks completed"}]
-    if not stages:
-        stages = [{"monitor": [{"type": "visual_state", "observe": "nothing recognised"}], "subtasks": []}]
-    program = {"stages": stages}
-    if validate_program(program):  # e.g. a repeat whose target was dropped
-        for st in program["stages"]:
-            st["subtasks"] = [a for a in st["subtasks"] if a.get("action") != "repeat"]
-    return program

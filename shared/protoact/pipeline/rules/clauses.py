@@ -45,6 +45,9 @@ class Clause:
     mesh: str | None = None
     size: str | None = None
     times: int | None = None
+    # Where in the protocol text (as given) the sentence this clause was read from lies: the clause
+    # text itself is rewritten (normalised, passive -> imperative), its source span is not.
+    source: tuple[tuple[int, int], ...] = ()
 
     @property
     def low(self) -> str:
@@ -55,6 +58,9 @@ class Clause:
 class ProtocolText:
     initial_state: str | None
     steps: list[tuple[str, str]] = field(default_factory=list)  # (label, text)
+    # parallel to `steps`: the spans (into the original text) of the lines each step was joined from
+    step_lines: list[tuple[tuple[int, int], ...]] = field(default_factory=list)
+    initial_span: tuple[int, int] | None = None
 
 
 def normalise(text: str) -> str:
@@ -256,8 +262,9 @@ def _day_interval(line: str, prev_day: int | None) -> tuple[int, str | None] | N
     return n, (f"{d} day" + ("s" if d != 1 else "")) if d > 0 else None
 
 
-def split_protocol(text: str) -> ProtocolText:
-    """Initial-state line and numbered steps. Unnumbered paragraphs are steps too."""
+def split_protocol(text: str, line_spans: list[tuple[int, int]] | None = None) -> ProtocolText:
+    """Initial-state line and numbered steps. Unnumbered paragraphs are steps too. `line_spans`
+    gives, for each non-blank line of `text`, its span in the original text (for provenance)."""
     initial: str | None = None
     steps: list[tuple[str, str]] = []
     current_label: str | None = None
@@ -267,16 +274,24 @@ def split_protocol(text: str) -> ProtocolText:
     prev_day: int | None = None
     pending: str | None = None  # "After 24 h, " for the step after a day header
 
+    step_lines: list[tuple[tuple[int, int], ...]] = []
+    current_spans: list[tuple[int, int]] = []
+    initial_span: tuple[int, int] | None = None
+
     def flush() -> None:
-        nonlocal current_lines, current_label
+        nonlocal current_lines, current_label, current_spans
         if current_lines:
             steps.append((current_label or "", " ".join(current_lines).strip()))
+            step_lines.append(tuple(current_spans))
         current_lines = []
+        current_spans = []
 
     lines = [raw.strip() for raw in text.split("\n") if raw.strip()]
+    spans = line_spans if line_spans is not None and len(line_spans) == len(lines) else [(0, 0)] * len(lines)
     for i, line in enumerate(lines):
         if initial is None and not steps and not current_lines and (m := _INITIAL.match(line)):
             initial = line[m.end():].strip()
+            initial_span = spans[i]
             continue
         if (day := _day_interval(line, prev_day)) is not None:
             flush()
@@ -289,6 +304,7 @@ def split_protocol(text: str) -> ProtocolText:
             auto += 1
             current_label = str(auto)
             current_lines = [(pending or "") + line[b.end():]]
+            current_spans = [spans[i]]
             pending = None
             continue
         m = _STEP_MARK.match(line)
@@ -302,17 +318,22 @@ def split_protocol(text: str) -> ProtocolText:
                 body = pending + body[:1].lower() + body[1:]
                 pending = None
             current_lines = [body]
+            current_spans = [spans[i]]
         else:
             if current_lines and not line[:1].isupper():
                 current_lines.append(line)
+                current_spans.append(spans[i])
             else:
                 flush()
                 auto += 1
                 current_label = current_label if current_lines else str(auto)
                 current_lines = [line]
+                current_spans = [spans[i]]
     flush()
     del current
-    return ProtocolText(initial_state=initial, steps=[(lab, s) for lab, s in steps if s])
+    kept = [k for k, (_lab, st) in enumerate(steps) if st]
+    return ProtocolText(initial_state=initial, steps=[steps[k] for k in kept], step_lines=[step_lines[k] for k in kept],
+                        initial_span=initial_span)
 
 
 _WHEN = re.compile(r"^(?:when|once|after|until|as soon as|if)\s+(.+?),\s*(.+)$", re.I)
@@ -455,22 +476,52 @@ def lx_liquid(text: str) -> str | None:
     return text or None
 
 
-def make_clause(step: str, text: str, condition: str | None = None) -> Clause:
+def make_clause(step: str, text: str, condition: str | None = None, source: tuple[tuple[int, int], ...] = ()) -> Clause:
     text = text.strip(" ,.;")
-    return Clause(step=step, text=text, condition=condition, volume=q.find_volume(text),
+    return Clause(step=step, text=text, condition=condition, source=source, volume=q.find_volume(text),
                   volumes=tuple(q.find_volumes(text)), force=q.find_force(text), speed=q.find_speed(text),
                   duration=q.find_duration(text), temperature=q.find_temperature(text), co2=q.find_co2(text),
                   density=q.find_density(text), wavelength=q.find_wavelength(text), mesh=q.find_mesh(text),
                   size=q.find_size(text), times=q.repeat_total(text))
 
 
-def split_clauses(step: str, text: str) -> list[Clause]:
+def sentence_spans(original: str, line: tuple[int, int]) -> list[tuple[int, int]]:
+    """The sentences of one line of the original text, as spans (the units `sentences` records)."""
+    start, end = line
+    body = original[start:end]
+    out = []
+    pos = 0
+    mark = _STEP_MARK.match(body) or _BULLET.match(body) or _INITIAL.match(body)
+    skip = mark.end() if mark else 0
+    for m in _SENTENCE_END.finditer(body, skip):
+        out.append((pos, m.start()))
+        pos = m.end()
+    out.append((pos, len(body)))
+    spans = []
+    for a, b in out:
+        piece = body[a:b]
+        lead = len(piece) - len(piece.lstrip())
+        trail = len(piece.rstrip())
+        if trail > lead:
+            spans.append((start + a + lead, start + a + trail))
+    return spans or [line]
+
+
+def split_clauses(step: str, text: str, sources: list[tuple[tuple[int, int], ...]] | None = None) -> list[Clause]:
+    """`sources`: one span tuple per sentence of `text` (or one for the whole step), for provenance."""
     out: list[Clause] = []
     sentences = []
-    for sentence in _SENTENCE_END.split(text):
+    pieces = _SENTENCE_END.split(text)
+    if sources is None:
+        sources = [()]
+    per = sources if len(sources) == len(pieces) else [tuple(sp for src in sources for sp in src)] * len(pieces)
+    for sentence, src in zip(pieces, per, strict=True):
         ew = _each_wash(sentence.strip())
-        sentences.extend(_SENTENCE_END.split(ew + ".") if ew else [sentence])
-    for sentence in sentences:
+        sentences.extend((x, src) for x in (_SENTENCE_END.split(ew + ".") if ew else [sentence]))
+    for sentence, source in sentences:
+        def make_clause(step: str, text: str, condition: str | None = None, _src: tuple = source) -> Clause:
+            return _make_clause(step, text, condition, _src)
+
         sentence = _PURPOSE.sub("", sentence.strip().rstrip(".")).strip()
         if not sentence:
             continue
@@ -515,9 +566,41 @@ def split_clauses(step: str, text: str) -> list[Clause]:
     return out
 
 
-def read_protocol(text: str) -> tuple[str | None, list[Clause]]:
-    parsed = split_protocol(normalise(text))
+_make_clause = make_clause
+
+
+def _line_spans(text: str) -> list[tuple[int, int]]:
+    """Spans of the non-blank lines of `text` (stripped), in order."""
+    spans = []
+    pos = 0
+    for line in text.splitlines(keepends=True):
+        body = line.rstrip("\r\n")
+        if body.strip():
+            lead = len(body) - len(body.lstrip())
+            spans.append((pos + lead, pos + len(body.rstrip())))
+        pos += len(line)
+    return spans
+
+
+def read_protocol_spans(text: str) -> tuple[ProtocolText, list[Clause]]:
+    """The protocol structure and its clauses, each clause carrying the span of the original
+    sentence (or line) it was read from. Normalisation works on the whole text; when it keeps the
+    lines (the usual case) line i of the normalised text is line i of the original, otherwise the
+    lines are normalised one by one so that the correspondence holds."""
+    originals = _line_spans(text)
+    norm = normalise(text)
+    if len([x for x in norm.split("\n") if x.strip()]) != len(originals):
+        norm = "\n".join(normalise(text[a:b]) for a, b in originals)
+    norm_lines = [x for x in norm.split("\n") if x.strip()]
+    spans = originals if len(norm_lines) == len(originals) else None
+    parsed = split_protocol(norm, spans)
     clauses: list[Clause] = []
-    for label, body in parsed.steps:
-        clauses.extend(split_clauses(label, body))
+    for (label, body), lines in zip(parsed.steps, parsed.step_lines or [()] * len(parsed.steps), strict=True):
+        units = tuple(tuple([u]) for ln in lines for u in sentence_spans(text, ln) if ln != (0, 0))
+        clauses.extend(split_clauses(label, body, list(units) if units else [tuple(lines)]))
+    return parsed, clauses
+
+
+def read_protocol(text: str) -> tuple[str | None, list[Clause]]:
+    parsed, clauses = read_protocol_spans(text)
     return parsed.initial_state, clauses

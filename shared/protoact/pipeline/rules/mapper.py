@@ -15,13 +15,14 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from protoact import conventions as _conv
 from protoact.ir import IntermediateParse
 from protoact.pipeline.rules import lexicon as lx
 from protoact.pipeline.rules import quantities as q
 
-DEFAULT_VOLUME = "2mL"
-DEFAULT_TEMP = "37℃"
-DEFAULT_CO2 = "5%"
+DEFAULT_VOLUME = _conv.value("default_volume")
+DEFAULT_TEMP = _conv.value("incubator_temperature")
+DEFAULT_CO2 = _conv.value("incubator_co2")
 WORKSPACE = "workspace"
 MICROSCOPE_AREA = "microscopic observation area"
 
@@ -228,9 +229,9 @@ def rule_centrifuge(sub: Sub, state: MapperState) -> list[Action] | None:
         elif speed:
             action["speed"] = speed
         else:
-            action["force"] = "300g"
+            action["force"] = _conv.value("default_centrifuge_force")
             state.warnings.append(f"subtask {sub.number}: no centrifugal force or speed; assumed 300g")
-        action["time"] = q.find_duration(sub.text) or "5min"
+        action["time"] = q.find_duration(sub.text) or _conv.value("default_centrifuge_time")
         return [action]
     if re.search(r"\b(?:start|run|switch on|turn on|close the lid and start)\b", low) and not re.search(r"\b(?:place|put|load|insert)\b", low):
         state.running_device = "centrifuge"
@@ -336,7 +337,7 @@ def rule_measure(sub: Sub, state: MapperState) -> list[Action] | None:
     if not _has(sub, r"measure|read|detect|determin|calculat"):
         return None
     obj = lx.first_container(sub.text) or state.plate or state.vessel or "96-well plate"
-    return [{"action": "measure_cell_viability", "object": obj, "wavelength": q.find_wavelength(sub.text) or "450nm"}]
+    return [{"action": "measure_cell_viability", "object": obj, "wavelength": q.find_wavelength(sub.text) or _conv.value("default_wavelength")}]
 
 
 def rule_microscope(sub: Sub, state: MapperState) -> list[Action] | None:
@@ -406,7 +407,7 @@ def rule_cut(sub: Sub, state: MapperState) -> list[Action] | None:
         return None
     m = re.search(r"\b(?:cut|mince|chop|dice)\s+(?:the\s+)?(.+?)(?:\s+(?:into|to|with|using)\b|[,.]|$)", sub.text, re.I)
     target = lx.clean_name(m.group(1)) if m else "tissue"
-    return [{"action": "cut_in_piece", "target": target, "volume": q.find_size(sub.text) or "1mm³"}]
+    return [{"action": "cut_in_piece", "target": target, "volume": q.find_size(sub.text) or _conv.value("default_piece_size")}]
 
 
 def rule_gradient_dilution(sub: Sub, state: MapperState) -> list[Action] | None:
@@ -514,7 +515,7 @@ def rule_storage(sub: Sub, state: MapperState) -> list[Action] | None:
     src = _from_container(sub.text)
     if src and src != container:
         source = src
-    return [{"action": "cell_storage", "source": source, "container": container, "volume": q.find_volume(sub.text) or "1mL"}]
+    return [{"action": "cell_storage", "source": source, "container": container, "volume": q.find_volume(sub.text) or _conv.value("default_storage_volume")}]
 
 
 def rule_transfer_liquid(sub: Sub, state: MapperState) -> list[Action] | None:
@@ -797,10 +798,12 @@ def ir_to_program(ir: IntermediateParse) -> tuple[dict[str, Any], list[str], dic
     stages = []
     unrecognised: list[int] = []
     rule_hits: dict[str, int] = {}
+    owners: list[list[int]] = []  # per stage: the subtask number each action was mapped from
     for block in ir.blocks:
         monitor = map_monitor(block.monitor, state.running_device)
         state.running_device = None
         actions: list[Action] = []
+        owned: list[int] = []
         for sub in block.subtasks:
             emitted, rule = map_subtask(Sub(sub.number, sub.text, sub.text.lower(), block.monitor), state)
             if rule is None:
@@ -818,6 +821,8 @@ def ir_to_program(ir: IntermediateParse) -> tuple[dict[str, Any], list[str], dic
                 if not state.first_action_of[sub.number]:
                     del state.first_action_of[sub.number]
             actions.extend(emitted)
+            owned.extend([sub.number] * len(emitted))
+        owners.append(owned)
         if not actions:
             if stages:
                 # a block whose subtasks all fold into the next coarse action: keep its monitor
@@ -825,5 +830,5 @@ def ir_to_program(ir: IntermediateParse) -> tuple[dict[str, Any], list[str], dic
                 continue
         stages.append({"monitor": monitor, "subtasks": actions})
     # fix up filter folding: subtasks that only set up a filtration pointed nowhere above
-    stats = {"unrecognised_subtasks": unrecognised, "rule_hits": rule_hits}
+    stats = {"unrecognised_subtasks": unrecognised, "rule_hits": rule_hits, "owners": owners}
     return {"stages": stages}, state.warnings, stats

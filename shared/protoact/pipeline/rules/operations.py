@@ -12,6 +12,7 @@ import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from protoact import conventions as _conv
 from protoact.pipeline.rules import lexicon as lx
 from protoact.pipeline.rules import quantities as q
 from protoact.pipeline.rules.clauses import Clause, is_state_condition
@@ -96,7 +97,7 @@ def op_cut(c: Clause) -> list[Op] | None:
         return None
     m = re.search(r"\b(?:cut|mince|chop|dice)\s+(?:the\s+)?(.+?)(?:\s+(?:into|to|with|using)\b|[,.]|$)", c.text, re.I)
     obj = lx.clean_name(m.group(1)) if m else "tissue"
-    return [Op("cut", c, obj=obj, extra={"size": c.size or "1mm³"})]
+    return [Op("cut", c, obj=obj, extra={"size": c.size or _conv.value("default_piece_size")})]
 
 
 def op_count(c: Clause) -> list[Op] | None:
@@ -108,7 +109,7 @@ def op_count(c: Clause) -> list[Op] | None:
 def op_measure(c: Clause) -> list[Op] | None:
     if not _has(c, r"absorbance|optical density|\bod\s*\d|plate reader|microplate"):
         return None
-    return [Op("measure", c, extra={"wavelength": c.wavelength or "450nm"})]
+    return [Op("measure", c, extra={"wavelength": c.wavelength or _conv.value("default_wavelength")})]
 
 
 def op_filter(c: Clause) -> list[Op] | None:

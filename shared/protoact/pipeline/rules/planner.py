@@ -21,6 +21,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, field
 
+from protoact import conventions as _conv
 from protoact.ir import IntermediateParse
 from protoact.pipeline.rules import lexicon as lx
 from protoact.pipeline.rules import phrasing as ph
@@ -28,7 +29,11 @@ from protoact.pipeline.rules import quantities as q
 from protoact.pipeline.rules.clauses import Clause
 from protoact.pipeline.rules.operations import Op
 
-DEFAULT_VOLUME = "2mL"
+DEFAULT_VOLUME = _conv.value("default_volume")
+_STATED_TAKE_OUT = True
+
+
+Span = tuple[int, int]
 
 
 @dataclass
@@ -36,6 +41,14 @@ class Block:
     conditions: list[str] = field(default_factory=list)
     resources: list[str] = field(default_factory=list)
     subtasks: list[str] = field(default_factory=list)
+    # provenance: the source spans of each subtask (parallel to `subtasks`) and of the conditions
+    sources: list[tuple[Span, ...]] = field(default_factory=list)
+    condition_sources: list[Span] = field(default_factory=list)
+
+    def replace_last(self, text: str, source: tuple[Span, ...]) -> None:
+        """Rewrite the last subtask (two operations merged into one): it keeps both sources."""
+        self.subtasks[-1] = text
+        self.sources[-1] = tuple(dict.fromkeys((*self.sources[-1], *source)))
 
 
 @dataclass
@@ -69,6 +82,7 @@ class Planner:
         self.world = World()
         self.subtask_count = 0
         self.warnings: list[str] = []
+        self.current: tuple[Span, ...] = ()  # source spans of the operation being planned
 
     # ---------------------------------------------------------------- output helpers
     @property
@@ -85,14 +99,16 @@ class Planner:
                 if container not in self.block.resources:
                     self.block.resources.append(container)
         self.block.subtasks.append(text)
+        self.block.sources.append(self.current)
         self.subtask_count += 1
         return self.subtask_count
 
     def new_block(self, *conditions: str) -> None:
         if not self.block.subtasks:
             self.block.conditions.extend(c for c in conditions if c)
+            self.block.condition_sources.extend(self.current)
             return
-        self.blocks.append(Block(conditions=[c for c in conditions if c]))
+        self.blocks.append(Block(conditions=[c for c in conditions if c], condition_sources=list(self.current)))
 
     def resolve_liquid(self, liquid: str | None) -> str:
         """A generic "culture medium" means the medium named in the initial state."""
@@ -187,7 +203,7 @@ class Planner:
         force, speed, time = op.extra.get("force"), op.extra.get("speed"), op.extra.get("time")
         if not (force or speed):
             self.warnings.append(f"step {op.clause.step}: centrifugation without a force or speed; assumed 300 × g")
-        time = time or "5min"
+        time = time or _conv.value("default_centrifuge_time")
         self.emit(ph.put_into(tube, "centrifuge"))
         self.emit(ph.set_centrifuge(force, speed, time))
         self.emit(ph.start("centrifuge"))
@@ -261,8 +277,8 @@ class Planner:
         vessel = self.resolve_container(op.vessel if op.vessel and "medium" not in op.vessel.lower() else None)
         if op.vessel:
             self.set_vessel(vessel)
-        temp = op.extra.get("temp") or "37℃"
-        co2 = op.extra.get("co2") or "5%"
+        temp = op.extra.get("temp") or _conv.value("incubator_temperature")
+        co2 = op.extra.get("co2") or _conv.value("incubator_co2")
         self.emit(ph.put_into(vessel, "incubator"), containers=(vessel,))
         self.emit(ph.set_incubator(str(temp), str(co2)))
         self.emit(ph.start("incubator"))
@@ -353,7 +369,7 @@ class Planner:
         last = self.block.subtasks[-1] if self.block.subtasks else ""
         m = re.match(r"^Remove (?:the )?(.+?) from (?:the )?(.+?) and place it in the workspace\.$", last)
         if m:
-            self.block.subtasks[-1] = ph.move_between(m.group(1), m.group(2), place, remove=True)
+            self.block.replace_last(ph.move_between(m.group(1), m.group(2), place, remove=True), self.current)
         else:
             self.emit(ph.move_between(vessel, "workspace", place))
 
@@ -392,7 +408,7 @@ class Planner:
         # microscope observation area in one subtask
         # (round 6: also when the initial state's vessel was just moved out of the incubator)
         if self.block.subtasks and self.block.subtasks[-1] in (ph.take_out(vessel, "incubator"), ph.to_workspace(vessel, "incubator")):
-            self.block.subtasks[-1] = ph.take_out_to_microscope(vessel)
+            self.block.replace_last(ph.take_out_to_microscope(vessel), self.current)
         else:
             self.emit(ph.to_microscope(vessel))
         self.emit(ph.observe(vessel))
@@ -424,7 +440,7 @@ class Planner:
         # rule seed_whole_resuspension: "taken up in 4 mL of medium, seeded into a new dish" seeds the
         # whole resuspension (no per-well seeding, no dilution in between)
         whole = self.world.resuspended_in if not per_well and not self.world.diluted else None
-        volume = op.volume or ("100μL" if per_well and re.search(r"96", plate) else whole or DEFAULT_VOLUME)
+        volume = op.volume or (_conv.value("per_well_volume_96") if per_well and re.search(r"96", plate) else whole or DEFAULT_VOLUME)
         # rule seed_at_density_dilutes: seeding "at a density of ..." needs the suspension diluted to it
         # (after a trypan-blue count); an explicit count before does not replace the dilution
         if not self.world.diluted and (op.extra.get("density") or re.search(r"density|cells/", op.clause.low)):
@@ -451,8 +467,12 @@ def _state_sentence(condition: str) -> str:
 _MASS = re.compile(r"(?<![×x*]\s)(?<![×x*])\b(\d+(?:\.\d+)?)\s*g\s+(?:of\b|tissue\b|\w+ tissue\b)")
 
 
-def plan(initial: str | None, ops: list[Op], full_text: str = "") -> tuple[IntermediateParse, list[str]]:
+def plan(initial: str | None, ops: list[Op], full_text: str = "", initial_span: Span | None = None,
+         sources_out: list[tuple[tuple[Span, ...], list[tuple[Span, ...]]]] | None = None) -> tuple[IntermediateParse, list[str]]:
+    """Y0 and warnings. With `sources_out` (a list), it receives one (monitor sources, [subtask
+    sources]) pair per block of Y0: the spans of the protocol text each line was planned from."""
     p = Planner()
+    p.current = (initial_span,) if initial_span else ()
     mass = _MASS.search(full_text)
     if mass:
         p.world.mass_g = float(mass.group(1))
@@ -464,6 +484,7 @@ def plan(initial: str | None, ops: list[Op], full_text: str = "") -> tuple[Inter
     for i, op in enumerate(ops):
         nxt = ops[i + 1] if i + 1 < len(ops) else None
         c = op.clause
+        p.current = c.source
         p.world.step_first.setdefault(c.step, p.subtask_count + 1)
         if c.condition and last_kind != "observe" and op.kind not in ("observe",):
             p.observe(c.condition)
@@ -537,8 +558,12 @@ def plan(initial: str | None, ops: list[Op], full_text: str = "") -> tuple[Inter
         elif k == "take_out":
             vessel = p.resolve_container(op.vessel)
             done = any(t.startswith(f"Remove {ph._the(vessel)} from the incubator") for t in p.block.subtasks[-2:])
-            if p.world.at_incubator and not done:
+            # rule take_out_stated: the text says the vessel is in the incubator; when nothing planned so
+            # far involves the incubator (a protocol that starts there), the removal is written as stated
+            stated = not any("incubator" in t.lower() for blk in p.blocks for t in blk.subtasks)
+            if (p.world.at_incubator or (stated and _STATED_TAKE_OUT)) and not done:
                 p.emit(ph.take_out(vessel, "incubator"))
+                p.set_vessel(vessel)
                 p.world.at_incubator = False
         elif k == "incubated":
             if op.extra.get("consumed"):
@@ -575,12 +600,12 @@ def plan(initial: str | None, ops: list[Op], full_text: str = "") -> tuple[Inter
             p.emit(ph.add_to_wells(op.volume or DEFAULT_VOLUME, liquid, plate), liquids=(liquid,), containers=(plate,))
             p.set_vessel(plate)
         elif k == "measure":
-            p.emit(ph.measure(str(op.extra.get("wavelength") or "450nm"), p.world.vessel))
+            p.emit(ph.measure(str(op.extra.get("wavelength") or _conv.value("default_wavelength")), p.world.vessel))
         elif k == "cut":
-            p.emit(ph.cut(op.obj or "tissue", str(op.extra.get("size") or "1mm³")))
+            p.emit(ph.cut(op.obj or "tissue", str(op.extra.get("size") or _conv.value("default_piece_size"))))
         elif k == "store":
             target = op.target or "cryovials"
-            p.emit(ph.store(op.volume or "1mL", p.world.vessel, target), containers=(target,))
+            p.emit(ph.store(op.volume or _conv.value("default_storage_volume"), p.world.vessel, target), containers=(target,))
         elif k == "gradient_dilution":
             p.emit(ph.gradient("test substance", op.liquid or p.resolve_liquid(None)), liquids=(op.liquid,))
         elif k == "replace_medium":
@@ -620,14 +645,16 @@ def plan(initial: str | None, ops: list[Op], full_text: str = "") -> tuple[Inter
                 p.emit(ph.repeat(start, n, times))
         last_kind = k
         last_op = op
-    return _assemble(p), p.warnings
+    return _assemble(p, sources_out), p.warnings
 
 
-def _assemble(p: Planner) -> IntermediateParse:
+def _assemble(p: Planner, sources_out: list | None = None) -> IntermediateParse:
     blocks = []
     for b in p.blocks:
         if not b.subtasks:
             continue
+        if sources_out is not None:
+            sources_out.append((tuple(dict.fromkeys(b.condition_sources)), list(b.sources)))
         parts = list(b.conditions)
         avail = ph.available(b.resources)
         if avail:

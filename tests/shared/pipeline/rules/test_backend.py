@@ -61,9 +61,13 @@ def test_non_utf8_bytes_rejected(backend):
         backend.parse(b"\xff\xfe\x00binary", [])
 
 
-def test_text_without_steps_raises(backend):
-    with pytest.raises(InputError, match="no recognisable"):
-        backend.parse("The weather was lovely and everyone went home.", [])
+def test_text_without_steps_gives_an_empty_parse_with_sentence_records(backend):
+    # issue 9 (bad input): a text that is no protocol is recorded, not refused
+    y0, info, _ = backend.parse("The weather was lovely and everyone went home.", [])
+    assert y0.blocks == ()
+    assert [s["status"] for s in info.extra["sentences"]] == ["not_procedural"]
+    program, _ = backend.to_program(y0)
+    assert program == {"stages": [{"monitor": [], "subtasks": []}]}
 
 
 def test_huge_protocol_is_refused_and_a_long_one_is_parsed(backend):

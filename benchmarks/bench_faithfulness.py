@@ -1,0 +1,145 @@
+"""Faithfulness of the `rules` backend's parse records on the WLP corpus (protocols.io protocols).
+
+For every protocol of the chosen WLP splits (`$PROTOACT_DATA_ROOT/wlp/<split>/NAME.txt` with brat
+gold `NAME.ann`), runs the pipeline (no retrieval, no notes) with `--conventions none` (default) and
+prints, per split:
+
+- measured values (volume, time, temperature, force, speed, ...) in the programs, and how many have
+  no origin (must be 0), how many have a text origin whose span does not contain an equivalent
+  quantity (must be 0), and how many come from a convention (0 with `none`);
+- name values (objects, reagents, places) whose words the text does not contain (reported, no target);
+- malformed values (`protoact.quantities.malformed_reason`; must be 0);
+- non-blank lines with no sentence record (`protoact.provenance.uncovered_lines`; must be 0);
+- recall of the gold Amount / Time / Temperature / Speed entities that lie in sentences whose record
+  is `mapped`: an entity counts as reached when a trace value's text span overlaps it (target >= 0.90);
+- sentence status counts.
+
+The rules were NOT written or tuned on WLP: they were tuned on BioP2E dev, kb and the project's
+examples/. WLP dev and train are both unseen by the rules; they are printed separately. No assertion
+on numbers: this script prints figures.
+
+    PROTOACT_DATA_ROOT=/work/shared .venv/bin/python benchmarks/bench_faithfulness.py [--splits dev train] [--limit N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections import Counter
+from pathlib import Path
+
+from protoact.action_space.spec import load_action_space
+from protoact.config import get_settings
+from protoact.nlp.brat import read_ann
+from protoact.pipeline import run_pipeline
+from protoact.pipeline.record import build_record
+from protoact.pipeline.rules import RulesBackend
+from protoact.pipeline.rules.faithful import MEASURED, _kind_of, value_problems
+from protoact.provenance import uncovered_lines
+from protoact.quantities import malformed_reason
+
+GOLD_TYPES = ("Amount", "Time", "Temperature", "Speed")
+
+
+def _overlaps(a: tuple[int, int], b: tuple[int, int]) -> bool:
+    return a[0] < b[1] and b[0] < a[1]
+
+
+def run_split(folder: Path, conventions: str, limit: int | None) -> dict:
+    backend = RulesBackend(conventions)
+    load_action_space()
+    c: Counter = Counter()
+    statuses: Counter = Counter()
+    examples: dict[str, list[str]] = {"no_origin": [], "bad_span": [], "malformed": [], "uncovered": [], "errors": []}
+    files = sorted(folder.glob("*.txt"))[: limit or None]
+    started = time.perf_counter()
+    for path in files:
+        text = path.read_text(encoding="utf-8")
+        try:
+            result = run_pipeline(text, None, backend=backend, retriever=None, use_rag=False)
+        except Exception as exc:  # a crash is a finding: count it and go on
+            c["errors"] += 1
+            examples["errors"].append(f"{path.name}: {type(exc).__name__}: {exc}"[:200])
+            continue
+        rec = build_record(result)
+        c["protocols"] += 1
+        program, trace, sentences = rec["program"], rec["trace"], rec["sentences"]
+        by_path = {t["path"]: t for t in trace}
+        for s, stage in enumerate(program["stages"]):
+            for field_ in ("monitor", "subtasks"):
+                for i, body in enumerate(stage[field_]):
+                    entry = by_path.get(f"/stages/{s}/{field_}/{i}", {"values": {}})
+                    for key, value in body.items():
+                        if key in ("action", "type"):
+                            continue
+                        kind, _ = _kind_of(body, key)
+                        if malformed_reason(kind, str(value)):
+                            c["malformed"] += 1
+                            examples["malformed"].append(f"{path.name}: {key}={value!r}")
+                        origin = entry["values"].get(key)
+                        group = "measured" if kind in MEASURED else "name"
+                        c[f"{group}_values"] += 1
+                        if origin is None:
+                            c[f"{group}_no_origin"] += 1
+                            if group == "measured":
+                                examples["no_origin"].append(f"{path.name}: {body.get('action') or body.get('type')}.{key}={value!r}")
+                        elif origin["origin"] == "convention":
+                            c[f"{group}_convention"] += 1
+        bad = value_problems(text, trace, program)
+        c["bad_span"] += len(bad)
+        examples["bad_span"].extend(f"{path.name}: {b}" for b in bad)
+        missing = uncovered_lines(text, [tuple(x["span"]) for x in sentences])
+        c["uncovered_lines"] += len(missing)
+        examples["uncovered"].extend(f"{path.name}: {text[a:b][:60]!r}" for a, b in missing)
+        c["lines"] += sum(1 for ln in text.splitlines() if ln.strip())
+        statuses.update(x["status"] for x in sentences)
+        mapped = [tuple(x["span"]) for x in sentences if x["status"] == "mapped"]
+        value_spans = [tuple(o["span"]) for t in trace for o in t["values"].values() if o["origin"] == "text"]
+        ann = path.with_suffix(".ann")
+        if ann.is_file():
+            for e in read_ann(ann, text):
+                if e.type not in GOLD_TYPES:
+                    continue
+                span = (e.start, e.end)
+                c["gold"] += 1
+                if any(_overlaps(span, m) for m in mapped):
+                    c["gold_in_mapped"] += 1
+                    if any(_overlaps(span, v) for v in value_spans):
+                        c["gold_reached"] += 1
+    c["seconds"] = time.perf_counter() - started
+    return {"counts": c, "statuses": statuses, "examples": examples}
+
+
+def report(name: str, r: dict) -> None:
+    c, st = r["counts"], r["statuses"]
+    print(f"\n== WLP {name}: {c['protocols']} protocols parsed, {c['errors']} crashed, {c['seconds']:.1f} s")
+    print(f"  measured values: {c['measured_values']}; no origin: {c['measured_no_origin']} (target 0); "
+          f"text origin whose span lacks the value: {c['bad_span']} (target 0); from a convention: {c['measured_convention']}")
+    print(f"  name values: {c['name_values']}; words not found in the text: {c['name_no_origin']}; from a convention: {c['name_convention']}")
+    print(f"  malformed values: {c['malformed']} (target 0)")
+    print(f"  non-blank lines: {c['lines']}; without a sentence record: {c['uncovered_lines']} (target 0)")
+    recall = c["gold_reached"] / c["gold_in_mapped"] if c["gold_in_mapped"] else float("nan")
+    print(f"  gold {'/'.join(GOLD_TYPES)} entities: {c['gold']}; in mapped sentences: {c['gold_in_mapped']}; "
+          f"reached by a program value: {c['gold_reached']}; recall {recall:.3f} (target >= 0.90)")
+    total = sum(st.values()) or 1
+    print("  sentence statuses: " + ", ".join(f"{k} {v} ({v / total:.0%})" for k, v in st.most_common()))
+    for key, items in r["examples"].items():
+        if items:
+            print(f"  e.g. {key}: " + " | ".join(items[:4]))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--splits", nargs="+", default=["dev", "train"])
+    ap.add_argument("--conventions", default="none", choices=["none", "biop2e"])
+    ap.add_argument("--limit", type=int, default=None, help="only the first N protocols of each split")
+    args = ap.parse_args()
+    root = Path(get_settings().data_root) / "wlp"
+    print(f"rules backend, --conventions {args.conventions}, no retrieval, no notes. The rules were tuned on BioP2E "
+          "dev/kb and examples/, NOT on WLP: both WLP splits are unseen data.")
+    for split in args.splits:
+        report(split, run_split(root / split, args.conventions, args.limit))
+
+
+if __name__ == "__main__":
+    main()

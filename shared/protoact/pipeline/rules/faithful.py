@@ -1,0 +1,533 @@
+"""Faithful parse records for the rules backend: items with provenance, value origins, sentence
+records, the final audit and the safety hook.
+
+- `itemise(y0, block_sources, text, conventions)` maps Y0 once (mapper.py) and gives every subtask and
+  monitor line its items: the program entries it stands for, the spans of the protocol sentences it
+  was planned from, and one origin per parameter value (`origin_of`). ActSchema then assembles the
+  program from the items of Y1 (`assemble`) and never re-reads the planner's English.
+- A value's origin is, in this order: a quantity in the item's own source sentence that is the same
+  quantity (`protoact.quantities`, compared after normalisation and unit conversion); the same
+  quantity stated earlier in the text (a carried setting: "centrifuge again"); a named convention of
+  the chosen set (`protoact.conventions`). With `--conventions none` a value with none of these is
+  written symbolically where the action space admits it ("appropriate volume"; its origin is the
+  sentence that asks for the unstated amount), left out when optional, and otherwise the item is not
+  emitted: the sentence record says why and a warning is given. Nothing is dropped silently.
+- `sentence_records(text, ...)` accounts for every sentence of every non-blank line: mapped (with the
+  program pointers, filled in at ActSchema by `link_sentences`), not_procedural, unsupported or
+  not_understood, each with a reason.
+- `ITEM_CHECKS`: checks called with each item's body and its source sentence text (`check_item`);
+  a check returns None (fine) or a reason, and then the item is not emitted and the sentence is
+  not_understood with that reason. The safety review (`protoact.safety.review`) plugs in here.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import replace
+from typing import Any
+
+from protoact import conventions as conv
+from protoact.action_space import validate_program
+from protoact.action_space.spec import load_action_space
+from protoact.ir import IntermediateParse
+from protoact.provenance import Item, Origin, SentenceRecord, SentenceStatus, Span, ValueOrigin, trace_entry
+from protoact.quantities import Kind, Quantity, find_quantities
+
+ItemCheck = Callable[[dict[str, Any], str], "str | None"]
+
+# Checks over (item body, source sentence text) -> None or the reason not to emit the item.
+ITEM_CHECKS: list[ItemCheck] = []
+
+
+def item_checks() -> list[ItemCheck]:
+    """ITEM_CHECKS plus the safety review when that module is installed (one place, guarded)."""
+    checks = list(ITEM_CHECKS)
+    try:
+        from protoact.safety import review  # type: ignore[import-not-found]
+    except ImportError:
+        return checks
+    if review not in checks:
+        checks.append(review)
+    return checks
+
+
+MEASURED = frozenset({"volume", "force", "speed", "duration", "temperature", "percentage", "density", "wavelength", "size"})
+_SYMBOLIC = {"volume": "appropriate volume", "duration": "appropriate time", "density": "appropriate density",
+             "size": "appropriate size"}
+_CHECKPOINT = re.compile(r"^\W*(?:the\s+)?previous subtasks (?:have been |are )?completed\W*$", re.I)
+_STOP = frozenset(["the", "a", "an", "of", "in", "into", "to", "from", "with", "and", "or", "for", "on", "at", "by", "each", "all", "new", "fresh", "same", "its", "it", "this", "that", "previous", "container"])
+
+
+# ------------------------------------------------------------------------------- value origins
+def _kind_of(body: Mapping[str, Any], key: str) -> tuple[str, bool]:
+    """(value kind, required) of a parameter of an action or monitor body."""
+    space = load_action_space()
+    item_kind = "monitor" if "type" in body and "action" not in body else "action"
+    spec = space.primitive(item_kind, str(body.get("type" if item_kind == "monitor" else "action")))
+    if spec is None:
+        return "text", False
+    vk = space.kind_of(spec, key)
+    p = spec.parameters.get(key)
+    return (vk.name if vk else "text"), bool(p and p.required)
+
+
+def _primitive(body: Mapping[str, Any]) -> str:
+    return str(body.get("action") or body.get("type") or "")
+
+
+def _one(value: str) -> Quantity | None:
+    found = find_quantities(value)
+    return found[0] if found else None
+
+
+def same_quantity(q: Quantity, written: str) -> bool:
+    """Does quantity `q` (read off the text) state the value `written` (a program value)?"""
+    w = _one(written)
+    if w is None:
+        return False
+    if q.value is None or w.value is None:
+        return bool(q.symbolic and w.symbolic and q.symbolic == w.symbolic)
+    if q.canonical() is not None and q.canonical() == w.canonical():
+        return True
+    for v in (q.value, q.high):
+        if v is None:
+            continue
+        try:
+            same = (q.unit == w.unit and abs(v - w.value) < 1e-9) or abs(replace(q, value=v).to(w.unit) - w.value) <= 1e-6 * max(1.0, abs(w.value))
+        except Exception:  # units of different dimensions (pint) or unknown to pint
+            same = q.unit == w.unit and abs(v - w.value) < 1e-9
+        if same:
+            return True
+    return False
+
+
+def same_value(kind: str, a: str, b: str) -> bool:
+    if a.replace(" ", "") == b.replace(" ", ""):
+        return True
+    qa = _one(a)
+    return qa is not None and same_quantity(qa, b)
+
+
+def _quantities(text: str, span: Span) -> list[tuple[Quantity, Span]]:
+    return [(q, (span[0] + q.span[0], span[0] + q.span[1])) for q in find_quantities(text[span[0]:span[1]])]
+
+
+def _find_quantity(written: str, text: str, spans: Iterable[Span], count: bool = False) -> Span | None:
+    for span in spans:
+        for q, where in _quantities(text, span):
+            if count:
+                if q.kind is Kind.COUNT and q.value is not None and w_count(written) in (q.value, q.value - 1):
+                    return where
+            elif q.kind is not Kind.COUNT and same_quantity(q, written):
+                return where
+    return None
+
+
+def w_count(written: str) -> float:
+    try:
+        return float(written)
+    except ValueError:
+        return -1.0
+
+
+_WORD = re.compile(r"[A-Za-z][A-Za-z0-9-]{2,}")
+
+
+def _find_words(written: str, text: str, spans: Iterable[Span]) -> Span | None:
+    words = [w for w in _WORD.findall(written) if w.lower() not in _STOP]
+    for word in reversed(words):  # the head noun is usually last
+        stem = re.escape(word[:-1] if word.lower().endswith("s") and len(word) > 4 else word)
+        pattern = re.compile(r"\b" + stem + r"(?:s|es)?\b", re.I)
+        for a, b in spans:
+            m = pattern.search(text, a, b)
+            if m:
+                return (m.start(), m.end())
+    return None
+
+
+def origin_of(body: Mapping[str, Any], key: str, text: str, source: tuple[Span, ...],
+              conventions: str) -> ValueOrigin | None:
+    """Where the value `body[key]` comes from, or None (see the module docstring)."""
+    kind, _required = _kind_of(body, key)
+    written = str(body[key])
+    before = source[0][0] if source else len(text)
+    earlier = [(0, before)]
+    if kind in MEASURED:
+        where = _find_quantity(written, text, source) or _find_quantity(written, text, earlier)
+        if where:
+            return ValueOrigin.text(*where)
+        c = conv.explaining(_primitive(body), key, written, conventions, same_value)
+        return ValueOrigin.by_convention(c.name) if c else None
+    if kind in ("count", "action_name"):
+        count = str(body.get("count", "")) if key == "action_name" or kind == "action_name" else written
+        where = _find_quantity(count, text, source, count=True)
+        if where:
+            return ValueOrigin.text(*where)
+        m = next((re.compile(r"\b(?:repeat\w*|again|times|twice|thrice|washes|rinses)\b", re.I).search(text, a, b) for a, b in source), None)
+        if m and kind == "action_name":
+            return ValueOrigin.text(m.start(), m.end())
+        c = conv.explaining(_primitive(body), "count", count, conventions, same_value)
+        return ValueOrigin.by_convention(c.name) if c else None
+    # a name: its words in the source sentence, else where the text named it before
+    where = _find_words(written, text, source) or _find_words(written, text, [(0, before)]) or _find_words(written, text, [(0, len(text))])
+    return ValueOrigin.text(*where) if where else None
+
+
+def _sentence_text(text: str, source: tuple[Span, ...]) -> str:
+    return " ".join(text[a:b] for a, b in source)
+
+
+def faithful_item(body: dict[str, Any], source: tuple[Span, ...], text: str, conventions: str,
+                  problems: list[tuple[tuple[Span, ...], str]], added_by: ValueOrigin | None = None) -> Item | None:
+    """The item for one program entry, its values given origins; None (and a problem recorded) when
+    it cannot be emitted faithfully or a check refuses it."""
+    body = dict(body)
+    values: dict[str, ValueOrigin] = {}
+    if body.get("type") == "visual_state" and _CHECKPOINT.search(str(body.get("observe", ""))):
+        if "default_checkpoint" not in conv.SETS.get(conventions, ()):
+            return None  # no stated condition: with conventions off there is no checkpoint
+        return Item(body=body, source=source, values={"observe": ValueOrigin.by_convention("default_checkpoint")},
+                    added_by=ValueOrigin.by_convention("default_checkpoint"))
+    for key in [k for k in body if k not in ("action", "type")]:
+        origin = origin_of(body, key, text, source, conventions)
+        if origin is not None:
+            values[key] = origin
+            continue
+        kind, required = _kind_of(body, key)
+        if conventions != "none" or kind not in MEASURED | {"count", "action_name"}:
+            continue  # names without an anchor are counted by the audit; biop2e keeps its values (warned there)
+        if kind in _SYMBOLIC:
+            body[key] = _SYMBOLIC[kind]
+            values[key] = ValueOrigin.text(*source[0]) if source else ValueOrigin.by_note(None)
+        elif not required:
+            del body[key]
+        else:
+            problems.append((source, f"{_primitive(body)}: the text states no {key} and conventions are off "
+                                     f"(--conventions none); the item is not emitted"))
+            return None
+    sentence = _sentence_text(text, source)
+    for check in item_checks():
+        reason = check(body, sentence)
+        if reason:
+            problems.append((source, reason))
+            return None
+    return Item(body=body, source=source, values=values, added_by=added_by)
+
+
+# ------------------------------------------------------------------------------- stated or implied
+# The words by which a sentence states each primitive. An item whose source sentence contains none of
+# its primitive's words was added by the planner because the operation needs it (put the tube into
+# the centrifuge before spinning, start the incubator, take the vessel out, discard the supernatant
+# after a spin): it is marked `added_by: convention implicit_steps`, so that a reviewer note removing
+# it does not contradict the protocol, and the record shows it was not stated.
+_STATES = {
+    "pick_and_place": r"pick|place|put|move|transfer",
+    "transfer": r"transfer|move|place|put|return|bring|take|remove|carry",
+    "repeat": r"repeat|again|times|twice|thrice|washes|rinses|each",
+    "shake": r"shak|swirl|rock|tilt|agitat|mix|invert|tap",
+    "aspirate": r"aspirat|pipet|add|transfer|remov|wash|rins|resuspend|collect|withdraw|draw|take up|dilut|replac|chang|"
+                r"supplement|fill|dispens|load|seed|plate|neutrali|stop|cover|layer|apply|pour",
+    "dispense": r"dispens|pipet|add|transfer|wash|rins|resuspend|collect|discard|dilut|replac|chang|supplement|fill|"
+                r"load|seed|plate|neutrali|stop|cover|layer|apply|pour|remov|aspirat|into|onto",
+    "transfer_liquid": r"transfer|pipet|mov|pour|collect|decant",
+    "discard_supernatant": r"discard|remov|aspirat|decant|pour|supernatant",
+    "discard_medium": r"discard|remov|aspirat|decant|pour|replac|chang|refresh",
+    "put_into_centrifuge": r"centrifug|spin|spun|pellet",
+    "take_out_centrifuge": r"(?:remove|take)\w*[^.;]*centrifuge",
+    "set_centrifuge": r"centrifug|spin|spun|pellet|×\s?g|x\s?g|rpm|rcf",
+    "put_into_incubator": r"incubat|cultur|return|place|put|grow|maintain|keep|leave",
+    "take_out_incubator": r"(?:remove|take)\w*[^.;]*incubator|out of the incubator",
+    "set_incubator": r"incubat|cultur|°C|℃|CO2|CO₂|grow|maintain",
+    "start_device": r"\bstart|\brun\b|switch on|turn on",
+    "set_device": r"\bset\b|adjust|°C|℃|rpm|speed|temperature|program",
+    "put_into_device": r"place|put|insert|load|into the|in the|immerse|transfer",
+    "take_out_device": r"remov|take|out of",
+    "resuspension": r"resuspend|re-suspend|pipet\w* up and down|triturat|mix|disperse|suspend",
+    "microscopic_observe": r"observ|microscop|check|inspect|examin|monitor|look|view|confluen",
+    "cell_dilution": r"dilut|adjust|bring",
+    "cell_storage": r"stor|freez|froz|aliquot|cryo|vial",
+    "cell_seed": r"seed|plate|sow|dispens|distribut",
+    "gradient_dilution": r"dilut|gradient|serial|series|concentration",
+    "add_reagent_to_plate": r"add|dispens|pipet|well",
+    "measure_cell_viability": r"measur|read|absorbance|OD|viabilit|detect|record",
+    "count_cells_trypan_blue": r"count|trypan|hemocytometer|haemocytometer|chamber",
+    "filter_cell_suspension": r"filter|strain|mesh|sieve|pass\w* through|through",
+    "cut_in_piece": r"cut|minc|chop|dice|slice|piece",
+}
+_STATES_RE = {k: re.compile(v, re.I) for k, v in _STATES.items()}
+
+
+def stated_by(body: Mapping[str, Any], sentence: str) -> bool:
+    """Does the sentence state this primitive (a monitor is stated when it has a text value)?"""
+    pattern = _STATES_RE.get(str(body.get("action")))
+    return pattern is None or bool(pattern.search(sentence))
+
+
+# ------------------------------------------------------------------------------- Y0 items
+def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], list[tuple[Span, ...]]]], text: str,
+            conventions: str, problems: list[tuple[tuple[Span, ...], str]]) -> IntermediateParse:
+    """Y0 with items on every subtask and monitor line (see the module docstring)."""
+    from protoact.pipeline.rules.mapper import ir_to_program
+
+    program, _warnings, stats = ir_to_program(y0)
+    owners: list[list[int]] = stats["owners"]
+    if len(block_sources) != len(y0.blocks) or len(program["stages"]) != len(y0.blocks):
+        return y0  # shapes differ: leave the text to be read
+    blocks = []
+    for b, (block, stage) in enumerate(zip(y0.blocks, program["stages"], strict=True)):
+        cond_src, sub_srcs = block_sources[b]
+        all_src = tuple(dict.fromkeys([*cond_src, *(s for src in sub_srcs for s in src)]))
+        mon_items = []
+        for m in stage["monitor"]:
+            src = all_src if m.get("type") == "resource_ready" or not cond_src else tuple(cond_src)
+            item = faithful_item(m, src, text, conventions, problems)
+            if item is not None:
+                mon_items.append(item)
+        subs = []
+        for k, sub in enumerate(block.subtasks):
+            src = sub_srcs[k] if k < len(sub_srcs) else ()
+            bodies = [a for a, n in zip(stage["subtasks"], owners[b], strict=True) if n == sub.number]
+            sentence = _sentence_text(text, src)
+            items = [it for a in bodies if (it := faithful_item(
+                a, src, text, conventions, problems,
+                added_by=None if stated_by(a, sentence) else ValueOrigin.by_convention("implicit_steps"))) is not None]
+            subs.append(replace(sub, items=tuple(items)))
+        blocks.append(replace(block, subtasks=tuple(subs), monitor_items=tuple(mon_items)))
+    return replace(y0, blocks=tuple(blocks))
+
+
+# ------------------------------------------------------------------------------- ActSchema
+def assemble(y1: IntermediateParse, conventions: str) -> tuple[dict[str, Any], list[dict[str, Any]], list[str], list[dict[str, Any]]]:
+    """(program, trace, warnings, dropped) for Y1.
+
+    The program entries of a subtask are its items. Where Y1's text maps to the same primitives as
+    the items (the usual case) the entries are written as the mapper writes that text in its Y1
+    context (so the refined parse reads as before; the values keep the items' origins where they are
+    equal, and the audit checks the rest); where they differ (an item was refused, or the text was
+    edited by hand) the items win; a subtask with no items (hand-written) is mapped from its text.
+    The final audit runs over the result."""
+    from protoact.pipeline.rules.mapper import ir_to_program
+
+    warnings: list[str] = []
+    prog, _w, stats = ir_to_program(y1)
+    items: list[dict[str, list[Item]]] = []
+    for b, block in enumerate(y1.blocks):
+        stage = prog["stages"][b]
+        mons = _merge(block.monitor_items, stage["monitor"])
+        acts: list[Item] = []
+        for sub in block.subtasks:
+            text_bodies = [a for a, n in zip(stage["subtasks"], stats["owners"][b], strict=True) if n == sub.number]
+            acts.extend(_merge(sub.items, text_bodies))
+        items.append({"monitor": mons, "subtasks": acts})
+    audit(items, conventions, warnings)
+    dropped = _drop_invalid(items, warnings)
+    stages = [{"monitor": [dict(i.body) for i in st["monitor"]], "subtasks": [dict(i.body) for i in st["subtasks"]]} for st in items]
+    trace = [trace_entry(f"/stages/{s}/{field_}/{i}", item)
+             for s, st in enumerate(items) for field_ in ("monitor", "subtasks") for i, item in enumerate(st[field_])]
+    return {"stages": stages}, trace, warnings, dropped
+
+
+def _label(body: Mapping[str, Any]) -> str:
+    return str(body.get("action") or ("monitor:" + str(body.get("type"))))
+
+
+def _merge(recorded: tuple[Item, ...] | None, text_bodies: list[dict[str, Any]]) -> list[Item]:
+    if recorded is None:
+        return [Item(body=dict(a)) for a in text_bodies]
+    if [_label(i.body) for i in recorded] != [_label(a) for a in text_bodies]:
+        return list(recorded)
+    out = []
+    for item, body in zip(recorded, text_bodies, strict=True):
+        values = {k: v for k, v in item.values.items() if k in body and str(body[k]) == str(item.body.get(k))}
+        out.append(Item(body=dict(body), source=item.source, values=values, added_by=item.added_by))
+    return out
+
+
+def _program(items: list[dict[str, list[Item]]]) -> dict[str, Any]:
+    return {"stages": [{"monitor": [dict(i.body) for i in st["monitor"]], "subtasks": [dict(i.body) for i in st["subtasks"]]}
+                       for st in items]}
+
+
+def _drop_invalid(items: list[dict[str, list[Item]]], warnings: list[str]) -> list[dict[str, Any]]:
+    """Items the action space rejects are removed with a record (never silently), until valid."""
+    dropped: list[dict[str, Any]] = []
+    for _round in range(5):
+        bad: dict[tuple[int, str, int], str] = {}
+        for v in validate_program(_program(items)):
+            parts = v.pointer.strip("/").split("/")
+            if len(parts) >= 4 and parts[0] == "stages":
+                bad.setdefault((int(parts[1]), parts[2], int(parts[3])), v.message)
+        if not bad:
+            break
+        for (s, field_, i), reason in bad.items():
+            item = items[s][field_][i]
+            warnings.append(f"item not emitted (invalid): {reason}")
+            dropped.append({"source": [list(x) for x in item.source], "reason": f"not emitted: {reason}"})
+        for s, st in enumerate(items):
+            for field_ in ("monitor", "subtasks"):
+                st[field_] = [it for i, it in enumerate(st[field_]) if (s, field_, i) not in bad]
+    while len(items) > 1 and not items[-1]["monitor"] and not items[-1]["subtasks"]:
+        items.pop()
+    if not items:
+        items.append({"monitor": [], "subtasks": []})
+    return dropped
+
+
+def audit(items: list[dict[str, list[Item]]], conventions: str, warnings: list[str]) -> None:
+    """Every measured value has an origin. With `none`, a value without one is made symbolic or
+    removed and warned (an item that then lacks a required value is dropped by `_drop_invalid`,
+    recorded); with a convention set it is kept and warned."""
+    for st in items:
+        for field_ in ("monitor", "subtasks"):
+            for i, item in enumerate(st[field_]):
+                body = dict(item.body)
+                values = dict(item.values)
+                for key in item.unaccounted_values():
+                    kind, _required = _kind_of(item.body, key)
+                    if kind not in MEASURED:
+                        continue
+                    where = f"{_primitive(item.body)}.{key}={item.body[key]!r}"
+                    c = conv.explaining(_primitive(item.body), key, str(item.body[key]), conventions, same_value)
+                    if c is not None:
+                        values[key] = ValueOrigin.by_convention(c.name)
+                    elif conventions == "none":
+                        if kind in _SYMBOLIC:
+                            body[key] = _SYMBOLIC[kind]
+                            if item.source:  # the sentence that asks for the unstated amount
+                                values[key] = ValueOrigin.text(*item.source[0])
+                        else:
+                            del body[key]
+                        warnings.append(f"value with no origin removed: {where}")
+                    else:
+                        warnings.append(f"value with no origin in the text, a note or a named convention: {where}")
+                if body != dict(item.body) or values != dict(item.values):
+                    st[field_][i] = Item(body=body, source=item.source, values=values, added_by=item.added_by)
+
+
+# ------------------------------------------------------------------------------- sentences
+_HEADING_END = re.compile(r":\s*$")
+_NOTE = re.compile(r"^\W*(?:notes?|caution|warning|tips?|important|critical|attention|pause point|troubleshooting|hint|"
+                   r"safety|n\.?b\.?)\b", re.I)
+_OPTIONAL = re.compile(r"\b(?:alternative(?:ly)?|optional(?:ly)?|if (?:desired|needed|necessary|required|preferred)|"
+                       r"or instead|you (?:may|can|could)|can also be|may also be|may be (?:used|substituted))\b", re.I)
+_TABLE_RULE = re.compile(r"^\s*\|?[\s:|+-]+\|?\s*$")
+_RATIONALE = re.compile(r"^\W*(?:this|these|it|because|since|the (?:purpose|aim|goal)|in order)\b", re.I)
+_VERBISH = re.compile(r"\b(?:add|remove|aspirate|discard|transfer|centrifuge|spin|wash|rinse|incubate|culture|seed|plate|"
+                      r"resuspend|pipette|mix|place|put|take|count|dilute|filter|cut|mince|digest|store|freeze|thaw|"
+                      r"measure|read|observe|check|collect|harvest|repeat|leave|keep|shake|swirl|vortex|invert|load|"
+                      r"run|stain|fix|dry|heat|cool|weigh|dissolve|prepare|label|record|image|split|passage|neutrali[sz]e)\w*\b",
+                      re.I)
+
+
+def non_procedural_reason(line: str) -> str | None:
+    """Why a sentence is no instruction (title, heading, list, note, option, table layout), or None."""
+    t = line.strip()
+    if _TABLE_RULE.match(t) and "-" in t:
+        return "table layout line"
+    if t.startswith("#"):
+        return "title or heading"
+    if _NOTE.match(t):
+        return "note or warning (no instruction)"
+    if _OPTIONAL.search(t):
+        return "optional or alternative branch (not part of the main procedure)"
+    if _HEADING_END.search(t) and len(t.split()) <= 8:
+        return "title or heading"
+    if _RATIONALE.match(t) and not _VERBISH.match(t.lstrip("0123456789.) -*•")):
+        return "rationale or description (no instruction)"
+    return None
+
+
+def is_aside(clause_source_text: str) -> bool:
+    """A note, warning or optional branch: read as no instruction (its operations are not planned)."""
+    t = clause_source_text.strip()
+    t = re.sub(r"^\s*(?:step\s*)?(?:\(?\d{1,2}\)|\d{1,2}[.):]|[-*•–])\s*", "", t, flags=re.I)
+    return bool(_NOTE.match(t) or _OPTIONAL.search(t))
+
+
+def sentence_units(text: str) -> list[Span]:
+    from protoact.pipeline.rules.clauses import _line_spans, sentence_spans
+
+    return [u for ln in _line_spans(text) for u in sentence_spans(text, ln)]
+
+
+def sentence_records(text: str, clause_units: Mapping[Span, list[str]], op_units: Mapping[Span, list[str]],
+                     initial_span: Span | None, itemised: IntermediateParse,
+                     problems: list[tuple[tuple[Span, ...], str]]) -> list[dict[str, Any]]:
+    """One record per sentence unit (see the module docstring); mapped ones get their program
+    pointers at ActSchema (`link_sentences`)."""
+    item_spans = [s for b in itemised.blocks for it in (*(b.monitor_items or ()), *(i for sub in b.subtasks for i in sub.items or ()))
+                  for s in it.source]
+    records = []
+    for unit in sentence_units(text):
+        overlaps = _overlap(unit, item_spans)
+        body = text[unit[0]:unit[1]]
+        if overlaps:
+            records.append(SentenceRecord(unit, SentenceStatus.MAPPED))
+            continue
+        problem = next((r for src, r in problems if _overlap(unit, list(src))), None)
+        if problem:
+            records.append(SentenceRecord(unit, SentenceStatus.NOT_UNDERSTOOD, reason=problem))
+            continue
+        why = non_procedural_reason(body)
+        if why:
+            records.append(SentenceRecord(unit, SentenceStatus.NOT_PROCEDURAL, reason=why))
+            continue
+        if initial_span and _overlap(unit, [initial_span]):
+            records.append(SentenceRecord(unit, SentenceStatus.NOT_PROCEDURAL, reason="initial state or materials (no instruction)"))
+            continue
+        ops = next((v for k, v in op_units.items() if _overlap(unit, [k])), None)
+        if ops:
+            records.append(SentenceRecord(unit, SentenceStatus.NOT_UNDERSTOOD,
+                                          reason=f"read as {', '.join(dict.fromkeys(ops))} but no program item came of it"))
+            continue
+        records.append(_unmapped(unit, body))
+    return [r.to_dict() for r in records]
+
+
+_MARK = re.compile(r"^\s*(?:step\s*)?(?:\(?\d{1,2}\)|\d{1,2}[.):]|\(?[a-z]\)|[-*•–])\s*", re.I)
+
+
+def _unmapped(unit: Span, body: str) -> SentenceRecord:
+    """A sentence no operation was read from: a known operation word means it was not understood;
+    an instruction-shaped sentence with another verb is an operation no primitive covers (named);
+    anything else is no instruction."""
+    t = _MARK.sub("", body).strip()
+    if "|" in t or "\t" in t:
+        known = _VERBISH.search(t)
+        return SentenceRecord(unit, SentenceStatus.NOT_PROCEDURAL if not known else SentenceStatus.NOT_UNDERSTOOD,
+                              reason="table row with no laboratory operation" if not known
+                              else f"table row naming {known.group(0).lower()!r}, not read into a primitive")
+    words = t.split()
+    known = _VERBISH.match(t)
+    if known:
+        return SentenceRecord(unit, SentenceStatus.NOT_UNDERSTOOD,
+                              reason=f"the operation {known.group(0).lower()!r} was not read into a primitive (unclear object or form)")
+    if len(words) >= 3 and words[0][:1].isupper() and words[0].isalpha() and words[0].lower() not in _STOP \
+            and not find_quantities(words[0]) and (t.endswith((".", "!", ";")) or len(words) >= 6):
+        return SentenceRecord(unit, SentenceStatus.UNSUPPORTED,
+                              reason=f"no action primitive covers this operation ({words[0].lower()!r})")
+    return SentenceRecord(unit, SentenceStatus.NOT_PROCEDURAL, reason="no instruction (title, heading, list entry or description)")
+
+
+def _overlap(unit: Span, spans: list[Span] | list[tuple[int, int]]) -> bool:
+    return any(a < unit[1] and b > unit[0] for a, b in spans)
+
+
+def value_problems(text: str, trace: list[dict[str, Any]], program: dict[str, Any]) -> list[str]:
+    """Text origins whose span does not contain the value (must be empty); for tests and benchmarks."""
+    out = []
+    for entry in trace:
+        parts = entry["path"].strip("/").split("/")
+        body = program["stages"][int(parts[1])][parts[2]][int(parts[3])]
+        for key, origin in entry["values"].items():
+            if origin["origin"] != Origin.TEXT:
+                continue
+            a, b = origin["span"]
+            kind, _ = _kind_of(body, key)
+            piece = text[a:b]
+            written = str(body[key])
+            if kind in MEASURED and written not in _SYMBOLIC.values() \
+                    and not any(same_quantity(q, written) for q in find_quantities(piece)):
+                out.append(f"{entry['path']}.{key}={written!r} not in {piece!r}")
+    return out
