@@ -51,15 +51,19 @@ def unit_of_work() -> UnitOfWork:
     return database().unit_of_work(dispatch=dispatch)
 
 
-def backend(name: str) -> Any:
+def backend(name: str, conventions: str | None = None) -> Any:
+    """The backend `name` (one instance per name and conventions set, see protoact.conventions)."""
+    from protoact.conventions import apply as apply_conventions
     from protoact.pipeline.backends import get_backend
 
     with _lock:
         st = _fresh()
         cache = st.setdefault("backends", {})
-        if name not in cache:
-            cache[name] = get_backend(name, get_settings())
-        return cache[name]
+        key = f"{name}:{conventions or ''}"
+        if key not in cache:
+            engine = get_backend(name, get_settings())
+            cache[key] = apply_conventions(engine, conventions) if conventions else engine
+        return cache[key]
 
 
 def retriever(tenant_id: Any = None) -> Any | None:

@@ -32,7 +32,7 @@ class BatchItem(BaseModel):
 
 class BatchCreate(Body):
     name: str | None = Field(default=None, max_length=200)
-    backend: Literal["rules", "openai"] = "rules"
+    backend: Literal["rules", "openai", "hybrid"] = "rules"
     options: ParseOptions = Field(default_factory=ParseOptions)
     notes: str | None = Field(default=None, max_length=100_000)
     items: list[BatchItem] = Field(min_length=1)

@@ -16,10 +16,14 @@ class ParseOptions(BaseModel):
     top_k: int = Field(default=5, ge=0, le=50)
     allow_invalid: bool = Field(default=False, description="Keep a program that violates the action space "
                                                            "(reported in `validation`) instead of failing")
+    conventions: Literal["biop2e", "none"] = Field(
+        default="biop2e", description="Annotation conventions that may supply values the protocol does not state "
+                                      "(protoact.conventions), marked `origin: convention` in the trace; `none`: such "
+                                      "values are left out or symbolic, never made up (rules and hybrid backends)")
 
 
 class ParseCreate(Body):
-    backend: Literal["rules", "openai"] = "rules"
+    backend: Literal["rules", "openai", "hybrid"] = "rules"
     options: ParseOptions = Field(default_factory=ParseOptions)
     notes: str | None = Field(default=None, max_length=100_000, description="Reviewer notes U for RefineChecker")
 

@@ -27,7 +27,7 @@ def _parse_stage(task: Any, parse_id: str, stage: str, work: Any, record: Any) -
 @job_task(tasknames.PARSE_PROTO_RAG)
 def proto_rag_task(self: Any, *, parse_id: str) -> str:
     def work(job: ClaimedStage) -> tuple[dict[str, Any], str | None]:
-        backend = runtime.backend(job.backend)
+        backend = runtime.backend(job.backend, job.options.get("conventions"))
         use_rag = bool(job.options.get("use_rag", True))
         retriever = runtime.retriever(job.tenant_id) if use_rag else None
         top_k = int(job.options.get("top_k") or get_settings().retrieval_top_k)
@@ -42,7 +42,7 @@ def proto_rag_task(self: Any, *, parse_id: str) -> str:
 def refine_checker_task(self: Any, *, parse_id: str) -> str:
     def work(job: ClaimedStage) -> dict[str, Any]:
         rag = ProtoRAGResult.from_dict(job.rag_result)
-        result = refine_checker(rag.y0, job.notes or "", rag.history, backend=runtime.backend(job.backend),
+        result = refine_checker(rag.y0, job.notes or "", rag.history, backend=runtime.backend(job.backend, job.options.get("conventions")),
                                 protocol=job.protocol_text)
         return result.to_dict()
 
@@ -58,7 +58,9 @@ def act_schema_task(self: Any, *, parse_id: str) -> str:
         final = (RefineResult.from_dict(job.refine_result).y1 if job.refine_result
                  else ProtoRAGResult.from_dict(job.rag_result).y0)
         require_valid = not bool(job.options.get("allow_invalid", False))
-        result = act_schema(final, backend=runtime.backend(job.backend), require_valid=require_valid)
+        sentences = ProtoRAGResult.from_dict(job.rag_result).sentences if job.rag_result else None
+        result = act_schema(final, backend=runtime.backend(job.backend, job.options.get("conventions")),
+                            require_valid=require_valid, sentences=sentences)
         return result.to_dict(), write_ir(final)
 
     return _parse_stage(self, parse_id, Stage.ACT_SCHEMA.value, work,

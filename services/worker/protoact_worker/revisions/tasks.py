@@ -31,7 +31,7 @@ def revision_refine_checker_task(self: Any, *, revision_id: str) -> str:
             raise Conflict("no earlier succeeded revision to refine")
         y0 = parse_ir(job.base_y1, strict=False).with_items(job.base_y1_items)
         result = refine_checker(y0, job.notes or "", list(job.base_history or []),
-                                backend=runtime.backend(job.backend), protocol=job.protocol_text)
+                                backend=runtime.backend(job.backend, (job.options or {}).get("conventions")), protocol=job.protocol_text)
         return result.to_dict()
 
     return _revision_stage(self, revision_id, Stage.REFINE_CHECKER.value, work,
@@ -43,7 +43,7 @@ def revision_act_schema_task(self: Any, *, revision_id: str) -> str:
     def work(job: ClaimedStage) -> dict[str, Any]:
         y1 = parse_ir(job.y1 or "", strict=False).with_items(job.y1_items)
         require_valid = not bool(job.options.get("allow_invalid", False))
-        return act_schema(y1, backend=runtime.backend(job.backend), require_valid=require_valid).to_dict()
+        return act_schema(y1, backend=runtime.backend(job.backend, (job.options or {}).get("conventions")), require_valid=require_valid).to_dict()
 
     return _revision_stage(self, revision_id, Stage.ACT_SCHEMA.value, work,
                            lambda svc, job, res: svc.record_revision_schema(job, res))

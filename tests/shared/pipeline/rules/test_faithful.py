@@ -1,0 +1,161 @@
+"""Faithful parse records of the rules backend (issue 9), on protocols written for these tests."""
+
+import re
+
+import pytest
+from protoact.pipeline import run_pipeline
+from protoact.pipeline.record import build_record
+from protoact.pipeline.rules import RulesBackend
+from protoact.pipeline.rules import faithful
+from protoact.pipeline.rules.faithful import MEASURED, _kind_of, value_problems
+from protoact.provenance import uncovered_lines
+from protoact.quantities import find_quantities
+
+# Made-up texts of varied layout: a title, a materials list, a markdown table, numbered steps, a
+# prose paragraph, a note and an alternative branch.
+VARIED = """# Splitting a flask of fibroblasts
+
+Materials:
+- 10 mL PBS
+- 0.05% trypsin
+
+| Reagent | Amount |
+|---|---|
+| medium | 12 mL |
+
+1. Aspirate the old medium from the T75 flask.
+2. Wash the cells twice with 5 mL of PBS.
+3. Add 2.5 mL of 0.05% trypsin and incubate at 37 °C for 4 min.
+Note: do not leave the trypsin on for longer than ten minutes.
+Alternatively, cells can be scraped off with a cell scraper.
+The detached cells were collected into a 15 mL tube and spun at 250 x g for 6 min, after which the supernatant was discarded.
+4. Resuspend the pellet in 8 mL of fresh medium.
+"""
+
+ONE_LINE = "1. Remove the T75 flask from the incubator.\n"
+RECIPE = "Lemon cake\n\n250 g butter\n3 eggs\nBeat the butter with the sugar until pale, then fold in the flour.\n"
+CYCLING = "Thermal cycling\n| step | temperature | time |\n|---|---|---|\n| denaturation | 95 °C | 20 s |\n| extension | 72 °C | 1 min |\n"
+
+
+def record(text, conventions="none", notes=None):
+    return build_record(run_pipeline(text, notes, backend=RulesBackend(conventions), retriever=None, use_rag=False))
+
+
+def _values(rec):
+    for entry in rec["trace"]:
+        _, s, field, i = entry["path"].split("/")
+        body = rec["program"]["stages"][int(s)][field][int(i)]
+        yield entry, body
+
+
+@pytest.mark.parametrize("text", [VARIED, ONE_LINE, RECIPE, CYCLING])
+def test_record_shape_and_every_line_has_a_sentence_record(text):
+    rec = record(text)
+    assert set(rec) == {"program", "trace", "sentences", "notes", "warnings"}
+    assert uncovered_lines(text, [tuple(s["span"]) for s in rec["sentences"]]) == []
+    for s in rec["sentences"]:
+        assert s["status"] in ("mapped", "not_procedural", "unsupported", "not_understood")
+        assert (s["status"] == "mapped") == bool(s["items"])
+        if s["status"] != "mapped":
+            assert s["reason"]
+    # one trace entry per program item, monitors included, in program order
+    paths = [f"/stages/{i}/{f}/{j}" for i, st in enumerate(rec["program"]["stages"]) for f in ("monitor", "subtasks")
+             for j in range(len(st[f]))]
+    assert [t["path"] for t in rec["trace"]] == paths
+    for t in rec["trace"]:
+        for a, b in t["source"]:
+            assert 0 <= a < b <= len(text)
+
+
+def test_headings_lists_tables_notes_and_alternatives_are_not_procedural():
+    rec = record(VARIED)
+    by_text = {VARIED[s["span"][0]:s["span"][1]]: s for s in rec["sentences"]}
+    assert by_text["# Splitting a flask of fibroblasts"]["status"] == "not_procedural"
+    assert by_text["|---|---|"]["status"] == "not_procedural"
+    note = next(s for t, s in by_text.items() if t.startswith("Note:"))
+    assert note["status"] == "not_procedural" and "note" in note["reason"]
+    alt = next(s for t, s in by_text.items() if t.startswith("Alternatively"))
+    assert alt["status"] == "not_procedural" and "alternative" in alt["reason"]
+    # the alternative branch gives no program item
+    assert not any(tuple(alt["span"]) == tuple(src) for t in rec["trace"] for src in t["source"])
+    wash = next(s for t, s in by_text.items() if t.startswith("2. Wash"))
+    assert wash["status"] == "mapped"
+    prose = next(s for t, s in by_text.items() if t.startswith("The detached cells"))
+    assert prose["status"] == "mapped"
+
+
+@pytest.mark.parametrize("conventions", ["none", "biop2e"])
+def test_every_text_value_span_really_contains_the_value(conventions):
+    rec = record(VARIED, conventions)
+    assert value_problems(VARIED, rec["trace"], rec["program"]) == []
+    spun = [(e, b) for e, b in _values(rec) if b.get("action") == "set_centrifuge"]
+    assert spun, "the prose centrifugation is in the program"
+    entry, body = spun[0]
+    assert body["force"] == "250g" and VARIED[slice(*entry["values"]["force"]["span"])] == "250 x g"
+
+
+def test_none_never_writes_a_measured_value_the_text_lacks():
+    text = "1. Add trypsin to the dish and incubate until the cells detach.\n2. Centrifuge the suspension.\n"
+    rec = record(text, "none")
+    stated = {q.canonical() for q in find_quantities(text)}
+    for entry, body in _values(rec):
+        for key, value in body.items():
+            kind, _ = _kind_of(body, key)
+            if kind in MEASURED and not str(value).startswith("appropriate"):
+                assert str(value) in stated, (key, value)
+            if key not in ("action", "type") and kind in MEASURED:
+                assert entry["values"][key]["origin"] == "text"
+    assert not any(o["origin"] == "convention" for e in rec["trace"] for o in e["values"].values())
+    assert any("not emitted" in w or "no origin" in w for w in rec["warnings"])
+
+
+def test_biop2e_marks_the_values_it_supplies_by_convention_name():
+    text = "1. Add trypsin to the dish and incubate until the cells detach.\n2. Centrifuge the suspension.\n"
+    rec = record(text, "biop2e")
+    named = {o["convention"] for e in rec["trace"] for o in e["values"].values() if o["origin"] == "convention"}
+    assert {"default_centrifuge_force", "default_volume"} <= named
+    force = next(b["force"] for _, b in _values(rec) if b.get("action") == "set_centrifuge")
+    assert force == "300g"
+    implicit = [e for e in rec["trace"] if e.get("added_by", {}).get("convention") == "implicit_steps"]
+    assert implicit, "put into / start the centrifuge are implicit items"
+
+
+def test_one_line_protocol_is_parsed():
+    rec = record(ONE_LINE)
+    actions = [a["action"] for st in rec["program"]["stages"] for a in st["subtasks"]]
+    assert actions == ["take_out_incubator"]
+    assert rec["sentences"][0]["status"] == "mapped"
+
+
+@pytest.mark.parametrize("text", [RECIPE, CYCLING])
+def test_non_protocol_text_gets_records_saying_why_not_a_crash(text):
+    rec = record(text)
+    assert rec["program"] == {"stages": [{"monitor": [], "subtasks": []}]}
+    assert all(s["status"] != "mapped" for s in rec["sentences"])
+    assert any("program is empty" in w for w in rec["warnings"])
+
+
+def test_recipe_operation_is_named_as_unsupported():
+    rec = record(RECIPE)
+    beat = next(s for s in rec["sentences"] if RECIPE[s["span"][0]:].startswith("Beat"))
+    assert beat["status"] == "unsupported" and "beat" in beat["reason"]
+
+
+def test_an_item_check_refusal_removes_the_item_and_records_why(monkeypatch):
+    def no_discards(body, sentence):
+        return "refused by the test check" if body.get("action") == "discard_medium" and re.search("old medium", sentence) else None
+
+    monkeypatch.setattr(faithful, "ITEM_CHECKS", [no_discards])
+    rec = record(VARIED)
+    first = next(s for s in rec["sentences"] if VARIED[s["span"][0]:].startswith("1. Aspirate"))
+    assert first["status"] == "not_understood" and first["reason"] == "refused by the test check"
+    assert any("refused by the test check" in w for w in rec["warnings"])
+
+
+def test_reviewer_note_revision_keeps_items_and_the_trace():
+    text = "1. Wash the cells twice with 5 mL of PBS.\n2. Centrifuge at 300 x g for 5 min.\n"
+    rec = record(text, "biop2e", notes="1. Centrifuge for 8 min instead of 5 min.\n")
+    spin = next((e, b) for e, b in _values(rec) if b.get("action") == "set_centrifuge")
+    assert spin[0]["source"], "the centrifugation keeps the source of its sentence"
+    assert uncovered_lines(text, [tuple(s["span"]) for s in rec["sentences"]]) == []
+    assert value_problems(text, rec["trace"], rec["program"]) == []
