@@ -11,6 +11,8 @@ from typing import Any
 
 from protoact.provenance import SentenceStatus
 
+REFUSED = "an item was not emitted: "  # the reason prefix of a sentence one of whose items was refused
+
 
 def _overlap(unit: tuple[int, int], spans: list[tuple[int, int]]) -> bool:
     return any(a < unit[1] and b > unit[0] for a, b in spans)
@@ -24,7 +26,9 @@ def link_sentences(sentences: list[dict[str, Any]], trace: list[dict[str, Any]],
         unit = tuple(rec["span"])
         paths = [t["path"] for t in trace if _overlap(unit, [tuple(s) for s in t["source"]])]  # type: ignore[arg-type]
         new = dict(rec)
-        if paths:
+        if paths and str(rec.get("reason") or "").startswith(REFUSED):
+            new["items"] = paths  # a refused item: not understood, the items that remain listed
+        elif paths:
             new.update(status=str(SentenceStatus.MAPPED), items=paths)
             new.pop("reason", None)
         elif rec["status"] == SentenceStatus.MAPPED:

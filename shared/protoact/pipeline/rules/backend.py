@@ -138,11 +138,13 @@ def _rules_run(text: str) -> _Run:
     unrecognised = []
     clause_units: dict = {}
     op_units: dict = {}
+    lists = faithful.list_units(text)
     for clause in clauses:
         for span in clause.source:
             clause_units.setdefault(span, []).append(clause.text)
-        if clause.source and faithful.is_aside(" ".join(text[a:b] for a, b in clause.source)):
-            continue  # a note, warning or optional branch: recorded as not_procedural, not planned
+        if clause.source and (faithful.is_aside(" ".join(text[a:b] for a, b in clause.source))
+                              or all(any(a < e and s < b for s, e in lists) for a, b in clause.source)):
+            continue  # a note, warning, optional branch or materials list: recorded as not_procedural, not planned
         found, _rule = recognise(clause)
         if found:
             ops.extend(found)

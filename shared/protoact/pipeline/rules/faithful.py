@@ -115,12 +115,17 @@ def _quantities(text: str, span: Span) -> list[tuple[Quantity, Span]]:
 
 def _find_quantity(written: str, text: str, spans: Iterable[Span], count: bool = False) -> Span | None:
     for span in spans:
-        for q, where in _quantities(text, span):
+        found = _quantities(text, span)
+        for k, (q, where) in enumerate(found):
             if count:
                 if q.kind is Kind.COUNT and q.value is not None and w_count(written) in (q.value, q.value - 1):
                     return where
             elif q.kind is not Kind.COUNT and same_quantity(q, written):
-                return where
+                # a number that shares the unit of a later one ("2 or 3 mL"): the span runs to that unit,
+                # so that the span read on its own states the value
+                for end in [where[1], *(w[1] for _q, w in found[k + 1:k + 4])]:
+                    if any(same_quantity(x, written) for x in find_quantities(text[where[0]:end])):
+                        return (where[0], end)
     return None
 
 
@@ -178,6 +183,12 @@ def _sentence_text(text: str, source: tuple[Span, ...]) -> str:
     return " ".join(text[a:b] for a, b in source)
 
 
+_GENERAL_FORM: dict[str, Callable[[dict[str, Any], str], dict[str, Any]]] = {
+    "set_incubator": lambda body, missing: {"action": "set_device", "device": "incubator",
+                                            **{k: v for k, v in body.items() if k not in ("action", missing)}},
+}
+
+
 def faithful_item(body: dict[str, Any], source: tuple[Span, ...], text: str, conventions: str,
                   problems: list[tuple[tuple[Span, ...], str]], added_by: ValueOrigin | None = None) -> Item | None:
     """The item for one program entry, its values given origins; None (and a problem recorded) when
@@ -202,6 +213,10 @@ def faithful_item(body: dict[str, Any], source: tuple[Span, ...], text: str, con
             values[key] = ValueOrigin.text(*source[0]) if source else ValueOrigin.by_note(None)
         elif not required:
             del body[key]
+        elif (general := _GENERAL_FORM.get(_primitive(body))) is not None:
+            # the specific primitive needs a value the text lacks; its general-purpose form carries
+            # only the settings stated ("incubate at 37 °C" with no CO2: set_device incubator, temp)
+            return faithful_item(general(body, key), source, text, conventions, problems, added_by)
         else:
             problems.append((source, f"{_primitive(body)}: the text states no {key} and conventions are off "
                                      f"(--conventions none); the item is not emitted"))
@@ -289,7 +304,8 @@ def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], l
             src = sub_srcs[k] if k < len(sub_srcs) else ()
             bodies = [a for a, n in zip(stage["subtasks"], owners[b], strict=True) if n == sub.number]
             sentence = _sentence_text(text, src)
-            items = [it for a in bodies if (it := faithful_item(
+            implicit_ok = "implicit_steps" in conv.SETS.get(conventions, ())
+            items = [it for a in bodies if (stated_by(a, sentence) or implicit_ok) and (it := faithful_item(
                 a, src, text, conventions, problems,
                 added_by=None if stated_by(a, sentence) else ValueOrigin.by_convention("implicit_steps"))) is not None]
             subs.append(replace(sub, items=tuple(items)))
@@ -438,11 +454,36 @@ def non_procedural_reason(line: str) -> str | None:
     return None
 
 
+_LIST_HEADING = re.compile(r"^\W*(?:materials?|reagents?|equipment|ingredients|supplies|solutions?|buffers?|consumables|"
+                           r"instruments?|you will need|required materials|materials and reagents|recipes?)\b[^.]{0,40}:?\s*$", re.I)
+
+
+def list_units(text: str) -> list[Span]:
+    """The lines of a materials / reagents / equipment list: the lines after such a heading up to the
+    next blank line (they name what is needed; they are no instructions)."""
+    out: list[Span] = []
+    pos = 0
+    inside = False
+    for line in text.splitlines(keepends=True):
+        body = line.strip()
+        if not body:
+            inside = False
+        elif _LIST_HEADING.match(body):
+            inside = True
+        elif inside:
+            out.append((pos, pos + len(line.rstrip("\r\n"))))
+        pos += len(line)
+    return out
+
+
 def is_aside(clause_source_text: str) -> bool:
     """A note, warning or optional branch: read as no instruction (its operations are not planned)."""
     t = clause_source_text.strip()
     t = re.sub(r"^\s*(?:step\s*)?(?:\(?\d{1,2}\)|\d{1,2}[.):]|[-*•–])\s*", "", t, flags=re.I)
     return bool(_NOTE.match(t) or _OPTIONAL.search(t))
+
+
+from protoact.pipeline.record import REFUSED  # noqa: E402  (reason prefix kept by link_sentences)
 
 
 def sentence_units(text: str) -> list[Span]:
@@ -459,17 +500,18 @@ def sentence_records(text: str, clause_units: Mapping[Span, list[str]], op_units
     item_spans = [s for b in itemised.blocks for it in (*(b.monitor_items or ()), *(i for sub in b.subtasks for i in sub.items or ()))
                   for s in it.source]
     records = []
+    lists = list_units(text)
     for unit in sentence_units(text):
         overlaps = _overlap(unit, item_spans)
         body = text[unit[0]:unit[1]]
+        problem = next((r for src, r in problems if _overlap(unit, list(src))), None)
+        if problem:  # an item of this sentence was refused: the sentence is not understood (others may remain)
+            records.append(SentenceRecord(unit, SentenceStatus.NOT_UNDERSTOOD, reason=REFUSED + problem))
+            continue
         if overlaps:
             records.append(SentenceRecord(unit, SentenceStatus.MAPPED))
             continue
-        problem = next((r for src, r in problems if _overlap(unit, list(src))), None)
-        if problem:
-            records.append(SentenceRecord(unit, SentenceStatus.NOT_UNDERSTOOD, reason=problem))
-            continue
-        why = non_procedural_reason(body)
+        why = non_procedural_reason(body) or ("material or reagent list entry" if _overlap(unit, lists) else None)
         if why:
             records.append(SentenceRecord(unit, SentenceStatus.NOT_PROCEDURAL, reason=why))
             continue

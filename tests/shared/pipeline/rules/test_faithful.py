@@ -28,7 +28,7 @@ Materials:
 3. Add 2.5 mL of 0.05% trypsin and incubate at 37 °C for 4 min.
 Note: do not leave the trypsin on for longer than ten minutes.
 Alternatively, cells can be scraped off with a cell scraper.
-The detached cells were collected into a 15 mL tube and spun at 250 x g for 6 min, after which the supernatant was discarded.
+The detached cells were collected into a 15 mL tube and were spun at 250 x g for 6 min, after which the supernatant was discarded.
 4. Resuspend the pellet in 8 mL of fresh medium.
 """
 
@@ -43,7 +43,7 @@ def record(text, conventions="none", notes=None):
 
 def _values(rec):
     for entry in rec["trace"]:
-        _, s, field, i = entry["path"].split("/")
+        _, _, s, field, i = entry["path"].split("/")
         body = rec["program"]["stages"][int(s)][field][int(i)]
         yield entry, body
 
@@ -55,7 +55,10 @@ def test_record_shape_and_every_line_has_a_sentence_record(text):
     assert uncovered_lines(text, [tuple(s["span"]) for s in rec["sentences"]]) == []
     for s in rec["sentences"]:
         assert s["status"] in ("mapped", "not_procedural", "unsupported", "not_understood")
-        assert (s["status"] == "mapped") == bool(s["items"])
+        if s["status"] == "mapped":
+            assert s["items"]
+        elif s["status"] != "not_understood":
+            assert not s["items"]
         if s["status"] != "mapped":
             assert s["reason"]
     # one trace entry per program item, monitors included, in program order
@@ -148,7 +151,8 @@ def test_an_item_check_refusal_removes_the_item_and_records_why(monkeypatch):
     monkeypatch.setattr(faithful, "ITEM_CHECKS", [no_discards])
     rec = record(VARIED)
     first = next(s for s in rec["sentences"] if VARIED[s["span"][0]:].startswith("1. Aspirate"))
-    assert first["status"] == "not_understood" and first["reason"] == "refused by the test check"
+    assert first["status"] == "not_understood" and "refused by the test check" in first["reason"]
+    assert not any(a.get("action") == "discard_medium" for st in rec["program"]["stages"] for a in st["subtasks"])
     assert any("refused by the test check" in w for w in rec["warnings"])
 
 
