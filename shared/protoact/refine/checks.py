@@ -164,10 +164,10 @@ def _quote_in_protocol(quote: str, draft: Draft, view: View, env: Env, scope_ids
     "discard the aorta" for "remove the aorta", then the nouns in the scope are used)."""
     start = _find_quote(quote, env.protocol)
     if start >= 0:
-        for s in draft.steps():
-            for it in s.items or ():
-                if any(a <= start < b for a, b in it.source):
-                    return [s.id]
+        # every step made from that sentence (an operation's implicit steps share its source)
+        hits = [s.id for s in draft.steps() if any(any(a <= start < b for a, b in it.source) for it in s.items or ())]
+        if hits:
+            return hits
         psteps = protocol_steps(env.protocol)
         hit = next((p for p in psteps if p.span[0] <= start < p.span[1]), None)
         if hit is not None:

@@ -119,8 +119,14 @@ def test_parse_rejects_unusable_protocol_files(tmp_path, content, message):
     assert proc.returncode == 2 and message in proc.stderr and "Traceback" not in proc.stderr
 
 
-def test_parse_of_text_without_steps_is_a_clear_error(tmp_path):
+def test_parse_of_text_without_steps_gives_a_record_saying_why(tmp_path):
+    # issue 9 (bad input): a text that is no protocol is parsed into the minimal valid program and a
+    # record whose sentences say why nothing was mapped, not refused
     f = tmp_path / "protocol.txt"
     f.write_text("The weather was lovely and nobody went to the lab.", encoding="utf-8")
-    proc = protoact("parse", f, "--no-rag")
-    assert proc.returncode == 2 and "Traceback" not in proc.stderr and proc.stderr.startswith("error:")
+    proc = protoact("parse", f, "--no-rag", "--format", "record")
+    assert proc.returncode == 0 and "Traceback" not in proc.stderr
+    rec = json.loads(proc.stdout)
+    assert rec["program"] == {"stages": [{"monitor": [], "subtasks": []}]}
+    assert [s["status"] for s in rec["sentences"]] == ["not_procedural"]
+    assert "warning: no laboratory operation recognised" in proc.stderr

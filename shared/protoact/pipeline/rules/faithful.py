@@ -25,6 +25,7 @@ from __future__ import annotations
 import re
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import replace
+from functools import lru_cache
 from typing import Any
 
 from protoact import conventions as conv
@@ -40,14 +41,20 @@ ItemCheck = Callable[[dict[str, Any], str], "str | None"]
 ITEM_CHECKS: list[ItemCheck] = []
 
 
-def item_checks() -> list[ItemCheck]:
-    """ITEM_CHECKS plus the safety review when that module is installed (one place, guarded)."""
-    checks = list(ITEM_CHECKS)
+@lru_cache(maxsize=1)
+def _safety_review() -> ItemCheck | None:
     try:
         from protoact.safety import review  # type: ignore[import-not-found]
     except ImportError:
-        return checks
-    if review not in checks:
+        return None
+    return review  # type: ignore[no-any-return]
+
+
+def item_checks() -> list[ItemCheck]:
+    """ITEM_CHECKS plus the safety review when that module is installed (one place, guarded)."""
+    checks = list(ITEM_CHECKS)
+    review = _safety_review()
+    if review is not None and review not in checks:
         checks.append(review)
     return checks
 
@@ -76,9 +83,15 @@ def _primitive(body: Mapping[str, Any]) -> str:
     return str(body.get("action") or body.get("type") or "")
 
 
+@lru_cache(maxsize=4096)
 def _one(value: str) -> Quantity | None:
     found = find_quantities(value)
     return found[0] if found else None
+
+
+@lru_cache(maxsize=8192)
+def _read(text: str, start: int, end: int) -> tuple[Quantity, ...]:
+    return tuple(find_quantities(text[start:end]))
 
 
 def same_quantity(q: Quantity, written: str) -> bool:
@@ -110,7 +123,9 @@ def same_value(kind: str, a: str, b: str) -> bool:
 
 
 def _quantities(text: str, span: Span) -> list[tuple[Quantity, Span]]:
-    return [(q, (span[0] + q.span[0], span[0] + q.span[1])) for q in find_quantities(text[span[0]:span[1]])]
+    if span[0] == 0 and span[1] < len(text):  # "earlier in the text": the whole text read once
+        return [(q, q.span) for q in _read(text, 0, len(text)) if q.span[1] <= span[1]]
+    return [(q, (span[0] + q.span[0], span[0] + q.span[1])) for q in _read(text, span[0], span[1])]
 
 
 def _find_quantity(written: str, text: str, spans: Iterable[Span], count: bool = False) -> Span | None:
@@ -124,7 +139,7 @@ def _find_quantity(written: str, text: str, spans: Iterable[Span], count: bool =
                 # a number that shares the unit of a later one ("2 or 3 mL"): the span runs to that unit,
                 # so that the span read on its own states the value
                 for end in [where[1], *(w[1] for _q, w in found[k + 1:k + 4])]:
-                    if any(same_quantity(x, written) for x in find_quantities(text[where[0]:end])):
+                    if any(same_quantity(x, written) for x in _read(text, where[0], end)):
                         return (where[0], end)
     return None
 
@@ -247,7 +262,9 @@ _STATES = {
                 r"load|seed|plate|neutrali|stop|cover|layer|apply|pour|remov|aspirat|into|onto",
     "transfer_liquid": r"transfer|pipet|mov|pour|collect|decant",
     "discard_supernatant": r"discard|remov|aspirat|decant|pour|supernatant",
-    "discard_medium": r"discard|remov|aspirat|decant|pour|replac|chang|refresh",
+    # the medium (or another named liquid) is what is removed: "remove and discard the supernatant" does not state it
+    "discard_medium": r"(?:discard|remov|aspirat|decant|pour|tak|draw)\w*[^.;]*?\b(?:medium|media|liquid|solution|buffer|"
+                      r"fluid|trypsin|pbs|reagent|wash)|\b(?:replac|chang|refresh)\w*",
     "put_into_centrifuge": r"centrifug|spin|spun|pellet",
     "take_out_centrifuge": r"(?:remove|take)\w*[^.;]*centrifuge",
     "set_centrifuge": r"centrifug|spin|spun|pellet|×\s?g|x\s?g|rpm|rcf",
@@ -280,7 +297,7 @@ def stated_by(body: Mapping[str, Any], sentence: str) -> bool:
 
 
 # ------------------------------------------------------------------------------- Y0 items
-def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], list[tuple[Span, ...]]]], text: str,
+def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], list[tuple[Span, ...]], list[bool]]], text: str,
             conventions: str, problems: list[tuple[tuple[Span, ...], str]]) -> IntermediateParse:
     """Y0 with items on every subtask and monitor line (see the module docstring)."""
     from protoact.pipeline.rules.mapper import ir_to_program
@@ -291,7 +308,7 @@ def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], l
         return y0  # shapes differ: leave the text to be read
     blocks = []
     for b, (block, stage) in enumerate(zip(y0.blocks, program["stages"], strict=True)):
-        cond_src, sub_srcs = block_sources[b]
+        cond_src, sub_srcs, implied = block_sources[b]
         all_src = tuple(dict.fromkeys([*cond_src, *(s for src in sub_srcs for s in src)]))
         mon_items = []
         for m in stage["monitor"]:
@@ -305,9 +322,10 @@ def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], l
             bodies = [a for a, n in zip(stage["subtasks"], owners[b], strict=True) if n == sub.number]
             sentence = _sentence_text(text, src)
             implicit_ok = "implicit_steps" in conv.SETS.get(conventions, ())
-            items = [it for a in bodies if (stated_by(a, sentence) or implicit_ok) and (it := faithful_item(
+            flagged = k < len(implied) and implied[k]
+            items = [it for a in bodies if ((stated := stated_by(a, sentence) and not flagged) or implicit_ok) and (it := faithful_item(
                 a, src, text, conventions, problems,
-                added_by=None if stated_by(a, sentence) else ValueOrigin.by_convention("implicit_steps"))) is not None]
+                added_by=None if stated else ValueOrigin.by_convention("implicit_steps"))) is not None]
             subs.append(replace(sub, items=tuple(items)))
         blocks.append(replace(block, subtasks=tuple(subs), monitor_items=tuple(mon_items)))
     return replace(y0, blocks=tuple(blocks))

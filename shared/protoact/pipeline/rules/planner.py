@@ -44,6 +44,7 @@ class Block:
     # provenance: the source spans of each subtask (parallel to `subtasks`) and of the conditions
     sources: list[tuple[Span, ...]] = field(default_factory=list)
     condition_sources: list[Span] = field(default_factory=list)
+    implied: list[bool] = field(default_factory=list)  # parallel to `subtasks`: added by a convention, not stated
 
     def replace_last(self, text: str, source: tuple[Span, ...]) -> None:
         """Rewrite the last subtask (two operations merged into one): it keeps both sources."""
@@ -83,6 +84,7 @@ class Planner:
         self.subtask_count = 0
         self.warnings: list[str] = []
         self.current: tuple[Span, ...] = ()  # source spans of the operation being planned
+        self.implied = False  # True while a convention adds steps the text does not state
 
     # ---------------------------------------------------------------- output helpers
     @property
@@ -100,6 +102,7 @@ class Planner:
                     self.block.resources.append(container)
         self.block.subtasks.append(text)
         self.block.sources.append(self.current)
+        self.block.implied.append(self.implied)
         self.subtask_count += 1
         return self.subtask_count
 
@@ -392,8 +395,10 @@ class Planner:
         self.set_vessel(target)
         self.world.in_tube = "tube" in target.lower()
         rinse = next((o for o in next_ops[:2] if o.kind in ("rinse_filter",) or (o.kind == "wash" and re.search(r"strainer|screen|mesh|filter", o.clause.low))), None)
-        if rinse is None:
+        if rinse is None:  # convention: the strainer is rinsed after filtering
+            self.implied = True
             self.rinse_filter(None, None)
+            self.implied = False
 
     def rinse_filter(self, liquid: str | None, volume: str | None) -> None:
         tool = self.world.filter_tool or "filter"
@@ -654,7 +659,7 @@ def _assemble(p: Planner, sources_out: list | None = None) -> IntermediateParse:
         if not b.subtasks:
             continue
         if sources_out is not None:
-            sources_out.append((tuple(dict.fromkeys(b.condition_sources)), list(b.sources)))
+            sources_out.append((tuple(dict.fromkeys(b.condition_sources)), list(b.sources), list(b.implied)))
         parts = list(b.conditions)
         avail = ph.available(b.resources)
         if avail:
