@@ -5,8 +5,7 @@ import re
 import pytest
 from protoact.pipeline import run_pipeline
 from protoact.pipeline.record import build_record
-from protoact.pipeline.rules import RulesBackend
-from protoact.pipeline.rules import faithful
+from protoact.pipeline.rules import RulesBackend, faithful
 from protoact.pipeline.rules.faithful import MEASURED, _kind_of, value_problems
 from protoact.provenance import uncovered_lines
 from protoact.quantities import find_quantities
