@@ -65,7 +65,7 @@ class ProtocolText:
 
 def normalise(text: str) -> str:
     text = unicodedata.normalize("NFC", text).replace("\r\n", "\n").replace("\r", "\n")
-    text = text.replace("\u00a0", " ").replace("\t", " ")
+    text = text.replace("\u00a0", " ").replace("\t", " ").replace("\u00b5", "\u03bc")  # micro sign -> Greek mu
     text = text.replace("\\times", "×").replace("\\", "")
     text = re.sub(r"\((\d[\d.\s]*[×x*]\s*10\^?\d+)\)", r"\1", text)  # "(5 × 10^5) cells/mL"
     text = re.sub(r"(?<=\d),(?=\d{3}\b)", "", text)  # "1,000 rpm" -> "1000 rpm"
@@ -183,7 +183,7 @@ _NUMBER_WORD_VOLUME = re.compile(r"\b(one|two|three|four|five|six|seven|eight|ni
 _MORE_NUMBERS = {"fifteen": 15, "twenty": 20}
 # "5 mL DMEM" / "10 μL CCK-8": a volume straight before a liquid name (capitalised or a liquid word)
 # and not before a container ("15 mL centrifuge tube", "50 mL tube")
-_VOLUME_NO_OF = re.compile(r"(\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL))\s+(?!of\b)(?=([A-Za-z][\w/.-]*|\d+(?:\.\d+)?%)((?:\s+[\w/%.-]+){0,3}))")
+_VOLUME_NO_OF = re.compile(r"(\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL|μl|ul))\s+(?!of\b)(?=([A-Za-z][\w/.-]*|\d+(?:\.\d+)?%)((?:\s+[\w/%.-]+){0,3}))")
 _CONTAINER_AFTER = re.compile(r"\b(?:tubes?|flasks?|dish(?:es)?|plates?|vials?|bottles?|beakers?|cryovials?|bags?|wells?|"
                               r"reservoirs?|syringes?|pipettes?|conical|centrifuge|falcon|eppendorf)\b", re.I)
 _LIQUIDISH = re.compile(r"^(?:\d+(?:\.\d+)?%|[A-Z][\w/.-]*|medium|media|buffer|saline|serum|trypsin|water|ethanol|fresh|complete|culture|pbs|"

@@ -33,7 +33,7 @@ class Op:
 
 OpRule = Callable[[Clause], list[Op] | None]
 
-_OF = re.compile(r"(?:\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL|L)|(?:an?\s+)?(?:equal|appropriate|same|sufficient)\s+(?:volume|amount))\s+(?:of\s+)", re.I)
+_OF = re.compile(r"(?:\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL|μl|ul|L)|(?:an?\s+)?(?:equal|appropriate|same|sufficient)\s+(?:volume|amount))\s+(?:of\s+)", re.I)
 
 
 def _liquid(c: Clause, after: str | None = None) -> str | None:
@@ -211,7 +211,13 @@ def op_replace_medium(c: Clause) -> list[Op] | None:
     return [Op("replace_medium", c, liquid=_liquid(c, r"\bwith\s+"), volume=c.volume)]
 
 
+# a product name such as "PB1 Resuspension Buffer" names a liquid, not a resuspension (rule product_name_not_verb)
+_NAMED_PRODUCT = re.compile(r"\b(?:[A-Z0-9][\w-]*\s+)*(?:Re-?[Ss]uspension|Resuspending)\s+(?:Buffer|Solution|Medium|Reagent|Mix)\b")
+
+
 def op_resuspend(c: Clause) -> list[Op] | None:
+    if _NAMED_PRODUCT.search(c.text) and not re.search(r"resuspen", _NAMED_PRODUCT.sub("", c.text), re.I):
+        return None
     if not _has(c, r"resuspen|re-suspen|pipett\w* up and down|triturat|blow\w* (?:gently|repeatedly)|\bmix\w*\b.*\bby (?:gentle |repeated )?pipett|pipett\w* (?:gently |repeatedly )?to mix"):
         return None
     liquid = _liquid(c) or _liquid(c, r"\bin\s+(?:fresh\s+)?")
