@@ -13,6 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import lru_cache
 
+from protoact import conventions as _conv
 from protoact.pipeline.rules import lexicon as lx
 from protoact.pipeline.rules import quantities as q
 from protoact.pipeline.rules.clauses import Clause, is_state_condition
@@ -33,7 +34,7 @@ class Op:
 
 OpRule = Callable[[Clause], list[Op] | None]
 
-_OF = re.compile(r"(?:\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL|L)|(?:an?\s+)?(?:equal|appropriate|same|sufficient)\s+(?:volume|amount))\s+(?:of\s+)", re.I)
+_OF = re.compile(r"(?:\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL|μl|ul|L)|(?:an?\s+)?(?:equal|appropriate|same|sufficient)\s+(?:volume|amount))\s+(?:of\s+)", re.I)
 
 
 def _liquid(c: Clause, after: str | None = None) -> str | None:
@@ -100,7 +101,7 @@ def op_cut(c: Clause) -> list[Op] | None:
         return None
     m = re.search(r"\b(?:cut|mince|chop|dice)\s+(?:the\s+)?(.+?)(?:\s+(?:into|to|with|using)\b|[,.]|$)", c.text, re.I)
     obj = lx.clean_name(m.group(1)) if m else "tissue"
-    return [Op("cut", c, obj=obj, extra={"size": c.size or "1mm³"})]
+    return [Op("cut", c, obj=obj, extra={"size": c.size or _conv.value("default_piece_size")})]
 
 
 def op_count(c: Clause) -> list[Op] | None:
@@ -112,7 +113,7 @@ def op_count(c: Clause) -> list[Op] | None:
 def op_measure(c: Clause) -> list[Op] | None:
     if not _has(c, r"absorbance|optical density|\bod\s*\d|plate reader|microplate"):
         return None
-    return [Op("measure", c, extra={"wavelength": c.wavelength or "450nm"})]
+    return [Op("measure", c, extra={"wavelength": c.wavelength or _conv.value("default_wavelength")})]
 
 
 def op_filter(c: Clause) -> list[Op] | None:
@@ -214,7 +215,13 @@ def op_replace_medium(c: Clause) -> list[Op] | None:
     return [Op("replace_medium", c, liquid=_liquid(c, r"\bwith\s+"), volume=c.volume)]
 
 
+# a product name such as "PB1 Resuspension Buffer" names a liquid, not a resuspension (rule product_name_not_verb)
+_NAMED_PRODUCT = re.compile(r"\b(?:[A-Z0-9][\w-]*\s+)*(?:Re-?[Ss]uspension|Resuspending)\s+(?:Buffer|Solution|Medium|Reagent|Mix)\b")
+
+
 def op_resuspend(c: Clause) -> list[Op] | None:
+    if _NAMED_PRODUCT.search(c.text) and not re.search(r"resuspen", _NAMED_PRODUCT.sub("", c.text), re.I):
+        return None
     if not _has(c, r"resuspen|re-suspen|pipett\w* up and down|triturat|blow\w* (?:gently|repeatedly)|\bmix\w*\b.*\bby (?:gentle |repeated )?pipett|pipett\w* (?:gently |repeatedly )?to mix"):
         return None
     liquid = _liquid(c) or _liquid(c, r"\bin\s+(?:fresh\s+)?")
