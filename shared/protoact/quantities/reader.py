@@ -55,6 +55,8 @@ class Quantity:
         """The action-space spelling, or None when it has none (ranges outside durations, symbols)."""
         if self.value is None:
             return None
+        if self.high is not None and self.kind in (Kind.DENSITY, Kind.CELL_COUNT, Kind.COUNT):
+            return None  # no action-space spelling for a range of these (one end is not the value)
         if self.kind is Kind.DENSITY:
             return f"{_scientific(self.value, self.exponent)} {self.unit}"
         if self.kind is Kind.CELL_COUNT:
@@ -123,6 +125,8 @@ def _unit_table() -> tuple[re.Pattern[str], dict[str, UnitSpelling]]:
     return pattern, by_spelling
 
 
+_BETWEEN = re.compile(r"\bbetween\s+$", re.I)
+_BETWEEN_AND = re.compile(r"\s*(?:and|&)\s+")
 _GAP = re.compile(r"\*?[ \t\u00a0\u2009\u202f]?-?[ \t\u00a0\u2009\u202f]?")
 _UNIT_RANGE_SEP = re.compile(r"\s*(?:-|–|—|~|∼|to)\s*")
 _TOLERANCE = re.compile(r"\s*(?:±|\+/-|\+-)\s*")
@@ -239,6 +243,13 @@ def _read_at(text: str, start: int) -> Quantity | None:
         if t is not None:
             tolerance, end = t.value, t.end
     unit_at, unit = _match_unit(text, end)
+    between = _BETWEEN.search(text, max(0, start - 10), start) and _BETWEEN_AND.match(text, unit_at[1] if unit else end)
+    if between:  # "between 5 and 10 µL": a range, not a list sharing one unit
+        second = read_number(text, between.end())
+        if second is not None:
+            unit_at2, unit2 = _match_unit(text, second.end)
+            if unit2 is not None and (unit is None or unit[0].kind is unit2[0].kind):
+                high, unit_at, unit = second, unit_at2, unit2
     if unit is None:
         shared = _shared_unit(text, end)
         if shared is not None:
@@ -247,11 +258,18 @@ def _read_at(text: str, start: int) -> Quantity | None:
         sep = _UNIT_RANGE_SEP.match(text, end)
         if sep:
             second = read_number(text, sep.end())
-            if second is not None:
+            if second is not None and not _NAME_BEFORE.search(text, max(0, start - 12), start):
                 unit_at2, unit2 = _match_unit(text, second.end)
+                if unit2 is not None and second.exponent is not None and number.exponent is None:
+                    # "1-2 × 10^5 cells": the exponent is shared; "1640 to 2×10^5" is no range
+                    if second.mantissa is not None and number.value <= second.mantissa:
+                        number = Number(number.value * 10.0 ** second.exponent, number.start, number.end,
+                                        exponent=second.exponent, mantissa=number.value)
+                    else:
+                        unit2 = None
                 if unit2 is not None:
                     high, unit_at, unit = second, unit_at2, unit2
-    else:
+    elif high is None:
         # "5 min - 10 min", "1 mL to 2 mL": the unit written on both ends
         sep = _UNIT_RANGE_SEP.match(text, unit_at[1])
         second = read_number(text, sep.end()) if sep else None
@@ -275,6 +293,15 @@ def _read_at(text: str, start: int) -> Quantity | None:
             kind = Kind.CONCENTRATION
             canonical = f"{canonical}/{'mL' if den.group('den').lower() == 'ml' else den.group('den')}"
             span_end = den.end()
+    if kind is Kind.VOLUME:
+        den = _CONC_DENOM.match(text, span_end)
+        if den and text[span_end:den.start("den")].strip() in ("/", "per"):
+            # "100 mL/L serum", "5 µl per ml": a volume fraction, not an amount to move
+            kind = Kind.CONCENTRATION
+            canonical = f"{canonical}/{CANONICAL_DENOMINATORS.get(den.group('den'), den.group('den'))}"
+            span_end = den.end()
+        elif _PER_TIME.match(text, span_end):
+            return None  # "2 mL/min": a flow rate, no amount
     if kind is Kind.MASS and written == "g":
         kind, ambiguous = _mass_or_force(text, start, span_end, number.value)
     if kind is Kind.TEMPERATURE:
@@ -311,6 +338,10 @@ def _read_at(text: str, start: int) -> Quantity | None:
                     per=per, exponent=exponent, attributive=attributive, ambiguous=ambiguous)
 
 
+# the number of a product name ("RPMI 1640", "DMEM F12"): never the low end of a range
+_NAME_BEFORE = re.compile(r"\b[A-Z][A-Z0-9]+[ \u00a0-]$")
+CANONICAL_DENOMINATORS = {"ml": "mL", "µL": "μL", "µl": "μL", "μl": "μL", "uL": "μL", "ul": "μL", "l": "L"}
+_PER_TIME = re.compile(r"\s*/\s*(?:min|h|hr|s|sec)\b")
 _LIST_SEP = re.compile(r"\s*(?:,\s*(?:or\s+|and\s+)?|or\s+|and\s+)")
 
 

@@ -134,3 +134,29 @@ def test_a_unit_written_once_after_a_list_applies_to_every_number():
     assert read("use 50, 70 and 90% ethanol") == [("percentage", "50%"), ("percentage", "70%"),
                                                   ("percentage", "90%")]
     assert read("spin at 10 k g, later at 12K rpm") == [("force", "10000g"), ("speed", "12000r/min")]
+
+
+def test_the_number_of_a_product_name_is_not_the_low_end_of_a_range():
+    found = find_quantities("Dilute with RPMI 1640 to 2×10^5 cells/mL")
+    assert [(q.kind, q.value, q.high) for q in found] == [(Kind.DENSITY, 2e5, None)]
+
+
+def test_a_range_shares_the_exponent_of_its_high_end():
+    (q,) = find_quantities("Seed 1-2 × 10^5 cells/mL")
+    assert (q.kind, q.value, q.high) == (Kind.DENSITY, 1e5, 2e5)
+    assert q.canonical() is None  # one end is not the value
+
+
+def test_between_and_is_a_range_not_a_list():
+    (q,) = find_quantities("Add between 5 and 10 µl of dye")
+    assert (q.kind, q.value, q.high, q.unit) == (Kind.VOLUME, 5.0, 10.0, "μL")
+    (t,) = find_quantities("Store between 2 °C and 8 °C")
+    assert (t.kind, t.value, t.high) == (Kind.TEMPERATURE, 2.0, 8.0)
+    assert [q.value for q in find_quantities("Store at -20 or -80 °C")] == [-20.0, -80.0]
+
+
+def test_a_volume_per_volume_is_a_concentration_and_a_volume_per_minute_no_amount():
+    assert read("medium with 100 mL/L serum") == [("concentration", "100mL/L")]
+    assert read("add 5 µl per ml of medium") == [("concentration", "5μL/mL")]
+    assert read("add 100 µL/well") == [("volume", "100μL")]
+    assert read("pump at 2 mL/min") == []
