@@ -22,7 +22,7 @@ GOLD_KINDS = {
     "Amount": {Kind.VOLUME, Kind.MASS, Kind.CELL_COUNT, Kind.COUNT, Kind.DENSITY},
     "Time": {Kind.DURATION},
     "Temperature": {Kind.TEMPERATURE},
-    "Speed": {Kind.SPEED, Kind.FORCE},
+    "Speed": {Kind.SPEED, Kind.FORCE, Kind.FLOW_RATE},
     "Concentration": {Kind.CONCENTRATION, Kind.PERCENT, Kind.RATIO, Kind.DENSITY},
     "Size": {Kind.LENGTH, Kind.SIZE, Kind.AREA, Kind.MESH, Kind.VOLUME},
     "pH": {Kind.PH},

@@ -16,6 +16,7 @@ class Kind(StrEnum):
     MASS = "mass"
     FORCE = "force"  # relative centrifugal force, multiples of g
     SPEED = "speed"  # rotor speed
+    FLOW_RATE = "flow_rate"  # volume per time (a pump setting: "5 mL/min")
     DURATION = "duration"
     TEMPERATURE = "temperature"
     PERCENT = "percentage"

@@ -300,8 +300,9 @@ def _read_at(text: str, start: int) -> Quantity | None:
             kind = Kind.CONCENTRATION
             canonical = f"{canonical}/{CANONICAL_DENOMINATORS.get(den.group('den'), den.group('den'))}"
             span_end = den.end()
-        elif _PER_TIME.match(text, span_end):
-            return None  # "2 mL/min": a flow rate, no amount
+        elif per_time := _PER_TIME.match(text, span_end):  # "2 mL/min": a flow rate, no amount
+            kind, canonical = Kind.FLOW_RATE, f"{canonical}/{per_time.group('unit')}"
+            span_end = per_time.end()
     if kind is Kind.MASS and written == "g":
         kind, ambiguous = _mass_or_force(text, start, span_end, number.value)
     if kind is Kind.TEMPERATURE:
@@ -341,7 +342,7 @@ def _read_at(text: str, start: int) -> Quantity | None:
 # the number of a product name ("RPMI 1640", "DMEM F12"): never the low end of a range
 _NAME_BEFORE = re.compile(r"\b[A-Z][A-Z0-9]+[ \u00a0-]$")
 CANONICAL_DENOMINATORS = {"ml": "mL", "µL": "μL", "µl": "μL", "μl": "μL", "uL": "μL", "ul": "μL", "l": "L"}
-_PER_TIME = re.compile(r"\s*/\s*(?:min|h|hr|s|sec)\b")
+_PER_TIME = re.compile(r"\s*/\s*(?P<unit>min|h|s)(?:r|ec)?\b")
 _LIST_SEP = re.compile(r"\s*(?:,\s*(?:or\s+|and\s+)?|or\s+|and\s+)")
 
 

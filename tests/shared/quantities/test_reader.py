@@ -159,4 +159,4 @@ def test_a_volume_per_volume_is_a_concentration_and_a_volume_per_minute_no_amoun
     assert read("medium with 100 mL/L serum") == [("concentration", "100mL/L")]
     assert read("add 5 µl per ml of medium") == [("concentration", "5μL/mL")]
     assert read("add 100 µL/well") == [("volume", "100μL")]
-    assert read("pump at 2 mL/min") == []
+    assert read("pump at 2 mL/min, then 1 ml/hr") == [("flow_rate", "2mL/min"), ("flow_rate", "1mL/h")]

@@ -129,6 +129,27 @@ def find_percent(text: str) -> str | None:
     return _first(text, Kind.PERCENT)
 
 
+def is_quantity(phrase: str) -> bool:
+    """True when a phrase is nothing but one quantity ("100 µl", "1-2 mL"): no name of a liquid
+    or an object (for callers that take the words after a verb as the thing it acts on)."""
+    text = phrase.strip(" ,.;:")
+    found = find_quantities(text)
+    return len(found) == 1 and found[0].span == (0, len(text)) and found[0].value is not None
+
+
+_OF = re.compile(r"\s+of\s+")
+
+
+def after_volume_of(text: str) -> int | None:
+    """Where the liquid named after the first "<volume> of " starts ("2 mL of PBS", "0,5 ml of
+    medium", "1-2 µl of dye" -> the offset of the liquid), or None."""
+    for q in _all(text, Kind.VOLUME):
+        m = _OF.match(text, q.span[1])
+        if m:
+            return m.end()
+    return None
+
+
 def repeat_total(text: str) -> int | None:
     """Total number of times something is done ("twice", "three times", "3 times", "x3")."""
     for q in find_quantities(text):

@@ -157,3 +157,18 @@ def test_a_number_cut_at_a_separator_never_becomes_a_value():
 def test_a_volume_fraction_is_no_volume_to_move():
     assert q.find_volume("Feed with medium containing 50 mL/L serum") is None
     assert q.find_volume("Feed with 3 mL of medium containing 50 mL/L serum") == "3mL"
+
+
+def test_a_phrase_that_is_only_a_quantity_names_nothing():
+    assert q.is_quantity("100 ul")
+    assert q.is_quantity("1-2 mL")
+    assert q.is_quantity("0,5 ml.")
+    assert not q.is_quantity("100 ul of wash buffer")
+    assert not q.is_quantity("wash buffer")
+
+
+def test_the_liquid_after_a_volume_of():
+    text = "Draw up 0,5 ul of the dye solution"
+    assert text[q.after_volume_of(text):] == "the dye solution"
+    assert q.after_volume_of("Draw up the dye solution") is None
+    assert q.after_volume_of("Move into a 15 mL tube of glass") is None
