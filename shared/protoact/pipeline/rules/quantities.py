@@ -73,8 +73,11 @@ def find_speed(text: str) -> str | None:
 
 
 def find_duration(text: str) -> str | None:
-    """First duration (``10 min`` -> ``10min``, ``2-3 days`` -> ``2-3d``, ``o/n`` -> ``overnight``)."""
-    return _first(text, Kind.DURATION)
+    """First duration (``10 min`` -> ``10min``, ``2-3 days`` -> ``2-3d``, ``o/n`` -> ``overnight``); a
+    number is preferred to a word ("o/n (16 h)" -> ``16h``)."""
+    found = [q for q in _all(text, Kind.DURATION) if _spell(q) is not None]
+    numeric = [q for q in found if q.value is not None]
+    return _spell((numeric or found)[0]) if found else None
 
 
 def find_durations(text: str) -> list[str]:

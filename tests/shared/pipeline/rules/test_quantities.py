@@ -117,6 +117,10 @@ def test_duration_spellings(text, expected):
     assert q.find_duration(text) == expected
 
 
+def test_a_stated_number_is_preferred_to_overnight():
+    assert q.find_duration("Leave the plate o/n (about 16 h) to attach") == "16h"
+
+
 def test_all_durations_in_order():
     assert q.find_durations("Spin 2 min, rest 30 s, spin again 1 min") == ["2min", "30s", "1min"]
 
