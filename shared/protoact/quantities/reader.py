@@ -188,6 +188,7 @@ def first(text: str, kind: Kind, *, amounts_only: bool = True) -> Quantity | Non
     return None
 
 
+_COMMA_AFTER_WORD = re.compile(r"(?<=[A-Za-z%℃)]),(?=\d)")
 _NUMBER_START = re.compile(r"(?<![A-Za-z0-9_.,/^])(?:\d|\.\d|[½¼¾⅓⅔])")
 # A number glued to the word before it, as table cells flattened into one line leave it
 # ("Extension72°C30 seconds"): read only when a unit follows and the word is a word (4+ letters
@@ -198,7 +199,8 @@ _GLUED_START = re.compile(r"(?:[A-Za-z]{3}[a-z]|[°℃%]|°C|[a-z]C)(?=\d)")
 def _scan_numbers(text: str) -> Iterable[Quantity]:
     pos = 0
     glued = {m.end() for m in _GLUED_START.finditer(text)}
-    starts = sorted({m.start() for m in _NUMBER_START.finditer(text)} | glued)
+    after_comma = {m.end() for m in _COMMA_AFTER_WORD.finditer(text)}  # "10,000 rpm,20 min"
+    starts = sorted({m.start() for m in _NUMBER_START.finditer(text)} | glued | after_comma)
     for start in starts:
         if start < pos:
             continue
@@ -402,7 +404,7 @@ def _unitless(text: str, start: int, number: Number, negative: bool) -> Quantity
     # minutes written with a prime: "spin 5'" (but not "the 5' end" of a strand)
     timed = re.search(r"centrifug|spin|incubat|\bfor\b|wait", text[max(0, start - 40):start], re.I)
     if (end < len(text) and text[end] in "'′" and not _PRIME_CONTEXT.match(text, end + 1)
-            and (number.value not in (3.0, 5.0) or timed)):
+            and (number.value not in (3.0, 5.0) or timed) and number.value > 0):
         return Quantity(Kind.DURATION, number.value, "min", (start, end + 1), text[start:end + 1])
     fold = _FOLD.match(text, end)
     if fold:
@@ -451,6 +453,7 @@ _WORD_UNITS = {"second": ("s", Kind.DURATION), "minute": ("min", Kind.DURATION),
                "hour": ("h", Kind.DURATION), "hr": ("h", Kind.DURATION), "day": ("d", Kind.DURATION),
                "week": ("wk", Kind.DURATION), "night": ("d", Kind.DURATION), "milliliter": ("mL", Kind.VOLUME),
                "millilitre": ("mL", Kind.VOLUME), "microliter": ("μL", Kind.VOLUME), "microlitre": ("μL", Kind.VOLUME)}
+_WORD_AFTER = re.compile(r"\s+(?!(?:and|or|to|then|before|after|at|in|on|for|until|while)\b)[A-Za-z0-9]")
 _ONCE = re.compile(r"\b(?P<word>once|twice|thrice)\b", re.I)
 _X_COUNT = re.compile(r"(?<![A-Za-z0-9])[xX×]\s?(?P<n>[1-9][0-9]?)(?![0-9]|[.,]\d|\s?(?:10|[µμ]|mL|ml|g\b|rpm))")
 
@@ -478,6 +481,8 @@ def _scan_words(text: str) -> Iterable[Quantity]:
         word = m.group("word").lower()
         if word in ("a", "an") and m.group("unit").lower().endswith("s"):
             continue  # "a minutes" is no quantity; "for an hour" is
+        if word in ("a", "an") and m.group("unit").lower() == "second" and _WORD_AFTER.match(text, u.end()):
+            continue  # "a second tube": an ordinal; "wait a second." is a duration
         unit_word = m.group("unit").lower().rstrip("s") if m.group("unit").lower() not in ("times",) else "times"
         value = float(WORD_NUMBERS[word])
         if unit_word in ("time", "times", "washe", "wash", "rinse", "round", "cycle", "change"):

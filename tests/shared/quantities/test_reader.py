@@ -160,3 +160,16 @@ def test_a_volume_per_volume_is_a_concentration_and_a_volume_per_minute_no_amoun
     assert read("add 5 µl per ml of medium") == [("concentration", "5μL/mL")]
     assert read("add 100 µL/well") == [("volume", "100μL")]
     assert read("pump at 2 mL/min, then 1 ml/hr") == [("flow_rate", "2mL/min"), ("flow_rate", "1mL/h")]
+
+
+def test_a_second_of_something_is_an_ordinal_not_a_duration():
+    assert read("pour it into a second bottle") == []
+    assert read("wait a second, then mix") == [("duration", "1s")]
+
+
+def test_a_number_right_after_a_comma_that_follows_a_unit():
+    assert read("spin at 4,000 rpm,15 min") == [("speed", "4000r/min"), ("duration", "15min")]
+
+
+def test_a_zero_with_a_prime_is_no_duration():
+    assert read("note the reading at 'time 0' first") == []
