@@ -38,19 +38,33 @@ from __future__ import annotations
 
 from functools import lru_cache
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from protoact.nlp.brat import Entity, Relation
-from protoact.nlp.crf import Analysis, CRFTagger
 from protoact.nlp.tokenize import Token
+
+if TYPE_CHECKING:
+    from protoact.nlp.crf import Analysis, CRFTagger
 
 SHIPPED_MODEL_DIR = Path(__file__).resolve().parent / "models" / "wlp-crf"
 
 __all__ = ["SHIPPED_MODEL_DIR", "Analysis", "CRFTagger", "Entity", "Relation", "Token", "get_tagger", "load_tagger"]
 
 
+def __getattr__(name: str) -> Any:
+    # The CRF (numpy) loads only when a tagger is used: the tokeniser alone (the safety review,
+    # every rules parse) must not pay for it.
+    if name in ("Analysis", "CRFTagger"):
+        from protoact.nlp import crf
+
+        return getattr(crf, name)
+    raise AttributeError(f"module 'protoact.nlp' has no attribute {name!r}")
+
+
 def load_tagger(model_dir: Path | None = None) -> CRFTagger:
     """A tagger from `model_dir` (a trained model folder); not cached."""
     from protoact.errors import InputError
+    from protoact.nlp.crf import CRFTagger
 
     model_dir = Path(model_dir) if model_dir is not None else SHIPPED_MODEL_DIR
     if not (model_dir / "weights.npz").is_file():

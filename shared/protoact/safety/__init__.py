@@ -85,7 +85,11 @@ def _discard(action: str, r: Reading) -> str | None:
                         f"send it to waste")
     if live and all(e.object is None and e.solid for e in live):
         return f"the sentence discards the {live[0].solid} ({live[0].verb!r}), not {liquid}"
-    with_object = [e for e in live if e.object is not None]
+    # An explicit "discard the <liquid>" is what the text orders, and a discard of a liquid does it; a
+    # discard that takes up a sample (aspirate the cells) or names a solid sample (the pellet) is not.
+    with_object = [e for e in live if e.object is not None
+                   and not (e.kind == "discard" and e.object.category == "sample_liquid"
+                            and action == "discard_medium")]
     if with_object and all(e.object.category in ("sample", "sample_liquid") for e in with_object):
         e = with_object[0]
         return (f"the sentence discards {_the(e.object.text)} ({e.verb!r}), not {liquid}; discarding a sample "
@@ -170,6 +174,9 @@ def _direction(action: str, body: Mapping[str, Any], r: Reading) -> str | None:
 def _destination(action: str, body: Mapping[str, Any], r: Reading) -> str | None:
     key = lx.DESTINATIONS[action]
     value = body.get(key)
+    if any(e.kind in ("discard", "take_discard") and not e.negated for e in r.liquid) and not r.targets:
+        # "empty X, then rinse": the "from X" is where the old liquid leaves, and the rinse goes back in
+        return None
     if _score(value, r.sources) > _score(value, r.targets):
         return f"the sentence names {value!r} as where it comes from (from {_phrase(r.sources)}), not where it goes"
     return None

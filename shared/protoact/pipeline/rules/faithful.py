@@ -94,6 +94,13 @@ def _read(text: str, start: int, end: int) -> tuple[Quantity, ...]:
     return tuple(find_quantities(text[start:end]))
 
 
+# Kinds by dimension: two kinds of different families never state the same value, whatever their units
+# (mass and force share the unit g, so they are one family).
+_FAMILY = {Kind.VOLUME: "volume", Kind.SIZE: "volume", Kind.MASS: "g", Kind.FORCE: "g", Kind.DURATION: "time",
+           Kind.TEMPERATURE: "temperature", Kind.PERCENT: "percent", Kind.SPEED: "speed", Kind.WAVELENGTH: "length",
+           Kind.DENSITY: "density"}
+
+
 def same_quantity(q: Quantity, written: str) -> bool:
     """Does quantity `q` (read off the text) state the value `written` (a program value)?"""
     w = _one(written)
@@ -103,11 +110,16 @@ def same_quantity(q: Quantity, written: str) -> bool:
         return bool(q.symbolic and w.symbolic and q.symbolic == w.symbolic)
     if q.canonical() is not None and q.canonical() == w.canonical():
         return True
+    if _FAMILY.get(q.kind, q.kind) != _FAMILY.get(w.kind, w.kind) and q.kind in _FAMILY and w.kind in _FAMILY:
+        return False  # a volume never states a duration: no unit conversion (pint) to find that out
     for v in (q.value, q.high):
         if v is None:
             continue
         try:
-            same = (q.unit == w.unit and abs(v - w.value) < 1e-9) or abs(replace(q, value=v).to(w.unit) - w.value) <= 1e-6 * max(1.0, abs(w.value))
+            if q.unit == w.unit:
+                same = abs(v - w.value) < 1e-9
+            else:
+                same = abs(replace(q, value=v).to(w.unit) - w.value) <= 1e-6 * max(1.0, abs(w.value))
         except Exception:  # units of different dimensions (pint) or unknown to pint
             same = q.unit == w.unit and abs(v - w.value) < 1e-9
         if same:

@@ -139,7 +139,9 @@ def test_kb_mean_scores_stay_above_floor(backend):
     """The kb split has its own floor. It is not held out: the rules were tuned on dev and kb alike."""
     require_data()
     m = _mean_scores(backend, with_notes=True, split="kb")
-    assert m["action_f1"] >= 0.935
+    # 0.936 before the safety review; it now refuses one discard that the text makes conditional and
+    # the annotation counts as done (one kb protocol), which costs about 0.006
+    assert m["action_f1"] >= 0.925
     assert m["monitor_f1"] >= 0.855
     # RefineChecker now makes the kb notes' edits (hepatocytes: the tissue transfer and D-Hanks
     # addition before the first spin), which the gold has but the parser's surplus actions already

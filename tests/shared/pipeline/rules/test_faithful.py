@@ -82,8 +82,11 @@ def test_headings_lists_tables_notes_and_alternatives_are_not_procedural():
     assert not any(tuple(alt["span"]) == tuple(src) for t in rec["trace"] for src in t["source"])
     wash = next(s for t, s in by_text.items() if t.startswith("2. Wash"))
     assert wash["status"] == "mapped"
+    # The prose sentence is read (its spin and discard are items), but the planner's transfer there has
+    # source and destination swapped, which the safety review refuses: the sentence says so.
     prose = next(s for t, s in by_text.items() if t.startswith("The detached cells"))
-    assert prose["status"] == "mapped"
+    assert prose["status"] == "not_understood" and "swapped" in prose["reason"]
+    assert prose["items"]
 
 
 @pytest.mark.parametrize("conventions", ["none", "biop2e"])
