@@ -109,7 +109,7 @@ def parse_with_provenance(stack: Any, text: str = PROTOCOL, *, provenance: bool 
         assert svc.record_rag(job, rag.to_dict(), backend.model)
         job = svc.claim(row.id, Stage.ACT_SCHEMA.value)
         result = act_schema(rag.y0, backend=backend)
-        if provenance and not result.trace:
+        if provenance:  # the constructed records: every status, and values of every origin, on purpose
             result.trace, result.sentences = constructed_provenance(text, result.program)
         elif not provenance:
             result.trace, result.sentences = [], []

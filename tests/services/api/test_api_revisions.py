@@ -178,3 +178,50 @@ def test_y1_items_are_kept_with_each_revision_for_the_next_stage(pg_stack):
         assert job.base_y1_items == items  # what RefineChecker gets with the base Y1
         svc.fail_revision(job, {"code": "test_stop", "detail": "the test stops here", "status": 500})
         uow.commit()
+
+
+def test_a_real_parse_accounts_for_every_line_and_a_note_revision_keeps_its_records(stack):
+    """The rules backend's own provenance through the API and the real worker (no constructed rows)."""
+    from protoact.provenance import uncovered_lines
+
+    text = ("Rinse the flask with 5 mL PBS.\n"
+            "Note: the PBS should be warm.\n"
+            "Centrifuge the tube at 300 x g and discard the supernatant.\n")
+    protocol = stack.create_protocol(text)
+    pid = stack.start_parse(protocol["id"], options={"use_rag": False, "conventions": "none"})
+    parse = stack.wait_parse(pid)
+    assert parse["status"] == "succeeded", parse["error"]
+    assert uncovered_lines(text, [tuple(s["span"]) for s in parse["sentences"]]) == []
+    by_start = {text[s["span"][0]:s["span"][1]].split()[0]: s for s in parse["sentences"]}
+    assert by_start["Note:"]["status"] == "not_procedural"
+    assert by_start["Centrifuge"]["status"] == "mapped"
+    items = [(si, "subtasks", i) for si, st in enumerate(parse["program"]["stages"]) for i in range(len(st["subtasks"]))]
+    traced = {t["path"] for t in parse["trace"]}
+    assert {f"/stages/{si}/{k}/{i}" for si, k, i in items} <= traced
+    force = next(t for t in parse["trace"] if "force" in t["values"])
+    assert text[slice(*force["values"]["force"]["span"])] == "300 x g"
+
+    r = stack.client.post(f"/v1/parses/{pid}", json={"author": "ann",
+                          "notes": "1. Centrifuge for 5 min."}, headers=stack.reviewer)
+    assert r.status_code == 202, r.text
+    rev = stack.wait_revision(pid, r.json()["number"])
+    assert rev["status"] == "succeeded", rev.get("error")
+    assert [n["outcome"] for n in rev["note_outcomes"]] == ["applied"]
+    spin = next(t for t in rev["trace"] if "force" in t["values"])
+    assert spin["values"]["time"] == {"origin": "note", "note": 1}  # the text gives no duration; the note does
+    assert text[slice(*spin["values"]["force"]["span"])] == "300 x g"
+    assert uncovered_lines(text, [tuple(s["span"]) for s in rev["sentences"]]) == []
+    pointers = {p for s in rev["sentences"] for p in s["items"]}
+    assert pointers and pointers <= {t["path"] for t in rev["trace"]}
+
+
+def test_notes_over_rest_need_text_and_a_reviewer_and_store_nothing_otherwise(pg_stack):
+    stack = pg_stack
+    pid = parse_with_provenance(stack)["parse_id"]
+    for body in ({"notes": ""}, {"notes": "   "}, {}):
+        r = stack.client.post(f"/v1/parses/{pid}", json=body, headers=stack.reviewer)
+        assert r.status_code == 422 and r.headers["content-type"].startswith("application/problem+json"), r.text
+    assert stack.client.post(f"/v1/parses/{pid}", json={"notes": "1. Spin longer."}, headers=stack.lims).status_code == 403
+    assert stack.client.post(f"/v1/parses/{uuid.uuid4()}", json={"notes": "1. Spin longer."},
+                             headers=stack.reviewer).status_code == 404
+    assert [r["number"] for r in _revs(stack, pid)] == [1]

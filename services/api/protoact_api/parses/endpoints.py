@@ -19,6 +19,7 @@ from protoact_api.parses.schemas import (
     ParseCreate,
     ParseOut,
     RevertCreate,
+    ReviewNotesCreate,
     RevisionCreate,
     RevisionDiffOut,
     RevisionOut,
@@ -155,6 +156,17 @@ def approve_revision(parse_id: str, number: int, uow: UoW, settings: Settings, p
     approval, created = svc.approve(svc.get(parse_id), number, approved_by=principal.name, key_id=principal.key_id)
     uow.commit()
     return _json(ApprovalOut.data(approval), 201 if created else 200)
+
+
+@router.post("/v1/parses/{parse_id}", response_model=RevisionOut, status_code=status.HTTP_202_ACCEPTED)
+def send_review_notes(parse_id: str, body: ReviewNotesCreate, uow: UoW, settings: Settings,
+                      principal: Reviewer) -> Response:
+    """Reviewer notes over REST: the same service call as the signed webhook and the reviewer page."""
+    svc = _service(uow, settings, principal)
+    rev = svc.add_review_notes(svc.get(parse_id), notes=body.notes, author=body.author or principal.name)
+    uow.commit()
+    location = f"/v1/parses/{parse_id}/revisions/{rev.number}"
+    return _json(RevisionOut.of(rev).model_dump(mode="json"), status.HTTP_202_ACCEPTED, {"Location": location})
 
 
 @router.post("/v1/parses/{parse_id}/revisions", response_model=RevisionOut, status_code=status.HTTP_201_CREATED,

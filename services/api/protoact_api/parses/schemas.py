@@ -93,6 +93,14 @@ class ParseOut(BaseModel):
                 "started_at": p.started_at, "finished_at": p.finished_at}
 
 
+class ReviewNotesCreate(Body):
+    """Numbered reviewer notes for RefineChecker on the latest revision (what the signed webhook and
+    the reviewer page send): a new revision with one outcome per note."""
+
+    notes: str = Field(min_length=1, max_length=100_000, description="Numbered notes: '1. ...\n2. ...'")
+    author: str | None = Field(default=None, max_length=200, description="Who wrote them (default: the key's name)")
+
+
 class RevisionCreate(Body):
     """A reviewer's own edit: exactly one of `y1` (re-mapped by ActSchema) or `program` (validated)."""
 

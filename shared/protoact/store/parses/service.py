@@ -76,6 +76,7 @@ class ClaimedStage:
     base_y1: str | None = None
     base_y1_items: list[Any] | None = None
     base_history: list[Any] | None = None
+    base_sentences: list[Any] | None = None  # the base revision's sentence records, re-linked to the new program
     y1: str | None = None
     y1_items: list[Any] | None = None
     timings: dict[str, Any] | None = None
@@ -403,7 +404,8 @@ class ParseService:
         return ClaimedStage(id=rid, token=token, stage=stage, backend=parse.backend, options=dict(parse.options),
                             protocol_text=parse.protocol.text, notes=rev.notes,
                             base_y1=base.y1 if base else None, base_y1_items=base.y1_items if base else None,
-                            base_history=(base.history if base else None), y1=rev.y1, y1_items=rev.y1_items,
+                            base_history=(base.history if base else None),
+                            base_sentences=(base.sentences if base else None), y1=rev.y1, y1_items=rev.y1_items,
                             rag_result={"base_number": base.number if base else None})
 
     def release_revision(self, job: ClaimedStage, reason: str) -> bool:
