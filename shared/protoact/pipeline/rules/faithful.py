@@ -156,6 +156,15 @@ def _find_quantity(written: str, text: str, spans: Iterable[Span], count: bool =
     return None
 
 
+def _states_other(written: str, text: str, spans: Iterable[Span]) -> bool:
+    """Does a sentence of `spans` state a quantity of the written value's kind (so not this value)?"""
+    w = _one(written)
+    if w is None or w.kind not in _FAMILY:
+        return False
+    family = _FAMILY[w.kind]
+    return any(_FAMILY.get(q.kind) == family for span in spans for q, _where in _quantities(text, span))
+
+
 def w_count(written: str) -> float:
     try:
         return float(written)
@@ -186,7 +195,11 @@ def origin_of(body: Mapping[str, Any], key: str, text: str, source: tuple[Span, 
     before = source[0][0] if source else len(text)
     earlier = [(0, before)]
     if kind in MEASURED:
-        where = _find_quantity(written, text, source) or _find_quantity(written, text, earlier)
+        where = _find_quantity(written, text, source)
+        if where is None and not _states_other(written, text, source):
+            # a setting carried from earlier ("spin again") -- never when the item's own sentence states
+            # a different quantity of the same kind: then the value contradicts its sentence
+            where = _find_quantity(written, text, earlier)
         if where:
             return ValueOrigin.text(*where)
         c = conv.explaining(_primitive(body), key, written, conventions, same_value)

@@ -165,3 +165,18 @@ def test_reviewer_note_revision_keeps_items_and_the_trace():
     assert spin[0]["source"], "the centrifugation keeps the source of its sentence"
     assert uncovered_lines(text, [tuple(s["span"]) for s in rec["sentences"]]) == []
     assert value_problems(text, rec["trace"], rec["program"]) == []
+
+
+def test_a_value_that_contradicts_its_own_sentence_takes_no_origin_from_earlier_text():
+    from protoact.pipeline.rules.faithful import origin_of
+
+    text = "Rinse the dish with 5 ml PBS. Resuspend the cells in 0.5 ml medium. Spin again for 3 min."
+    second = (text.index("Resuspend"), text.index(" Spin"))
+    misread = {"action": "aspirate", "object": "medium", "amount": "5mL"}
+    assert origin_of(misread, "amount", text, (second,), "none") is None
+    right = origin_of({**misread, "amount": "0.5mL"}, "amount", text, (second,), "none")
+    assert text[slice(*right.span)] == "0.5 ml"
+    # a sentence that states no volume may carry one stated before it (the origin is where it was stated)
+    third = (text.index("Spin"), len(text))
+    carried = origin_of({"action": "aspirate", "object": "PBS", "amount": "5mL"}, "amount", text, (third,), "none")
+    assert text[slice(*carried.span)] == "5 ml"
