@@ -160,6 +160,16 @@ _PRIME_CONTEXT = re.compile(r"\s?(?:end|ends|UTR|overhang|primer|cap|flank|phosp
 
 def find_quantities(text: str) -> list[Quantity]:
     """Every quantity in `text`, in order, non-overlapping."""
+    return list(_quantities_of(text))
+
+
+@lru_cache(maxsize=8192)
+def _quantities_of(text: str) -> tuple[Quantity, ...]:
+    # The parser asks about the same clause for each kind of value in turn; Quantity is immutable.
+    return tuple(_read_quantities(text))
+
+
+def _read_quantities(text: str) -> list[Quantity]:
     found: list[Quantity] = []
     for q in _scan_numbers(text):
         found.append(q)
