@@ -240,8 +240,8 @@ def stack(request: pytest.FixtureRequest) -> Stack:
 
 PROTOCOL = ("Aspirate the old medium from the culture dish. Wash the cells twice with 5 mL PBS. "
             "Add 2 mL of 0.25% trypsin and incubate at 37°C for 3 min. Add 6 mL complete medium and "
-            "transfer the cell suspension to a 15 mL centrifuge tube. Centrifuge at 300 g for 5 min. "
-            "Discard the supernatant and resuspend the pellet in 5 mL medium.")
+            "move everything into a 15 mL tube. Centrifuge the tube for 5 min at 300 g. "
+            "Discard the supernatant, then resuspend the cells in 5 mL of fresh medium.")
 
 
 @pytest.fixture

@@ -39,11 +39,11 @@ def plain_files(tmp_path_factory) -> Path:
     """Annotated plain-text examples without any centrifugation (for ranking and text ingest)."""
     root = tmp_path_factory.mktemp("plain")
     (root / "plate_reading.txt").write_text(
-        "Original Procedure:\nAdd 10 μL of CCK-8 solution to each well of the 96-well plate and read the absorbance "
-        "at 450 nm on a microplate reader.\n\nParsing Result:\n\n"
-        "Monitor Condition: CCK-8 solution and the 96-well plate are available.\n"
-        "Subtask 1: Use the pipette to add 10 μL of CCK-8 solution to each well of the 96-well plate.\n"
-        "Subtask 2: Measure the absorbance at 450 nm using a microplate reader.\n", encoding="utf-8")
+        "Original Procedure:\nPipette 20 μL of CCK-8 reagent into every well of a 96-well plate, wait, then read "
+        "its absorbance at 450 nm in a microplate reader.\n\nParsing Result:\n\n"
+        "Monitor Condition: CCK-8 reagent and the 96-well plate are at hand.\n"
+        "Subtask 1: Pipette 20 μL of CCK-8 reagent into every well of the 96-well plate.\n"
+        "Subtask 2: Read the plate's absorbance at 450 nm in a microplate reader.\n", encoding="utf-8")
     (root / "tissue_mincing.txt").write_text(
         "Original Procedure:\nMince the cartilage with sterile scissors into 1 mm³ pieces in a glass petri dish.\n\n"
         "Parsing Result:\n\nMonitor Condition: Cartilage in a glass petri dish and sterile scissors are available.\n"

@@ -405,7 +405,7 @@ def _imperative(part: str, subj: str, adv: str, rest: str) -> str:
 def passive_to_imperative(text: str) -> str:
     """rule passive_to_imperative (see _PARTICIPLES): one clause, passive -> imperative; else unchanged."""
     t = text.strip()
-    # rule brought_to_density: "the suspension was brought / adjusted to 2 × 10^5 cells/mL" dilutes
+    # rule brought_to_density: "cells were then brought to 4 × 10^5 per mL" dilutes
     m = re.match(r"^(?P<subj>(?:[^\s,;]+\s+){0,6}?)" + _BE + r"\s+(?:then\s+)?(?:brought|adjusted|diluted)\s+(?:up\s+)?to\s+(?P<rest>.*)$", t, re.I)
     if m and q.find_density(m.group("rest")):
         subj = re.sub(r"^(The|A|An|All|Both|Each)\b", lambda x: x.group(1).lower(), m.group("subj").strip())
@@ -551,8 +551,8 @@ def split_clauses(step: str, text: str, sources: list[tuple[tuple[int, int], ...
             header, sentence = sentence[:hm.end()].strip(" :"), sentence[hm.end():]
             out.append(make_clause(step, "cycle start: " + header))
         parts = [passive_to_imperative(x) for p in _passive_split(sentence) for x in _CLAUSE_SPLIT.split(p) if x and x.strip(" ,.;")]
-        # rule proceed_if_state: "..., proceed with the following steps if the cells are observed to be
-        # suspended" makes the stated cell state the checkpoint of an observation
+        # rule proceed_if_state: "..., go on only when the cells look
+        # rounded" makes the stated cell state the checkpoint of an observation
         for i, part in enumerate(parts):
             pm = _PROCEED_IF.search(part.strip(" ,.;:"))
             if pm and is_state_condition(pm.group(1)):

@@ -1,8 +1,8 @@
 """Recognising what a clause asks for: clause -> operations.
 
 Each recogniser is a small named function over one `Clause`; `OPERATION_RULES` lists them in the
-order they are tried; one clause can yield several operations ("centrifuge at 800 g for 6 min and
-discard the supernatant" is split earlier into two clauses, but "incubate at 37 °C for 30 min" gives
+order they are tried; one clause can yield several operations (a spin followed by
+"and discard ..." is split earlier into two clauses, but an incubation with its temperature and time gives
 one `culture`). Operations are plain data for the planner, which applies the conventions.
 """
 
@@ -183,7 +183,7 @@ def op_discard_supernatant(c: Clause) -> list[Op] | None:
 
 
 def op_take_out(c: Clause) -> list[Op] | None:
-    """rule take_out_of_incubator: "remove the culture flask from the incubator" takes the vessel out
+    """rule take_out_of_incubator: "take the T25 out of the incubator" takes the vessel out
     (the planner writes it once: a timed culture has already taken it out)."""
     m = re.search(r"\b(?:remove|take)\s+(?:out\s+)?(?:the\s+)?(.+?)\s+(?:out\s+)?(?:of|from)\s+(?:the\s+)?incubator\b", c.text, re.I)
     if not m or not lx.first_container(m.group(1)):
@@ -235,7 +235,7 @@ def op_resuspend(c: Clause) -> list[Op] | None:
 
 
 def op_dilute(c: Clause) -> list[Op] | None:
-    # rule adjust_density_is_dilution: "adjust the cell density to 5 × 10^4 cells/mL" is a dilution
+    # rule adjust_density_is_dilution: "adjust to 3 × 10^5 cells/mL (density)" is a dilution
     if _has(c, r"\badjust\w*\b.*\b(?:density|concentration)\b") and c.density:
         return [Op("dilute", c, liquid=None, extra={"density": c.density})]
     if not _has(c, r"\bdilut") or _has(c, r"serial|gradient"):
@@ -243,13 +243,13 @@ def op_dilute(c: Clause) -> list[Op] | None:
     # rule diluted_as_adjective (2): "the diluted blood" / "the diluted suspension" names what was diluted
     if not _has(c, r"\bdilut(?:e|es|ing|ion)\b|\bdiluted\s+(?:to|with|in|using|by|\d)"):
         return None
-    # rule dilution_as_noun: "add 100 μL of each dilution to the wells" adds a ready-made dilution
+    # rule dilution_as_noun: "pipette 50 μL of every dilution into its well" adds a ready-made dilution
     if _has(c, r"\bof\s+(?:each|every|the)\s+dilutions?\b"):
         return None
     # rule dilution_as_noun (2): "add 100 μL of drug dilution per well" adds a ready-made dilution
     if _has(c, r"^(?:then\s+)?(?:add|dispense|pipette|transfer)\b.*\bdilutions?\b") and not _has(c, r"\bdilute\b"):
         return None
-    # rule diluted_as_adjective: "add 100 μL of the test substance diluted in medium to each well" adds
+    # rule diluted_as_adjective: "pipette 50 μL of drug diluted in RPMI per well" adds
     # a ready-made solution; only diluting the cells / suspension is a cell dilution
     if _has(c, r"\b(?:substance|compound|drug|reagent|solution)s?\s+(?:\w+\s+)?diluted\b") and not _has(c, r"\bdilute\s+(?:the\s+)?(?:cells?|cell suspension|suspension)"):
         return None
@@ -306,7 +306,7 @@ def op_add_to_wells(c: Clause) -> list[Op] | None:
         return None
     liquid = _liquid(c) or _liquid(c, r"\badd\s+")
     if liquid and q.find_volume(liquid) and not re.search(r"[A-Za-z]{3,}", re.sub(r"\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL)", "", liquid)):
-        liquid = None  # rule bare_volume_to_wells: "add 100 μL to each well" names no liquid
+        liquid = None  # rule bare_volume_to_wells: "put 50 μL per well" names no liquid
     return [Op("add_to_wells", c, liquid=liquid, volume=c.volume, target=lx.first_container(c.text))]
 
 
@@ -324,7 +324,7 @@ def _device_of(c: Clause) -> str | None:
 
 
 def op_device_run(c: Clause) -> list[Op] | None:
-    """ "Agitate the flask on a shaker at 37 °C and 120 rpm for 15 min", "incubate in a water bath"."""
+    """Agitation on a shaker with its settings, or a run in a water bath."""
     device = _device_of(c)
     if device is None:
         return None
@@ -346,7 +346,7 @@ def op_after_time(c: Clause) -> list[Op] | None:
     return [Op("incubated", c, extra={"time": c.duration, "bare": True})]
 
 
-# rule containers_to_storage: "transfer them to a liquid-nitrogen storage tank" moves the containers
+# rule containers_to_storage: "move the vials into the LN2 dewar" moves the containers
 # (not their contents) into a cold-storage place
 _TO_STORAGE = re.compile(r"^(?:(after\s+[^,]+?),\s*)?(?:then\s+)?(?:transfer|move|place|put)\s+(?:them|it)\s+(?:to|into|in)\s+(?:an?\s+|the\s+)?"
                          r"((?:[\w°℃-]+\s+){0,3}?(?:storage\s+tank|tank|dewar))\b", re.I)
@@ -364,7 +364,7 @@ def op_to_storage(c: Clause) -> list[Op] | None:
 
 def op_culture(c: Clause) -> list[Op] | None:
     """Incubation in the incubator (37 °C / CO2 / "culture"), or standing at room temperature."""
-    # rule already_cultured_is_a_wait: "After the cells have been cultured for 24 h, ..." states the
+    # rule already_cultured_is_a_wait: "Once the culture has grown for 2 days, ..." states the
     # end of an incubation in progress: a wait monitor and taking the vessel out, not a new incubation
     if _ALREADY_CULTURED.search(c.text) and c.duration:
         return [Op("incubated", c, extra={"time": c.duration})]
@@ -408,7 +408,7 @@ def op_transfer_liquid(c: Clause) -> list[Op] | None:
     if not _has(c, r"\b(?:transfer|collect|move|pour|harvest)\b"):
         return None
     if not _has(c, r"suspension|supernatant|liquid|mixture|filtrate|cells|digest|contents|solution|layer|particles"):
-        # "transfer them to a culture dish" right after resuspending: the cells
+        # "move them into a dish" right after resuspending: the cells
         if not (_has(c, r"^(?:transfer|move)\s+(?:them|it)\b") and _target(c)):
             return None
     what = "supernatant" if _has(c, r"supernatant") else "cell suspension"
@@ -425,7 +425,7 @@ def op_transfer_liquid(c: Clause) -> list[Op] | None:
     lm = _LAYER.search(c.text)
     if lm and what == "cell suspension":
         what = lx.clean_name(lm.group(1))
-    # rule prefilled_target: "transfer 500 μL of suspension into a culture dish containing 5 mL of
+    # rule prefilled_target: "seed 0.2 mL of cells into a dish holding 3 mL of
     # medium": the medium goes into the dish first, then the suspension
     prefilled = re.search(r"\b(?:into|to)\s+(?:an?|the)\s+(?:new\s+)?(.+?)\s+(?:containing|holding|with|pre-?filled with)\s+(\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL))\s+of\s+", c.text)
     if prefilled and target:
@@ -452,7 +452,7 @@ _LAYER = re.compile(r"\b(?:collect|harvest|aspirate|transfer|remove|take|pipette
 
 
 def _amount_of_liquid(c: Clause) -> str | None:
-    """rule container_size_is_not_a_volume: in "into a 50 mL centrifuge tube" the volume is the tube's
+    """rule container_size_is_not_a_volume: in "into a 15 mL conical" the volume is the tube's
     size; only "<volume> of <liquid>" is an amount moved."""
     m = re.search(r"(\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL))\s+of\b", c.text)
     return q.find_volume(m.group(1)) if m else None
@@ -553,7 +553,7 @@ OPERATION_RULES: tuple[tuple[str, OpRule], ...] = (
 
 
 def merge_device_settings(ops: list[Op]) -> list[Op]:
-    """ "Place the flask in a shaker and digest at 37 °C and 200 rpm for 1 h": the settings of the
+    """A shaker run followed by a digestion clause with its own settings: the settings of the
     incubation clause belong to the device run before it."""
     out: list[Op] = []
     for op in ops:
@@ -625,7 +625,7 @@ def merge_aspirate_then_transfer(ops: list[Op]) -> list[Op]:
 
 
 def merge_repeated_culture(ops: list[Op]) -> list[Op]:
-    """rule one_incubation_per_return: "Return the flask to the incubator and continue culturing" is one
+    """rule one_incubation_per_return: "put the flask back and keep it growing" is one
     incubation; a culture op with no settings right after another in the same step is dropped."""
     out: list[Op] = []
     for op in ops:
@@ -642,7 +642,7 @@ def merge_repeated_culture(ops: list[Op]) -> list[Op]:
 
 def recognise(c: Clause) -> tuple[list[Op], str | None]:
     """Operations for one clause and the rule that recognised it. A clause that asks for two things
-    ("add 4 mL of trypsin and incubate at 37 °C for 30 min" after splitting is two clauses) is
+    (an addition joined to an incubation by "and" is two clauses after splitting) is
     handled by the splitter; here the first matching rule wins, except that an incubation with a
     liquid addition in the same clause yields both."""
     for name, rule in OPERATION_RULES:

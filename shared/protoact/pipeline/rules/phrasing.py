@@ -49,11 +49,11 @@ def shake(container: str) -> str:
 
 
 def discard_liquid(liquid: str, container: str) -> str:
-    return f"Use a pipette to aspirate {_the(liquid)} from {_the(container)} and dispense it into the waste container."
+    return f"Aspirate {_the(liquid)} from {_the(container)} with a pipette and dispense it into the waste container."
 
 
 def discard_supernatant(container: str) -> str:
-    return f"Use a pipette to aspirate the supernatant from {_the(container)} and dispense it into the waste container."
+    return f"Aspirate the supernatant from {_the(container)} with a pipette and dispense it into the waste container."
 
 
 def transfer_suspension(what: str, source: str, target: str, volume: str | None = None) -> str:
@@ -170,7 +170,7 @@ def add_to_wells(volume: str, liquid: str, plate: str) -> str:
 
 
 def measure(wavelength: str, plate: str) -> str:
-    return f"Measure the absorbance of {_the(plate)} at {wavelength.replace('nm', ' nm')} using a microplate reader and calculate cell viability."
+    return f"Read the absorbance of {_the(plate)} at {wavelength.replace('nm', ' nm')} on a microplate reader and calculate cell viability."
 
 
 def cut(obj: str, size: str) -> str:

@@ -18,7 +18,7 @@ def test_centrifuge_convention_transfer_put_set_start_wait_takeout_discard():
     assert "transfer all the cell suspension from the T25 flask into the centrifuge tube" in text
     assert "Set the centrifuge to 200 × g for 5 min" in text
     assert "Monitor Condition: The centrifuge has completed the 5 min centrifugation." in text
-    assert "aspirate the supernatant from the centrifuge tube and dispense it into the waste container" in text
+    assert "Aspirate the supernatant from the centrifuge tube with a pipette and dispense it into the waste container" in text
 
 
 def test_wash_convention_add_shake_remove_repeat_total_minus_one_in_mapper():
