@@ -216,7 +216,34 @@ def origin_of(body: Mapping[str, Any], key: str, text: str, source: tuple[Span, 
         return ValueOrigin.by_convention(c.name) if c else None
     # a name: its words in the source sentence, else where the text named it before
     where = _find_words(written, text, source) or _find_words(written, text, [(0, before)]) or _find_words(written, text, [(0, len(text))])
-    return ValueOrigin.text(*where) if where else None
+    if where is None and (entails := _DEVICE_ENTAILED_BY.get(written.lower())) is not None:
+        where = next(((m.start(), m.end()) for a, b in source if (m := entails.search(text, a, b))), None)
+    if where:
+        return ValueOrigin.text(*where)
+    c = conv.explaining(_primitive(body), key, written, conventions)
+    return ValueOrigin.by_convention(c.name) if c else None
+
+
+# Words that name a device's operation so closely that they state the device: a g-force or a spin
+# happens in a centrifuge, a CO2 level or days of cell culture in an incubator. "Incubate" alone does
+# not: tubes are incubated on a bench, in a water bath or a heat block as often as in an incubator.
+_DEVICE_ENTAILED_BY = {
+    "centrifuge": re.compile(r"centrifug\w*|\bspin\w*|\bspun\b|\bpellet\w*|\d\s*(?:×|x)\s?g\b|\brcf\b", re.I),
+    "incubator": re.compile(r"\bCO2\b|\bCO₂|\bcultur\w*", re.I),
+}
+_USES_INCUBATOR = frozenset({"put_into_incubator", "take_out_incubator", "set_incubator"})
+
+
+def _incubator_unstated(body: Mapping[str, Any], text: str, source: tuple[Span, ...], conventions: str) -> str | None:
+    """The reason an incubator item cannot be emitted: the text never names the device and the
+    convention that supplies it is off; None when it is named, entailed or supplied."""
+    uses = str(body.get("action")) in _USES_INCUBATOR or str(body.get("device", "")).lower() == "incubator"
+    if not uses or "incubation_device" in conv.SETS.get(conventions, ()):
+        return None
+    if origin_of({"action": "start_device", "device": "incubator"}, "device", text, source, conventions) is not None:
+        return None
+    return (f"{_primitive(body)}: the incubation names no device (an incubator, a water bath, a heat block or the bench); "
+            "the incubator is the convention incubation_device (--conventions biop2e); the item is not emitted")
 
 
 def _sentence_text(text: str, source: tuple[Span, ...]) -> str:
@@ -235,6 +262,9 @@ def faithful_item(body: dict[str, Any], source: tuple[Span, ...], text: str, con
     it cannot be emitted faithfully or a check refuses it."""
     body = dict(body)
     values: dict[str, ValueOrigin] = {}
+    if (unstated := _incubator_unstated(body, text, source, conventions)) is not None:
+        problems.append((source, unstated))
+        return None
     if body.get("type") == "visual_state" and _CHECKPOINT.search(str(body.get("observe", ""))):
         if "default_checkpoint" not in conv.SETS.get(conventions, ()):
             return None  # no stated condition: with conventions off there is no checkpoint
@@ -318,7 +348,51 @@ _STATES_RE = {k: re.compile(v, re.I) for k, v in _STATES.items()}
 def stated_by(body: Mapping[str, Any], sentence: str) -> bool:
     """Does the sentence state this primitive (a monitor is stated when it has a text value)?"""
     pattern = _STATES_RE.get(str(body.get("action")))
-    return pattern is None or bool(pattern.search(sentence))
+    return pattern is None or bool(pattern.search(sentence)) or entailed_by(body, sentence)
+
+
+# A device operation the sentence states entails running the device and unloading it: "spin the tube
+# at 300 g" means load, set, start, wait, unload. Starting and unloading are then part of what the
+# sentence says, not additions (a program that loads a centrifuge and never starts it, or discards
+# medium from a dish still in the incubator, is not what the text asks for). Steps with a meaning of
+# their own (discarding the supernatant, moving to a new tube, counting) are not entailed.
+_OPERATES = {
+    "centrifuge": _STATES_RE["set_centrifuge"],
+    "incubator": re.compile(r"incubat|cultur", re.I),
+}
+_UNLOADS = {"take_out_centrifuge": "centrifuge", "take_out_incubator": "incubator"}
+
+
+def _operates(device: str, sentence: str) -> bool:
+    pattern = _OPERATES.get(device.lower())
+    if pattern is not None:
+        return bool(pattern.search(sentence))
+    return bool(device) and re.search(rf"\b{re.escape(device)}", sentence, re.I) is not None
+
+
+_GENERIC_STATE_WORDS = frozenset("most all been have has the and with from into cells cell previous subtasks completed complete "
+                                  "done ready state steps step".split())
+
+
+def observed_in(observe: str, sentence: str) -> bool:
+    """Does the sentence speak of the state a visual_state monitor waits for (a content word, by stem)?"""
+    words = [w for w in re.findall(r"[a-z]{4,}", observe.lower()) if w not in _GENERIC_STATE_WORDS]
+    if not words:
+        return True
+    low = sentence.lower()
+    return any(w[:5] in low for w in words)
+
+
+def entailed_by(body: Mapping[str, Any], sentence: str) -> bool:
+    """Is this item part of a device operation the sentence states (start the device, take out of it)?"""
+    action = str(body.get("action"))
+    if action == "start_device":
+        return _operates(str(body.get("device") or ""), sentence)
+    if action in _UNLOADS:
+        return _operates(_UNLOADS[action], sentence)
+    if action == "take_out_device":
+        return _operates(str(body.get("device") or ""), sentence)
+    return False
 
 
 # ------------------------------------------------------------------------------- Y0 items
@@ -336,8 +410,11 @@ def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], l
         cond_src, sub_srcs, implied = block_sources[b]
         all_src = tuple(dict.fromkeys([*cond_src, *(s for src in sub_srcs for s in src)]))
         mon_items = []
+        implicit_ok = "implicit_steps" in conv.SETS.get(conventions, ())
         for m in stage["monitor"]:
             src = all_src if m.get("type") == "resource_ready" or not cond_src else tuple(cond_src)
+            if not implicit_ok and m.get("type") == "visual_state" and not observed_in(str(m.get("observe") or ""), _sentence_text(text, src)):
+                continue  # the state that follows a step the text leaves implicit (e.g. "supernatant removed" after a bare spin)
             item = faithful_item(m, src, text, conventions, problems)
             if item is not None:
                 mon_items.append(item)

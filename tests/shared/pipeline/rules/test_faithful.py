@@ -180,3 +180,53 @@ def test_a_value_that_contradicts_its_own_sentence_takes_no_origin_from_earlier_
     third = (text.index("Spin"), len(text))
     carried = origin_of({"action": "aspirate", "object": "PBS", "amount": "5mL"}, "amount", text, (third,), "none")
     assert text[slice(*carried.span)] == "5 ml"
+
+
+def _actions(rec):
+    return [body.get("action") or body.get("type") for stage in rec["program"]["stages"]
+            for body in (*stage["monitor"], *stage["subtasks"])]
+
+
+SPIN = ("1. Move the cell suspension into a 15 mL conical tube.\n"
+        "2. Spin it down at 250 x g for 4 minutes.\n"
+        "3. Take up the pellet in 6 mL of warm medium.\n")
+
+
+def test_a_stated_spin_runs_the_centrifuge_and_unloads_it_but_discards_nothing_with_conventions_off():
+    rec = record(SPIN)
+    actions = _actions(rec)
+    for needed in ("put_into_centrifuge", "set_centrifuge", "start_device", "wait_time", "take_out_centrifuge"):
+        assert needed in actions
+    assert "discard_supernatant" not in actions  # the text does not say the supernatant goes
+    observed = [b.get("observe", "") for stage in rec["program"]["stages"] for b in stage["monitor"]]
+    assert not any("supernatant" in o for o in observed)  # nor that it was removed
+    spin_items = {e["path"] for e, b in _values(rec) if b.get("action") in ("start_device", "take_out_centrifuge")}
+    start = SPIN.index("2.")
+    assert all(e["source"][0][0] == start for e in rec["trace"] if e["path"] in spin_items)
+
+
+def test_biop2e_adds_the_supernatant_discard_after_a_spin():
+    assert "discard_supernatant" in _actions(record(SPIN, "biop2e"))
+
+
+def test_an_incubation_that_names_no_device_is_not_understood_with_conventions_off():
+    text = "1. Add 200 ul of binding buffer to the tube.\n2. Incubate the tube at 56 C for 12 minutes.\n"
+    rec = record(text)
+    assert not {"put_into_incubator", "set_incubator", "start_device", "take_out_incubator"} & set(_actions(rec))
+    second = next(s for s in rec["sentences"] if text[s["span"][0]:s["span"][1]].startswith("2."))
+    assert second["status"] == "not_understood"
+    assert "names no device" in second["reason"] and "incubation_device" in second["reason"]
+    with_convention = record(text, "biop2e")
+    assert "put_into_incubator" in _actions(with_convention)
+    devices = [e["values"]["device"] for e, b in _values(with_convention) if b.get("device") == "incubator"]
+    assert devices and all(v == {"origin": "convention", "convention": "incubation_device"} for v in devices)
+
+
+def test_a_co2_level_or_a_named_incubator_states_the_device():
+    for text in ("1. Incubate the plate at 37 C with 5% CO2 for 2 hours.\n",
+                 "1. Put the plate in the incubator.\n2. Incubate at 37 C for 2 hours.\n"):
+        rec = record(text)
+        assert "put_into_incubator" in _actions(rec) or "start_device" in _actions(rec)
+        for entry, body in _values(rec):
+            if body.get("device") == "incubator":
+                assert entry["values"]["device"]["origin"] == "text"
