@@ -340,6 +340,11 @@ def _all(text: str, kind: Kind) -> list[str]:
     return [c for q in _quantities.find(text, [kind]) if not q.attributive and (c := q.canonical())]
 
 
+def duration_spans(text: str) -> list[tuple[int, int]]:
+    """Where the text states durations (to rewrite one in place)."""
+    return [tuple(q.span) for q in _quantities.find(text, [Kind.DURATION])]
+
+
 def volume(text: str) -> str | None:
     return _first(text, Kind.VOLUME)
 

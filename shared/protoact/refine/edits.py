@@ -315,11 +315,40 @@ class SetValue(Edit):
                                                    (self.action == "aspirate" and a.get("action") == "dispense") else {})},
                      added_by=it.added_by)
                 for a, it in zip(changed, step.items, strict=False))
+        if self.key == "time" and self.action in ("set_centrifuge", "set_device"):
+            device = "centrifuge" if self.action == "set_centrifuge" else next(
+                (str(a.get("device")) for a in changed if a.get("action") == "set_device"), "")
+            _retime_wait(draft, step.id, device, self.new, self.note)
         return [step.id]
 
     def to_dict(self, numbers: dict[int, int]) -> dict[str, Any]:
         return {"edit": "set_value", "subtask": numbers.get(self.step), "action": self.action, "key": self.key,
                 "from": self.old, "to": self.new}
+
+
+def _retime_wait(draft: Draft, step_id: int, device: str, time: str, note: int | None) -> None:
+    """The run time of a device changed: the wait for that run (the next block's wait_time monitor
+    on the device) waits the new time, in its items and its sentence."""
+    b, _i = draft.locate(step_id)
+    if b + 1 >= len(draft.blocks) or not device:
+        return
+    block = draft.blocks[b + 1]
+    items = list(block.monitor_items or ())
+    for k, item in enumerate(items):
+        body = item.body
+        if body.get("type") != "wait_time" or str(body.get("device") or device) != device:
+            continue
+        old = str(body.get("time") or "")
+        items[k] = Item(body={**dict(body), "time": time}, source=item.source,
+                        values={**dict(item.values), "time": ValueOrigin.by_note(note)}, added_by=item.added_by)
+        text = _substitute(block.monitor, "time", old, time)
+        if text is None:
+            spans = compose.duration_spans(block.monitor)
+            text = (block.monitor[:spans[0][0]] + compose.human_value("time", time) + block.monitor[spans[0][1]:]
+                    if len(spans) == 1 else compose.wait_sentence(device, time))
+        block.monitor = text
+        block.monitor_items = tuple(items)
+        return
 
 
 _PAIRED = {"set_centrifuge": ("force", "speed", "time"), "set_device": ("temp", "time", "speed", "force", "CO2"),

@@ -162,3 +162,17 @@ def test_new_subtasks_read_back_as_the_actions_they_were_written_for(actions):
     view = compose.view(d)
     new = [a.body for a in view.acts if d.step(a.step).note == 1]
     assert new == actions
+
+
+def test_setting_a_run_time_also_sets_the_wait_for_that_run():
+    d = _draft()
+    spin = d.step(_id(d, 7))
+    spin.items = (Item({"action": "set_centrifuge", "force": "300g", "time": "5min"}, source=((0, 10),),
+                       values={"force": ValueOrigin.text(0, 4), "time": ValueOrigin.text(5, 9)}),)
+    d.blocks[1].monitor_items = (Item({"type": "wait_time", "time": "5min", "device": "centrifuge"}, source=((0, 10),),
+                                      values={"time": ValueOrigin.text(5, 9)}),)
+    SetValue(2, step=spin.id, action="set_centrifuge", key="time", old="5min", new="12min",
+             actions=[dict(i.body) for i in spin.items]).apply(d)
+    wait = d.blocks[1].monitor_items[0]
+    assert wait.body["time"] == "12min" and wait.values["time"] == ValueOrigin.by_note(2)
+    assert "12 min" in d.blocks[1].monitor and "5 min" not in d.blocks[1].monitor

@@ -246,6 +246,49 @@ def _incubator_unstated(body: Mapping[str, Any], text: str, source: tuple[Span, 
             "the incubator is the convention incubation_device (--conventions biop2e); the item is not emitted")
 
 
+# With conventions off, a name the text never gives (the planner's "culture dish" for material whose
+# vessel is not named, "PBS" for a wash that names no liquid) is written as what it is: a container or
+# liquid the protocol leaves unnamed, for the user or the robot's own state to resolve. The robot's
+# fixed places are names of its world, not claims about the protocol.
+_WORLD_PLACES = frozenset({"workspace", "microscopic observation area", "waste container", "waste"})
+_LIQUID_ROLES = frozenset({"aspirate.object", "cell_dilution.diluent", "gradient_dilution.diluent",
+                           "add_reagent_to_plate.reagent"})
+UNNAMED_LIQUID, UNNAMED_CONTAINER, UNNAMED_TOOL, UNNAMED_DEVICE = "unnamed liquid", "unnamed container", "unnamed filter", "unnamed device"
+
+
+def _head_named(written: str, text: str) -> bool:
+    """Does the text name this thing (its head noun, the last word, singular or plural)?"""
+    words = [w for w in _WORD.findall(written) if w.lower() not in _STOP]
+    return bool(words) and _find_words(words[-1], text, [(0, len(text))]) is not None
+
+
+def _unnamed(body: Mapping[str, Any], key: str, text: str) -> str | None:
+    """The name to write for a name value the text does not give (with conventions off): the value
+    itself when named somewhere in the text or a place of the robot's world; None to leave an optional
+    one out; else the unnamed role. A resource list keeps only the entries the text names."""
+    written = str(body[key])
+    if body.get("type") == "resource_ready" and key == "prepare":
+        kept = [e for e in (x.strip() for x in written.split(",")) if e and (e.lower() in _WORLD_PLACES or _head_named(e, text))]
+        return ", ".join(kept) if kept else None
+    if body.get("type") in ("visual_state", "device_state") or key == "state":
+        return written  # descriptions are checked as stated or not elsewhere
+    if written.lower() in _WORLD_PLACES or written.lower().startswith(UNNAMED_LIQUID.split()[0]) or _head_named(written, text):
+        return written
+    if (d := _DEVICE_ENTAILED_BY.get(written.lower())) is not None and d.search(text):
+        return written
+    _kind, required = _kind_of(body, key)
+    if not required:
+        return None
+    role = f"{_primitive(body)}.{key}"
+    if role in _LIQUID_ROLES:
+        return UNNAMED_LIQUID
+    if key == "filter_tool":
+        return UNNAMED_TOOL
+    if key == "device":
+        return UNNAMED_DEVICE
+    return UNNAMED_CONTAINER
+
+
 def _sentence_text(text: str, source: tuple[Span, ...]) -> str:
     return " ".join(text[a:b] for a, b in source)
 
@@ -270,12 +313,24 @@ def faithful_item(body: dict[str, Any], source: tuple[Span, ...], text: str, con
             return None  # no stated condition: with conventions off there is no checkpoint
         return Item(body=body, source=source, values={"observe": ValueOrigin.by_convention("default_checkpoint")},
                     added_by=ValueOrigin.by_convention("default_checkpoint"))
+    if conventions == "none" and body.get("type") == "resource_ready" and body.get("prepare"):
+        body["prepare"] = _unnamed(body, "prepare", text)
+        if body["prepare"] is None:
+            return None  # every resource it lists is one the text leaves unnamed
     for key in [k for k in body if k not in ("action", "type")]:
+        kind, required = _kind_of(body, key)
+        if conventions == "none" and kind == "text" and key != "prepare":
+            if (named := _unnamed(body, key, text)) is None:
+                del body[key]
+                continue
+            if named != body[key]:
+                body[key] = named
+                values[key] = ValueOrigin.text(*source[0]) if source else ValueOrigin.by_note(None)
+                continue
         origin = origin_of(body, key, text, source, conventions)
         if origin is not None:
             values[key] = origin
             continue
-        kind, required = _kind_of(body, key)
         if conventions != "none" or kind not in MEASURED | {"count", "action_name"}:
             continue  # names without an anchor are counted by the audit; biop2e keeps its values (warned there)
         if kind in _SYMBOLIC:
@@ -370,8 +425,7 @@ def _operates(device: str, sentence: str) -> bool:
     return bool(device) and re.search(rf"\b{re.escape(device)}", sentence, re.I) is not None
 
 
-_GENERIC_STATE_WORDS = frozenset("most all been have has the and with from into cells cell previous subtasks completed complete "
-                                  "done ready state steps step".split())
+_GENERIC_STATE_WORDS = frozenset(["most", "all", "been", "have", "has", "the", "and", "with", "from", "into", "cells", "cell", "previous", "subtasks", "completed", "complete", "done", "ready", "state", "steps", "step"])
 
 
 def observed_in(observe: str, sentence: str) -> bool:
@@ -429,8 +483,86 @@ def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], l
                 a, src, text, conventions, problems,
                 added_by=None if stated else ValueOrigin.by_convention("implicit_steps"))) is not None]
             subs.append(replace(sub, items=tuple(items)))
-        blocks.append(replace(block, subtasks=tuple(subs), monitor_items=tuple(mon_items)))
-    return replace(y0, blocks=tuple(blocks))
+        mon_text = block.monitor
+        if [i.body for i in mon_items] != list(stage["monitor"]):
+            mon_text = monitor_sentence([i.body for i in mon_items]) or block.monitor
+        blocks.append(replace(block, monitor=mon_text, subtasks=tuple(subs), monitor_items=tuple(mon_items)))
+    return settle_text(replace(y0, blocks=tuple(blocks)), program, owners)
+
+
+# ------------------------------------------------------------------------------- Y0 says what the program says
+# The planner writes its English before the items are checked; where an item was refused, left out
+# or given an unnamed role, the line is rewritten from the items (or removed when none remains), so
+# that a reader of Y0 (and a reviewer numbering their notes) sees the program's actions and values.
+_REPEAT_LINE = re.compile(r"\b(Repeat Subtasks )(\d+)(\s*[–—-]\s*)(\d+)")
+
+
+def monitor_sentence(bodies: list[Mapping[str, Any]]) -> str:
+    from protoact.pipeline.rules import phrasing as ph
+
+    parts: list[str] = []
+    for body in bodies:
+        kind = body.get("type")
+        if kind == "wait_time":
+            parts.append(ph.waited("cells", str(body.get("time")), body.get("device")))
+        elif kind == "resource_ready":
+            parts.append(ph.available([x.strip() for x in str(body.get("prepare", "")).split(",")]))
+        elif kind == "visual_state":
+            observe = str(body.get("observe", "")).strip().rstrip(".")
+            parts.append(f"{observe[:1].upper()}{observe[1:]}." if observe else "")
+        elif kind == "device_state":
+            parts.append(f"The {body.get('device')} is {body.get('state')}.")
+    return " ".join(p for p in parts if p)
+
+
+def settle_text(y0: IntermediateParse, program: Mapping[str, Any], owners: list[list[int]]) -> IntermediateParse:
+    """Y0 whose lines say what their items say (see above)."""
+    from protoact.refine.compose import render  # the parser's canonical sentence for an action
+
+    kept: dict[int, int] = {}  # old subtask number -> new
+    blocks = []
+    n = 0
+    for b, block in enumerate(y0.blocks):
+        stage = program["stages"][b]
+        subs = []
+        for sub in block.subtasks:
+            if sub.items is None:
+                text = sub.text
+            elif not sub.items:
+                continue  # nothing of this line reached the program
+            else:
+                text_bodies = [a for a, o in zip(stage["subtasks"], owners[b], strict=True) if o == sub.number]
+                bodies = [dict(i.body) for i in sub.items]
+                text = sub.text
+                if bodies != text_bodies and not any(x.get("action") == "repeat" for x in bodies):
+                    try:
+                        text = " ".join(sentence for sentence, _acts in render(bodies)) or sub.text
+                    except (KeyError, ValueError):
+                        text = sub.text  # no sentence form: keep the planner's line (ActSchema uses the items)
+            n += 1
+            kept[sub.number] = n
+            subs.append(replace(sub, number=n, text=text))
+        if subs or block.monitor_items:
+            blocks.append(replace(block, subtasks=tuple(subs)))
+    if len(kept) == y0.subtask_count:
+        return replace(y0, blocks=tuple(blocks))
+    numbers = sorted(kept)
+
+    def renumber(m: re.Match[str]) -> str:
+        first, last = int(m.group(2)), int(m.group(4))
+        inside = [kept[k] for k in numbers if first <= k <= last]
+        return f"{m.group(1)}{inside[0]}{m.group(3)}{inside[-1]}" if inside else m.group(0)
+
+    def empty_range(line: str) -> bool:
+        m = _REPEAT_LINE.search(line)
+        return m is not None and not any(int(m.group(2)) <= k <= int(m.group(4)) for k in numbers)
+
+    out = []
+    for block in blocks:
+        subs = tuple(replace(s, text=_REPEAT_LINE.sub(renumber, s.text)) for s in block.subtasks if not empty_range(s.text))
+        if subs or block.monitor_items:
+            out.append(replace(block, subtasks=subs))
+    return replace(y0, blocks=tuple(out)).renumbered()
 
 
 # ------------------------------------------------------------------------------- ActSchema
@@ -475,9 +607,31 @@ def _merge(recorded: tuple[Item, ...] | None, text_bodies: list[dict[str, Any]])
         return list(recorded)
     out = []
     for item, body in zip(recorded, text_bodies, strict=True):
-        values = {k: v for k, v in item.values.items() if k in body and str(body[k]) == str(item.body.get(k))}
-        out.append(Item(body=dict(body), source=item.source, values=values, added_by=item.added_by))
+        body = _keep_unnamed(item, dict(body))
+        values = {k: v for k, v in item.values.items() if k in body and _same_name(str(body[k]), str(item.body.get(k)))}
+        out.append(Item(body=body, source=item.source, values=values, added_by=item.added_by))
     return out
+
+
+def _same_name(a: str, b: str) -> bool:
+    """Equal, or the same thing written with or without a qualifier ("new centrifuge tube")."""
+    if a == b:
+        return True
+    wa, wb = a.lower().split(), b.lower().split()
+    return bool(wa) and bool(wb) and wa[-1] == wb[-1] and (set(wa) <= set(wb) or set(wb) <= set(wa)) and not any(c.isdigit() for c in a + b)
+
+
+def _keep_unnamed(item: Item, body: dict[str, Any]) -> dict[str, Any]:
+    """The Y1 text still reads the names the item replaced (conventions off: see `_unnamed`): the
+    item's unnamed roles, its shortened resource list and its left-out optional names stand."""
+    for key, value in item.body.items():
+        if key not in body or str(body[key]) == str(value):
+            continue
+        if str(value).startswith("unnamed ") or (key == "prepare" and set(str(value).split(", ")) < set(str(body[key]).split(", "))):
+            body[key] = value
+    for key in [k for k in body if k not in item.body and k not in ("action", "type") and _kind_of(body, k)[0] == "text"]:
+        del body[key]
+    return body
 
 
 def _program(items: list[dict[str, list[Item]]]) -> dict[str, Any]:

@@ -230,3 +230,44 @@ def test_a_co2_level_or_a_named_incubator_states_the_device():
         for entry, body in _values(rec):
             if body.get("device") == "incubator":
                 assert entry["values"]["device"]["origin"] == "text"
+
+
+def test_names_the_text_never_gives_are_written_as_unnamed_roles_with_conventions_off():
+    text = "1. Add 3 ml of growth medium.\n2. Swirl gently.\n"
+    rec = record(text)
+    bodies = [b for _, b in _values(rec)]
+    dispense = next(b for b in bodies if b.get("action") == "dispense")
+    assert dispense["place"] == faithful.UNNAMED_CONTAINER  # the text never says which vessel
+    for entry, body in _values(rec):
+        for key, value in body.items():
+            if key in ("action", "type"):
+                continue
+            assert key in entry["values"], f"{key}={value!r} has no origin"
+    prepared = [b["prepare"] for b in bodies if b.get("type") == "resource_ready"]
+    assert all("dish" not in p for p in prepared)
+    assert any(b.get("place") == "culture dish" for b in (b for _, b in _values(record(text, "biop2e"))))
+
+
+def test_a_named_container_is_kept_as_named():
+    rec = record("1. Add 3 ml of growth medium to the T25 flask.\n")
+    dispense = next(b for _, b in _values(rec) if b.get("action") == "dispense")
+    assert dispense["place"] == "T25 flask"
+
+
+def test_y0_lines_say_what_the_program_does_with_conventions_off():
+    text = ("1. Add 2 ml of saline to the T25 flask.\n2. Incubate at 50 C for 10 minutes.\n"
+            "3. Rinse the flask three times with 2 ml of saline.\n4. Spin the flask contents down at 200 x g for 3 min.\n")
+    result = run_pipeline(text, None, backend=RulesBackend("none"), retriever=None, use_rag=False)
+    y0 = result.rag.y0
+    lines = [sub.text for _, sub in y0.iter_subtasks()]
+    assert [sub.number for _, sub in y0.iter_subtasks()] == list(range(1, len(lines) + 1))
+    assert all(sub.items for _, sub in y0.iter_subtasks())  # no line without a program item behind it
+    written = "\n".join([*lines, *(b.monitor for b in y0.blocks)])
+    assert "incubator" not in written.lower() and "50" not in written  # the refused incubation is gone
+    assert "5 min" not in written and "culture dish" not in written  # no planner default shows
+    repeat = next(line for line in lines if line.startswith("Repeat Subtasks"))
+    first, last = (int(x) for x in re.findall(r"\d+", repeat)[:2])
+    assert 1 <= first <= last <= len(lines)
+    assert "saline" in lines[first - 1].lower()  # the replay starts at the rinse's first subtask
+    biop2e = run_pipeline(text, None, backend=RulesBackend("biop2e"), retriever=None, use_rag=False).rag.y0
+    assert "incubator" in "\n".join(sub.text for _, sub in biop2e.iter_subtasks()).lower()
