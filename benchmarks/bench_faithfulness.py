@@ -36,18 +36,78 @@ from protoact.pipeline.record import build_record
 from protoact.pipeline.rules import RulesBackend
 from protoact.pipeline.rules.faithful import MEASURED, _kind_of, value_problems
 from protoact.provenance import uncovered_lines
-from protoact.quantities import malformed_reason
+from protoact.quantities import Kind, find_quantities, malformed_reason
 
 GOLD_TYPES = ("Amount", "Time", "Temperature", "Speed")
+
+# the action-space value kind a quantity kind would fill (None: no field of any primitive takes it)
+_FIELD_KIND = {Kind.VOLUME: "volume", Kind.DURATION: "duration", Kind.TEMPERATURE: "temperature", Kind.SPEED: "speed",
+               Kind.FORCE: "force", Kind.PERCENT: "percentage", Kind.DENSITY: "density", Kind.WAVELENGTH: "wavelength",
+               Kind.SIZE: "size"}
+MISS_CAUSES = {
+    "not_read": "the quantity reader read no quantity there",
+    "no_kind": "read, but no primitive of the action space has a field of its kind (mass, concentration, ...)",
+    "symbolic": "a symbolic value (room temperature, overnight, on ice) no item of the sentence carries",
+    "range_or_bound": "a range or bound the action space cannot spell for that kind",
+    "no_field": "read, but no item of the sentence has a field of its kind (e.g. a wait's temperature)",
+    "field_other_value": "an item of the sentence has a field of its kind, holding another value of the sentence "
+                         "(a second operation or a second value of the sentence not mapped to its own item)",
+    "origin_elsewhere": "an item holds the same value, but its origin points to another sentence",
+    "symbolic_placeholder": "the field holds a symbolic placeholder ('appropriate volume') though the sentence states it",
+    "other": "other",
+}
 
 
 def _overlaps(a: tuple[int, int], b: tuple[int, int]) -> bool:
     return a[0] < b[1] and b[0] < a[1]
 
 
+def _field_kinds(body: dict) -> set[str]:
+    """The value kinds the fields of an item's primitive take (set_device: its known extra keys too)."""
+    space = load_action_space()
+    item_kind = "monitor" if "type" in body and "action" not in body else "action"
+    spec = space.primitive(item_kind, str(body.get("type" if item_kind == "monitor" else "action")))
+    if spec is None:
+        return set()
+    kinds = {space.value_kinds[p.kind].name for p in spec.parameters.values()}
+    return kinds | (set(spec.extra.known_kinds.values()) if spec.extra.allowed else set())
+
+
+def classify_miss(text: str, span: tuple[int, int], sentence: tuple[int, int], items: list[tuple[dict, dict]]) -> str:
+    """Why the gold quantity at `span` (in the mapped `sentence`) is reached by no trace value; `items`
+    are the (body, trace values) of the program items planned from that sentence."""
+    read = [q for q in find_quantities(text[sentence[0]:sentence[1]])
+            if _overlaps(span, (sentence[0] + q.span[0], sentence[0] + q.span[1]))]
+    if not read:
+        return "not_read"
+    q = read[0]
+    kind = _FIELD_KIND.get(q.kind)
+    if kind is None:
+        return "no_kind"
+    holders = [(b, v, k) for b, v in items for k in b if k not in ("action", "type") and _kind_of(b, k)[0] == kind]
+    if q.symbolic:
+        return "symbolic"
+    if q.canonical() is None or q.bound:
+        return "range_or_bound"
+    if not any(kind in _field_kinds(b) for b, _v in items):
+        return "no_field"
+    for b, vals, k in holders:
+        o = vals.get(k)
+        if str(b[k]).startswith("appropriate"):
+            return "symbolic_placeholder"
+        if o and o["origin"] == "text" and not _overlaps(tuple(o["span"]), sentence) and q.canonical() == str(b[k]):
+            return "origin_elsewhere"
+    if any(o and o["origin"] == "text" and _overlaps(tuple(o["span"]), sentence)
+           for b, vals, k in holders for o in [vals.get(k)]):
+        return "field_other_value"
+    return "other"
+
+
 def run_split(folder: Path, conventions: str, limit: int | None) -> dict:
     backend = RulesBackend(conventions)
     load_action_space()
+    misses: Counter = Counter()
+    miss_examples: dict[str, list[str]] = {}
     c: Counter = Counter()
     statuses: Counter = Counter()
     examples: dict[str, list[str]] = {"no_origin": [], "bad_span": [], "malformed": [], "uncovered": [], "errors": []}
@@ -64,6 +124,10 @@ def run_split(folder: Path, conventions: str, limit: int | None) -> dict:
         rec = build_record(result)
         c["protocols"] += 1
         program, trace, sentences = rec["program"], rec["trace"], rec["sentences"]
+
+        def body_of(p: str, program: dict = program) -> dict:
+            parts = p.strip("/").split("/")
+            return program["stages"][int(parts[1])][parts[2]][int(parts[3])]
         by_path = {t["path"]: t for t in trace}
         for s, stage in enumerate(program["stages"]):
             for field_ in ("monitor", "subtasks"):
@@ -94,7 +158,13 @@ def run_split(folder: Path, conventions: str, limit: int | None) -> dict:
         c["lines"] += sum(1 for ln in text.splitlines() if ln.strip())
         statuses.update(x["status"] for x in sentences)
         mapped = [tuple(x["span"]) for x in sentences if x["status"] == "mapped"]
-        value_spans = [tuple(o["span"]) for t in trace for o in t["values"].values() if o["origin"] == "text"]
+        # a value reaches a gold entity when its text span overlaps it; a symbolic placeholder ("appropriate
+        # volume", whose origin is the whole sentence asking for an unstated amount) states no quantity and a
+        # name (an object, a reagent) is no setting: neither counts
+        value_spans = [tuple(o["span"]) for t in trace for key, o in t["values"].items() if o["origin"] == "text"
+                       and _kind_of(body_of(t["path"]), key)[0] in MEASURED
+                       and not str(body_of(t["path"])[key]).startswith("appropriate ")]
+        any_spans = [tuple(o["span"]) for t in trace for o in t["values"].values() if o["origin"] == "text"]
         ann = path.with_suffix(".ann")
         if ann.is_file():
             for e in read_ann(ann, text):
@@ -104,10 +174,20 @@ def run_split(folder: Path, conventions: str, limit: int | None) -> dict:
                 c["gold"] += 1
                 if any(_overlaps(span, m) for m in mapped):
                     c["gold_in_mapped"] += 1
+                    if any(_overlaps(span, v) for v in any_spans):
+                        c["gold_reached_any"] += 1
                     if any(_overlaps(span, v) for v in value_spans):
                         c["gold_reached"] += 1
+                        continue
+                    sentence = next(m for m in mapped if _overlaps(span, m))
+                    items = [(body_of(t["path"]), t["values"]) for t in trace
+                             if any(_overlaps(tuple(x), sentence) for x in t["source"])]
+                    cause = classify_miss(text, span, sentence, items)
+                    misses[(e.type, cause)] += 1
+                    misses[("all", cause)] += 1
+                    miss_examples.setdefault(cause, []).append(text[span[0]:span[1]][:30])
     c["seconds"] = time.perf_counter() - started
-    return {"counts": c, "statuses": statuses, "examples": examples}
+    return {"counts": c, "statuses": statuses, "examples": examples, "misses": misses, "miss_examples": miss_examples}
 
 
 def report(name: str, r: dict) -> None:
@@ -120,9 +200,22 @@ def report(name: str, r: dict) -> None:
     print(f"  non-blank lines: {c['lines']}; without a sentence record: {c['uncovered_lines']} (target 0)")
     recall = c["gold_reached"] / c["gold_in_mapped"] if c["gold_in_mapped"] else float("nan")
     print(f"  gold {'/'.join(GOLD_TYPES)} entities: {c['gold']}; in mapped sentences: {c['gold_in_mapped']}; "
-          f"reached by a program value: {c['gold_reached']}; recall {recall:.3f} (target >= 0.90)")
+          f"reached by a measured program value: {c['gold_reached']}; recall {recall:.3f} (target >= 0.90)")
+    loose = c["gold_reached_any"] / c["gold_in_mapped"] if c["gold_in_mapped"] else float("nan")
+    print(f"  (counting any text-origin value span, placeholders and names included, as before: {loose:.3f})")
     total = sum(st.values()) or 1
     print("  sentence statuses: " + ", ".join(f"{k} {v} ({v / total:.0%})" for k, v in st.most_common()))
+    misses, total_missed = r["misses"], sum(v for (t, _c), v in r["misses"].items() if t == "all")
+    if total_missed:
+        print(f"  misses (gold entities in mapped sentences reached by no value): {total_missed}")
+        print("    " + f"{'cause':<22}" + "".join(f"{t:>12}" for t in (*GOLD_TYPES, "all")) + "  e.g.")
+        for cause in MISS_CAUSES:
+            if not misses[("all", cause)]:
+                continue
+            eg = Counter(r["miss_examples"][cause]).most_common(4)
+            print("    " + f"{cause:<22}" + "".join(f"{misses[(t, cause)]:>12}" for t in (*GOLD_TYPES, "all"))
+                  + "  " + ", ".join(repr(x) for x, _n in eg))
+        print("    causes: " + "; ".join(f"{k}: {v}" for k, v in MISS_CAUSES.items()))
     for key, items in r["examples"].items():
         if items:
             print(f"  e.g. {key}: " + " | ".join(items[:4]))

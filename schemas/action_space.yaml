@@ -6,32 +6,35 @@ version: 1
 
 # Value kinds. `pattern` is what a measured value must look like when it starts with a number;
 # `symbolic: true` also admits a symbolic amount that starts with a letter ("V mL",
-# "appropriate volume"), because annotators write those when the protocol computes the value.
+# "appropriate volume"), because annotators write those when the protocol computes the value;
+# `symbols: [...]` admits only the symbolic values listed (those the text itself states: "room temperature").
 value_kinds:
   text:
     description: Free text naming an object, a place, a reagent or a condition.
   volume:
-    description: A liquid volume with its unit, written without a space (2mL, 500μL).
+    description: A liquid volume with its unit, written without a space (2mL, 500μL), or a range the text states (1-2mL).
     units: [mL, μL, µL, L, nL]
-    pattern: '^[0-9]+(?:\.[0-9]+)?\s?(?:mL|μL|µL|L|nL)$'
+    pattern: '^[0-9]+(?:\.[0-9]+)?(?:-[0-9]+(?:\.[0-9]+)?)?\s?(?:mL|μL|µL|L|nL)$'
     symbolic: true
   force:
-    description: Relative centrifugal force in multiples of g (650g).
+    description: Relative centrifugal force in multiples of g (650g), or a range the text states (300-400g).
     units: [g]
-    pattern: '^[0-9]+(?:\.[0-9]+)?\s?(?:×\s?)?g$'
+    pattern: '^[0-9]+(?:\.[0-9]+)?(?:-[0-9]+(?:\.[0-9]+)?)?\s?(?:×\s?)?g$'
   speed:
-    description: Rotational speed (1000r/min).
+    description: Rotational speed (1000r/min), a range the text states (1200-1500r/min), or a symbolic speed the text states (maximum speed).
     units: [r/min, rpm]
-    pattern: '^[0-9]+(?:\.[0-9]+)?\s?(?:r/min|rpm)$'
+    pattern: '^[0-9]+(?:\.[0-9]+)?(?:-[0-9]+(?:\.[0-9]+)?)?\s?(?:r/min|rpm)$'
+    symbols: [maximum speed]
   duration:
     description: A duration (30s, 10min, 24h, 2d).
     units: [s, min, h, d]
     pattern: '^[0-9]+(?:\.[0-9]+)?(?:-[0-9]+(?:\.[0-9]+)?)?\s?(?:s|sec|min|h|d)$'
     symbolic: true
   temperature:
-    description: A temperature in degrees Celsius (37℃, -80℃).
+    description: A temperature in degrees Celsius (37℃, -80℃), a range the text states (55-60℃), or a symbolic temperature the text states (room temperature, on ice).
     units: [℃, °C]
-    pattern: '^-?[0-9]+(?:\.[0-9]+)?\s?(?:℃|°C)$'
+    pattern: '^-?[0-9]+(?:\.[0-9]+)?(?:--?[0-9]+(?:\.[0-9]+)?)?\s?(?:℃|°C)$'
+    symbols: [room temperature, on ice]
   percentage:
     description: A concentration in percent (5%).
     units: ['%']
@@ -69,6 +72,7 @@ monitors:
     parameters:
       time: {kind: duration, required: true, description: How long to wait.}
       device: {kind: text, required: false, description: The device that is running while we wait.}
+      temp: {kind: temperature, required: false, description: The temperature the text states for the wait (room temperature, on ice, 4℃).}
   visual_state:
     description: Something visible (a colour, clarity, confluence, a completed step) must be confirmed.
     parameters:
@@ -104,6 +108,8 @@ actions:
     description: Agitate or gently swirl a container.
     parameters:
       object: {kind: text, required: true, description: The container that is swirled.}
+      time: {kind: duration, required: false, description: How long, when the text states it.}
+      speed: {kind: speed, required: false, description: The shaking or vortexing speed, when the text states it.}
   # --- liquid handling ---
   aspirate:
     category: liquid_handling
@@ -123,6 +129,7 @@ actions:
     parameters:
       source: {kind: text, required: true, description: The container it is drawn from.}
       target: {kind: text, required: true, description: The container it is expelled into.}
+      volume: {kind: volume, required: false, description: How much is moved, when the text states it.}
   discard_supernatant:
     category: liquid_handling
     description: Remove the supernatant above a pellet and send it to waste.
@@ -151,6 +158,7 @@ actions:
       force: {kind: force, required: false, description: Relative centrifugal force.}
       speed: {kind: speed, required: false, description: Rotor speed.}
       time: {kind: duration, required: true, description: Run time.}
+      temp: {kind: temperature, required: false, description: Rotor temperature, when the text states it.}
     constraints:
       - {rule: exactly_one_of, fields: [force, speed], message: set_centrifuge takes a force or a speed, not both and not neither}
   put_into_incubator:
@@ -202,6 +210,7 @@ actions:
     description: Pipette up and down below the surface a few times to bring cells back into suspension.
     parameters:
       object: {kind: text, required: true, description: The container holding the cells.}
+      volume: {kind: volume, required: false, description: The volume the cells are resuspended in, when the text states it and no addition carries it.}
   microscopic_observe:
     category: biological
     description: Look at cells or tissue in a vessel under the microscope.

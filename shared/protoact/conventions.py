@@ -56,6 +56,11 @@ CONVENTIONS: tuple[Convention, ...] = (
     Convention("implicit_steps", "an operation needs steps the text leaves implicit (put into / set / start a device, "
                "take out, move to a centrifuge tube, check under the microscope, count before diluting)",
                "the implicit program items, each with the source of the sentence that needs it", "", "", ()),
+    Convention("paper_parameters_only", "the text states a setting that only an optional field beyond the paper's "
+               "parameters would carry (a wait's or a centrifuge run's temperature, a transfer's or a resuspension's "
+               "volume, a shake's time or speed): BioP2E gold programs never write these",
+               "nothing: such settings are left out of the program (with no convention they are written, each with "
+               "its text span)", "", "", ()),
 )
 
 SETS: dict[str, tuple[str, ...]] = {

@@ -29,7 +29,9 @@ def _value_schema(kind: ValueKind, space: ActionSpace) -> dict[str, Any]:
     schema: dict[str, Any] = {"type": "string", "minLength": 1, "pattern": r"\S", "description": kind.description}
     if kind.pattern is not None:
         measured = {"pattern": kind.pattern.pattern}
-        if kind.symbolic:
+        if kind.symbols:
+            schema["anyOf"] = [measured, {"enum": list(kind.symbols)}]
+        elif kind.symbolic:
             schema["anyOf"] = [measured, {"pattern": r"^\s*[^0-9\s-]"}]
         else:
             schema["allOf"] = [measured]

@@ -22,6 +22,7 @@ class ValueKind:
     units: tuple[str, ...] = ()
     pattern: re.Pattern[str] | None = None
     symbolic: bool = False
+    symbols: tuple[str, ...] = ()  # when given, the only symbolic values admitted ("room temperature", "on ice")
     integer: bool = False
     minimum: int | None = None
     enum_of: str | None = None
@@ -49,6 +50,8 @@ class ValueKind:
             return None if text in space.actions else f"{text!r} is not an action primitive"
         if self.pattern is not None and not self.pattern.match(text):
             if self.symbolic and not text[0].isdigit() and not text.startswith("-"):
+                if self.symbols and text not in self.symbols:
+                    return f"{text!r} is not a {self.name} (symbolic values: {', '.join(self.symbols)})"
                 return None
             return f"{text!r} is not a {self.name} (expected units: {', '.join(self.units)})"
         from protoact.quantities import malformed_reason
@@ -178,7 +181,8 @@ def parse_action_space(raw: dict[str, Any], source: Path) -> ActionSpace:
             description=k.get("description", ""),
             units=tuple(k.get("units") or ()),
             pattern=re.compile(k["pattern"]) if k.get("pattern") else None,
-            symbolic=bool(k.get("symbolic", False)),
+            symbolic=bool(k.get("symbolic", False) or k.get("symbols")),
+            symbols=tuple(k.get("symbols") or ()),
             integer=bool(k.get("integer", False)),
             minimum=k.get("minimum"),
             enum_of=k.get("enum_of"),

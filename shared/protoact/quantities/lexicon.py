@@ -130,4 +130,6 @@ SYMBOLIC = (
     (Kind.TEMPERATURE, "room temperature", ("room temperature", "room temp", "room temp.", "RT", "r.t.", "R.T.",
                                             "ambient temperature")),
     (Kind.TEMPERATURE, "on ice", ("on ice", "on wet ice")),
+    (Kind.SPEED, "maximum speed", ("maximum speed", "max speed", "max. speed", "maximal speed", "full speed", "top speed",
+                                   "highest speed")),
 )

@@ -5,7 +5,7 @@ as given, its kind, value (or range, or symbolic value), canonical unit and qual
 guessed: an ambiguous reading says so (`ambiguous`) instead of choosing silently.
 `Quantity.canonical()` writes the value the way the action space spells it ("2mL", "800g",
 "1000r/min", "37℃", "1×10^6 cell/mL"); `None` when the action space has no spelling for it
-(a range of volumes, a symbolic temperature).
+(a range of cell densities, a symbolic temperature).
 """
 
 from __future__ import annotations
@@ -52,7 +52,8 @@ class Quantity:
         return self.high is not None
 
     def canonical(self) -> str | None:
-        """The action-space spelling, or None when it has none (ranges outside durations, symbols)."""
+        """The action-space spelling, or None when it has none (ranges of other kinds than durations,
+        volumes, temperatures, forces and speeds; symbols)."""
         if self.value is None:
             return None
         if self.high is not None and self.kind in (Kind.DENSITY, Kind.CELL_COUNT, Kind.COUNT):
@@ -65,7 +66,7 @@ class Quantity:
             return format_number(self.value)
         number = format_number(self.value)
         if self.high is not None:
-            if self.kind is not Kind.DURATION:
+            if self.kind not in _RANGE_KINDS:
                 return None
             number = f"{number}-{format_number(self.high)}"
         if self.unit in ("month", "year"):
@@ -97,6 +98,8 @@ class Quantity:
 
 
 _CANONICAL_AS = {"wk": "d", "°F": "℃"}
+# kinds whose ranges the action space spells ("5-10min", "1-2mL", "55-60℃", "300-400g", "1200-1500r/min")
+_RANGE_KINDS = frozenset({Kind.DURATION, Kind.VOLUME, Kind.TEMPERATURE, Kind.FORCE, Kind.SPEED})
 
 
 def _scientific(value: float, exponent: int | None) -> str:
@@ -512,7 +515,8 @@ def _symbolic_pattern(case_sensitive: bool) -> re.Pattern[str]:
     spellings = [sp for _, _, sps in SYMBOLIC for sp in sps
                  if (sp.isupper() or "/" in sp or "." in sp) == case_sensitive]
     alternatives = "|".join(re.escape(sp) for sp in sorted(spellings, key=len, reverse=True))
-    return re.compile(r"(?<![A-Za-z])(?:" + alternatives + r")(?![A-Za-z])", 0 if case_sensitive else re.I)
+    # "RT-PCR" names a method, not room temperature: a hyphen and a letter after the spelling end no symbol
+    return re.compile(r"(?<![A-Za-z])(?:" + alternatives + r")(?![A-Za-z])(?!-[A-Za-z])", 0 if case_sensitive else re.I)
 
 
 _SYMBOLIC_PATTERNS = (_symbolic_pattern(True), _symbolic_pattern(False))

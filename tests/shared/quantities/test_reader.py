@@ -59,7 +59,17 @@ def test_spans_slice_back_to_the_text():
 def test_ranges_stay_ranges_and_never_become_names():
     q = find_quantities("top up with 1-2 mL of medium")[0]
     assert (q.kind, q.value, q.high, q.unit) == (Kind.VOLUME, 1.0, 2.0, "mL")
-    assert q.canonical() is None  # the action space has no volume ranges: the parser must decide
+    assert q.canonical() == "1-2mL"  # the action space spells ranges of volumes, temperatures, forces, speeds
+    heat, spin, rotor = find_quantities("warm to 55-60 °C, spin at 300-400 x g, then at 1200-1500 rpm")
+    assert (heat.canonical(), spin.canonical(), rotor.canonical()) == ("55-60℃", "300-400g", "1200-1500r/min")
+    dens = find_quantities("seed 1-2 x 10^5 cells/mL")[0]
+    assert dens.canonical() is None  # no spelling for a range of densities: one end is not the value
+
+
+def test_symbolic_speed_and_rt_in_a_method_name():
+    q = find_quantities("spin at max speed in a microfuge")[0]
+    assert (q.kind, q.value, q.symbolic) == (Kind.SPEED, None, "maximum speed")
+    assert [x.symbolic for x in find_quantities("leave at RT, then run RT-PCR")] == ["room temperature"]
 
 
 def test_qualifiers():

@@ -353,7 +353,97 @@ def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], l
                 added_by=None if stated else ValueOrigin.by_convention("implicit_steps"))) is not None]
             subs.append(replace(sub, items=tuple(items)))
         blocks.append(replace(block, subtasks=tuple(subs), monitor_items=tuple(mon_items)))
+    if "paper_parameters_only" not in conv.SETS.get(conventions, ()):
+        blocks = attach_stated_values(blocks, [tuple(cond) for cond, _subs, _implied in block_sources], text)
     return replace(y0, blocks=tuple(blocks))
+
+
+# ------------------------------------------------------------------------------- stated settings
+# The action-space value kind a quantity of the text fills when an item of its sentence has a free field for it.
+_FILLS = {Kind.VOLUME: "volume", Kind.DURATION: "duration", Kind.TEMPERATURE: "temperature", Kind.SPEED: "speed",
+          Kind.FORCE: "force"}
+
+
+def _free_field(body: Mapping[str, Any], value_kind: str) -> str | None:
+    """The field of the item's primitive that takes a value of `value_kind` and is not set yet (for a
+    general-purpose device also its known extra keys), or None. A field whose `exactly_one_of` group
+    already has a value is not free."""
+    space = load_action_space()
+    item_kind = "monitor" if "type" in body and "action" not in body else "action"
+    spec = space.primitive(item_kind, _primitive(body))
+    if spec is None:
+        return None
+    keys = [p.name for p in spec.parameters.values() if p.kind == value_kind]
+    if spec.extra.allowed:
+        keys += [k for k, v in spec.extra.known_kinds.items() if v == value_kind]
+    for key in keys:
+        if key in body or any(key in c.fields and any(f in body for f in c.fields) for c in spec.constraints):
+            continue
+        return key
+    return None
+
+
+def _spelled(q: Quantity, value_kind: str) -> str | None:
+    """The quantity written as a value of `value_kind`, or None when the action space cannot spell it."""
+    space = load_action_space()
+    kind = space.value_kinds[value_kind]
+    value = q.canonical() if q.value is not None else (q.symbolic if kind.symbolic else None)
+    if value is None or kind.check(value, space) is not None:
+        return None
+    return value
+
+
+def attach_stated_values(blocks: list[Any], cond_sources: list[tuple[Span, ...]], text: str) -> list[Any]:
+    """A volume, duration, temperature, force or speed that the text states in an item's own sentence
+    but that no value of the program carries ("incubate at room temperature for 10 min": the wait
+    carries the 10 min; "centrifuge ... at 4 °C": the run carries the force and the time) becomes the
+    value of a free field of an item of that sentence (its action first, then its condition), with
+    the quantity's span as its origin. A value is never guessed: only what the sentence states, and
+    only into a field of its kind."""
+    claimed: list[Span] = [v.span for b in blocks for it in (*(b.monitor_items or ()), *(i for sub in b.subtasks for i in sub.items or ()))
+                           for v in it.values.values() if v.span is not None and v.origin is Origin.TEXT]
+    # (block, "sub"/"mon", subtask index, item index, own sentence spans), actions before conditions
+    slots: list[tuple[int, str, int, int, tuple[Span, ...]]] = []
+    for b, block in enumerate(blocks):
+        for k, sub in enumerate(block.subtasks):
+            for i, it in enumerate(sub.items or ()):
+                slots.append((b, "sub", k, i, it.source))
+    for b, block in enumerate(blocks):
+        cond = cond_sources[b] if b < len(cond_sources) else ()
+        for i, it in enumerate(block.monitor_items or ()):
+            if cond and it.body.get("type") != "resource_ready":
+                slots.append((b, "mon", 0, i, tuple(cond)))
+    sentences = list(dict.fromkeys(span for *_rest, own in slots for span in own))
+    updates: dict[tuple[int, str, int, int], Item] = {}
+    for sentence in sentences:
+        for q, where in _quantities(text, sentence):
+            value_kind = _FILLS.get(q.kind)
+            if value_kind is None or q.attributive or q.ambiguous or any(a < where[1] and where[0] < b for a, b in claimed):
+                continue
+            value = _spelled(q, value_kind)
+            if value is None:
+                continue
+            for b, where_kind, k, i, own in slots:
+                if sentence not in own:
+                    continue
+                key_ = (b, where_kind, k, i)
+                item = updates.get(key_) or (blocks[b].subtasks[k].items[i] if where_kind == "sub" else blocks[b].monitor_items[i])
+                key = _free_field(item.body, value_kind)
+                if key is None:
+                    continue
+                updates[key_] = replace(item, body={**item.body, key: value}, values={**item.values, key: ValueOrigin.text(*where)})
+                claimed.append(where)
+                break
+    if not updates:
+        return blocks
+    out = []
+    for b, block in enumerate(blocks):
+        mons = tuple(updates.get((b, "mon", 0, i), it) for i, it in enumerate(block.monitor_items or ()))
+        subs = tuple(sub if sub.items is None else
+                     replace(sub, items=tuple(updates.get((b, "sub", k, i), it) for i, it in enumerate(sub.items)))
+                     for k, sub in enumerate(block.subtasks))
+        out.append(replace(block, subtasks=subs, monitor_items=mons if block.monitor_items is not None else None))
+    return out
 
 
 # ------------------------------------------------------------------------------- ActSchema
@@ -399,7 +489,10 @@ def _merge(recorded: tuple[Item, ...] | None, text_bodies: list[dict[str, Any]])
     out = []
     for item, body in zip(recorded, text_bodies, strict=True):
         values = {k: v for k, v in item.values.items() if k in body and str(body[k]) == str(item.body.get(k))}
-        out.append(Item(body=dict(body), source=item.source, values=values, added_by=item.added_by))
+        # a setting the item carries from its sentence that Y1's phrasing does not spell (attach_stated_values)
+        extra = {k: v for k, v in item.body.items() if k not in body and k in item.values and item.values[k].origin is Origin.TEXT}
+        values.update({k: item.values[k] for k in extra})
+        out.append(Item(body={**body, **extra}, source=item.source, values=values, added_by=item.added_by))
     return out
 
 
