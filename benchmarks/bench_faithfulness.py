@@ -52,6 +52,7 @@ MISS_CAUSES = {
     "no_field": "read, but no item of the sentence has a field of its kind (e.g. a wait's temperature)",
     "field_other_value": "an item of the sentence has a field of its kind, holding another value of the sentence "
                          "(a second operation or a second value of the sentence not mapped to its own item)",
+    "alternative_unit": "the run carries the same setting stated the other way (rpm beside x g): one field takes one",
     "origin_elsewhere": "an item holds the same value, but its origin points to another sentence",
     "symbolic_placeholder": "the field holds a symbolic placeholder ('appropriate volume') though the sentence states it",
     "other": "other",
@@ -89,6 +90,11 @@ def classify_miss(text: str, span: tuple[int, int], sentence: tuple[int, int], i
         return "symbolic"
     if q.canonical() is None or q.bound:
         return "range_or_bound"
+    if kind in ("speed", "force"):
+        other = "force" if kind == "speed" else "speed"
+        if any(_kind_of(b, k)[0] == other and (o := v.get(k)) and o["origin"] == "text" and _overlaps(tuple(o["span"]), sentence)
+               for b, v in items for k in b if k not in ("action", "type")):
+            return "alternative_unit"
     if not any(kind in _field_kinds(b) for b, _v in items):
         return "no_field"
     for b, vals, k in holders:

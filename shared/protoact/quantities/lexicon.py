@@ -72,7 +72,7 @@ UNITS: tuple[UnitSpelling, ...] = (
     UnitSpelling("wk", Kind.DURATION, "week", ("wk", "wks", *_plural("week", "Week"))),
     UnitSpelling("month", Kind.DURATION, "month", _plural("month", "Month")),
     UnitSpelling("year", Kind.DURATION, "year", ("yr", "yrs", *_plural("year", "Year"))),
-    UnitSpelling("℃", Kind.TEMPERATURE, "degree_Celsius", ("°C", "° C", "℃", "ºC", "º C", "oC", "⁰C", "° c", "°c",
+    UnitSpelling("℃", Kind.TEMPERATURE, "degree_Celsius", ("°C", "° C", "℃", "ºC", "º C", "˚C", "˚ C", "˚c", "oC", "⁰C", "° c", "°c",
                                                          "degrees C", "degree C", "degrees Celsius", "degree Celsius",
                                                          "degrees celsius", "deg C", "deg. C", "degC", "degrees centigrade",
                                                          "C", "°", "degrees", "deg")),

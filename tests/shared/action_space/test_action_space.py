@@ -171,3 +171,17 @@ def test_a_new_primitive_is_added_by_editing_the_data_only(tmp_path):
     schema = action_program_json_schema(space)
     assert "action.vortex" in schema["$defs"]
     assert list(jsonschema.Draft202012Validator(schema).iter_errors(program)) == []
+
+
+def test_ranges_and_the_listed_symbols_validate_other_words_do_not():
+    def one(body):
+        return validate_program({"stages": [{"monitor": [], "subtasks": [body]}]})
+
+    assert one({"action": "set_centrifuge", "force": "300-400g", "time": "5-10min", "temp": "4℃"}) == []
+    assert one({"action": "set_centrifuge", "speed": "maximum speed", "time": "1min", "temp": "room temperature"}) == []
+    assert one({"action": "set_device", "device": "heat block", "temp": "55-60℃"}) == []
+    assert one({"action": "transfer_liquid", "source": "tube", "target": "new tube", "volume": "1-2mL"}) == []
+    assert one({"action": "set_centrifuge", "speed": "fast", "time": "1min"}) != []
+    assert one({"action": "set_device", "device": "heat block", "temp": "warm"}) != []
+    mon = validate_program({"stages": [{"monitor": [{"type": "wait_time", "time": "overnight", "temp": "on ice"}], "subtasks": []}]})
+    assert mon == []

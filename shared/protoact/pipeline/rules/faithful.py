@@ -101,6 +101,10 @@ _FAMILY = {Kind.VOLUME: "volume", Kind.SIZE: "volume", Kind.MASS: "g", Kind.FORC
            Kind.DENSITY: "density"}
 
 
+# kinds whose ranges the action space spells ("1-2mL", "55-60℃", "300-400g", "5-10min")
+_RANGED = frozenset({Kind.VOLUME, Kind.TEMPERATURE, Kind.FORCE, Kind.SPEED, Kind.DURATION})
+
+
 def same_quantity(q: Quantity, written: str) -> bool:
     """Does quantity `q` (read off the text) state the value `written` (a program value)?"""
     w = _one(written)
@@ -112,6 +116,8 @@ def same_quantity(q: Quantity, written: str) -> bool:
         return True
     if _FAMILY.get(q.kind, q.kind) != _FAMILY.get(w.kind, w.kind) and q.kind in _FAMILY and w.kind in _FAMILY:
         return False  # a volume never states a duration: no unit conversion (pint) to find that out
+    if (q.high is None) != (w.high is None) and q.kind in _RANGED:
+        return False  # the action space spells this range: one end of it is not what the text states
     for v in (q.value, q.high):
         if v is None:
             continue
@@ -383,6 +389,12 @@ def _free_field(body: Mapping[str, Any], value_kind: str) -> str | None:
     return None
 
 
+def _valid(body: Mapping[str, Any]) -> bool:
+    field_ = "monitor" if "type" in body and "action" not in body else "subtasks"
+    other = "subtasks" if field_ == "monitor" else "monitor"
+    return not validate_program({"stages": [{field_: [dict(body)], other: []}]})
+
+
 def _spelled(q: Quantity, value_kind: str) -> str | None:
     """The quantity written as a value of `value_kind`, or None when the action space cannot spell it."""
     space = load_action_space()
@@ -429,8 +441,8 @@ def attach_stated_values(blocks: list[Any], cond_sources: list[tuple[Span, ...]]
                 key_ = (b, where_kind, k, i)
                 item = updates.get(key_) or (blocks[b].subtasks[k].items[i] if where_kind == "sub" else blocks[b].monitor_items[i])
                 key = _free_field(item.body, value_kind)
-                if key is None:
-                    continue
+                if key is None or not _valid({**item.body, key: value}):
+                    continue  # an item the validator would refuse ("centrifuge" with no force or speed) takes nothing
                 updates[key_] = replace(item, body={**item.body, key: value}, values={**item.values, key: ValueOrigin.text(*where)})
                 claimed.append(where)
                 break

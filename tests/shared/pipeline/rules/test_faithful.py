@@ -180,3 +180,87 @@ def test_a_value_that_contradicts_its_own_sentence_takes_no_origin_from_earlier_
     third = (text.index("Spin"), len(text))
     carried = origin_of({"action": "aspirate", "object": "PBS", "amount": "5mL"}, "amount", text, (third,), "none")
     assert text[slice(*carried.span)] == "5 ml"
+
+
+# ----------------------------------------------------------------- stated settings (attach_stated_values)
+def _items(rec):
+    """(body, {key: the text its origin span points at}) of every program item."""
+    text_of = rec["_text"]
+    out = []
+    for entry, body in _values(rec):
+        spans = {k: text_of[v["span"][0]:v["span"][1]] for k, v in entry["values"].items() if v["origin"] == "text"}
+        out.append((body, spans))
+    return out
+
+
+def _rec(text, conventions="none"):
+    rec = record(text, conventions)
+    rec["_text"] = text
+    assert value_problems(text, rec["trace"], rec["program"]) == []
+    return rec
+
+
+def _one(items, label):
+    found = [(b, s) for b, s in items if (b.get("action") or b.get("type")) == label]
+    assert len(found) == 1, found
+    return found[0]
+
+
+def test_a_wait_carries_the_symbolic_temperature_its_sentence_states_with_its_span():
+    text = "1. Leave the tube on the bench at room temperature for 12 min.\n2. Add 1 mL of PBS to the tube.\n"
+    body, spans = _one(_items(_rec(text)), "wait_time")
+    assert (body["time"], body["temp"]) == ("12min", "room temperature")
+    assert spans["temp"] == "room temperature"
+
+
+def test_biop2e_leaves_such_settings_out_by_its_named_convention():
+    text = "1. Leave the tube on the bench at room temperature for 12 min.\n2. Add 1 mL of PBS to the tube.\n"
+    body, _spans = _one(_items(_rec(text, "biop2e")), "wait_time")
+    assert "temp" not in body
+    from protoact import conventions as conv
+
+    assert "paper_parameters_only" in conv.SETS["biop2e"] and "paper_parameters_only" not in conv.SETS["none"]
+
+
+def test_a_centrifuge_run_carries_its_stated_temperature():
+    text = "1. Spin the tube at 2,500 x g for 3 min at 4 °C.\n"
+    body, spans = _one(_items(_rec(text)), "set_centrifuge")
+    assert body == {"action": "set_centrifuge", "force": "2500g", "time": "3min", "temp": "4℃"}
+    assert spans["temp"] == "4 °C"
+    wait, _ = _one(_items(_rec(text)), "wait_time")
+    assert "temp" not in wait  # one stated value fills one field: the run's, not the wait's too
+
+
+def test_no_setting_is_attached_that_the_sentence_does_not_state():
+    items = _items(_rec("1. Spin the tube at 2,500 x g for 3 min.\n"))
+    assert all("temp" not in body for body, _s in items)
+
+
+def test_a_liquid_transfer_and_a_shake_carry_their_stated_volume_speed_and_time():
+    text = ("1. Add 200 µL of buffer to the tube.\n2. Transfer 40 µL of the supernatant to a new tube.\n"
+            "3. Add 1 mL of PBS to the flask and shake the flask at 120 rpm for 3 min.\n")
+    items = _items(_rec(text))
+    move, spans = _one(items, "transfer_liquid")
+    assert (move["volume"], spans["volume"]) == ("40μL", "40 µL")
+    shake, spans = _one(items, "shake")
+    assert (shake["speed"], shake["time"]) == ("120r/min", "3min")
+    assert (spans["speed"], spans["time"]) == ("120 rpm", "3 min")
+
+
+def test_ranges_stay_ranges_and_a_symbolic_speed_is_the_runs_speed():
+    text = ("1. Spin the lysate at 1,200-1,500 rpm for 4 min.\n2. Incubate the tube at 55-60 °C for 20 min.\n"
+            "3. Spin the tube at 300-400 x g for 6 min.\n4. Spin the tube at maximum speed for 2 min.\n")
+    rec = _rec(text)
+    runs = [(b, s) for b, s in _items(rec) if b.get("action") == "set_centrifuge"]
+    assert [b.get("speed") or b.get("force") for b, _s in runs] == ["1200-1500r/min", "300-400g", "maximum speed"]
+    assert [s.get("speed") or s.get("force") for _b, s in runs] == ["1,200-1,500 rpm", "300-400 x g", "maximum speed"]
+    heat, spans = _one(_items(rec), "set_device")
+    assert (heat["temp"], spans["temp"]) == ("55-60℃", "55-60 °C")
+
+
+def test_a_run_the_validator_refuses_passes_its_temperature_to_the_wait_of_its_sentence():
+    text = "1. Add 20 µL of salt solution to the tube.\n2. Spin at 4C for 30 minutes.\n3. Add 1 mL of PBS to the tube.\n"
+    items = _items(_rec(text))
+    assert not [b for b, _s in items if b.get("action") == "set_centrifuge"]  # no force or speed stated: not emitted
+    wait, spans = _one(items, "wait_time")
+    assert (wait["temp"], spans["temp"]) == ("4℃", "4C")
