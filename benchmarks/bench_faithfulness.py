@@ -11,12 +11,20 @@ prints, per split:
 - malformed values (`protoact.quantities.malformed_reason`; must be 0);
 - non-blank lines with no sentence record (`protoact.provenance.uncovered_lines`; must be 0);
 - recall of the gold Amount / Time / Temperature / Speed entities that lie in sentences whose record
-  is `mapped`: an entity counts as reached when a trace value's text span overlaps it (target >= 0.90);
+  is `mapped`: an entity counts as reached when the text span of a measured value (volume, duration,
+  temperature, force, speed, ...) overlaps it; a symbolic placeholder ("appropriate volume", whose
+  origin is the whole sentence) and a name (object, reagent) do not count (target >= 0.90). The
+  looser figure of earlier versions (any text-origin span) is printed beside it;
+- a miss breakdown: every gold entity of a mapped sentence that no value reaches, classified
+  (`classify_miss`, `MISS_CAUSES`: not read by the quantity reader, a kind no field takes, a symbolic
+  value or a range no item carries, no item of the sentence with a field of its kind, the field
+  holding another value of the sentence, ...), per gold type, with the most frequent spans;
 - sentence status counts.
 
-The rules were NOT written or tuned on WLP: they were tuned on BioP2E dev, kb and the project's
-examples/. WLP dev and train are both unseen by the rules; they are printed separately. No assertion
-on numbers: this script prints figures.
+The rules were tuned on BioP2E dev, kb and the project's examples/; the stated-settings mechanism
+(`faithful.attach_stated_values`), the ranges and symbols of the action space and the reader's
+additions of the value-recall round were developed looking at the misses of WLP train only: WLP
+dev is unseen. No assertion on numbers: this script prints figures.
 
     PROTOACT_DATA_ROOT=/work/shared .venv/bin/python benchmarks/bench_faithfulness.py [--splits dev train] [--limit N]
 """
@@ -235,7 +243,7 @@ def main() -> None:
     args = ap.parse_args()
     root = Path(get_settings().data_root) / "wlp"
     print(f"rules backend, --conventions {args.conventions}, no retrieval, no notes. The rules were tuned on BioP2E "
-          "dev/kb and examples/, NOT on WLP: both WLP splits are unseen data.")
+          "dev/kb and examples/; the value-recall mechanisms on the misses of WLP train; WLP dev is unseen data.")
     for split in args.splits:
         report(split, run_split(root / split, args.conventions, args.limit))
 

@@ -12,6 +12,11 @@ records, the final audit and the safety hook.
   written symbolically where the action space admits it ("appropriate volume"; its origin is the
   sentence that asks for the unstated amount), left out when optional, and otherwise the item is not
   emitted: the sentence record says why and a warning is given. Nothing is dropped silently.
+- `attach_stated_values`: a volume, duration, temperature, force or speed (ranges and the symbols
+  "room temperature", "on ice", "maximum speed" included) that an item's own sentence states and no
+  value carries fills a free field of its kind on an item of that sentence (a wait's temperature, a
+  centrifuge run's temperature, a transfer's volume, a shake's time), with the quantity's span as its
+  origin; skipped under the `paper_parameters_only` convention (BioP2E gold writes no such fields).
 - `sentence_records(text, ...)` accounts for every sentence of every non-blank line: mapped (with the
   program pointers, filled in at ActSchema by `link_sentences`), not_procedural, unsupported or
   not_understood, each with a reason.

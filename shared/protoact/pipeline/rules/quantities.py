@@ -6,8 +6,9 @@ Each function returns the first value of its kind (or all of them) in a text. Nu
 the reader makes of them: decimal commas ("0,5 ml" -> ``0.5mL``), thousands separators
 ("14,000xg" -> ``14000g``), scientific forms ("2e5 cells/mL"), unit spellings ("x g", "rcf", "°C",
 "degrees", "hrs", "'", "µl", "ul"). A range keeps both ends (``1-2mL``, ``5-10min``): the action
-space admits ranges of durations only, so for other kinds the validator reports it instead of the
-parser picking one end. None of these functions knows anything about a particular protocol.
+space admits ranges of durations, volumes, temperatures, forces and speeds; for other kinds the
+validator reports it instead of the parser picking one end. None of these functions knows anything
+about a particular protocol.
 """
 
 from __future__ import annotations
