@@ -12,6 +12,11 @@ records, the final audit and the safety hook.
   written symbolically where the action space admits it ("appropriate volume"; its origin is the
   sentence that asks for the unstated amount), left out when optional, and otherwise the item is not
   emitted: the sentence record says why and a warning is given. Nothing is dropped silently.
+- `attach_stated_values`: a volume, duration, temperature, force or speed (ranges and the symbols
+  "room temperature", "on ice", "maximum speed" included) that an item's own sentence states and no
+  value carries fills a free field of its kind on an item of that sentence (a wait's temperature, a
+  centrifuge run's temperature, a transfer's volume, a shake's time), with the quantity's span as its
+  origin; skipped under the `paper_parameters_only` convention (BioP2E gold writes no such fields).
 - `sentence_records(text, ...)` accounts for every sentence of every non-blank line: mapped (with the
   program pointers, filled in at ActSchema by `link_sentences`), not_procedural, unsupported or
   not_understood, each with a reason.
@@ -101,6 +106,10 @@ _FAMILY = {Kind.VOLUME: "volume", Kind.SIZE: "volume", Kind.MASS: "g", Kind.FORC
            Kind.DENSITY: "density"}
 
 
+# kinds whose ranges the action space spells ("1-2mL", "55-60℃", "300-400g", "5-10min")
+_RANGED = frozenset({Kind.VOLUME, Kind.TEMPERATURE, Kind.FORCE, Kind.SPEED, Kind.DURATION})
+
+
 def same_quantity(q: Quantity, written: str) -> bool:
     """Does quantity `q` (read off the text) state the value `written` (a program value)?"""
     w = _one(written)
@@ -112,6 +121,8 @@ def same_quantity(q: Quantity, written: str) -> bool:
         return True
     if _FAMILY.get(q.kind, q.kind) != _FAMILY.get(w.kind, w.kind) and q.kind in _FAMILY and w.kind in _FAMILY:
         return False  # a volume never states a duration: no unit conversion (pint) to find that out
+    if (q.high is None) != (w.high is None) and q.kind in _RANGED:
+        return False  # the action space spells this range: one end of it is not what the text states
     for v in (q.value, q.high):
         if v is None:
             continue
@@ -487,6 +498,8 @@ def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], l
         if [i.body for i in mon_items] != list(stage["monitor"]):
             mon_text = monitor_sentence([i.body for i in mon_items]) or block.monitor
         blocks.append(replace(block, monitor=mon_text, subtasks=tuple(subs), monitor_items=tuple(mon_items)))
+    if "paper_parameters_only" not in conv.SETS.get(conventions, ()):
+        blocks = attach_stated_values(blocks, [tuple(cond) for cond, _subs, _implied in block_sources], text)
     return settle_text(replace(y0, blocks=tuple(blocks)), program, owners)
 
 
@@ -565,6 +578,100 @@ def settle_text(y0: IntermediateParse, program: Mapping[str, Any], owners: list[
     return replace(y0, blocks=tuple(out)).renumbered()
 
 
+# ------------------------------------------------------------------------------- stated settings
+# The action-space value kind a quantity of the text fills when an item of its sentence has a free field for it.
+_FILLS = {Kind.VOLUME: "volume", Kind.DURATION: "duration", Kind.TEMPERATURE: "temperature", Kind.SPEED: "speed",
+          Kind.FORCE: "force"}
+
+
+def _free_field(body: Mapping[str, Any], value_kind: str) -> str | None:
+    """The field of the item's primitive that takes a value of `value_kind` and is not set yet (for a
+    general-purpose device also its known extra keys), or None. A field whose `exactly_one_of` group
+    already has a value is not free."""
+    space = load_action_space()
+    item_kind = "monitor" if "type" in body and "action" not in body else "action"
+    spec = space.primitive(item_kind, _primitive(body))
+    if spec is None:
+        return None
+    keys = [p.name for p in spec.parameters.values() if p.kind == value_kind]
+    if spec.extra.allowed:
+        keys += [k for k, v in spec.extra.known_kinds.items() if v == value_kind]
+    for key in keys:
+        if key in body or any(key in c.fields and any(f in body for f in c.fields) for c in spec.constraints):
+            continue
+        return key
+    return None
+
+
+def _valid(body: Mapping[str, Any]) -> bool:
+    field_ = "monitor" if "type" in body and "action" not in body else "subtasks"
+    other = "subtasks" if field_ == "monitor" else "monitor"
+    return not validate_program({"stages": [{field_: [dict(body)], other: []}]})
+
+
+def _spelled(q: Quantity, value_kind: str) -> str | None:
+    """The quantity written as a value of `value_kind`, or None when the action space cannot spell it."""
+    space = load_action_space()
+    kind = space.value_kinds[value_kind]
+    value = q.canonical() if q.value is not None else (q.symbolic if kind.symbolic else None)
+    if value is None or kind.check(value, space) is not None:
+        return None
+    return value
+
+
+def attach_stated_values(blocks: list[Any], cond_sources: list[tuple[Span, ...]], text: str) -> list[Any]:
+    """A volume, duration, temperature, force or speed that the text states in an item's own sentence
+    but that no value of the program carries ("incubate at room temperature for 10 min": the wait
+    carries the 10 min; "centrifuge ... at 4 °C": the run carries the force and the time) becomes the
+    value of a free field of an item of that sentence (its action first, then its condition), with
+    the quantity's span as its origin. A value is never guessed: only what the sentence states, and
+    only into a field of its kind."""
+    claimed: list[Span] = [v.span for b in blocks for it in (*(b.monitor_items or ()), *(i for sub in b.subtasks for i in sub.items or ()))
+                           for v in it.values.values() if v.span is not None and v.origin is Origin.TEXT]
+    # (block, "sub"/"mon", subtask index, item index, own sentence spans), actions before conditions
+    slots: list[tuple[int, str, int, int, tuple[Span, ...]]] = []
+    for b, block in enumerate(blocks):
+        for k, sub in enumerate(block.subtasks):
+            for i, it in enumerate(sub.items or ()):
+                slots.append((b, "sub", k, i, it.source))
+    for b, block in enumerate(blocks):
+        cond = cond_sources[b] if b < len(cond_sources) else ()
+        for i, it in enumerate(block.monitor_items or ()):
+            if cond and it.body.get("type") != "resource_ready":
+                slots.append((b, "mon", 0, i, tuple(cond)))
+    sentences = list(dict.fromkeys(span for *_rest, own in slots for span in own))
+    updates: dict[tuple[int, str, int, int], Item] = {}
+    for sentence in sentences:
+        for q, where in _quantities(text, sentence):
+            value_kind = _FILLS.get(q.kind)
+            if value_kind is None or q.attributive or q.ambiguous or any(a < where[1] and where[0] < b for a, b in claimed):
+                continue
+            value = _spelled(q, value_kind)
+            if value is None:
+                continue
+            for b, where_kind, k, i, own in slots:
+                if sentence not in own:
+                    continue
+                key_ = (b, where_kind, k, i)
+                item = updates.get(key_) or (blocks[b].subtasks[k].items[i] if where_kind == "sub" else blocks[b].monitor_items[i])
+                key = _free_field(item.body, value_kind)
+                if key is None or not _valid({**item.body, key: value}):
+                    continue  # an item the validator would refuse ("centrifuge" with no force or speed) takes nothing
+                updates[key_] = replace(item, body={**item.body, key: value}, values={**item.values, key: ValueOrigin.text(*where)})
+                claimed.append(where)
+                break
+    if not updates:
+        return blocks
+    out = []
+    for b, block in enumerate(blocks):
+        mons = tuple(updates.get((b, "mon", 0, i), it) for i, it in enumerate(block.monitor_items or ()))
+        subs = tuple(sub if sub.items is None else
+                     replace(sub, items=tuple(updates.get((b, "sub", k, i), it) for i, it in enumerate(sub.items)))
+                     for k, sub in enumerate(block.subtasks))
+        out.append(replace(block, subtasks=subs, monitor_items=mons if block.monitor_items is not None else None))
+    return out
+
+
 # ------------------------------------------------------------------------------- ActSchema
 def assemble(y1: IntermediateParse, conventions: str) -> tuple[dict[str, Any], list[dict[str, Any]], list[str], list[dict[str, Any]]]:
     """(program, trace, warnings, dropped) for Y1.
@@ -609,7 +716,10 @@ def _merge(recorded: tuple[Item, ...] | None, text_bodies: list[dict[str, Any]])
     for item, body in zip(recorded, text_bodies, strict=True):
         body = _keep_unnamed(item, dict(body))
         values = {k: v for k, v in item.values.items() if k in body and _same_name(str(body[k]), str(item.body.get(k)))}
-        out.append(Item(body=body, source=item.source, values=values, added_by=item.added_by))
+        # a setting the item carries from its sentence that Y1's phrasing does not spell (attach_stated_values)
+        extra = {k: v for k, v in item.body.items() if k not in body and k in item.values and item.values[k].origin is Origin.TEXT}
+        values.update({k: item.values[k] for k in extra})
+        out.append(Item(body={**body, **extra}, source=item.source, values=values, added_by=item.added_by))
     return out
 
 
