@@ -455,7 +455,7 @@ def entailed_by(body: Mapping[str, Any], sentence: str) -> bool:
         return _operates(str(body.get("device") or ""), sentence)
     if action in _UNLOADS:
         return _operates(_UNLOADS[action], sentence)
-    if action == "take_out_device":
+    if action in ("take_out_device", "put_into_device"):  # "incubate it in a heat block": in, run, out
         return _operates(str(body.get("device") or ""), sentence)
     return False
 

@@ -19,7 +19,9 @@ INCUBATOR = "incubator"
 DEVICE_HEADS = ("shaking water bath", "water bath", "shaker", "orbital shaker", "thermostatic shaker", "oven",
                 "heating block", "thermomixer", "rotator", "mixer", "vortex mixer", "dry bath", "metal bath",
                 "hybridization oven", "refrigerator", "freezer", "ultrasonic cleaner", "sonicator",
-                "cell-thawing device", "thawing device", "thawing instrument", "programmed freezer")
+                "cell-thawing device", "thawing device", "thawing instrument", "programmed freezer", "heat block",
+                "heat-block", "thermoblock", "block heater", "thermal cycler", "thermocycler", "hot plate", "heating plate",
+                "shaking incubator", "incubator shaker", "rocker", "nutator")
 FILTER_HEADS = ("strainer", "screen", "mesh", "filter", "sieve", "gauze")
 LIQUID_WORDS = ("medium", "media", "solution", "buffer", "pbs", "saline", "serum", "fbs", "trypsin", "edta",
                 "collagenase", "dispase", "hyaluronidase", "dnase", "enzyme", "reagent", "water", "ethanol",

@@ -355,3 +355,12 @@ def test_a_run_the_validator_refuses_passes_its_temperature_to_the_wait_of_its_s
     assert not [b for b, _s in items if b.get("action") == "set_centrifuge"]  # no force or speed stated: not emitted
     wait, spans = _one(items, "wait_time")
     assert (wait["temp"], spans["temp"]) == ("4℃", "4C")
+
+
+def test_an_incubation_in_a_named_device_runs_on_that_device():
+    text = "1. Incubate the tube in a heat block at 95 C for 5 min.\n2. Keep the slides in the oven at 60 C for 2 hours.\n"
+    rec = record(text)
+    devices = {b.get("device") for _, b in _values(rec) if b.get("action") in ("put_into_device", "start_device", "take_out_device")}
+    assert devices == {"heat block", "oven"}
+    assert "put_into_incubator" not in _actions(rec)
+    assert all(s["status"] == "mapped" for s in rec["sentences"])
