@@ -539,12 +539,12 @@ def settle_text(y0: IntermediateParse, program: Mapping[str, Any], owners: list[
         stage = program["stages"][b]
         subs = []
         for sub in block.subtasks:
-            if sub.items is None:
-                text = sub.text
+            text_bodies = [a for a, o in zip(stage["subtasks"], owners[b], strict=True) if o == sub.number]
+            if sub.items is None or not (sub.items or text_bodies):
+                text = sub.text  # (a line of context, e.g. fitting the strainer before the filtering line)
             elif not sub.items:
                 continue  # nothing of this line reached the program
             else:
-                text_bodies = [a for a, o in zip(stage["subtasks"], owners[b], strict=True) if o == sub.number]
                 bodies = [dict(i.body) for i in sub.items]
                 text = sub.text
                 if bodies != text_bodies and not any(x.get("action") == "repeat" for x in bodies):
