@@ -77,9 +77,29 @@ def _check_parameters(
     return problems
 
 
+_last_validated: tuple[str, ActionSpace, tuple[Violation, ...]] | None = None
+
+
 def validate_program(program: Any, space: ActionSpace | None = None) -> list[Violation]:
-    """All violations of `program` against the action space; an empty list means valid."""
+    """All violations of `program` against the action space; an empty list means valid.
+
+    The parser checks each program twice (when it removes invalid items, then at ActSchema): the last
+    program checked is remembered by its `repr` (which tells lists, tuples, ints and strings apart)."""
+    global _last_validated
     space = space or load_action_space()
+    try:
+        key = repr(program)
+    except Exception:  # an object whose repr fails: just check it
+        return _validate_program(program, space)
+    last = _last_validated  # one read: another thread may replace it meanwhile
+    if last is not None and last[0] == key and last[1] is space:
+        return list(last[2])
+    problems = _validate_program(program, space)
+    _last_validated = (key, space, tuple(problems))
+    return problems
+
+
+def _validate_program(program: Any, space: ActionSpace) -> list[Violation]:
     if not isinstance(program, dict):
         return [Violation("", "not_an_object", "an action program must be a JSON object with 'stages'")]
     problems: list[Violation] = []

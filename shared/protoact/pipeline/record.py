@@ -7,6 +7,7 @@ line of the protocol; `notes` are the reviewer-note accounts; `warnings` every s
 
 from __future__ import annotations
 
+from bisect import bisect_left, bisect_right
 from typing import Any
 
 from protoact.provenance import SentenceStatus
@@ -18,13 +19,34 @@ def _overlap(unit: tuple[int, int], spans: list[tuple[int, int]]) -> bool:
     return any(a < unit[1] and b > unit[0] for a, b in spans)
 
 
+def _overlapping_entries(units: list[tuple[int, int]], entries: list[list[tuple[int, int]]]) -> list[list[int]]:
+    """For each unit, the indices (in order) of the entries one of whose spans overlaps it. Sentence
+    units come in text order without overlaps, so each span finds its units by bisection instead of
+    every unit being tested against every span; units in any other order are tested one by one."""
+    starts = [u[0] for u in units]
+    ends = [u[1] for u in units]
+    ordered = all(starts[i] <= starts[i + 1] and ends[i] <= ends[i + 1] for i in range(len(units) - 1))
+    if not ordered:
+        return [[i for i, spans in enumerate(entries) if _overlap(u, spans)] for u in units]
+    found: list[set[int]] = [set() for _ in units]
+    for i, spans in enumerate(entries):
+        for a, b in spans:
+            # units with end > a (ends ascend) and start < b (starts ascend)
+            for k in range(bisect_right(ends, a), bisect_left(starts, b)):
+                found[k].add(i)
+    return [sorted(f) for f in found]
+
+
 def link_sentences(sentences: list[dict[str, Any]], trace: list[dict[str, Any]], dropped: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """The sentence records with the program pointers of the trace; a sentence whose items were all
     removed (a reviewer note, the audit, invalid) says so."""
     out = []
-    for rec in sentences:
-        unit = tuple(rec["span"])
-        paths = [t["path"] for t in trace if _overlap(unit, [tuple(s) for s in t["source"]])]  # type: ignore[arg-type]
+    units = [(rec["span"][0], rec["span"][1]) for rec in sentences]
+    overlapping = _overlapping_entries(units, [[(s[0], s[1]) for s in t["source"]] for t in trace])
+    dropped_spans = [(d, [(s[0], s[1]) for s in d["source"]]) for d in dropped]
+    for k, rec in enumerate(sentences):
+        unit = units[k]
+        paths = [trace[i]["path"] for i in overlapping[k]]
         new = dict(rec)
         if paths and str(rec.get("reason") or "").startswith(REFUSED):
             new["items"] = paths  # a refused item: not understood, the items that remain listed
@@ -32,7 +54,7 @@ def link_sentences(sentences: list[dict[str, Any]], trace: list[dict[str, Any]],
             new.update(status=str(SentenceStatus.MAPPED), items=paths)
             new.pop("reason", None)
         elif rec["status"] == SentenceStatus.MAPPED:
-            why = next((d["reason"] for d in dropped if _overlap(unit, [tuple(s) for s in d["source"]])), None)  # type: ignore[arg-type]
+            why = next((d["reason"] for d, spans in dropped_spans if _overlap(unit, spans)), None)  # type: ignore[arg-type]
             new.update(status=str(SentenceStatus.NOT_UNDERSTOOD), items=[],
                        reason=why or "its program items were removed (by a reviewer note or as invalid)")
         out.append(new)

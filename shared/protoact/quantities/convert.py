@@ -20,6 +20,7 @@ def registry() -> Any:
     return pint.UnitRegistry(str(DEFINITIONS), autoconvert_offset_to_baseunit=True)
 
 
+@lru_cache(maxsize=256)
 def pint_name(unit: str) -> str:
     """The pint expression for a canonical unit symbol ("mL" -> "milliliter")."""
     for spelling in UNITS:
@@ -29,6 +30,18 @@ def pint_name(unit: str) -> str:
 
 
 def convert(value: float, unit: str, to_unit: str) -> float:
+    if value == 0 or value != value:  # 0.0 and -0.0 (equal keys) and NaN: not worth a cache entry
+        return _convert(value, unit, to_unit)
+    return _converted(value, unit, to_unit)
+
+
+@lru_cache(maxsize=4096)
+def _converted(value: float, unit: str, to_unit: str) -> float:
+    # the parser compares the same few values in the same few units again and again; pint is slow
+    return _convert(value, unit, to_unit)
+
+
+def _convert(value: float, unit: str, to_unit: str) -> float:
     reg = registry()
     quantity = reg.Quantity(value, pint_name(unit))
     return float(quantity.to(pint_name(to_unit)).magnitude)

@@ -29,6 +29,7 @@ judge items the sentence says nothing about (conventions add those), so silence 
 from __future__ import annotations
 
 from collections.abc import Mapping
+from functools import lru_cache
 from typing import Any
 
 from protoact.safety import lexicon as lx
@@ -184,12 +185,23 @@ def _destination(action: str, body: Mapping[str, Any], r: Reading) -> str | None
 
 # --- negation ------------------------------------------------------------------------------------
 
+@lru_cache(maxsize=None)
+def _triggers_by_first(action: str) -> dict[str, tuple[tuple[str, ...], ...]]:
+    """The trigger lemma sequences of an action, by their first lemma (a lookup instead of a scan)."""
+    out: dict[str, list[tuple[str, ...]]] = {}
+    for e in lx.TRIGGERS.get(action) or ():
+        seq = e if isinstance(e, tuple) else (e,)
+        out.setdefault(seq[0], []).append(seq)
+    return {k: tuple(v) for k, v in out.items()}
+
+
 def _negation(action: str, r: Reading) -> str | None:
-    triggers = lx.TRIGGERS.get(action)
-    if not triggers:
+    index = _triggers_by_first(action)
+    if not index:
         return None
-    entries = [e if isinstance(e, tuple) else (e,) for e in triggers]
-    hits = [i for i in range(len(r.lemmas)) for e in entries if tuple(r.lemmas[i:i + len(e)]) == e]
+    lemmas = r.lemmas
+    hits = [i for i, lemma in enumerate(lemmas) if lemma in index
+            and any(len(e) == 1 or tuple(lemmas[i:i + len(e)]) == e for e in index[lemma])]
     if hits and all(r.negated(i) for i in hits):
         return f"the sentence says not to {r.words[hits[0]]!s}; {_name(action)} would"
     return None

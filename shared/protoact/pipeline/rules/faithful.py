@@ -25,7 +25,7 @@ from __future__ import annotations
 import re
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import replace
-from functools import lru_cache
+from functools import lru_cache, wraps
 from typing import Any
 
 from protoact import conventions as conv
@@ -134,12 +134,27 @@ def same_value(kind: str, a: str, b: str) -> bool:
     return qa is not None and same_quantity(qa, b)
 
 
+def _memo_by_spans(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """Memoise a pure function of (value, text, spans, ...): one parse asks the same question of the
+    same sentences many times (every item of a subtask, the earlier text for every carried value)."""
+    @lru_cache(maxsize=16384)
+    def cached(written: str, text: str, spans: tuple[Span, ...], kw: tuple[tuple[str, Any], ...]) -> Any:
+        return fn(written, text, spans, **dict(kw))
+
+    @wraps(fn)
+    def wrapper(written: str, text: str, spans: Iterable[Span], **kw: Any) -> Any:
+        return cached(written, text, tuple((a, b) for a, b in spans), tuple(sorted(kw.items())))
+
+    return wrapper
+
+
 def _quantities(text: str, span: Span) -> list[tuple[Quantity, Span]]:
     if span[0] == 0 and span[1] < len(text):  # "earlier in the text": the whole text read once
         return [(q, q.span) for q in _read(text, 0, len(text)) if q.span[1] <= span[1]]
     return [(q, (span[0] + q.span[0], span[0] + q.span[1])) for q in _read(text, span[0], span[1])]
 
 
+@_memo_by_spans
 def _find_quantity(written: str, text: str, spans: Iterable[Span], count: bool = False) -> Span | None:
     for span in spans:
         found = _quantities(text, span)
@@ -156,6 +171,7 @@ def _find_quantity(written: str, text: str, spans: Iterable[Span], count: bool =
     return None
 
 
+@_memo_by_spans
 def _states_other(written: str, text: str, spans: Iterable[Span]) -> bool:
     """Does a sentence of `spans` state a quantity of the written value's kind (so not this value)?"""
     w = _one(written)
@@ -173,8 +189,10 @@ def w_count(written: str) -> float:
 
 
 _WORD = re.compile(r"[A-Za-z][A-Za-z0-9-]{2,}")
+_REPEAT_WORD = re.compile(r"\b(?:repeat\w*|again|times|twice|thrice|washes|rinses)\b", re.I)
 
 
+@_memo_by_spans
 def _find_words(written: str, text: str, spans: Iterable[Span]) -> Span | None:
     words = [w for w in _WORD.findall(written) if w.lower() not in _STOP]
     for word in reversed(words):  # the head noun is usually last
@@ -209,7 +227,7 @@ def origin_of(body: Mapping[str, Any], key: str, text: str, source: tuple[Span, 
         where = _find_quantity(count, text, source, count=True)
         if where:
             return ValueOrigin.text(*where)
-        m = next((re.compile(r"\b(?:repeat\w*|again|times|twice|thrice|washes|rinses)\b", re.I).search(text, a, b) for a, b in source), None)
+        m = next((_REPEAT_WORD.search(text, a, b) for a, b in source), None)
         if m and kind == "action_name":
             return ValueOrigin.text(m.start(), m.end())
         c = conv.explaining(_primitive(body), "count", count, conventions, same_value)
@@ -325,9 +343,9 @@ def stated_by(body: Mapping[str, Any], sentence: str) -> bool:
 def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], list[tuple[Span, ...]], list[bool]]], text: str,
             conventions: str, problems: list[tuple[tuple[Span, ...], str]]) -> IntermediateParse:
     """Y0 with items on every subtask and monitor line (see the module docstring)."""
-    from protoact.pipeline.rules.mapper import ir_to_program
+    from protoact.pipeline.rules.mapper import ir_to_program_shared
 
-    program, _warnings, stats = ir_to_program(y0)
+    program, _warnings, stats = ir_to_program_shared(y0)
     owners: list[list[int]] = stats["owners"]
     if len(block_sources) != len(y0.blocks) or len(program["stages"]) != len(y0.blocks):
         return y0  # shapes differ: leave the text to be read
@@ -366,10 +384,10 @@ def assemble(y1: IntermediateParse, conventions: str) -> tuple[dict[str, Any], l
     equal, and the audit checks the rest); where they differ (an item was refused, or the text was
     edited by hand) the items win; a subtask with no items (hand-written) is mapped from its text.
     The final audit runs over the result."""
-    from protoact.pipeline.rules.mapper import ir_to_program
+    from protoact.pipeline.rules.mapper import ir_to_program_shared
 
     warnings: list[str] = []
-    prog, _w, stats = ir_to_program(y1)
+    prog, _w, stats = ir_to_program_shared(y1)
     items: list[dict[str, list[Item]]] = []
     for b, block in enumerate(y1.blocks):
         stage = prog["stages"][b]

@@ -7,6 +7,8 @@ nothing is specific to a BioP2E protocol.
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
+from functools import lru_cache, wraps
 
 # Head nouns of containers (things a pipette dispenses into / a robot moves).
 CONTAINER_HEADS = ("dish", "dishes", "flask", "flasks", "tube", "tubes", "plate", "plates", "beaker", "beakers",
@@ -62,6 +64,18 @@ def _phrase_ending(text: str, head_start: int, head_end: int) -> tuple[int, str]
     return start, phrase
 
 
+def _memo_list(fn: Callable[[str], list[tuple[int, str]]]) -> Callable[[str], list[tuple[int, str]]]:
+    """Memoise a pure reading of one text (the rules read the same clause many times); each caller
+    gets its own list."""
+    cached = lru_cache(maxsize=8192)(lambda text: tuple(fn(text)))
+
+    @wraps(fn)
+    def wrapper(text: str) -> list[tuple[int, str]]:
+        return list(cached(text))
+
+    return wrapper
+
+
 def _heads_pattern(heads: tuple[str, ...]) -> re.Pattern[str]:
     alts = "|".join(sorted((re.escape(h) for h in heads), key=len, reverse=True))
     return re.compile(rf"\b(?:{alts})\b", re.I)
@@ -72,6 +86,7 @@ _DEVICE_RE = _heads_pattern(DEVICE_HEADS + (CENTRIFUGE, INCUBATOR))
 _FILTER_RE = _heads_pattern(FILTER_HEADS)
 
 
+@_memo_list
 def containers(text: str) -> list[tuple[int, str]]:
     """Container noun phrases in order, with their start offsets ("the 25 mL screw-cap tube" ->
     "25 mL screw-cap tube"). Device words ("centrifuge" in "centrifuge tube") stay part of it."""
@@ -95,6 +110,11 @@ _BETWEEN = re.compile(r"^\s*(?:(?:the|a|an|each|every|another|its|their|all|well
 def container_after(text: str, words: tuple[str, ...]) -> str | None:
     """The container directly governed by one of `words` ("into the new culture dish" -> "new
     culture dish"); only determiners may stand between the word and the noun phrase."""
+    return _container_after(text, tuple(words))
+
+
+@lru_cache(maxsize=8192)
+def _container_after(text: str, words: tuple[str, ...]) -> str | None:
     pattern = re.compile(r"\b(?:" + "|".join(re.escape(w) for w in words) + r")\b", re.I)
     found = containers(text)
     for m in pattern.finditer(text):
@@ -104,6 +124,7 @@ def container_after(text: str, words: tuple[str, ...]) -> str | None:
     return None
 
 
+@_memo_list
 def devices(text: str) -> list[tuple[int, str]]:
     out = []
     for m in _DEVICE_RE.finditer(text):
@@ -122,6 +143,7 @@ def first_device(text: str) -> str | None:
     return found[0][1] if found else None
 
 
+@lru_cache(maxsize=8192)
 def filter_tool(text: str) -> str | None:
     """ "the 40 μm nylon strainer" -> "40μm nylon strainer"."""
     m = _FILTER_RE.search(text)
@@ -172,6 +194,7 @@ def liquid_after(text: str, start: int) -> str | None:
     return name or None
 
 
+@lru_cache(maxsize=8192)
 def is_liquid_word(text: str) -> bool:
     low = text.lower()
     return any(re.search(rf"\b{re.escape(w)}\b", low) for w in LIQUID_WORDS)

@@ -836,3 +836,22 @@ def ir_to_program(ir: IntermediateParse) -> tuple[dict[str, Any], list[str], dic
     # fix up filter folding: subtasks that only set up a filtration pointed nowhere above
     stats = {"unrecognised_subtasks": unrecognised, "rule_hits": rule_hits, "owners": owners}
     return {"stages": stages}, state.warnings, stats
+
+
+
+_last_mapped: tuple[Any, tuple[dict[str, Any], list[str], dict[str, Any]]] | None = None
+
+
+def ir_to_program_shared(ir: IntermediateParse) -> tuple[dict[str, Any], list[str], dict[str, Any]]:
+    """`ir_to_program(ir)`, computed once for consecutive calls on the same texts (ProtoRAG's itemise
+    and ActSchema's assemble map the same Y0 text when no note changed it). The mapping reads only the
+    monitor and subtask texts and numbers, so those are the key. The result is shared: read it, never
+    change it."""
+    global _last_mapped
+    key = tuple((block.monitor, tuple((sub.number, sub.text) for sub in block.subtasks)) for block in ir.blocks)
+    last = _last_mapped  # one read: another thread may replace it meanwhile
+    if last is not None and last[0] == key:
+        return last[1]
+    result = ir_to_program(ir)
+    _last_mapped = (key, result)
+    return result
