@@ -7,11 +7,19 @@
    in a temporary PYTHONPYCACHEPREFIX, as an installed package runs; where this environment sets
    PYTHONDONTWRITEBYTECODE (every run compiles the project's modules again) the default is also
    timed that way.
-2. In process: `run_pipeline` with the rules backend over every protocol of a folder set (the
-   BioP2E dev and kb protocols under $PROTOACT_DATA_ROOT/biop2e and the wlp/dev .txt files), one
-   untimed pass first (regex compilation, the exemplars' per-reference cache) and then timed
-   passes; prints protocols/s without retrieval and with retrieval from the bundled examples.
-   A protocol the rules refuse ("no recognisable steps") counts as parsed: the refusal is its result.
+2. In process: `run_pipeline` with the rules backend and `build_record` over every protocol of a
+   folder set (the BioP2E dev and kb protocols under $PROTOACT_DATA_ROOT/biop2e and the wlp/dev .txt
+   files). The process is first warmed up on other protocols (the first 40 wlp/train files: regex
+   compilation, the action space, pint, the exemplars' per-reference cache). Then:
+   - the first reading of each text (no retrieval): what a batch of new protocols gets; the caches
+     keyed by text (quantities read from a sentence, value origins) start cold for these texts;
+   - passes over texts already read (median of --passes), without and with retrieval from the
+     bundled examples: those caches hit, so these figures are higher than new protocols would give.
+   Each figure is given as wall time and as CPU time of this process (user + system), which a busy
+   shared machine disturbs less. A protocol the rules refuse ("no recognisable steps") counts as
+   parsed: the refusal is its result.
+3. Whole process, batch: `protoact parse --batch DIR --out OUT --format record --no-rag` once per
+   folder (biop2e/dev, biop2e/kb, wlp/dev) after one untimed run each; protocols/s including start-up.
 
 The machine's load average (os.getloadavg) is printed beside every figure: on a shared 2-core
 machine a load of 4 roughly halves what one process gets. No figure is asserted; this prints only.
@@ -90,10 +98,16 @@ def protocol_files(data_root: Path) -> list[Path]:
     return files
 
 
+def warm_up_files(data_root: Path, n: int = 40) -> list[Path]:
+    """Protocols outside the measured set (the first wlp/train files) to warm a process up with."""
+    return sorted((data_root / "wlp" / "train").glob("*.txt"))[:n]
+
+
 def in_process(data_root: Path, passes: int) -> None:
     from protoact.errors import InputError
     from protoact.pipeline import run_pipeline
     from protoact.pipeline.backends import get_backend
+    from protoact.pipeline.record import build_record
     from protoact.pipeline.retrieval import open_retriever
 
     files = protocol_files(data_root)
@@ -101,31 +115,72 @@ def in_process(data_root: Path, passes: int) -> None:
         print(f"== in process: no protocols under {data_root} (biop2e/*/*/original_protocol.txt, wlp/dev/*.txt)")
         return
     texts = [f.read_text(encoding="utf-8") for f in files]
+    warm = [f.read_text(encoding="utf-8") for f in warm_up_files(data_root)]
     n_biop2e = sum(1 for f in files if "biop2e" in f.parts)
-    print(f"== in process: {len(texts)} protocols ({n_biop2e} BioP2E dev+kb, {len(texts) - n_biop2e} wlp/dev)")
+    print(f"== in process: {len(texts)} protocols ({n_biop2e} BioP2E dev+kb, {len(texts) - n_biop2e} wlp/dev), "
+          f"run_pipeline + build_record; wall and CPU (user+system of this process) per pass")
     engine = get_backend("rules")
     retriever = open_retriever(None)
 
-    def one_pass(use_rag: bool) -> tuple[float, int]:
+    def one_pass(batch: list[str], use_rag: bool) -> tuple[float, float, int]:
         refused = 0
-        started = time.perf_counter()
-        for text in texts:
+        wall, cpu = time.perf_counter(), time.process_time()
+        for text in batch:
             try:
-                run_pipeline(text, None, backend=engine, retriever=retriever if use_rag else None, use_rag=use_rag)
+                build_record(run_pipeline(text, None, backend=engine, retriever=retriever if use_rag else None,
+                                          use_rag=use_rag))
             except InputError:
                 refused += 1
-        return time.perf_counter() - started, refused
+        return time.perf_counter() - wall, time.process_time() - cpu, refused
 
+    def rate(seconds: float) -> str:
+        return f"{len(texts) / seconds:6.1f}/s" if seconds > 0 else "   inf/s"
+
+    # Warm-up on other protocols: regex compilation, the action space, pint, the exemplars' cache.
+    # The first pass over the measured set then reads each text for the first time (the caches keyed
+    # by text are cold, as in a batch of new protocols); later passes read texts already seen, so
+    # those caches hit and the figure is higher than a batch of new protocols would give.
+    for use_rag in (False, True):
+        one_pass(warm, use_rag)
     for name, use_rag in (("rules, no retrieval", False), ("rules, retrieval from examples/", True)):
-        first, refused = one_pass(use_rag)
-        timed = []
         before = load()
-        for _ in range(passes):
-            timed.append(one_pass(use_rag)[0])
-        best, median = min(timed), statistics.median(timed)
-        print(f"  {name:<34} {len(texts) / median:7.1f} protocols/s (median of {passes} passes, "
-              f"{median * 1000 / len(texts):.1f} ms each; best {len(texts) / best:.1f}/s; untimed first pass "
-              f"{len(texts) / first:.1f}/s); {refused} refused as having no steps  [{before} -> {load()}]")
+        if not use_rag:
+            wall, cpu, refused = one_pass(texts, use_rag)
+            print(f"  {name:<34} first reading of each text: {rate(wall)} wall ({wall * 1000 / len(texts):.1f} ms "
+                  f"each), {rate(cpu)} CPU; {refused} refused as having no steps  [{before} -> {load()}]")
+            before = load()
+        else:
+            one_pass(texts, use_rag)  # retrieval results for these texts, untimed
+        timed = [one_pass(texts, use_rag) for _ in range(passes)]
+        wall = statistics.median(t[0] for t in timed)
+        cpu = statistics.median(t[1] for t in timed)
+        print(f"  {name:<34} texts seen before (median of {passes}): {rate(wall)} wall, {rate(cpu)} CPU; "
+              f"best {rate(min(t[0] for t in timed))} wall  [{before} -> {load()}]")
+
+
+def cli_batch(data_root: Path) -> None:
+    """`protoact parse --batch DIR --out OUT --format record --no-rag` over the same folders, whole process."""
+    folders = [data_root / "biop2e" / "dev", data_root / "biop2e" / "kb", data_root / "wlp" / "dev"]
+    folders = [f for f in folders if f.is_dir()]
+    if not folders:
+        return
+    print("== whole process: protoact parse --batch DIR --out OUT --format record --no-rag --no-progress "
+          "(one process per folder, start-up included)")
+    with tempfile.TemporaryDirectory(prefix="bench_parse_batch_") as out:
+        env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+        env["PYTHONPYCACHEPREFIX"] = str(Path(out) / "pyc")
+        before = load()
+        wall = cpu = 0.0
+        parsed = 0
+        for k, folder in enumerate(folders):
+            cmd = [*protoact_command(), "parse", "--batch", str(folder), "--out", str(Path(out) / str(k)),
+                   "--format", "record", "--no-rag", "--no-progress"]
+            run_once(cmd, env)  # warm-up: bytecode
+            w, c, _rss, status = run_once(cmd, env)
+            wall, cpu = wall + w, cpu + c
+            parsed += len(list((Path(out) / str(k)).glob("*.json"))) - 1  # less summary.json
+        print(f"  {parsed} protocols in {len(folders)} processes: {parsed / wall:.1f}/s wall ({wall:.1f} s), "
+              f"{parsed / cpu:.1f}/s CPU  [{before} -> {load()}]")
 
 
 def main() -> None:
@@ -135,13 +190,16 @@ def main() -> None:
     ap.add_argument("--passes", type=int, default=2, help="timed in-process passes over the folder set")
     ap.add_argument("--data-root", type=Path, default=Path(os.environ.get("PROTOACT_DATA_ROOT", REPO.parent / "shared")))
     ap.add_argument("--skip-process", action="store_true")
-    ap.add_argument("--skip-batch", action="store_true")
+    ap.add_argument("--skip-batch", action="store_true", help="skip the in-process figures")
+    ap.add_argument("--skip-cli-batch", action="store_true", help="skip the whole-process --batch figure")
     args = ap.parse_args()
     print(f"python {sys.version.split()[0]}; {load()}")
     if not args.skip_process:
         whole_process(args.protocol.resolve(), args.runs)
     if not args.skip_batch:
         in_process(args.data_root, args.passes)
+    if not args.skip_cli_batch:
+        cli_batch(args.data_root)
 
 
 if __name__ == "__main__":

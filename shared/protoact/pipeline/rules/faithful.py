@@ -23,6 +23,7 @@ records, the final audit and the safety hook.
 from __future__ import annotations
 
 import re
+from bisect import bisect_left
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import replace
 from functools import lru_cache, wraps
@@ -69,9 +70,14 @@ _STOP = frozenset(["the", "a", "an", "of", "in", "into", "to", "from", "with", "
 # ------------------------------------------------------------------------------- value origins
 def _kind_of(body: Mapping[str, Any], key: str) -> tuple[str, bool]:
     """(value kind, required) of a parameter of an action or monitor body."""
-    space = load_action_space()
     item_kind = "monitor" if "type" in body and "action" not in body else "action"
-    spec = space.primitive(item_kind, str(body.get("type" if item_kind == "monitor" else "action")))
+    return _kind_of_label(item_kind, str(body.get("type" if item_kind == "monitor" else "action")), key)
+
+
+@lru_cache(maxsize=4096)
+def _kind_of_label(item_kind: str, label: str, key: str) -> tuple[str, bool]:
+    space = load_action_space()
+    spec = space.primitive(item_kind, label)  # type: ignore[arg-type]
     if spec is None:
         return "text", False
     vk = space.kind_of(spec, key)
@@ -562,8 +568,9 @@ def sentence_records(text: str, clause_units: Mapping[Span, list[str]], op_units
                   for s in it.source]
     records = []
     lists = list_units(text)
+    touches_item = _overlap_test(item_spans)
     for unit in sentence_units(text):
-        overlaps = _overlap(unit, item_spans)
+        overlaps = touches_item(unit)
         body = text[unit[0]:unit[1]]
         problem = next((r for src, r in problems if _overlap(unit, list(src))), None)
         if problem:  # an item of this sentence was refused: the sentence is not understood (others may remain)
@@ -615,6 +622,23 @@ def _unmapped(unit: Span, body: str) -> SentenceRecord:
 
 def _overlap(unit: Span, spans: list[Span] | list[tuple[int, int]]) -> bool:
     return any(a < unit[1] and b > unit[0] for a, b in spans)
+
+
+def _overlap_test(spans: list[Span]) -> Callable[[Span], bool]:
+    """`lambda unit: _overlap(unit, spans)` for many units: the spans sorted by start with the running
+    maximum of their ends, so that each unit is one bisection (some span starting before the unit ends
+    must end after it starts)."""
+    ordered = sorted((a, b) for a, b in spans)
+    starts = [a for a, _b in ordered]
+    reach: list[int] = []
+    for _a, b in ordered:
+        reach.append(b if not reach or b > reach[-1] else reach[-1])
+
+    def test(unit: Span) -> bool:
+        k = bisect_left(starts, unit[1])
+        return k > 0 and reach[k - 1] > unit[0]
+
+    return test
 
 
 def value_problems(text: str, trace: list[dict[str, Any]], program: dict[str, Any]) -> list[str]:
