@@ -35,6 +35,7 @@ from protoact.action_space.spec import load_action_space
 from protoact.ir import IntermediateParse
 from protoact.provenance import Item, Origin, SentenceRecord, SentenceStatus, Span, ValueOrigin, trace_entry
 from protoact.quantities import Kind, Quantity, find_quantities
+from protoact.quantities.convert import convert
 
 ItemCheck = Callable[[dict[str, Any], str], "str | None"]
 
@@ -114,7 +115,8 @@ def same_quantity(q: Quantity, written: str) -> bool:
         return False
     if q.value is None or w.value is None:
         return bool(q.symbolic and w.symbolic and q.symbolic == w.symbolic)
-    if q.canonical() is not None and q.canonical() == w.canonical():
+    spelled = q.canonical()
+    if spelled is not None and spelled == w.canonical():
         return True
     if _FAMILY.get(q.kind, q.kind) != _FAMILY.get(w.kind, w.kind) and q.kind in _FAMILY and w.kind in _FAMILY:
         return False  # a volume never states a duration: no unit conversion (pint) to find that out
@@ -125,7 +127,7 @@ def same_quantity(q: Quantity, written: str) -> bool:
             if q.unit == w.unit:
                 same = abs(v - w.value) < 1e-9
             else:
-                same = abs(replace(q, value=v).to(w.unit) - w.value) <= 1e-6 * max(1.0, abs(w.value))
+                same = abs(convert(v, q.unit, w.unit) - w.value) <= 1e-6 * max(1.0, abs(w.value))  # = replace(q, value=v).to(...)
         except Exception:  # units of different dimensions (pint) or unknown to pint
             same = q.unit == w.unit and abs(v - w.value) < 1e-9
         if same:
