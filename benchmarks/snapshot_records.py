@@ -7,6 +7,8 @@ for `--conventions none` and `biop2e`, with and without retrieval from the bundl
 
     PROTOACT_DATA_ROOT=../shared .venv/bin/python benchmarks/snapshot_records.py write /tmp/before
     PROTOACT_DATA_ROOT=../shared .venv/bin/python benchmarks/snapshot_records.py compare /tmp/before /tmp/after
+
+`write --jobs N` parses with N worker processes (`protoact parse --batch --jobs N`).
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ def folders(data_root: Path) -> list[tuple[str, Path]]:
             ("wlp-dev", data_root / "wlp" / "dev")]
 
 
-def write(out: Path, data_root: Path) -> None:
+def write(out: Path, data_root: Path, jobs: int = 1) -> None:
     from protoact.cli.batch import run_batch
 
     started = time.perf_counter()
@@ -36,7 +38,7 @@ def write(out: Path, data_root: Path) -> None:
                     sys.exit(f"{folder}: not found (set PROTOACT_DATA_ROOT)")
                 dest = out / f"{conventions}-{'norag' if no_rag else 'rag'}" / label
                 run_batch(folder, dest, backend="rules", fmt="record", conventions=conventions, kb=None,
-                          no_rag=no_rag, top_k=5, progress=False)
+                          no_rag=no_rag, top_k=5, progress=False, jobs=jobs)
     files = sum(1 for _ in out.rglob("*.json"))
     print(f"wrote {files} files under {out} in {time.perf_counter() - started:.1f} s")
 
@@ -59,13 +61,14 @@ def main() -> None:
     sub = ap.add_subparsers(dest="cmd", required=True)
     w = sub.add_parser("write")
     w.add_argument("out", type=Path)
+    w.add_argument("--jobs", type=int, default=1, help="worker processes per batch (the outputs must not change)")
     w.add_argument("--data-root", type=Path, default=Path(os.environ.get("PROTOACT_DATA_ROOT", REPO.parent / "shared")))
     c = sub.add_parser("compare")
     c.add_argument("a", type=Path)
     c.add_argument("b", type=Path)
     args = ap.parse_args()
     if args.cmd == "write":
-        write(args.out, args.data_root)
+        write(args.out, args.data_root, args.jobs)
     else:
         sys.exit(compare(args.a, args.b))
 

@@ -218,10 +218,12 @@ def parse(
     batch: Annotated[Path | None, typer.Option("--batch", help="Parse every NAME.txt or <slug>/original_protocol.txt under "
                                                "this folder into --out/NAME.json")] = None,
     progress: Annotated[bool, typer.Option("--progress/--no-progress", help="Progress bar (--batch)")] = True,
+    jobs: Annotated[int, typer.Option("--jobs", min=1, help="Worker processes for --batch (default 1; the outputs "
+                                                            "are the same with any number)")] = 1,
 ) -> None:
     """Parse a protocol into Y0 (and Y1 with notes) and a validated action program.
 
-    With --batch, every protocol under the folder is parsed in one process; a file that fails gets
+    With --batch, every protocol under the folder is parsed in one process (--jobs N: N processes); a file that fails gets
     OUTDIR/NAME.error.json and the rest go on; the exit code is 1 only when every file failed."""
     if batch is not None:
         from protoact.cli.batch import run_batch
@@ -231,7 +233,7 @@ def parse(
         if fmt not in (None, OutputFormat.json, OutputFormat.record):
             fail("--batch writes --format json or record")
         ok = run_batch(batch, out, backend=backend, fmt=(fmt or OutputFormat.json).value, conventions=conventions.value,
-                       kb=kb, no_rag=no_rag, top_k=top_k, progress=progress)
+                       kb=kb, no_rag=no_rag, top_k=top_k, progress=progress, jobs=jobs)
         if not ok:
             raise typer.Exit(1)
         return

@@ -47,3 +47,23 @@ def test_parse_record_to_file(tmp_path):
     spin = next(t for t in rec["trace"] if t["values"].get("force"))
     a, b = spin["values"]["force"]["span"]
     assert p.read_text(encoding="utf-8")[a:b] == "150 x g"
+
+
+def test_batch_with_worker_processes_writes_what_one_process_writes(tmp_path):
+    src = tmp_path / "in"
+    (src / "seed-plate").mkdir(parents=True)
+    (src / "wash.txt").write_text("1. Rinse the dish two times with 3 mL of warm PBS.\n", encoding="utf-8")
+    (src / "spin.txt").write_text("1. Spin the cell suspension at 250 x g for 6 min.\n2. Remove the supernatant.\n",
+                                  encoding="utf-8")
+    (src / "seed-plate" / "original_protocol.txt").write_text("Seed the cells into a 6-well plate and incubate at 37 °C.\n",
+                                                             encoding="utf-8")
+    (src / "broken.txt").write_bytes(b"\x00\x01\x02")
+    outputs = {}
+    for jobs in (1, 2):
+        out = tmp_path / f"out{jobs}"
+        result = protoact("parse", "--batch", src, "--out", out, "--format", "record", "--no-rag", "--no-progress",
+                          "--jobs", jobs)
+        assert result.returncode == 0, result.stderr
+        outputs[jobs] = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert sorted(outputs[2]) == ["broken.error.json", "seed-plate.json", "spin.json", "summary.json", "wash.json"]
+    assert outputs[2] == outputs[1]
