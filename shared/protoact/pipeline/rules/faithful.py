@@ -28,9 +28,10 @@ records, the final audit and the safety hook.
 from __future__ import annotations
 
 import re
+from bisect import bisect_left
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import replace
-from functools import lru_cache
+from functools import lru_cache, wraps
 from typing import Any
 
 from protoact import conventions as conv
@@ -39,6 +40,7 @@ from protoact.action_space.spec import load_action_space
 from protoact.ir import IntermediateParse
 from protoact.provenance import Item, Origin, SentenceRecord, SentenceStatus, Span, ValueOrigin, trace_entry
 from protoact.quantities import Kind, Quantity, find_quantities
+from protoact.quantities.convert import convert
 
 ItemCheck = Callable[[dict[str, Any], str], "str | None"]
 
@@ -74,9 +76,14 @@ _STOP = frozenset(["the", "a", "an", "of", "in", "into", "to", "from", "with", "
 # ------------------------------------------------------------------------------- value origins
 def _kind_of(body: Mapping[str, Any], key: str) -> tuple[str, bool]:
     """(value kind, required) of a parameter of an action or monitor body."""
-    space = load_action_space()
     item_kind = "monitor" if "type" in body and "action" not in body else "action"
-    spec = space.primitive(item_kind, str(body.get("type" if item_kind == "monitor" else "action")))
+    return _kind_of_label(item_kind, str(body.get("type" if item_kind == "monitor" else "action")), key)
+
+
+@lru_cache(maxsize=4096)
+def _kind_of_label(item_kind: str, label: str, key: str) -> tuple[str, bool]:
+    space = load_action_space()
+    spec = space.primitive(item_kind, label)  # type: ignore[arg-type]
     if spec is None:
         return "text", False
     vk = space.kind_of(spec, key)
@@ -117,7 +124,8 @@ def same_quantity(q: Quantity, written: str) -> bool:
         return False
     if q.value is None or w.value is None:
         return bool(q.symbolic and w.symbolic and q.symbolic == w.symbolic)
-    if q.canonical() is not None and q.canonical() == w.canonical():
+    spelled = q.canonical()
+    if spelled is not None and spelled == w.canonical():
         return True
     if _FAMILY.get(q.kind, q.kind) != _FAMILY.get(w.kind, w.kind) and q.kind in _FAMILY and w.kind in _FAMILY:
         return False  # a volume never states a duration: no unit conversion (pint) to find that out
@@ -130,7 +138,7 @@ def same_quantity(q: Quantity, written: str) -> bool:
             if q.unit == w.unit:
                 same = abs(v - w.value) < 1e-9
             else:
-                same = abs(replace(q, value=v).to(w.unit) - w.value) <= 1e-6 * max(1.0, abs(w.value))
+                same = abs(convert(v, q.unit, w.unit) - w.value) <= 1e-6 * max(1.0, abs(w.value))  # = replace(q, value=v).to(...)
         except Exception:  # units of different dimensions (pint) or unknown to pint
             same = q.unit == w.unit and abs(v - w.value) < 1e-9
         if same:
@@ -145,12 +153,27 @@ def same_value(kind: str, a: str, b: str) -> bool:
     return qa is not None and same_quantity(qa, b)
 
 
+def _memo_by_spans(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """Memoise a pure function of (value, text, spans, ...): one parse asks the same question of the
+    same sentences many times (every item of a subtask, the earlier text for every carried value)."""
+    @lru_cache(maxsize=16384)
+    def cached(written: str, text: str, spans: tuple[Span, ...], kw: tuple[tuple[str, Any], ...]) -> Any:
+        return fn(written, text, spans, **dict(kw))
+
+    @wraps(fn)
+    def wrapper(written: str, text: str, spans: Iterable[Span], **kw: Any) -> Any:
+        return cached(written, text, tuple((a, b) for a, b in spans), tuple(sorted(kw.items())))
+
+    return wrapper
+
+
 def _quantities(text: str, span: Span) -> list[tuple[Quantity, Span]]:
     if span[0] == 0 and span[1] < len(text):  # "earlier in the text": the whole text read once
         return [(q, q.span) for q in _read(text, 0, len(text)) if q.span[1] <= span[1]]
     return [(q, (span[0] + q.span[0], span[0] + q.span[1])) for q in _read(text, span[0], span[1])]
 
 
+@_memo_by_spans
 def _find_quantity(written: str, text: str, spans: Iterable[Span], count: bool = False) -> Span | None:
     for span in spans:
         found = _quantities(text, span)
@@ -167,6 +190,7 @@ def _find_quantity(written: str, text: str, spans: Iterable[Span], count: bool =
     return None
 
 
+@_memo_by_spans
 def _states_other(written: str, text: str, spans: Iterable[Span]) -> bool:
     """Does a sentence of `spans` state a quantity of the written value's kind (so not this value)?"""
     w = _one(written)
@@ -184,8 +208,10 @@ def w_count(written: str) -> float:
 
 
 _WORD = re.compile(r"[A-Za-z][A-Za-z0-9-]{2,}")
+_REPEAT_WORD = re.compile(r"\b(?:repeat\w*|again|times|twice|thrice|washes|rinses)\b", re.I)
 
 
+@_memo_by_spans
 def _find_words(written: str, text: str, spans: Iterable[Span]) -> Span | None:
     words = [w for w in _WORD.findall(written) if w.lower() not in _STOP]
     for word in reversed(words):  # the head noun is usually last
@@ -220,7 +246,7 @@ def origin_of(body: Mapping[str, Any], key: str, text: str, source: tuple[Span, 
         where = _find_quantity(count, text, source, count=True)
         if where:
             return ValueOrigin.text(*where)
-        m = next((re.compile(r"\b(?:repeat\w*|again|times|twice|thrice|washes|rinses)\b", re.I).search(text, a, b) for a, b in source), None)
+        m = next((_REPEAT_WORD.search(text, a, b) for a, b in source), None)
         if m and kind == "action_name":
             return ValueOrigin.text(m.start(), m.end())
         c = conv.explaining(_primitive(body), "count", count, conventions, same_value)
@@ -464,9 +490,9 @@ def entailed_by(body: Mapping[str, Any], sentence: str) -> bool:
 def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], list[tuple[Span, ...]], list[bool]]], text: str,
             conventions: str, problems: list[tuple[tuple[Span, ...], str]]) -> IntermediateParse:
     """Y0 with items on every subtask and monitor line (see the module docstring)."""
-    from protoact.pipeline.rules.mapper import ir_to_program
+    from protoact.pipeline.rules.mapper import ir_to_program_shared
 
-    program, _warnings, stats = ir_to_program(y0)
+    program, _warnings, stats = ir_to_program_shared(y0)
     owners: list[list[int]] = stats["owners"]
     if len(block_sources) != len(y0.blocks) or len(program["stages"]) != len(y0.blocks):
         return y0  # shapes differ: leave the text to be read
@@ -682,10 +708,10 @@ def assemble(y1: IntermediateParse, conventions: str) -> tuple[dict[str, Any], l
     equal, and the audit checks the rest); where they differ (an item was refused, or the text was
     edited by hand) the items win; a subtask with no items (hand-written) is mapped from its text.
     The final audit runs over the result."""
-    from protoact.pipeline.rules.mapper import ir_to_program
+    from protoact.pipeline.rules.mapper import ir_to_program_shared
 
     warnings: list[str] = []
-    prog, _w, stats = ir_to_program(y1)
+    prog, _w, stats = ir_to_program_shared(y1)
     items: list[dict[str, list[Item]]] = []
     for b, block in enumerate(y1.blocks):
         stage = prog["stages"][b]
@@ -885,8 +911,9 @@ def sentence_records(text: str, clause_units: Mapping[Span, list[str]], op_units
                   for s in it.source]
     records = []
     lists = list_units(text)
+    touches_item = _overlap_test(item_spans)
     for unit in sentence_units(text):
-        overlaps = _overlap(unit, item_spans)
+        overlaps = touches_item(unit)
         body = text[unit[0]:unit[1]]
         problem = next((r for src, r in problems if _overlap(unit, list(src))), None)
         if problem:  # an item of this sentence was refused: the sentence is not understood (others may remain)
@@ -938,6 +965,23 @@ def _unmapped(unit: Span, body: str) -> SentenceRecord:
 
 def _overlap(unit: Span, spans: list[Span] | list[tuple[int, int]]) -> bool:
     return any(a < unit[1] and b > unit[0] for a, b in spans)
+
+
+def _overlap_test(spans: list[Span]) -> Callable[[Span], bool]:
+    """`lambda unit: _overlap(unit, spans)` for many units: the spans sorted by start with the running
+    maximum of their ends, so that each unit is one bisection (some span starting before the unit ends
+    must end after it starts)."""
+    ordered = sorted((a, b) for a, b in spans)
+    starts = [a for a, _b in ordered]
+    reach: list[int] = []
+    for _a, b in ordered:
+        reach.append(b if not reach or b > reach[-1] else reach[-1])
+
+    def test(unit: Span) -> bool:
+        k = bisect_left(starts, unit[1])
+        return k > 0 and reach[k - 1] > unit[0]
+
+    return test
 
 
 def value_problems(text: str, trace: list[dict[str, Any]], program: dict[str, Any]) -> list[str]:
