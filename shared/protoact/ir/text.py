@@ -37,11 +37,12 @@ def parse_ir(text: str, *, strict: bool = True, source: str | None = None) -> In
     expected_number = 1
     blank_run = 0
 
-    def close_block(line_no: int) -> None:
+    def close_block(line_no: int, last: bool = False) -> None:
         nonlocal current_monitor, current_subs
         if current_monitor is None:
             return
-        if not current_subs:
+        # only the last block may have no subtasks: a protocol can end by waiting ("leave for 5 min")
+        if not current_subs and not (last and blocks):
             raise IRSyntaxError("monitor condition has no subtasks", line=line_no, source=source)
         blocks.append(IRBlock(monitor=current_monitor, subtasks=tuple(current_subs)))
         current_monitor, current_subs = None, []
@@ -88,7 +89,7 @@ def parse_ir(text: str, *, strict: bool = True, source: str | None = None) -> In
             current_subs[-1] = IRSubtask(last.number, f"{last.text} {line}")
         elif current_monitor is not None:
             current_monitor = f"{current_monitor} {line}"
-    close_block(len(lines))
+    close_block(len(lines), last=True)
     if not blocks:
         raise IRSyntaxError("no 'Monitor Condition:' block found", line=1, source=source)
     parse = IntermediateParse(blocks=tuple(blocks), trailing_newline=trailing_newline)

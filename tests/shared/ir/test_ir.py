@@ -52,3 +52,12 @@ def test_lenient_mode_reads_llm_output_and_renumbers():
 def test_from_lists_numbers_globally():
     parse = IntermediateParse.from_lists([("a", ["x", "y"]), ("b", ["z"])])
     assert write_ir(parse) == "Monitor Condition: a\nSubtask 1: x\nSubtask 2: y\n\nMonitor Condition: b\nSubtask 3: z"
+
+
+def test_only_the_last_block_may_end_with_no_subtasks():
+    text = "Monitor Condition: PBS is ready.\nSubtask 1: Add PBS.\n\nMonitor Condition: The cells have stood for 5 min."
+    parsed = parse_ir(text)
+    assert [len(b.subtasks) for b in parsed.blocks] == [1, 0]
+    assert write_ir(parsed) == text
+    with pytest.raises(IRSyntaxError, match="no subtasks"):
+        parse_ir("Monitor Condition: The cells have stood for 5 min.")

@@ -656,7 +656,9 @@ def plan(initial: str | None, ops: list[Op], full_text: str = "", initial_span: 
 def _assemble(p: Planner, sources_out: list | None = None) -> IntermediateParse:
     blocks = []
     for b in p.blocks:
-        if not b.subtasks:
+        # a block with no subtasks is dropped, except a last one that waits for something (a final
+        # "incubate for 5 min" has no step after it, and the wait is still part of the protocol)
+        if not b.subtasks and not (b is p.blocks[-1] and b.conditions):
             continue
         if sources_out is not None:
             sources_out.append((tuple(dict.fromkeys(b.condition_sources)), list(b.sources), list(b.implied)))

@@ -364,3 +364,9 @@ def test_an_incubation_in_a_named_device_runs_on_that_device():
     assert devices == {"heat block", "oven"}
     assert "put_into_incubator" not in _actions(rec)
     assert all(s["status"] == "mapped" for s in rec["sentences"])
+
+
+def test_a_final_wait_is_kept_as_a_last_stage():
+    rec = record("1. Add 200 ul of buffer to the tube.\n2. Leave it for 5 min at room temperature.\n")
+    last = rec["program"]["stages"][-1]
+    assert last["subtasks"] == [] and last["monitor"][0]["type"] == "wait_time" and last["monitor"][0]["time"] == "5min"
