@@ -111,14 +111,15 @@ class Draft:
         return removed
 
     def drop_empty_blocks(self) -> None:
-        self.blocks = [b for b in self.blocks if b.steps]
+        last = len(self.blocks) - 1
+        self.blocks = [b for k, b in enumerate(self.blocks) if b.steps or (k == last and b.monitor_items)]
 
     def to_ir(self) -> IntermediateParse:
         numbers = self.numbers()
         blocks = []
-        for block in self.blocks:
-            if not block.steps:
-                continue
+        for k, block in enumerate(self.blocks):
+            if not block.steps and not (k == len(self.blocks) - 1 and block.monitor_items):
+                continue  # (a last block that only waits, with its monitor items, stays: see parse_ir)
             subs = tuple(IRSubtask(numbers[s.id], self._text(s, numbers), s.items) for s in block.steps)
             blocks.append(IRBlock(block.monitor, subs, block.monitor_items))
         return IntermediateParse(blocks=tuple(blocks)).renumbered()

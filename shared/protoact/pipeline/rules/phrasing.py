@@ -209,6 +209,14 @@ def waited(subject: str, time: str, device: str | None) -> str:
     return f"The {subject} {has} been allowed to stand for {t}."
 
 
+_WAITED = re.compile(r"has completed the .+ (?:centrifugation|operation)\.$|been cultured for |been allowed to stand for ")
+
+
+def is_wait(condition: str) -> bool:
+    """Is this condition one `waited` wrote (a wait the protocol states)?"""
+    return _WAITED.search(condition) is not None
+
+
 def removed(liquid: str, container: str) -> str:
     return f"Most of the {liquid} has been removed from {_the(container)}."
 

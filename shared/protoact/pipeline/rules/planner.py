@@ -658,7 +658,7 @@ def _assemble(p: Planner, sources_out: list | None = None) -> IntermediateParse:
     for b in p.blocks:
         # a block with no subtasks is dropped, except a last one that waits for something (a final
         # "incubate for 5 min" has no step after it, and the wait is still part of the protocol)
-        if not b.subtasks and not (b is p.blocks[-1] and b.conditions):
+        if not b.subtasks and not (b is p.blocks[-1] and any(ph.is_wait(c) for c in b.conditions)):
             continue
         if sources_out is not None:
             sources_out.append((tuple(dict.fromkeys(b.condition_sources)), list(b.sources), list(b.implied)))
