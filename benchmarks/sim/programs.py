@@ -31,9 +31,9 @@ def main() -> None:
 
         policy = PolicyClient(a.policy_server)
     files = sorted(Path(a.programs).glob("*/action_function_annotation.json"))
-    totals = {"total": 0, "physical": 0, "symbolic": 0, "unsupported": 0, "physical_succeeded": 0,
-              "substitutions": 0, "physical_without_substitution": 0}
-    rows, unsupported = [], {}
+    totals = {"total": 0, "program_steps": 0, "replayed_by_repeat": 0, "physical": 0, "symbolic": 0,
+              "unsupported": 0, "physical_succeeded": 0, "substitutions": 0, "physical_without_substitution": 0}
+    rows, unsupported, failed, physical_by = [], {}, {}, {}
     t0 = time.perf_counter()
     print("| program | steps | physical | succeeded | symbolic | unsupported | substitutions |")
     print("|---|---|---|---|---|---|---|")
@@ -45,17 +45,28 @@ def main() -> None:
         for s in rep["steps"]:
             if s["mode"] == "unsupported":
                 unsupported[s["action"]] = unsupported.get(s["action"], 0) + 1
+            if s["mode"] == "physical":
+                ok = physical_by.setdefault(s["action"], [0, 0])
+                ok[0] += s["status"] == "succeeded"
+                ok[1] += 1
+            if s["mode"] == "physical" and s["status"] == "failed":
+                why = s.get("detail") or "failed"
+                failed[why] = failed.get(why, 0) + 1
         rows.append({"program": f.parent.name, **{k: rep[k] for k in totals if k in rep},
                      "physical_without_substitution": plain, "steps": rep["steps"]})
         print(f"| {f.parent.name} | {rep['total']} | {rep['physical']} | {rep['physical_succeeded']} | "
               f"{rep['symbolic']} | {rep['unsupported']} | {rep['substitutions']} |", flush=True)
     n = max(1, totals["total"])
-    print(f"\nall {len(files)} programs: {totals['total']} steps; physical {totals['physical']} "
+    print(f"\nall {len(files)} programs: {totals['total']} steps ({totals['program_steps']} in the programs, "
+          f"{totals['replayed_by_repeat']} replayed by repeat); physical {totals['physical']} "
           f"({100 * totals['physical'] / n:.0f}%; target >= 50%), of which succeeded {totals['physical_succeeded']} "
           f"and {totals['physical_without_substitution']} without a substitution; symbolic {totals['symbolic']}; "
           f"unsupported {totals['unsupported']}; played by {'the policy' if policy else 'the scripted expert'}; "
           f"wall {time.perf_counter() - t0:.0f}s")
     print("unsupported steps by primitive:", dict(sorted(unsupported.items(), key=lambda kv: -kv[1])))
+    print("physical steps by primitive (succeeded/attempted):",
+          {k: f"{v[0]}/{v[1]}" for k, v in sorted(physical_by.items(), key=lambda kv: -kv[1][1])})
+    print("failed physical steps by reason:", dict(sorted(failed.items(), key=lambda kv: -kv[1])))
     if a.json:
         Path(a.json).write_text(json.dumps({"totals": totals, "programs": rows}, indent=1))
 

@@ -18,6 +18,12 @@ by a policy instead, `execute_program(..., policy=...)`):
   start_device         -> press the device's start button; the centrifuge spins its rotor (lid
                           closed only) and both show a green status light
   pick_and_place/transfer of the tube to the rack or the centrifuge -> the skills above
+  aspirate, dispense, transfer_liquid, discard_supernatant/discard_medium, resuspension,
+  add_reagent_to_plate -> pipette_pick, tip_into_<container>, the plunger strokes (see
+                          pipetting.py: volumes tracked and checked), pipette_return after the
+                          last of a run of liquid steps
+  shake                -> shake_tube / shake_dish: grasp, move it back and forth, set it down
+  repeat               -> the steps from the named earlier action up to it, replayed `count` times
 """
 
 from __future__ import annotations
@@ -30,13 +36,16 @@ import numpy as np
 
 from .controller import R_DOWN
 from .errors import ProgramError
-from .expert import CLOSED, OPEN, Plan, ScriptedPolicy
+from .expert import CLOSED, DISH_GRASP_DZ, OPEN, Plan, ScriptedPolicy
+from .pipetting import CONTAINER_NAMES, PIPETTE_CAPACITY_ML, RESUSPENSION_CYCLES, Pipetting, volume_ml
 from .runner import settle
 from .tasks import (
     AT_REST_SPEED,
     DISH_HALF_HEIGHT,
+    HOME_TCP,
     LID_CLOSED_THRESHOLD,
     LID_OPEN_THRESHOLD,
+    PADS,
     TASKS,
     TUBE_BOTTOM_OFFSET,
     WetLabEnv,
@@ -47,15 +56,23 @@ SCENE_DEVICES = ("centrifuge", "incubator")
 TUBE_WORDS = ("tube", "falcon", "conical", "cryovial", "vial")
 DISH_WORDS = ("dish", "petri", "plate", "flask")
 LIQUID_PRIMITIVES = {"aspirate", "dispense", "transfer_liquid", "discard_supernatant", "discard_medium",
-                     "resuspension", "add_reagent_to_plate", "cell_dilution", "gradient_dilution", "cell_seed",
-                     "filter_cell_suspension"}
+                     "resuspension", "add_reagent_to_plate"}
+UNSUPPORTED_LIQUID = {"cell_dilution": "a dilution series (several containers at once)",
+                      "gradient_dilution": "a dilution series (several containers at once)",
+                      "cell_seed": "seeding into wells (the scene has no multi-well plate)",
+                      "filter_cell_suspension": "a cell strainer"}
+ORDINALS = re.compile(r"\b(second|third|fourth|another|other|new|fresh|two|three|four|\d+ \w*\s*(?:tubes|dishes|flasks))\b")
+WASTE_WORDS = ("waste",)
+BENCH_WORDS = ("workspace", "work area", "workbench", "bench", "hood", "biosafety cabinet", "clean bench")
 INSTRUMENT_PRIMITIVES = {"microscopic_observe": "a microscope", "count_cells_trypan_blue": "a cell counter",
                          "measure_cell_viability": "a plate reader", "cut_in_piece": "a scalpel",
                          "cell_storage": "a freezer or liquid-nitrogen tank"}
 CENTRIFUGE_RUN_S = 2.0   # simulated run length; the programmed time is recorded, not waited out
 ROTOR_SPEED = 10.0       # rad/s while running (a visible spin; the tube stays in its slot)
 GREEN, IDLE = (0.1, 0.85, 0.2, 1.0), (0.35, 0.35, 0.35, 1.0)
-SAFE_X, SAFE_Z = 0.28, 0.34  # a TCP corridor in front of the furniture for moves between devices
+SAFE_X, SAFE_Z = 0.28, 0.34
+SHAKE_CYCLES, SHAKE_HALF_PERIOD_S = 3, 0.5   # a gentle swirl: three back-and-forth moves of 1 s
+  # a TCP corridor in front of the furniture for moves between devices
 
 
 def _words(text) -> str:
@@ -63,14 +80,16 @@ def _words(text) -> str:
 
 
 def scene_object(text) -> tuple[str | None, dict | None]:
-    """(the scene object that plays `text`, the substitution record or None)."""
+    """(the scene object that plays `text`, the substitution record or None). A container the
+    program names as another one ('second 15 mL tube', 'new dish') is played by the scene's one
+    tube or dish and reported as a substitution."""
     t = _words(text)
-    if any(w in t for w in TUBE_WORDS):
+    if any(w in t for w in TUBE_WORDS) and "flask" not in t:
         exact = "15 ml" in t.replace("ml", " ml").replace("  ", " ") or t.strip() in ("tube", "the tube")
-        exact = exact and not re.search(r"\b(two|three|\d+ )\w*\s*tubes\b", t)
+        exact = exact and not re.search(r"\b(two|three|\d+ )\w*\s*tubes\b", t) and not ORDINALS.search(t)
         return "tube", None if exact else {"program": text, "scene": SCENE_OBJECTS["tube"]}
     if any(w in t for w in DISH_WORDS):
-        exact = ("60 mm" in t or "60mm" in t) and ("dish" in t) and not t.startswith(("two", "three"))
+        exact = ("60 mm" in t or "60mm" in t) and ("dish" in t) and not ORDINALS.search(t)
         return "dish", None if exact else {"program": text, "scene": SCENE_OBJECTS["dish"]}
     return None, None
 
@@ -88,13 +107,76 @@ class StepPlan:
     substitution: dict | None = None
     device: str | None = None
     settings: dict | None = None
+    liquid: list | None = None     # pipetting operations: (op, container, mL or None)
+    substitutions: list | None = None
+    place: dict | None = None      # a place the program names, played by a place of the scene
+
+
+def liquid_container(text, source: bool = False) -> tuple[str | None, dict | None]:
+    """The scene container for a program's container text; for a liquid drawn up (`source`)
+    that names no container, the reagent reservoir (a substitution)."""
+    t = _words(text)
+    if any(w in t for w in WASTE_WORDS):
+        return "waste", None
+    obj, sub = scene_object(text)
+    if obj is not None:
+        return obj, sub
+    if source and t:
+        return "reservoir", {"program": text, "scene": CONTAINER_NAMES["reservoir"]}
+    return None, None
+
+
+def _plan_liquid(act: str, sub: dict) -> StepPlan:
+    def need(text, source=False):
+        c, rec = liquid_container(text, source)
+        if c is None:
+            raise LookupError(f"{act}: the scene has no {text!r} (it has a 15 mL tube, a 60 mm dish, "
+                              "a reagent reservoir and a waste container)")
+        if rec:
+            subs.append(rec)
+        return c
+
+    subs: list[dict] = []
+    try:
+        if act == "aspirate":
+            ops = [("aspirate", need(sub.get("object"), source=True), volume_ml(sub.get("amount")))]
+        elif act == "dispense":
+            ops = [("dispense", need(sub.get("place")), volume_ml(sub.get("amount")))]
+        elif act == "add_reagent_to_plate":
+            ml = volume_ml(sub.get("volume"))
+            ops = [("aspirate", need(sub.get("reagent"), source=True), ml), ("dispense", need(sub.get("plate")), ml)]
+        elif act == "transfer_liquid":
+            src, dst = need(sub.get("source")), need(sub.get("target"))
+            if src == dst:
+                return StepPlan("unsupported", [], f"transfer_liquid from {sub.get('source')!r} to {sub.get('target')!r}: "
+                                f"both are played by the scene's one {CONTAINER_NAMES[src]}", substitutions=subs)
+            ops = [("aspirate", src, None), ("dispense", dst, None)]
+        elif act in ("discard_supernatant", "discard_medium"):
+            c = need(sub.get("object"))
+            ops = [("aspirate", c, None), ("dispense", "waste", None)]
+        else:  # resuspension
+            ops = [("resuspend", need(sub.get("object")), None)]
+    except LookupError as e:
+        return StepPlan("unsupported", [], str(e))
+    skills = ["pipette_pick"]
+    for op, c, _ in ops:
+        skills += [f"tip_into_{c}", "resuspend" if op == "resuspend" else op]
+    return StepPlan("physical", skills, substitution=subs[0] if subs else None, liquid=ops,
+                    substitutions=subs if len(subs) > 1 else None)
 
 
 def plan_step(sub: dict) -> StepPlan:
     act = sub.get("action")
     obj_text = sub.get("object") or sub.get("source")
     if act in LIQUID_PRIMITIVES:
-        return StepPlan("unsupported", [], "the scene simulates no liquids and has no pipette")
+        return _plan_liquid(act, sub)
+    if act in UNSUPPORTED_LIQUID:
+        return StepPlan("unsupported", [], f"the scene has no {UNSUPPORTED_LIQUID[act]}")
+    if act == "shake":
+        obj, sub_rec = scene_object(obj_text)
+        if obj is None:
+            return StepPlan("unsupported", [], f"shake of {obj_text!r}: the scene has no such container")
+        return StepPlan("physical", [f"shake_{obj}"], substitution=sub_rec)
     if act in INSTRUMENT_PRIMITIVES:
         return StepPlan("unsupported", [], f"the scene has no {INSTRUMENT_PRIMITIVES[act]}")
     if act in ("set_centrifuge", "set_incubator", "set_device"):
@@ -128,7 +210,11 @@ def plan_step(sub: dict) -> StepPlan:
         if obj == "dish" and "incubator" in dest:
             return StepPlan("physical", ["dish_place"], substitution=sub_rec)
         if obj == "dish" and "bench" in dest:
-            return StepPlan("physical", ["dish_takeout"], substitution=sub_rec)
+            return StepPlan("physical", ["dish_to_bench"], substitution=sub_rec)
+        if obj in ("dish", "tube") and any(w in dest for w in BENCH_WORDS):
+            return StepPlan("physical", ["dish_to_bench" if obj == "dish" else "tube_to_rack"], substitution=sub_rec,
+                            place={"program": sub.get("place") or sub.get("target"), "scene": "the bench"
+                                   if obj == "dish" else "the tube rack on the bench"})
         where = sub.get("place") or sub.get("target")
         return StepPlan("unsupported", [], f"{act} of {obj_text!r} to {where!r}: the scene has no such place "
                                            "for it (it has a tube rack, a centrifuge, an incubator and the bench)")
@@ -196,6 +282,7 @@ class Scene:
         self.frames = frames
         self.devices = {d: {"running": False, "settings": {}} for d in SCENE_DEVICES}
         self.rotor_ctrl = self.env.model.actuator("rotor_motor").id
+        self.pip = Pipetting(self)
 
     def close(self):
         self.env.close()
@@ -225,6 +312,15 @@ class Scene:
                 self._record()
                 if np.max(np.abs(self.env.limiter.q - q)) < 1e-3:
                     break
+
+    def park(self) -> None:
+        """The hand back to the home pose in front of the furniture (a skill that ends beside the
+        pipette stand would leave the arm where the dish expert's direct moves cannot start)."""
+        p0, m0 = self.tcp()
+        grip = float(self.env.limiter.grip)
+        plan = Plan(p0, m0, grip)
+        plan.to([p0[0], p0[1], max(p0[2], HOME_TCP[2])], R_DOWN, grip, 0.6).to(HOME_TCP, secs=1.2)
+        self.follow(plan)
 
     def tcp(self):
         return self.expert.ik.fk(self.env.state()[:6].astype(float))
@@ -282,10 +378,10 @@ class Scene:
         plan.to([drop[0], drop[1], clear], secs=1.0)
         self.follow(plan)
         pred = tube_in_rotor if where == "rotor" else tube_in_rack
-        ok = self._settled(pred)
+        ok = self.settled(pred)
         return {"skill": f"tube_to_{where}", "succeeded": ok}
 
-    def _settled(self, pred) -> bool:
+    def settled(self, pred) -> bool:
         ok = pred(self.env)
         for _ in range(10):
             self.env.hold_step()
@@ -338,6 +434,124 @@ class Scene:
         self.devices[device]["running"] = True
         return {"succeeded": True, "detail": f"{device} running (status light green)"}
 
+
+    # -- shaking: grasp, move back and forth within limits, set down; read from sim state
+    def _carried(self, body: str) -> bool:
+        touching = self.env.contacts_of(body)
+        return touching >= PADS and not (touching - self.env.gripper_geoms)
+
+    def _oscillate(self, body: str, amp: float, cycles: int = SHAKE_CYCLES) -> tuple[bool, float]:
+        """Moves the held object +-amp in y; (held at every step and at the end, y range travelled)."""
+        p0, m0 = self.tcp()
+        plan = Plan(p0, m0, CLOSED)
+        for _ in range(cycles):
+            plan.to(p0 + [0, amp, 0], R_DOWN, CLOSED, SHAKE_HALF_PERIOD_S / 2)
+            plan.to(p0 - [0, amp, 0], secs=SHAKE_HALF_PERIOD_S)
+            plan.to(p0, secs=SHAKE_HALF_PERIOD_S / 2)
+        seen = {"held": True, "ys": []}
+
+        def watch():
+            seen["held"] = seen["held"] and self._carried(body)
+            seen["ys"].append(float(self.env.data.body(body).xpos[1]))
+
+        self.follow(plan, watch)
+        held = seen["held"] and self.settled(lambda env: self._carried(body))
+        return held, (max(seen["ys"]) - min(seen["ys"])) if seen["ys"] else 0.0
+
+    def shake(self, obj: str) -> dict:
+        env = self.env
+        name = f"shake_{obj}"
+        if self.pip.pipette_held():
+            return {"skill": name, "succeeded": False, "detail": "precondition: the gripper holds the pipette"}
+        if obj == "tube":
+            if not tube_in_rack(env):
+                return {"skill": name, "succeeded": False, "detail": "precondition: the tube is not in the rack"}
+            tube = env.data.body("tube").xpos.copy()
+            grasp = tube + [0, 0, 0.04]
+            up = grasp + [0, 0, 0.08]
+            plan = self.start_plan(grasp)
+            plan.to(up + [0, 0, 0.04], R_DOWN, OPEN, 1.0).to(grasp, secs=1.2).to(grip=CLOSED, secs=0.6).to(up, secs=1.0)
+            amp, lower, release, done = 0.02, grasp + [0, 0, 0.004], OPEN, tube_in_rack
+        else:
+            dish = env.data.body("dish").xpos.copy()
+            if dish[0] > env.data.body("incubator").xpos[0] - 0.12 or dish[2] > 0.05:
+                return {"skill": name, "succeeded": False, "detail": "precondition: the dish is not on the bench"}
+            grasp = dish + [0, 0, DISH_GRASP_DZ]
+            up = grasp + [0, 0, 0.03]
+            plan = self.start_plan(grasp)
+            plan.to(grasp + [0, 0, 0.06], R_DOWN, OPEN, 1.0).to(grasp, secs=1.0).to(grip=CLOSED, secs=0.6).to(up, secs=0.7)
+            amp, lower, release = 0.015, grasp + [0, 0, 0.002], OPEN
+
+            def done(env):
+                p = env.data.body("dish").xpos
+                v = np.linalg.norm(env.data.joint("dish").qvel[:3])
+                return bool(p[2] < DISH_HALF_HEIGHT + 0.004 and "bench_top" in env.contacts_of("dish")
+                            and v < AT_REST_SPEED and not (env.contacts_of("dish") & env.gripper_geoms))
+        self.follow(plan)
+        if not self._carried(obj):
+            return {"skill": name, "succeeded": False, "detail": f"the {obj} was not grasped"}
+        held, travel = self._oscillate(obj, amp)
+        p0, m0 = self.tcp()
+        plan = Plan(p0, m0, CLOSED)
+        plan.to(lower, R_DOWN, CLOSED, 1.0).to(grip=release, secs=0.5).to(lower + [0, 0, 0.10], secs=0.8)
+        self.follow(plan)
+        down = self.settled(done)
+        self.park()
+        ok = held and travel >= amp and down
+        out = {"skill": name, "succeeded": bool(ok), "travel_m": round(travel, 3), "held_throughout": bool(held),
+               "set_down": bool(down)}
+        if not ok:
+            out["detail"] = ("the object was not held all through the shaking" if not held
+                             else "it did not move back and forth" if travel < amp else "it was not set back down")
+        return out
+
+    # -- pipetting steps (see pipetting.py)
+    def run_liquid(self, ops) -> list[dict]:
+        pip = self.pip
+        results = [pip.pick()]
+        if not results[-1]["succeeded"]:
+            return results
+        for op, c, ml in ops:
+            r = pip.tip_into(c)
+            results.append(r)
+            if not r["succeeded"]:
+                return results
+            free = PIPETTE_CAPACITY_ML - pip.held_ml
+            if op == "aspirate":
+                amount = ml if ml is not None else min(pip.volumes[c], free)
+                if amount <= 0:
+                    r = {"skill": "aspirate", "succeeded": False, "detail": f"the {CONTAINER_NAMES[c]} holds no liquid"}
+                else:
+                    r = pip.plunger(c, amount, draw=True)
+            elif op == "dispense":
+                amount = ml if ml is not None else pip.held_ml
+                if amount <= 0:
+                    r = {"skill": "dispense", "succeeded": False, "detail": "the pipette holds no liquid"}
+                else:
+                    r = pip.plunger(c, amount, draw=False)
+            else:
+                stroke = round(min(pip.volumes[c], free) / 2, 6)
+                r = {"skill": "resuspend", "succeeded": stroke > 0, "cycles": 0, "ml_per_stroke": stroke}
+                if stroke <= 0:
+                    r["detail"] = f"the {CONTAINER_NAMES[c]} holds no liquid to resuspend"
+                for _ in range(RESUSPENSION_CYCLES if stroke > 0 else 0):
+                    for draw in (True, False):
+                        stroke_r = pip.plunger(c, stroke, draw=draw)
+                        if not stroke_r["succeeded"]:
+                            r.update(succeeded=False, detail=stroke_r["detail"])
+                            break
+                    if not r["succeeded"]:
+                        break
+                    r["cycles"] += 1
+            if ml is None and op != "resuspend":
+                r["amount"] = "not stated in the program: all the container held (at most the pipette's free capacity)" \
+                    if op == "aspirate" else "not stated in the program: all the pipette held"
+            results.append(r)
+            if not r["succeeded"]:
+                return results
+            pip.rise()
+        return results
+
     # -- one skill by name
     def run_skill(self, name: str) -> dict | None:
         env = self.env
@@ -351,6 +565,11 @@ class Scene:
             if self.devices["centrifuge"]["running"]:
                 return {"skill": name, "succeeded": False, "detail": "the centrifuge is running"}
             return self.run_task(name)
+        if name == "dish_to_bench":
+            dish = env.data.body("dish").xpos
+            if dish[0] < env.data.body("incubator").xpos[0] - 0.12 and dish[2] < 0.05:
+                return {"skill": name, "succeeded": True, "detail": "the dish is already on the bench"}
+            name = "dish_takeout"
         if name == "dish_takeout":
             if env.data.body("dish").xpos[0] < env.data.body("incubator").xpos[0] - 0.12:
                 return {"skill": name, "succeeded": False, "detail": "precondition: the dish is not in the incubator"}
@@ -370,9 +589,38 @@ class Scene:
                 return {"skill": name, "succeeded": False, "detail": "precondition: the tube is neither in the rack "
                                                                       "nor in the rotor"}
             return self.tube_to(where)
+        if name in ("shake_tube", "shake_dish"):
+            return self.shake(name.split("_")[1])
         if name.startswith("press_"):
             return self.press_button(name[len("press_"):-len("_button")])
         raise ProgramError(f"unknown skill {name!r}")
+
+
+def expand_repeats(items: list[tuple[int, int, dict]]) -> list[tuple[int, int, dict, dict | None]]:
+    """`repeat` replaced by the steps it replays: from the most recent earlier step whose action is
+    `back` up to the step before the repeat, `count` more times (each replayed step carries
+    `repeat`: the repeat's stage/index and the pass). A repeat whose `back` names no earlier step,
+    or whose count is not a whole number, stays as one unsupported step."""
+    out: list[tuple[int, int, dict, dict | None]] = []
+    for k, (si, ti, sub) in enumerate(items):
+        if sub["action"] != "repeat":
+            out.append((si, ti, sub, None))
+            continue
+        back = sub.get("back")
+        start = next((j for j in range(k - 1, -1, -1) if items[j][2]["action"] == back), None)
+        try:
+            count = int(str(sub.get("count", "")).strip())
+        except ValueError:
+            count = -1
+        if start is None or count < 0:
+            why = (f"repeat: no earlier {back!r} step to go back to" if start is None
+                   else f"repeat: count {sub.get('count')!r} is not a whole number")
+            out.append((si, ti, sub, {"unsupported": why}))
+            continue
+        replay = [it for it in items[start:k] if it[2]["action"] != "repeat"]
+        for p in range(1, count + 1):
+            out.extend((rsi, rti, rsub, {"stage": si, "index": ti, "pass": p}) for rsi, rti, rsub in replay)
+    return out
 
 
 def execute_program(program, seed: int = 0, video: Path | None = None, image_size: int = 128,
@@ -380,16 +628,24 @@ def execute_program(program, seed: int = 0, video: Path | None = None, image_siz
     """Runs every step in order and reports each; `policy` (reset/infer, e.g. a PolicyClient)
     plays the five benchmark tasks instead of the scripted expert."""
     items = validate_program(program)
+    expanded = expand_repeats(items)
     frames = [] if video else None
     scene = Scene(seed, policy, frames, image_size)
     steps = []
+    plans = [StepPlan("unsupported", [], rep["unsupported"]) if rep and "unsupported" in rep else plan_step(sub)
+             for _, _, sub, rep in expanded]
     try:
-        for si, ti, sub in items:
-            sp = plan_step(sub)
+        for k, ((si, ti, sub, rep), sp) in enumerate(zip(expanded, plans, strict=True)):
             entry = {"stage": si, "index": ti, "action": sub["action"], "object": sub.get("object"),
                      "mode": sp.mode, "skills": [s.rstrip("?") for s in sp.skills]}
+            if rep and "pass" in rep:
+                entry["repeat"] = rep
             if sp.substitution:
                 entry["substitution"] = sp.substitution
+            if sp.substitutions:
+                entry["substitutions"] = sp.substitutions
+            if sp.place:
+                entry["place"] = sp.place
             if sp.mode == "symbolic":
                 scene.devices[sp.device]["settings"].update(sp.settings or {})
                 entry.update(status="succeeded", detail=sp.detail, device=sp.device, settings=sp.settings)
@@ -397,13 +653,20 @@ def execute_program(program, seed: int = 0, video: Path | None = None, image_siz
                 entry.update(status="unsupported", detail=sp.detail)
             else:
                 results = []
-                for skill in sp.skills:
-                    r = scene.run_skill(skill)
-                    if r is None:
-                        continue
-                    results.append(r)
-                    if not r["succeeded"]:
-                        break  # the rest of this step depends on it
+                if sp.liquid is not None:
+                    results = scene.run_liquid(sp.liquid)
+                    nxt = plans[k + 1] if k + 1 < len(plans) else None
+                    if (nxt is None or nxt.liquid is None) and scene.pip.pipette_held():
+                        results.append(scene.pip.put_back())  # the last of a run of liquid steps
+                    entry["volumes_ml"] = dict(scene.pip.volumes, pipette=scene.pip.held_ml)
+                else:
+                    for skill in sp.skills:
+                        r = scene.run_skill(skill)
+                        if r is None:
+                            continue
+                        results.append(r)
+                        if not r["succeeded"]:
+                            break  # the rest of this step depends on it
                 entry["results"] = results
                 entry["status"] = "succeeded" if results and all(r["succeeded"] for r in results) else "failed"
                 failed = [r.get("detail") for r in results if not r["succeeded"] and r.get("detail")]
@@ -423,6 +686,8 @@ def execute_program(program, seed: int = 0, video: Path | None = None, image_siz
     return {
         "steps": steps,
         "total": n,
+        "program_steps": len(items),
+        "replayed_by_repeat": sum("repeat" in s for s in steps),
         **count,
         "physical_succeeded": sum(s["mode"] == "physical" and s["status"] == "succeeded" for s in steps),
         "physical_failed": sum(s["mode"] == "physical" and s["status"] == "failed" for s in steps),

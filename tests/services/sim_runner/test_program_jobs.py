@@ -25,7 +25,7 @@ PROGRAM = {"stages": [
 def test_program_report_physical_symbolic_unsupported_and_substitutions():
     rep = execute_program(PROGRAM, seed=0)
     got = [(s["action"], s["mode"], s["status"]) for s in rep["steps"]]
-    assert got == [("take_out_incubator", "physical", "succeeded"), ("aspirate", "unsupported", "unsupported"),
+    assert got == [("take_out_incubator", "physical", "succeeded"), ("aspirate", "physical", "succeeded"),
                    ("put_into_centrifuge", "physical", "succeeded"), ("set_centrifuge", "symbolic", "succeeded"),
                    ("start_device", "physical", "succeeded"), ("take_out_centrifuge", "physical", "succeeded"),
                    ("put_into_incubator", "physical", "succeeded"), ("start_device", "unsupported", "unsupported")]
@@ -37,7 +37,9 @@ def test_program_report_physical_symbolic_unsupported_and_substitutions():
     assert rep["steps"][6]["substitution"] == {"program": "96-well plate", "scene": "60 mm petri dish"}
     assert "substitution" not in rep["steps"][0]
     assert "water bath" in rep["steps"][7]["detail"]
-    assert (rep["physical"], rep["symbolic"], rep["unsupported"], rep["physical_succeeded"]) == (5, 1, 2, 5)
+    assert rep["steps"][1]["substitution"] == {"program": "medium", "scene": "reagent reservoir"}
+    assert rep["steps"][1]["results"][-1] == {"skill": "pipette_return", "succeeded": True}  # before the centrifuge
+    assert (rep["physical"], rep["symbolic"], rep["unsupported"], rep["physical_succeeded"]) == (6, 1, 1, 6)
 
 
 def test_precondition_failures_are_reported_and_the_program_goes_on():
@@ -162,8 +164,8 @@ def test_program_endpoint(runner):
     r = httpx.post(runner.url + "/v1/programs/execute", json={"program": prog, "seed": 1}, timeout=120)
     assert r.status_code == 200
     rep = r.json()
-    assert [(s["mode"], s["status"]) for s in rep["steps"]] == [("unsupported", "unsupported"),
-                                                                 ("physical", "succeeded")]
+    assert [(s["mode"], s["status"]) for s in rep["steps"]] == [("physical", "failed"), ("physical", "succeeded")]
+    assert "not on the bench" in rep["steps"][0]["detail"]  # the dish starts in the incubator
     assert rep["steps"][1]["substitution"]["scene"] == "60 mm petri dish"  # "petri dish" does not say 60 mm
     r = httpx.post(runner.url + "/v1/programs/execute", json={"program": {"stages": 3}})
     assert r.status_code == 422 and "stages" in r.json()["detail"]

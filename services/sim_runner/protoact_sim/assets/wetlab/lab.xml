@@ -1,5 +1,6 @@
 <!-- ProtoAct wet-lab furniture and labware: bench, tube rack with a 15 mL tube, centrifuge with a
-     hinged lid and handle, incubator with a hinged door and a shelf, petri dish.
+     hinged lid and handle, incubator with a hinged door and a shelf, petri dish, a pipette on its
+     stand, a waste container and a reagent reservoir.
      Static furniture has contype=1 conaffinity=3 so it collides with labware and with the arm
      (contype=2) but the arm never collides with itself. Poses are randomised by the tasks. -->
 <mujoco model="protoact_lab">
@@ -110,6 +111,45 @@
     <body name="dish" pos="0.62 0.02 0.0975" childclass="labware">
       <freejoint name="dish"/>
       <geom name="dish_body" type="cylinder" size="0.03 0.0075" material="dish" mass="0.03"/>
+    </body>
+
+    <!-- pipetting: a stand holding a pipette upright (its collar rests on the stand's walls, the
+         lower barrel and tip hang in the slot), a waste container and a reagent reservoir (open
+         boxes, inner half width 30 mm, rim 65 mm). The tip is visual only (no contacts): the
+         program runner reads the tip site's position to decide which container it is in. -->
+    <body name="pipette_stand" pos="0.24 0.28 0" childclass="lab">
+      <geom type="box" size="0.03 0.03 0.0025" pos="0 0 0.0025" material="steel"/>
+      <geom type="box" size="0.03 0.009 0.0425" pos="0 0.021 0.0475" material="steel"/>
+      <geom type="box" size="0.03 0.009 0.0425" pos="0 -0.021 0.0475" material="steel"/>
+      <geom type="box" size="0.009 0.012 0.0425" pos="0.021 0 0.0475" material="steel"/>
+      <geom type="box" size="0.009 0.012 0.0425" pos="-0.021 0 0.0475" material="steel"/>
+      <site name="pipette_slot" pos="0 0 0.09" size="0.005" group="4"/>
+    </body>
+    <body name="pipette" pos="0.24 0.28 0.123" childclass="labware">
+      <freejoint name="pipette"/>
+      <geom name="pipette_barrel" type="cylinder" size="0.0085 0.03" pos="0 0 0" material="white_plastic" mass="0.015"/>
+      <geom name="pipette_plunger" type="cylinder" size="0.005 0.0075" pos="0 0 0.0375" material="blue_plastic" mass="0.002"/>
+      <geom name="pipette_collar" type="cylinder" size="0.016 0.003" pos="0 0 -0.03" material="blue_plastic" mass="0.003"/>
+      <geom name="pipette_nose" type="cylinder" size="0.006 0.015" pos="0 0 -0.048" material="white_plastic" mass="0.002"/>
+      <geom name="pipette_tip" type="cylinder" size="0.002 0.0225" pos="0 0 -0.0855" rgba="0.9 0.9 0.6 0.8"
+            contype="0" conaffinity="0" mass="0.0005"/>
+      <site name="pipette_tip" pos="0 0 -0.108" size="0.002" group="4"/>
+    </body>
+    <body name="waste" pos="0.22 -0.10 0" childclass="lab">
+      <geom type="box" size="0.035 0.035 0.0025" pos="0 0 0.0025" rgba="0.55 0.2 0.2 1"/>
+      <geom type="box" size="0.035 0.0025 0.03" pos="0 0.0325 0.035" rgba="0.55 0.2 0.2 1"/>
+      <geom type="box" size="0.035 0.0025 0.03" pos="0 -0.0325 0.035" rgba="0.55 0.2 0.2 1"/>
+      <geom type="box" size="0.0025 0.03 0.03" pos="0.0325 0 0.035" rgba="0.55 0.2 0.2 1"/>
+      <geom type="box" size="0.0025 0.03 0.03" pos="-0.0325 0 0.035" rgba="0.55 0.2 0.2 1"/>
+      <site name="waste_opening" pos="0 0 0.065" size="0.005" group="4"/>
+    </body>
+    <body name="reservoir" pos="0.22 0.14 0" childclass="lab">
+      <geom type="box" size="0.035 0.035 0.0025" pos="0 0 0.0025" rgba="0.3 0.6 0.4 1"/>
+      <geom type="box" size="0.035 0.0025 0.03" pos="0 0.0325 0.035" rgba="0.3 0.6 0.4 1"/>
+      <geom type="box" size="0.035 0.0025 0.03" pos="0 -0.0325 0.035" rgba="0.3 0.6 0.4 1"/>
+      <geom type="box" size="0.0025 0.03 0.03" pos="0.0325 0 0.035" rgba="0.3 0.6 0.4 1"/>
+      <geom type="box" size="0.0025 0.03 0.03" pos="-0.0325 0 0.035" rgba="0.3 0.6 0.4 1"/>
+      <site name="reservoir_opening" pos="0 0 0.065" size="0.005" group="4"/>
     </body>
 
     <body name="view_target" pos="0.42 0 0.08"/>

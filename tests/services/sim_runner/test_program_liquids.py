@@ -1,0 +1,107 @@
+"""Pipetting, shaking and `repeat` in action programs: real MuJoCo physics, every outcome read
+from simulator state (the tip's position when the plunger moves, contacts, the object's pose)."""
+
+from protoact_sim.program import Scene, execute_program, expand_repeats, plan_step, validate_program
+
+
+def _prog(*subtasks):
+    return {"stages": [{"monitor": [], "subtasks": list(subtasks)}]}
+
+
+def test_liquid_steps_run_physically_and_move_volumes():
+    rep = execute_program(_prog(
+        {"action": "aspirate", "object": "PBS", "amount": "2mL"},
+        {"action": "dispense", "place": "60 mm petri dish", "amount": "2mL"},
+        {"action": "resuspension", "object": "60 mm petri dish"},
+        {"action": "transfer_liquid", "source": "60 mm petri dish", "target": "15 mL tube"},
+        {"action": "discard_supernatant", "object": "15 mL tube"},
+    ), seed=1)
+    steps = rep["steps"]
+    assert [(s["mode"], s["status"]) for s in steps] == [("physical", "succeeded")] * 5, [s.get("detail") for s in steps]
+    vols = [s["volumes_ml"] for s in steps]
+    # the scene's starting volumes: tube 5 mL, dish 5 mL, reservoir 500 mL, waste empty
+    assert vols[0] == {"tube": 5.0, "dish": 5.0, "reservoir": 498.0, "waste": 0.0, "pipette": 2.0}
+    assert vols[1]["dish"] == 7.0 and vols[1]["pipette"] == 0.0
+    assert vols[2]["dish"] == 7.0 and vols[2]["pipette"] == 0.0  # up and down: nothing lost
+    assert vols[3]["dish"] == 0.0 and vols[3]["tube"] == 12.0
+    assert vols[4]["tube"] == 0.0 and vols[4]["waste"] == 12.0 and vols[4]["pipette"] == 0.0
+    assert steps[0]["substitution"] == {"program": "PBS", "scene": "reagent reservoir"}
+    assert [r["skill"] for r in steps[0]["results"]] == ["pipette_pick", "tip_into_reservoir", "aspirate"]
+    # the pipette stays in the hand through a run of liquid steps and goes back after the last
+    assert steps[1]["results"][0] == {"skill": "pipette_pick", "succeeded": True, "detail": "already held"}
+    assert steps[4]["results"][-1] == {"skill": "pipette_return", "succeeded": True}
+    resus = steps[2]["results"][-1]
+    assert resus["skill"] == "resuspend" and resus["cycles"] == 3 and resus["ml_per_stroke"] == 3.5
+    assert [r["skill"] for r in steps[4]["results"]] == ["pipette_pick", "tip_into_tube", "aspirate", "tip_into_waste",
+                                                         "dispense", "pipette_return"]
+    assert rep["physical"] == 5 and rep["physical_succeeded"] == 5
+
+
+def test_shake_and_repeat():
+    rep = execute_program(_prog(
+        {"action": "take_out_incubator", "object": "60 mm petri dish"},
+        {"action": "shake", "object": "60 mm petri dish"},
+        {"action": "repeat", "back": "shake", "count": "1"},
+        {"action": "shake", "object": "15 mL tube"},
+    ), seed=0)
+    steps = rep["steps"]
+    assert [(s["action"], s["status"]) for s in steps] == [("take_out_incubator", "succeeded"), ("shake", "succeeded"),
+                                                           ("shake", "succeeded"), ("shake", "succeeded")], \
+        [s.get("detail") for s in steps]
+    assert steps[2]["repeat"] == {"stage": 0, "index": 2, "pass": 1} and "repeat" not in steps[1]
+    for s in steps[1:]:
+        r = s["results"][0]
+        assert r["held_throughout"] and r["set_down"] and r["travel_m"] >= 0.015
+    assert steps[3]["results"][0]["skill"] == "shake_tube"
+    assert (rep["total"], rep["program_steps"], rep["replayed_by_repeat"]) == (4, 4, 1)
+
+
+def test_liquid_preconditions_and_unknown_containers_are_reported():
+    rep = execute_program(_prog(
+        {"action": "aspirate", "object": "15 mL tube", "amount": "20mL"},        # it holds 5 mL
+        {"action": "dispense", "place": "60 mm petri dish", "amount": "1mL"},    # the pipette is empty
+        {"action": "dispense", "place": "cell strainer", "amount": "1mL"},       # no such container
+        {"action": "transfer_liquid", "source": "T75 flask", "target": "T25 flask"},
+        {"action": "repeat", "back": "centrifuge_wash", "count": "1"},
+    ), seed=2)
+    steps = rep["steps"]
+    assert [(s["mode"], s["status"]) for s in steps] == [("physical", "failed"), ("physical", "failed"),
+                                                         ("unsupported", "unsupported"), ("unsupported", "unsupported"),
+                                                         ("unsupported", "unsupported")]
+    assert "holds 5 mL, less than the 20 mL" in steps[0]["detail"]
+    assert "the pipette holds 0 mL" in steps[1]["detail"]
+    assert steps[1]["results"][-1] == {"skill": "pipette_return", "succeeded": True}
+    assert "no 'cell strainer'" in steps[2]["detail"]
+    assert "both are played by the scene's one 60 mm petri dish" in steps[3]["detail"]
+    assert "no earlier 'centrifuge_wash' step" in steps[4]["detail"]
+    assert steps[1]["volumes_ml"]["tube"] == 5.0 and steps[1]["volumes_ml"]["dish"] == 5.0  # nothing moved
+
+
+def test_the_tip_must_reach_the_container():
+    scene = Scene(seed=3)
+    try:
+        scene.env.set_free("tube", [0.32, -0.02, 0.05])  # the tube stands on the bench, not in the rack
+        for _ in range(10):
+            scene.env.hold_step()
+        assert scene.pip.pick()["succeeded"]
+        r = scene.pip.tip_into("tube")
+        assert r["succeeded"] is False and "not standing in the rack" in r["detail"]
+        assert scene.pip.tip_container() is None
+        r = scene.pip.plunger("tube", 1.0, draw=True)  # the tip is in no container
+        assert r["succeeded"] is False and "not inside the 15 mL conical tube" in r["detail"]
+        assert scene.pip.volumes["tube"] == 5.0 and scene.pip.held_ml == 0.0
+        assert scene.pip.put_back()["succeeded"] and scene.pip.pipette_in_stand()
+    finally:
+        scene.close()
+
+
+def test_other_containers_a_program_names_are_substitutions():
+    for text in ("second 15 mL centrifuge tube", "third 15 mL centrifuge tube", "new T25 flask", "two 10 cm dishes"):
+        sp = plan_step({"action": "dispense", "place": text, "amount": "1mL"})
+        assert sp.mode == "physical" and sp.substitution["program"] == text
+    assert plan_step({"action": "dispense", "place": "15 mL centrifuge tube", "amount": "1mL"}).substitution is None
+    items = validate_program(_prog({"action": "aspirate", "object": "PBS", "amount": "1mL"},
+                                   {"action": "dispense", "place": "dish", "amount": "1mL"},
+                                   {"action": "repeat", "back": "aspirate", "count": "2"}))
+    assert [(sub["action"], rep and rep.get("pass")) for _, _, sub, rep in expand_repeats(items)] == [
+        ("aspirate", None), ("dispense", None), ("aspirate", 1), ("dispense", 1), ("aspirate", 2), ("dispense", 2)]
