@@ -57,8 +57,8 @@ def main() -> None:
         print(f"| {f.parent.name} | {rep['total']} | {rep['physical']} | {rep['physical_succeeded']} | "
               f"{rep['symbolic']} | {rep['unsupported']} | {rep['substitutions']} |", flush=True)
     n = max(1, totals["total"])
-    print(f"\nall {len(files)} programs: {totals['total']} steps ({totals['program_steps']} in the programs, "
-          f"{totals['replayed_by_repeat']} replayed by repeat); physical {totals['physical']} "
+    print(f"\nall {len(files)} programs: {totals['total']} steps run ({totals['program_steps']} in the programs; "
+          f"each expanded repeat is replaced by the {totals['replayed_by_repeat']} steps it replays); physical {totals['physical']} "
           f"({100 * totals['physical'] / n:.0f}%; target >= 50%), of which succeeded {totals['physical_succeeded']} "
           f"and {totals['physical_without_substitution']} without a substitution; symbolic {totals['symbolic']}; "
           f"unsupported {totals['unsupported']}; played by {'the policy' if policy else 'the scripted expert'}; "

@@ -406,6 +406,7 @@ class Scene:
         plan.to(touch + [0, 0, 0.10], R_DOWN, CLOSED, 1.2).to(touch, secs=0.8)
         plan.to(secs=0.3).to(touch + [0, 0, 0.10], secs=0.7)
         self.follow(plan, watch)
+        self.park()  # from above the incubator the dish expert's direct move would sweep through its top
         out = {"skill": f"press_{device}_button", "succeeded": pressed["seen"]}
         if not pressed["seen"]:
             out["detail"] = "the gripper did not reach the button"

@@ -105,3 +105,14 @@ def test_other_containers_a_program_names_are_substitutions():
                                    {"action": "repeat", "back": "aspirate", "count": "2"}))
     assert [(sub["action"], rep and rep.get("pass")) for _, _, sub, rep in expand_repeats(items)] == [
         ("aspirate", None), ("dispense", None), ("aspirate", 1), ("dispense", 1), ("aspirate", 2), ("dispense", 2)]
+
+
+def test_the_dish_comes_out_after_the_incubator_was_started():
+    # pressing the incubator's button leaves the hand above the incubator; the arm parks in front
+    # of the furniture so that the next skill's moves do not sweep through the incubator's top
+    rep = execute_program(_prog({"action": "start_device", "device": "incubator"},
+                                {"action": "take_out_incubator", "object": "60 mm petri dish"},
+                                {"action": "transfer", "object": "60 mm petri dish", "target": "workspace"}), seed=4)
+    assert [s["status"] for s in rep["steps"]] == ["succeeded"] * 3, [s.get("detail") for s in rep["steps"]]
+    assert rep["steps"][2]["place"] == {"program": "workspace", "scene": "the bench"}
+    assert rep["steps"][2]["results"][0]["detail"] == "the dish is already on the bench"
