@@ -25,7 +25,7 @@ import numpy as np
 
 from .controller import R_DOWN
 from .expert import CLOSED, OPEN, Plan
-from .tasks import AT_REST_SPEED, DISH_HALF_HEIGHT, PADS, TUBE_BOTTOM_OFFSET
+from .tasks import AT_REST_SPEED, DISH_HALF_HEIGHT, DOOR_OPEN_THRESHOLD, PADS, TUBE_BOTTOM_OFFSET
 
 PIPETTE_CAPACITY_ML = 25.0
 CAPACITY_ML = {"tube": 15.0, "dish": 15.0, "reservoir": 500.0, "waste": 1000.0}
@@ -125,6 +125,8 @@ class Pipetting:
             on_shelf = abs(p[2] - (0.09 + DISH_HALF_HEIGHT)) < 0.004
             if not (upright and (on_bench or on_shelf)):
                 return "precondition: the dish is neither on the bench nor on the incubator shelf"
+            if on_shelf and env.joint_q("door_slide") < DOOR_OPEN_THRESHOLD:
+                return "precondition: the incubator door is closed"
         return None
 
     def _in_incubator(self, container: str) -> bool:

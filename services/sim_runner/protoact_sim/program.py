@@ -42,6 +42,9 @@ from .runner import settle
 from .tasks import (
     AT_REST_SPEED,
     DISH_HALF_HEIGHT,
+    DOOR_CLOSED_THRESHOLD,
+    DOOR_OPEN,
+    DOOR_OPEN_THRESHOLD,
     HOME_TCP,
     LID_CLOSED_THRESHOLD,
     LID_OPEN_THRESHOLD,
@@ -71,6 +74,7 @@ CENTRIFUGE_RUN_S = 2.0   # simulated run length; the programmed time is recorded
 ROTOR_SPEED = 10.0       # rad/s while running (a visible spin; the tube stays in its slot)
 GREEN, IDLE = (0.1, 0.85, 0.2, 1.0), (0.35, 0.35, 0.35, 1.0)
 SAFE_X, SAFE_Z = 0.28, 0.34
+DOOR_PUSH_CONTACT = 0.021   # TCP beside the handle's axis when the closed fingers touch it (8 mm bar + 13 mm)
 SHAKE_CYCLES, SHAKE_HALF_PERIOD_S = 3, 0.5   # a gentle swirl: three back-and-forth moves of 1 s
   # a TCP corridor in front of the furniture for moves between devices
 
@@ -198,7 +202,8 @@ def plan_step(sub: dict) -> StepPlan:
                                                f"takes only the {SCENE_OBJECTS[want]}")
         skills = {"put_into_centrifuge": ["lid_open?", "tube_to_rotor", "lid_close"],
                   "take_out_centrifuge": ["lid_open?", "tube_to_rack", "lid_close"],
-                  "put_into_incubator": ["dish_place"], "take_out_incubator": ["dish_takeout"]}[act]
+                  "put_into_incubator": ["door_open?", "dish_place", "door_close"],
+                  "take_out_incubator": ["door_open?", "dish_takeout", "door_close"]}[act]
         return StepPlan("physical", skills, substitution=sub_rec)
     if act in ("pick_and_place", "transfer"):
         obj, sub_rec = scene_object(obj_text)
@@ -208,7 +213,7 @@ def plan_step(sub: dict) -> StepPlan:
         if obj == "tube" and "rack" in dest:
             return StepPlan("physical", ["tube_to_rack"], substitution=sub_rec)
         if obj == "dish" and "incubator" in dest:
-            return StepPlan("physical", ["dish_place"], substitution=sub_rec)
+            return StepPlan("physical", ["door_open?", "dish_place", "door_close"], substitution=sub_rec)
         if obj == "dish" and "bench" in dest:
             return StepPlan("physical", ["dish_to_bench"], substitution=sub_rec)
         if obj in ("dish", "tube") and any(w in dest for w in BENCH_WORDS):
@@ -506,6 +511,48 @@ class Scene:
                              else "it did not move back and forth" if travel < amp else "it was not set back down")
         return out
 
+    # -- the incubator's sliding door: pushed by its handle with the closed fingers
+    def door(self, want_open: bool) -> dict:
+        env = self.env
+        name = "door_open" if want_open else "door_close"
+        q = env.joint_q("door_slide")
+        if (want_open and q > DOOR_OPEN_THRESHOLD) or (not want_open and q < DOOR_CLOSED_THRESHOLD):
+            return {"skill": name, "succeeded": True, "detail": "already so"}
+        if self.pip.pipette_held():
+            return {"skill": name, "succeeded": False, "detail": "precondition: the gripper holds the pipette"}
+        h = env.data.site("door_handle").xpos.copy()
+        side = -1.0 if want_open else 1.0        # push from the handle's -y side to open, +y to close
+        end_q = DOOR_OPEN if want_open else 0.0
+        start_y = h[1] + side * (DOOR_PUSH_CONTACT + 0.015)
+        end_y = h[1] - q + end_q + side * (DOOR_PUSH_CONTACT - 0.003)
+        plan = self.start_plan([h[0], start_y], CLOSED)
+        plan.to([h[0], start_y, SAFE_Z], R_DOWN, CLOSED, 1.0).to([h[0], start_y, h[2]], secs=1.0)
+        plan.to([h[0], end_y, h[2]], secs=2.5).to(secs=0.3)
+        plan.to([h[0], end_y + side * 0.03, h[2]], secs=0.6).to([h[0], end_y + side * 0.03, SAFE_Z], secs=0.8)
+        pushed = {"min": np.inf, "max": -np.inf}
+
+        def watch():
+            if env.contacts_of("incubator_door") & env.gripper_geoms:
+                d = env.joint_q("door_slide")
+                pushed["min"], pushed["max"] = min(pushed["min"], d), max(pushed["max"], d)
+
+        self.follow(plan, watch)
+        self.park()
+
+        def done(env):
+            d = env.joint_q("door_slide")
+            there = d > DOOR_OPEN_THRESHOLD if want_open else d < DOOR_CLOSED_THRESHOLD
+            return bool(there and abs(env.joint_v("door_slide")) < AT_REST_SPEED
+                        and not (env.contacts_of("incubator_door") & env.gripper_geoms))
+
+        carried = pushed["max"] > DOOR_OPEN_THRESHOLD - 0.03 if want_open else pushed["min"] < 0.03
+        ok = self.settled(done) and carried
+        out = {"skill": name, "succeeded": bool(ok), "door_m": round(env.joint_q("door_slide"), 3)}
+        if not ok:
+            out["detail"] = ("the gripper did not push the door's handle all the way" if not carried
+                             else f"the door is not {'open' if want_open else 'closed'} and at rest")
+        return out
+
     # -- pipetting steps (see pipetting.py)
     def run_liquid(self, ops) -> list[dict]:
         pip = self.pip
@@ -566,6 +613,14 @@ class Scene:
             if self.devices["centrifuge"]["running"]:
                 return {"skill": name, "succeeded": False, "detail": "the centrifuge is running"}
             return self.run_task(name)
+        if name == "door_open?" and env.joint_q("door_slide") > DOOR_OPEN_THRESHOLD:
+            return None  # already open
+        if name in ("door_open?", "door_open", "door_close"):
+            return self.door(name.startswith("door_open"))
+        door_closed = env.joint_q("door_slide") < DOOR_OPEN_THRESHOLD
+        on_bench = env.data.body("dish").xpos[2] < 0.05
+        if name in ("dish_to_bench", "dish_takeout", "dish_place") and door_closed and not (name == "dish_to_bench" and on_bench):
+            return {"skill": name, "succeeded": False, "detail": "precondition: the incubator door is closed"}
         if name == "dish_to_bench":
             dish = env.data.body("dish").xpos
             if dish[0] < env.data.body("incubator").xpos[0] - 0.12 and dish[2] < 0.05:

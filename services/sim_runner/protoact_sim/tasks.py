@@ -42,6 +42,9 @@ ENV_STATE_NAMES = [
 LID_OPEN_LIMIT = 1.745
 LID_OPEN_THRESHOLD = 1.31   # 75 degrees
 LID_CLOSED_THRESHOLD = 0.05  # 3 degrees
+DOOR_OPEN = 0.285           # the incubator door's slide at its open stop (m)
+DOOR_OPEN_THRESHOLD = 0.27  # open enough: the opening is clear of the door
+DOOR_CLOSED_THRESHOLD = 0.005
 AT_REST_SPEED = 0.05        # rad/s or m/s
 DISH_HALF_HEIGHT = 0.0075
 TUBE_BOTTOM_OFFSET = 0.045  # tube body origin is 45 mm above the tube's bottom
@@ -125,7 +128,7 @@ def _common_reset(env: WetLabEnv, rng, *, lid: float = 0.0, dish: np.ndarray | N
     rack = env.model.body("tube_rack").pos
     env.set_free("tube", [rack[0], rack[1], 0.05])
     env.set_joint("lid_hinge", lid)
-    env.set_joint("door_hinge", -3.05)
+    env.set_joint("door_slide", DOOR_OPEN)
     env.set_free("dish", dish if dish is not None else _place_dish_on_shelf(env, rng),
                  yaw=rng.uniform(-np.pi, np.pi))
 

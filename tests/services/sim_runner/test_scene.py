@@ -39,8 +39,12 @@ def test_scene_has_the_required_parts():
     m = load_model()
     for body in ("bench", "tube_rack", "tube", "centrifuge", "centrifuge_lid", "incubator", "incubator_door", "dish"):
         m.body(body)
-    lid, door = m.joint("lid_hinge"), m.joint("door_hinge")
-    assert lid.limited and 1.5 < lid.range[1] < 1.9 and door.limited
+    lid, door = m.joint("lid_hinge"), m.joint("door_slide")
+    assert lid.limited and 1.5 < lid.range[1] < 1.9 and door.limited and door.type == mujoco.mjtJoint.mjJNT_SLIDE
+    for body in ("pipette", "pipette_stand", "waste", "reservoir"):
+        m.body(body)
+    for site in ("pipette_tip", "pipette_slot", "waste_opening", "reservoir_opening", "door_handle"):
+        m.site(site)
     m.geom("lid_handle")
     m.geom("incubator_shelf")
     # 6 arm joints + 2 fingers, then the centrifuge rotor's motor

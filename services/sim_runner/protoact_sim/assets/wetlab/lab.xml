@@ -1,5 +1,5 @@
 <!-- ProtoAct wet-lab furniture and labware: bench, tube rack with a 15 mL tube, centrifuge with a
-     hinged lid and handle, incubator with a hinged door and a shelf, petri dish, a pipette on its
+     hinged lid and handle, incubator with a sliding door and a shelf, petri dish, a pipette on its
      stand, a waste container and a reagent reservoir.
      Static furniture has contype=1 conaffinity=3 so it collides with labware and with the arm
      (contype=2) but the arm never collides with itself. Poses are randomised by the tasks. -->
@@ -88,7 +88,9 @@
       </body>
     </body>
 
-    <!-- incubator: open-front box facing the robot (-x), shelf inside, door hinged on its +y edge -->
+    <!-- incubator: open-front box facing the robot (-x), shelf inside, a door sliding along y in
+         front of the opening (0 closed, 0.285 m open: it then stands beside the incubator's +y
+         side; a hinged door's swing would cross the tube rack), with a handle bar -->
     <body name="incubator" pos="0.64 0.02 0" childclass="lab">
       <geom type="box" size="0.12 0.14 0.005" pos="0 0 0.005" material="white_plastic"/>
       <geom type="box" size="0.12 0.14 0.005" pos="0 0 0.475" material="white_plastic"/>
@@ -100,10 +102,13 @@
       <geom name="incubator_button" type="box" size="0.012 0.012 0.003" pos="-0.07 -0.08 0.483" rgba="0.8 0.15 0.1 1"/>
       <geom name="incubator_light" type="box" size="0.008 0.008 0.002" pos="-0.07 -0.03 0.482" rgba="0.35 0.35 0.35 1"
             contype="0" conaffinity="0"/>
-      <body name="incubator_door" pos="-0.12 0.14 0.24">
-        <joint name="door_hinge" type="hinge" axis="0 0 1" range="-3.1 0" damping="0.5" armature="0.01"/>
-        <geom name="door" type="box" size="0.005 0.14 0.23" pos="-0.006 -0.14 0.005" material="white_plastic" mass="1.0"/>
-        <geom name="door_handle" type="capsule" fromto="-0.03 -0.25 -0.05 -0.03 -0.25 0.05" size="0.008" material="steel" mass="0.02"/>
+      <body name="incubator_door" pos="-0.127 0 0.24">
+        <joint name="door_slide" type="slide" axis="0 1 0" range="0 0.285" damping="3" frictionloss="0.3" armature="0.05"/>
+        <geom name="door" type="box" size="0.005 0.14 0.23" pos="0 0 0.005" material="white_plastic" mass="1.0"/>
+        <geom type="box" size="0.022 0.004 0.004" pos="-0.027 -0.11 0.045" material="steel" mass="0.005"/>
+        <geom type="box" size="0.022 0.004 0.004" pos="-0.027 -0.11 -0.045" material="steel" mass="0.005"/>
+        <geom name="door_handle" type="capsule" fromto="-0.05 -0.11 -0.05 -0.05 -0.11 0.05" size="0.008" material="steel" mass="0.02"/>
+        <site name="door_handle" pos="-0.05 -0.11 0" size="0.005" group="4"/>
       </body>
     </body>
 

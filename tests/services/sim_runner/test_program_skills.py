@@ -1,4 +1,4 @@
-"""Pipetting, shaking and `repeat` in action programs: real MuJoCo physics, every outcome read
+"""Pipetting, shaking, the incubator door and `repeat` in action programs: real MuJoCo physics, every outcome read
 from simulator state (the tip's position when the plunger moves, contacts, the object's pose)."""
 
 from protoact_sim.program import Scene, execute_program, expand_repeats, plan_step, validate_program
@@ -116,3 +116,32 @@ def test_the_dish_comes_out_after_the_incubator_was_started():
     assert [s["status"] for s in rep["steps"]] == ["succeeded"] * 3, [s.get("detail") for s in rep["steps"]]
     assert rep["steps"][2]["place"] == {"program": "workspace", "scene": "the bench"}
     assert rep["steps"][2]["results"][0]["detail"] == "the dish is already on the bench"
+
+
+def test_incubator_steps_open_and_close_the_door():
+    rep = execute_program(_prog({"action": "take_out_incubator", "object": "60 mm petri dish"},
+                                {"action": "put_into_incubator", "object": "60 mm petri dish"}), seed=5)
+    out, back = rep["steps"]
+    assert out["status"] == "succeeded" and back["status"] == "succeeded", [s.get("detail") for s in rep["steps"]]
+    # the scene starts with the door open; each step closes it after itself
+    assert [r["skill"] for r in out["results"]] == ["dish_takeout", "door_close"]
+    assert [r["skill"] for r in back["results"]] == ["door_open", "dish_place", "door_close"]
+    assert back["results"][0]["door_m"] > 0.27 and back["results"][2]["door_m"] < 0.005
+
+
+def test_a_closed_door_is_a_precondition():
+    scene = Scene(seed=6)
+    try:
+        assert scene.run_skill("door_close")["succeeded"]
+        assert scene.env.joint_q("door_slide") < 0.005
+        r = scene.run_skill("dish_takeout")
+        assert r["succeeded"] is False and "door is closed" in r["detail"]
+        assert scene.pip.pick()["succeeded"]
+        r = scene.pip.tip_into("dish")  # the dish is on the shelf behind the closed door
+        assert r["succeeded"] is False and "door is closed" in r["detail"]
+        r = scene.run_skill("door_open")
+        assert r["succeeded"] is False and "holds the pipette" in r["detail"]
+        assert scene.pip.put_back()["succeeded"]
+        assert scene.run_skill("door_open")["succeeded"] and scene.env.joint_q("door_slide") > 0.27
+    finally:
+        scene.close()
