@@ -12,7 +12,8 @@ than its capacity.
 
 Volumes are scene settings (no protocol states them): the pipette is a 25 mL serological
 pipette; the 15 mL tube holds at most 15 mL and the 60 mm dish 15 mL; both start with 5 mL (cells
-in medium, so that a program's first removal has something to remove); the reagent reservoir
+in medium, so that a program's first removal has something to remove); the second 15 mL tube
+(its own rack, pipetting only) holds 15 mL and starts empty; the reagent reservoir
 starts with 500 mL and plays every reagent a program names (reported as a substitution); the
 waste takes 1000 mL.
 """
@@ -28,10 +29,11 @@ from .expert import CLOSED, OPEN, Plan
 from .tasks import AT_REST_SPEED, DISH_HALF_HEIGHT, DOOR_OPEN_THRESHOLD, PADS, TUBE_BOTTOM_OFFSET
 
 PIPETTE_CAPACITY_ML = 25.0
-CAPACITY_ML = {"tube": 15.0, "dish": 15.0, "reservoir": 500.0, "waste": 1000.0}
-START_ML = {"tube": 5.0, "dish": 5.0, "reservoir": 500.0, "waste": 0.0}
-CONTAINER_NAMES = {"tube": "15 mL conical tube", "dish": "60 mm petri dish", "reservoir": "reagent reservoir",
-                   "waste": "waste container"}
+CAPACITY_ML = {"tube": 15.0, "tube_b": 15.0, "dish": 15.0, "reservoir": 500.0, "waste": 1000.0}
+START_ML = {"tube": 5.0, "tube_b": 0.0, "dish": 5.0, "reservoir": 500.0, "waste": 0.0}
+CONTAINER_NAMES = {"tube": "15 mL conical tube", "tube_b": "second 15 mL conical tube", "dish": "60 mm petri dish",
+                   "reservoir": "reagent reservoir", "waste": "waste container"}
+TUBE_SLOTS = {"tube": "rack_slot", "tube_b": "rack_b_slot"}
 TUBE_TOP = 0.061            # tube top above the tube body's origin
 TUBE_BORE_R = 0.0065        # the tip must be this close to the tube's axis
 DISH_INNER_R = 0.027
@@ -92,16 +94,16 @@ class Pipetting:
     def opening(self, container: str) -> np.ndarray:
         """The centre of the container's opening (world)."""
         d = self.env.data
-        if container == "tube":
-            return d.body("tube").xpos + [0, 0, TUBE_TOP]
+        if container in TUBE_SLOTS:
+            return d.body(container).xpos + [0, 0, TUBE_TOP]
         if container == "dish":
             return d.body("dish").xpos + [0, 0, DISH_HALF_HEIGHT]
         return d.site(f"{container}_opening").xpos.copy()
 
     def tip_inside(self, container: str) -> bool:
         t, o = self.tip(), self.opening(container)
-        if container == "tube":
-            bottom = self.env.data.body("tube").xpos[2] - TUBE_BOTTOM_OFFSET
+        if container in TUBE_SLOTS:
+            bottom = self.env.data.body(container).xpos[2] - TUBE_BOTTOM_OFFSET
             return bool(np.linalg.norm(t[:2] - o[:2]) < TUBE_BORE_R and bottom + 0.003 < t[2] < o[2])
         if container == "dish":
             return bool(np.linalg.norm(t[:2] - o[:2]) < DISH_INNER_R and o[2] - 2 * DISH_HALF_HEIGHT < t[2] < o[2])
@@ -113,11 +115,12 @@ class Pipetting:
     def reachable(self, container: str) -> str | None:
         """Why the tip cannot go into `container` now (None: it can)."""
         env = self.env
-        if container == "tube":
-            from .program import tube_in_rack
+        if container in TUBE_SLOTS:
+            from .program import in_slot  # program imports this module
 
-            if not tube_in_rack(env):
-                return "precondition: the tube is not standing in the rack (pipetting needs it there)"
+            if not in_slot(env, container, TUBE_SLOTS[container]):
+                which = "the tube" if container == "tube" else "the second tube"
+                return f"precondition: {which} is not standing in its rack (pipetting needs it there)"
         if container == "dish":
             p = env.data.body("dish").xpos
             upright = float(env.data.body("dish").xmat.reshape(3, 3)[2, 2]) > 0.95
@@ -192,7 +195,7 @@ class Pipetting:
             return {"skill": name, "succeeded": True, "detail": "the tip is already in it"}
         self._lift_out()
         o = self.opening(container)
-        if container == "tube":
+        if container in TUBE_SLOTS:
             depth = o[2] - 0.03
         elif container == "dish":
             depth = o[2] - DISH_HALF_HEIGHT

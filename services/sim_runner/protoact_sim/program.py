@@ -123,6 +123,9 @@ def liquid_container(text, source: bool = False) -> tuple[str | None, dict | Non
     if any(w in t for w in WASTE_WORDS):
         return "waste", None
     obj, sub = scene_object(text)
+    if obj == "tube" and ORDINALS.search(t):  # another tube the program names: the scene has a second one
+        exact = "second" in t and "15 ml" in t.replace("ml", " ml").replace("  ", " ")
+        return "tube_b", None if exact else {"program": text, "scene": CONTAINER_NAMES["tube_b"]}
     if obj is not None:
         return obj, sub
     if source and t:
@@ -134,7 +137,7 @@ def _plan_liquid(act: str, sub: dict) -> StepPlan:
     def need(text, source=False):
         c, rec = liquid_container(text, source)
         if c is None:
-            raise LookupError(f"{act}: the scene has no {text!r} (it has a 15 mL tube, a 60 mm dish, "
+            raise LookupError(f"{act}: the scene has no {text!r} (it has two 15 mL tubes, a 60 mm dish, "
                               "a reagent reservoir and a waste container)")
         if rec:
             subs.append(rec)
@@ -255,6 +258,17 @@ def _tube_upright(env) -> bool:
 def _tube_free_at_rest(env) -> bool:
     v = np.linalg.norm(env.data.joint("tube").qvel[:3])
     return v < AT_REST_SPEED and not (env.contacts_of("tube") & env.gripper_geoms) and _tube_upright(env)
+
+
+def in_slot(env, body: str, site: str) -> bool:
+    """A tube standing free and upright, at rest, in a rack slot."""
+    slot = env.data.site(site).xpos
+    tube = env.data.body(body).xpos
+    bottom = tube[2] - TUBE_BOTTOM_OFFSET
+    v = np.linalg.norm(env.data.joint(body).qvel[:3])
+    upright = float(env.data.body(body).xmat.reshape(3, 3)[2, 2]) > 0.95
+    return bool(np.linalg.norm(tube[:2] - slot[:2]) < 0.008 and bottom < slot[2] + 0.012 and v < AT_REST_SPEED
+                and upright and not (env.contacts_of(body) & env.gripper_geoms))
 
 
 def tube_in_rotor(env) -> bool:

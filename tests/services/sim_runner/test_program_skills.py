@@ -19,8 +19,8 @@ def test_liquid_steps_run_physically_and_move_volumes():
     steps = rep["steps"]
     assert [(s["mode"], s["status"]) for s in steps] == [("physical", "succeeded")] * 5, [s.get("detail") for s in steps]
     vols = [s["volumes_ml"] for s in steps]
-    # the scene's starting volumes: tube 5 mL, dish 5 mL, reservoir 500 mL, waste empty
-    assert vols[0] == {"tube": 5.0, "dish": 5.0, "reservoir": 498.0, "waste": 0.0, "pipette": 2.0}
+    # the scene's starting volumes: tube 5 mL, second tube empty, dish 5 mL, reservoir 500 mL, waste empty
+    assert vols[0] == {"tube": 5.0, "tube_b": 0.0, "dish": 5.0, "reservoir": 498.0, "waste": 0.0, "pipette": 2.0}
     assert vols[1]["dish"] == 7.0 and vols[1]["pipette"] == 0.0
     assert vols[2]["dish"] == 7.0 and vols[2]["pipette"] == 0.0  # up and down: nothing lost
     assert vols[3]["dish"] == 0.0 and vols[3]["tube"] == 12.0
@@ -85,7 +85,7 @@ def test_the_tip_must_reach_the_container():
             scene.env.hold_step()
         assert scene.pip.pick()["succeeded"]
         r = scene.pip.tip_into("tube")
-        assert r["succeeded"] is False and "not standing in the rack" in r["detail"]
+        assert r["succeeded"] is False and "not standing in its rack" in r["detail"]
         assert scene.pip.tip_container() is None
         r = scene.pip.plunger("tube", 1.0, draw=True)  # the tip is in no container
         assert r["succeeded"] is False and "not inside the 15 mL conical tube" in r["detail"]
@@ -95,11 +95,20 @@ def test_the_tip_must_reach_the_container():
         scene.close()
 
 
-def test_other_containers_a_program_names_are_substitutions():
-    for text in ("second 15 mL centrifuge tube", "third 15 mL centrifuge tube", "new T25 flask", "two 10 cm dishes"):
+def test_other_containers_a_program_names_are_the_second_tube_or_substitutions():
+    def where(text):
         sp = plan_step({"action": "dispense", "place": text, "amount": "1mL"})
-        assert sp.mode == "physical" and sp.substitution["program"] == text
-    assert plan_step({"action": "dispense", "place": "15 mL centrifuge tube", "amount": "1mL"}).substitution is None
+        return sp.liquid[0][1], sp.substitution
+
+    assert where("15 mL centrifuge tube") == ("tube", None)
+    assert where("second 15 mL centrifuge tube") == ("tube_b", None)
+    assert where("third 15 mL centrifuge tube") == ("tube_b", {"program": "third 15 mL centrifuge tube",
+                                                               "scene": "second 15 mL conical tube"})
+    for text in ("new T25 flask", "two 10 cm dishes"):
+        assert where(text) == ("dish", {"program": text, "scene": "60 mm petri dish"})
+    # a centrifuge step of another tube is still played by the one tube the rotor takes, reported
+    sp = plan_step({"action": "put_into_centrifuge", "object": "second 15 mL tube"})
+    assert sp.substitution == {"program": "second 15 mL tube", "scene": "15 mL conical tube"}
     items = validate_program(_prog({"action": "aspirate", "object": "PBS", "amount": "1mL"},
                                    {"action": "dispense", "place": "dish", "amount": "1mL"},
                                    {"action": "repeat", "back": "aspirate", "count": "2"}))
@@ -145,3 +154,17 @@ def test_a_closed_door_is_a_precondition():
         assert scene.run_skill("door_open")["succeeded"] and scene.env.joint_q("door_slide") > 0.27
     finally:
         scene.close()
+
+
+def test_transfer_between_the_two_tubes():
+    rep = execute_program(_prog({"action": "transfer_liquid", "source": "15 mL centrifuge tube",
+                                 "target": "second 15 mL centrifuge tube"},
+                                {"action": "transfer_liquid", "source": "second 15 mL centrifuge tube",
+                                 "target": "third 15 mL centrifuge tube"}), seed=7)
+    first, second = rep["steps"]
+    assert first["status"] == "succeeded" and "substitution" not in first, first.get("detail")
+    assert [r["skill"] for r in first["results"]] == ["pipette_pick", "tip_into_tube", "aspirate", "tip_into_tube_b",
+                                                      "dispense", "pipette_return"]  # the next step is not run
+    assert first["volumes_ml"]["tube"] == 0.0 and first["volumes_ml"]["tube_b"] == 5.0
+    # the third tube would be the second one again: unsupported, saying so, and nothing moved
+    assert second["mode"] == "unsupported" and "both are played by the scene's one second 15 mL" in second["detail"]

@@ -1,6 +1,6 @@
 <!-- ProtoAct wet-lab furniture and labware: bench, tube rack with a 15 mL tube, centrifuge with a
      hinged lid and handle, incubator with a sliding door and a shelf, petri dish, a pipette on its
-     stand, a waste container and a reagent reservoir.
+     stand, a waste container, a reagent reservoir and a second tube in its own rack.
      Static furniture has contype=1 conaffinity=3 so it collides with labware and with the arm
      (contype=2) but the arm never collides with itself. Poses are randomised by the tasks. -->
 <mujoco model="protoact_lab">
@@ -155,6 +155,21 @@
       <geom type="box" size="0.0025 0.03 0.03" pos="0.0325 0 0.035" rgba="0.3 0.6 0.4 1"/>
       <geom type="box" size="0.0025 0.03 0.03" pos="-0.0325 0 0.035" rgba="0.3 0.6 0.4 1"/>
       <site name="reservoir_opening" pos="0 0 0.065" size="0.005" group="4"/>
+    </body>
+
+    <!-- a second 15 mL tube in its own rack (for programs that name a second tube; pipetting only) -->
+    <body name="tube_rack_b" pos="0.31 0.18 0" childclass="lab">
+      <geom type="box" size="0.04 0.04 0.0025" pos="0 0 0.0025" material="blue_plastic"/>
+      <geom type="box" size="0.04 0.014 0.03" pos="0 0.026 0.03" material="blue_plastic"/>
+      <geom type="box" size="0.04 0.014 0.03" pos="0 -0.026 0.03" material="blue_plastic"/>
+      <geom type="box" size="0.014 0.012 0.03" pos="0.026 0 0.03" material="blue_plastic"/>
+      <geom type="box" size="0.014 0.012 0.03" pos="-0.026 0 0.03" material="blue_plastic"/>
+      <site name="rack_b_slot" pos="0 0 0.005" size="0.005" group="4"/>
+    </body>
+    <body name="tube_b" pos="0.31 0.18 0.05" childclass="labware">
+      <freejoint name="tube_b"/>
+      <geom name="tube_b_body" type="cylinder" size="0.0085 0.05" pos="0 0 0.005" material="tube" mass="0.015"/>
+      <geom name="tube_b_cap" type="cylinder" size="0.009 0.006" pos="0 0 0.055" material="blue_plastic" mass="0.002"/>
     </body>
 
     <body name="view_target" pos="0.42 0 0.08"/>
