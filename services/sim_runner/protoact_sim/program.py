@@ -4,7 +4,7 @@ Every step is reported with a `mode`:
 - physical: the arm does it in the scene (a chain of skills; each skill's outcome is read from
   simulator state, with the arm held still over a settling window, as in the task evaluations);
 - symbolic: a state change with no motion, named so (a device's programmed settings);
-- unsupported: the scene cannot host it, with the reason (no liquids, no such instrument...).
+- unsupported: the scene cannot host it, with the reason (no such instrument, no such container...).
 A program's object that the scene does not have exactly (a 96-well plate, a T75 flask, a 50 mL
 tube) is played by the scene's nearest object and reported as a `substitution`, never silently.
 A step whose precondition does not hold in the scene (the dish is not in the incubator, the lid
@@ -14,7 +14,8 @@ Physical skills (scripted, planned from simulator state; the five benchmark task
 by a policy instead, `execute_program(..., policy=...)`):
   put_into_centrifuge  -> [lid_open] tube_to_rotor lid_close
   take_out_centrifuge  -> [lid_open] tube_to_rack lid_close
-  put_into_incubator   -> dish_place            take_out_incubator -> dish_takeout
+  put_into_incubator   -> [door_open] dish_place door_close
+  take_out_incubator   -> [door_open] dish_takeout door_close   (the door slides; pushed by its handle)
   start_device         -> press the device's start button; the centrifuge spins its rotor (lid
                           closed only) and both show a green status light
   pick_and_place/transfer of the tube to the rack or the centrifuge -> the skills above
@@ -453,7 +454,6 @@ class Scene:
         env.model.geom_rgba[light] = GREEN
         self.devices[device]["running"] = True
         return {"succeeded": True, "detail": f"{device} running (status light green)"}
-
 
     # -- shaking: grasp, move back and forth within limits, set down; read from sim state
     def _carried(self, body: str) -> bool:
