@@ -7,7 +7,7 @@ measures in process: model load time (import + load), protocols/s and tokens/s, 
 pure-Python loop so that figures from a busy machine can be compared. Says what the shipped model
 was trained and tuned on.
 
-    .venv/bin/python benchmarks/bench_annotate.py [--data ../shared/wlp/dev] [--repeat 3]
+    .venv/bin/python benchmarks/bench_annotate.py [--data ../shared/wlp/dev] [--repeat 1]
 """
 
 from __future__ import annotations
@@ -26,14 +26,16 @@ from protoact.nlp.corpus import read_folder
 from protoact.nlp.scoring import EntityScores, format_table, score_entities, score_relations
 from protoact.nlp.train import MAIN_TYPES
 
-LOAD_SNIPPET = ("import time; t = time.perf_counter(); from protoact.nlp import get_tagger; get_tagger(); "
-                "import sys; print(time.perf_counter() - t, 'torch' in sys.modules)")
+# load, then tag one short line: the MiniLM encoder of the optional head loads on first use
+LOAD_SNIPPET = ("import time; t = time.perf_counter(); from protoact.nlp import get_tagger; get_tagger()"
+                ".analyse('Mix gently.'); import sys; print(time.perf_counter() - t, 'torch' in sys.modules)")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", type=Path, default=get_settings().data_root / "wlp" / "dev")
-    parser.add_argument("--repeat", type=int, default=3, help="Passes over the data for the throughput figure")
+    parser.add_argument("--repeat", type=int, default=1,
+                        help="Warm passes over the data for the throughput figure (0: the cold pass only)")
     args = parser.parse_args()
     if not args.data.is_dir():
         sys.exit(f"error: {args.data}: WLP folder not found (set PROTOACT_DATA_ROOT)")
@@ -72,12 +74,18 @@ def main() -> None:
         print(format_table(exact, f"\n`protoact annotate` on {args.data} ({len(docs)} protocols), {label}: exact span match"))
         print(format_table(partial, f"\n{label}: partial span match (overlap, same type)"))
 
+    texts = [d.text for d in docs]
+    fresh = type(tagger)(tagger.model_dir)  # empty feature caches: the first pass pays for them
+    wall, cpu = time.perf_counter(), time.process_time()
+    analyses = [fresh.analyse(t) for t in texts]
+    cold_wall, cold_cpu = time.perf_counter() - wall, time.process_time() - cpu
+    tokens = sum(len(a.tokens) for a in analyses)
     if tagger.linker is not None:
         from protoact.nlp.corpus import relation_examples
 
         end_to_end, on_gold = EntityScores(), EntityScores()
-        for d in docs:
-            end_to_end.add(score_relations(d.relations, tagger.analyse(d.text).relations))
+        for d, analysis in zip(docs, analyses, strict=True):
+            end_to_end.add(score_relations(d.relations, analysis.relations))
             for entities, tokens, links in relation_examples(d):
                 on_gold.add(score_relations(links, tagger.linker.link(entities, tokens)))
         print(format_table(end_to_end, "\nrelations (analysis.relations, in process), on the predicted entities"))
@@ -88,7 +96,7 @@ def main() -> None:
         out = subprocess.run([sys.executable, "-c", LOAD_SNIPPET], capture_output=True, text=True, check=True)
         seconds, torch_loaded = out.stdout.split()
         loads.append(float(seconds))
-    print(f"\nload (import protoact.nlp + model), fresh process: best {min(loads) * 1000:.0f} ms of 3; "
+    print(f"\nload (import protoact.nlp + model + tagging one short line), fresh process: best {min(loads) * 1000:.0f} ms of 3; "
           f"torch imported: {torch_loaded}")
     started = time.process_time()
     total = 0
@@ -96,18 +104,16 @@ def main() -> None:
         total += i
     print(f"machine reference: a 10M-step Python loop takes {time.process_time() - started:.2f} s of CPU here "
           "(about 0.4 s on an idle modern core)")
-    texts = [d.text for d in docs]
-    fresh = type(tagger)(tagger.model_dir)  # empty feature caches: the first pass pays for them
-    wall, cpu = time.perf_counter(), time.process_time()
-    tokens = sum(len(fresh.analyse(t).tokens) for t in texts)
-    cold_wall, cold_cpu = time.perf_counter() - wall, time.process_time() - cpu
     wall, cpu = time.perf_counter(), time.process_time()
     for _ in range(args.repeat):
         for t in texts:
             fresh.analyse(t)
-    warm_wall, warm_cpu = (time.perf_counter() - wall) / args.repeat, (time.process_time() - cpu) / args.repeat
+    warm_wall, warm_cpu = (time.perf_counter() - wall) / max(args.repeat, 1), (time.process_time() - cpu) / max(args.repeat, 1)
     print(f"{tokens / len(texts):.0f} tokens per protocol on average")
-    for label, w, c in (("first pass (cold caches)", cold_wall, cold_cpu), (f"warm ({args.repeat} passes)", warm_wall, warm_cpu)):
+    passes = [("first pass (cold caches)", cold_wall, cold_cpu)]
+    if args.repeat:
+        passes.append((f"warm ({args.repeat} passes)", warm_wall, warm_cpu))
+    for label, w, c in passes:
         print(f"throughput, {label}: {len(texts) / w:.0f} protocols/s, {tokens / w:.0f} tokens/s wall "
               f"({w / len(texts) * 1000:.1f} ms each); CPU time {c / len(texts) * 1000:.1f} ms each "
               f"({len(texts) / c:.0f} protocols/s of CPU)")

@@ -28,7 +28,9 @@ one segment.
 
 `get_tagger()` loads the shipped model once per process (cached): a linear-chain CRF over token
 features (form, shape, affixes, neighbours, the glued chunk a token is part of, bigrams; trained
-with python-crfsuite, run with numpy: no torch) and a linear relation classifier, trained on
+with python-crfsuite, run with numpy: no torch), combined with a small neural head on frozen
+contextual token vectors of the offline MiniLM encoder (NumPy; `protoact.nlp.head`), and a linear
+relation classifier, trained on
 `wlp/train` by `scripts/train_tagger.sh`. The model folder is chosen by the setting
 `PROTOACT_TAGGER_MODEL_DIR` (default: the shipped `models/wlp-crf`). The model is trained on the
 WLP corpus (MIT), whose texts come from protocols.io (CC BY 4.0); see `models/wlp-crf/NOTICE.md`.

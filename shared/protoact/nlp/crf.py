@@ -6,6 +6,11 @@ over all segments of a text at once. The weights of the features a token takes f
 around it depend only on those words, so they are summed once per (word, offset) and cached; only
 the few features that depend on the whole segment (position, gazetteer, glued chunk, bigrams) are
 looked up per token. The result is what crfsuite's own tagger returns, in a fraction of its time.
+
+A model folder may also hold `head.npz` (`protoact.nlp.head`): a small neural head on frozen MiniLM
+contextual token vectors; its log-probabilities, times its weight, are added to the CRF's state
+scores before Viterbi. The encoder then loads on the first text tagged, and reading each segment
+with it costs most of the tagging time.
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ import numpy as np
 from protoact.nlp.brat import Entity, Relation
 from protoact.nlp.corpus import OUTSIDE, Document, sentences, spans_from_labels
 from protoact.nlp.features import FAR_FEATURES, NEAR_FEATURES, FeatureExtractor, Gazetteer, WordClusters
+from protoact.nlp.head import HEAD_FILE, TokenHead
 from protoact.nlp.relations import RELATIONS_FILE, RelationLinker
 from protoact.nlp.tokenize import Token, segments, tokenize
 
@@ -79,6 +85,13 @@ class CRFTagger:
         self._cached = np.zeros((1024, len(self.labels)))
         linker_path = self.model_dir / RELATIONS_FILE
         self.linker = RelationLinker(linker_path) if linker_path.exists() else None
+        # optional: the neural head on MiniLM token vectors (head.npz), added to the CRF's state scores
+        head_path = self.model_dir / HEAD_FILE
+        self.head = TokenHead(head_path) if head_path.exists() else None
+        self._contextual = None
+        if self.head is not None:
+            index = {label: i for i, label in enumerate(self.head.labels)}
+            self._head_columns = np.array([index.get(label, -1) for label in self.labels])
 
     @property
     def types(self) -> list[str]:
@@ -102,6 +115,8 @@ class CRFTagger:
         if not pieces:
             return []
         emissions = self._emissions(text, pieces)
+        if self.head is not None:
+            emissions += self.head.weight * self._head_scores(text, pieces)
         bounds = np.cumsum([0] + [len(p) for p in pieces])
         paths = _viterbi([emissions[bounds[k]:bounds[k + 1]] for k in range(len(pieces))], self.transitions)
         labels = self.labels
@@ -125,6 +140,18 @@ class CRFTagger:
                 state_ids += [i for i in map(ids.get, feats) if i is not None]
         return (np.add.reduceat(self._cached[cached_ids], cached_starts)
                 + np.add.reduceat(self.state[state_ids], state_starts))
+
+    def _head_scores(self, text: str, pieces: Sequence[Sequence[Token]]) -> np.ndarray:
+        """(tokens, labels) log-probabilities of the head, in the CRF's label order."""
+        if self._contextual is None:
+            from protoact.nlp.contextual import ContextualVectors
+
+            self._contextual = ContextualVectors(self.head.layers)
+        vectors = self._contextual.segments_vectors(text, pieces)
+        scores = np.concatenate([self.head.log_probs(v) for v in vectors])
+        out = scores[:, np.maximum(self._head_columns, 0)]
+        out[:, self._head_columns < 0] = -20.0  # a label the head never saw
+        return out
 
     def _cache(self, key: tuple[str, int]) -> int:
         ids = [i for i in map(self.attribute_ids.get, self.features.context(*key)) if i is not None]

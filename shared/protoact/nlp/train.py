@@ -8,6 +8,15 @@ features) neither improved wlp/dev (0.764 and 0.767 exact against 0.773 without 
 shipped model uses neither. `--holdout-every N` leaves every N-th
 training protocol (sorted by name) out of training and scores on it, which gives a figure on data
 that played no part in choosing anything.
+
+`--head` also trains the neural head (`protoact.nlp.head`) on frozen MiniLM contextual token
+vectors (`protoact.nlp.contextual`, layers 0-6 concatenated) and ships it beside the CRF: at
+tagging time its log-probabilities, times `--head-weight`, are added to the CRF's state scores.
+`--head-only` keeps the CRF already in `--out` and trains the head alone. The head's layers, size,
+epochs and weight were chosen on the held-out fifth of wlp/train (`--holdout-every 5`, CRF and head
+trained on the other four fifths): CRF alone 0.782 exact there, head alone 0.648 (last layer) /
+0.736 (layers 2, 4, 6) / 0.751 (layers 0-6), CRF + head 0.807 / 0.811 / 0.812 / 0.810 / 0.804 at
+weights 0.5 / 1 / 1.5 / 2 / 3.
 """
 
 from __future__ import annotations
@@ -21,6 +30,8 @@ from protoact.nlp.corpus import Document, read_folder
 from protoact.nlp.scoring import EntityScores, format_table, score_entities, score_relations
 
 # what the feature set, the word clusters and the CRF's settings were chosen on
+HEAD_TUNED_ON = ("the head (layers, size, epochs, weight) on the held-out fifth of wlp/train (every 5th protocol "
+                 "by name; CRF and head trained on the rest), never on wlp/dev")
 TUNED_ON = ("wlp/dev (the feature set was chosen, and word clusters and gazetteer left out, by scores "
             "there; c1, c2 and iterations were set once, not searched); the held-out fifth of wlp/train "
             "(--holdout-every 5) was used for no choice")
@@ -48,6 +59,33 @@ def evaluate(model_dir: Path, docs: list[Document], types=MAIN_TYPES) -> dict[st
     return out
 
 
+HEAD_LAYERS = tuple(range(7))
+
+
+def train_head_on(docs: list[Document], out_dir: Path, *, weight: float, epochs: int, hidden: int) -> None:
+    """Token vectors of every training segment (NumPy MiniLM), then the head (torch, CPU)."""
+    from protoact.nlp.contextual import ContextualVectors
+    from protoact.nlp.corpus import sentences
+    from protoact.nlp.head import HEAD_FILE, train_head
+
+    started = time.perf_counter()
+    contextual = ContextualVectors(HEAD_LAYERS)
+    vectors, labels = [], []
+    for doc in docs:
+        sents = sentences(doc)
+        vectors += contextual.segments_vectors(doc.text, [s.tokens for s in sents])
+        labels += [s.labels for s in sents]
+    print(f"token vectors of {len(vectors)} segments in {time.perf_counter() - started:.0f} s", flush=True)
+    names = sorted({label for seq in labels for label in seq})
+    train_head(vectors, labels, names, Path(out_dir) / HEAD_FILE, layers=HEAD_LAYERS, hidden=hidden,
+               epochs=epochs, weight=weight)
+    meta_path = Path(out_dir) / "meta.json"
+    info = json.loads(meta_path.read_text(encoding="utf-8"))
+    info["head"] = {"layers": list(HEAD_LAYERS), "hidden": hidden, "epochs": epochs, "weight": weight,
+                    "trained_on": f"{len(docs)} protocols", "tuned_on": HEAD_TUNED_ON}
+    meta_path.write_text(json.dumps(info, indent=2) + "\n", encoding="utf-8")
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--train", type=Path, required=True, help="Folder of NAME.txt + NAME.ann (wlp/train)")
@@ -64,6 +102,11 @@ def main(argv: list[str] | None = None) -> None:
                         help="Jackknife folds of the gazetteer features (0: no gazetteer)")
     parser.add_argument("--limit", type=int, default=0, help="Train on the first N protocols only (smoke runs)")
     parser.add_argument("--no-relations", action="store_true", help="Train the entity tagger only")
+    parser.add_argument("--head", action="store_true", help="Also train the neural head on MiniLM token vectors")
+    parser.add_argument("--head-only", action="store_true", help="Keep the CRF in --out and train the head only")
+    parser.add_argument("--head-weight", type=float, default=1.5, help="Weight of the head's log-probabilities")
+    parser.add_argument("--head-epochs", type=int, default=8)
+    parser.add_argument("--head-hidden", type=int, default=256)
     parser.add_argument("--relations-only", action="store_true",
                         help="Keep the tagger in --out and train (or retrain) its relation linker only")
     args = parser.parse_args(argv)
@@ -79,7 +122,7 @@ def main(argv: list[str] | None = None) -> None:
         docs = [d for i, d in enumerate(docs) if (i + 1) % args.holdout_every]
     if args.limit:
         docs = docs[:args.limit]
-    if not args.relations_only:
+    if not args.relations_only and not args.head_only:
         content = None
         if args.clusters:
             content = args.clusters.read_text(encoding="utf-8")
@@ -101,7 +144,10 @@ def main(argv: list[str] | None = None) -> None:
                   max_iterations=args.iterations, gazetteer_folds=args.gazetteer_folds, meta=meta)
         print(f"tagger trained on {len(docs)} protocols in {time.perf_counter() - started:.0f} s -> {args.out}",
               flush=True)
-    if not args.no_relations:
+    if args.head or args.head_only:
+        train_head_on(docs, args.out, weight=args.head_weight, epochs=args.head_epochs, hidden=args.head_hidden)
+        print(f"head trained ({time.perf_counter() - started:.0f} s in all)", flush=True)
+    if not args.no_relations and not args.head_only:
         from protoact.nlp.corpus import relation_examples
         from protoact.nlp.relations import RELATIONS_FILE, train_linker
 
