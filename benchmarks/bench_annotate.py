@@ -79,7 +79,7 @@ def main() -> None:
     wall, cpu = time.perf_counter(), time.process_time()
     analyses = [fresh.analyse(t) for t in texts]
     cold_wall, cold_cpu = time.perf_counter() - wall, time.process_time() - cpu
-    tokens = sum(len(a.tokens) for a in analyses)
+    n_tokens = sum(len(a.tokens) for a in analyses)
     if tagger.linker is not None:
         from protoact.nlp.corpus import relation_examples
 
@@ -109,12 +109,12 @@ def main() -> None:
         for t in texts:
             fresh.analyse(t)
     warm_wall, warm_cpu = (time.perf_counter() - wall) / max(args.repeat, 1), (time.process_time() - cpu) / max(args.repeat, 1)
-    print(f"{tokens / len(texts):.0f} tokens per protocol on average")
+    print(f"{n_tokens / len(texts):.0f} tokens per protocol on average")
     passes = [("first pass (cold caches)", cold_wall, cold_cpu)]
     if args.repeat:
         passes.append((f"warm ({args.repeat} passes)", warm_wall, warm_cpu))
     for label, w, c in passes:
-        print(f"throughput, {label}: {len(texts) / w:.0f} protocols/s, {tokens / w:.0f} tokens/s wall "
+        print(f"throughput, {label}: {len(texts) / w:.0f} protocols/s, {n_tokens / w:.0f} tokens/s wall "
               f"({w / len(texts) * 1000:.1f} ms each); CPU time {c / len(texts) * 1000:.1f} ms each "
               f"({len(texts) / c:.0f} protocols/s of CPU)")
     print(f"`protoact annotate` whole process: {annotate_wall:.2f} s for {len(docs)} protocols; {wall_one:.2f} s for one")

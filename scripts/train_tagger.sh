@@ -10,10 +10,13 @@
 # protocol out and scores on it (a figure on data that played no part in any choice);
 # `--build-clusters` / `--clusters TABLE` and `--gazetteer-folds 5` add the optional word-cluster and
 # gazetteer features (not used by the shipped model: they did not help on wlp/dev).
+# `--head` (passed by default) also trains the neural head on frozen MiniLM token vectors: about 10
+# minutes of one core for the vectors of wlp/train and 7 for the head (torch, CPU), measured on this
+# busy machine; `--head-only` keeps the CRF already in OUT_DIR and trains the head alone.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 DATA_ROOT="${PROTOACT_DATA_ROOT:-../shared}"
 OUT=shared/protoact/nlp/models/wlp-crf
 if [[ $# -gt 0 && "$1" != --* ]]; then OUT="$1"; shift; fi
 PYTHONHASHSEED=0 OMP_NUM_THREADS=1 nice -n 10 .venv/bin/python -W ignore::UserWarning -m protoact.nlp.train \
-  --train "$DATA_ROOT/wlp/train" --eval "$DATA_ROOT/wlp/dev" --out "$OUT" "$@"
+  --train "$DATA_ROOT/wlp/train" --eval "$DATA_ROOT/wlp/dev" --out "$OUT" --head "$@"

@@ -32,9 +32,8 @@ from protoact.nlp.scoring import EntityScores, format_table, score_entities, sco
 # what the feature set, the word clusters and the CRF's settings were chosen on
 HEAD_TUNED_ON = ("the head (layers, size, epochs, weight) on the held-out fifth of wlp/train (every 5th protocol "
                  "by name; CRF and head trained on the rest), never on wlp/dev")
-TUNED_ON = ("wlp/dev (the feature set was chosen, and word clusters and gazetteer left out, by scores "
-            "there; c1, c2 and iterations were set once, not searched); the held-out fifth of wlp/train "
-            "(--holdout-every 5) was used for no choice")
+TUNED_ON = ("the CRF: its feature set chosen, and word clusters and gazetteer left out, by scores on wlp/dev "
+            "(c1, c2 and iterations set once, not searched)")
 # the types the team's target is stated over (issue 9); the model learns all WLP types
 MAIN_TYPES = ("Action", "Reagent", "Amount", "Concentration", "Time", "Temperature", "Speed", "Device",
               "Location", "Method", "Modifier")
@@ -139,7 +138,7 @@ def main(argv: list[str] | None = None) -> None:
             clusters_path.unlink()
         meta = {"trained_on": f"{args.train.name} ({len(docs)} protocols)"
                 + (f", every {args.holdout_every}th left out" if args.holdout_every else ""),
-                "tuned_on": TUNED_ON}
+                "tuned_on": TUNED_ON + ("; " + HEAD_TUNED_ON if args.head else "")}
         train_crf(docs, args.out, clusters=WordClusters.read(content) if content else None, c1=args.c1, c2=args.c2,
                   max_iterations=args.iterations, gazetteer_folds=args.gazetteer_folds, meta=meta)
         print(f"tagger trained on {len(docs)} protocols in {time.perf_counter() - started:.0f} s -> {args.out}",
