@@ -116,12 +116,14 @@ class MiniLMEncoder:
         e *= 0.5
         return e
 
-    def _forward(self, ids: Any) -> Any:
-        """Token vectors (n_tokens, hidden) of one unpadded sequence."""
+    def hidden_states(self, ids: Any) -> list[Any]:
+        """Every hidden state (n_tokens, hidden) of one unpadded sequence: the embedding output
+        (layer 0), then the output of each block (the tagger reads several layers)."""
         np = self._np
         n = ids.shape[0]
         x = self.word[ids] + self.position[:n] + self.token_type[0]
         x = self._layer_norm(x, self.emb_ln)
+        states = [x]
         hidden = x.shape[1]
         head_dim = hidden // self.heads
         scale = np.float32(1.0 / math.sqrt(head_dim))
@@ -136,7 +138,12 @@ class MiniLMEncoder:
             x = self._layer_norm(context @ b["out"][0] + b["out"][1] + x, b["ln1"])
             h = self._gelu(x @ b["up"][0] + b["up"][1])
             x = self._layer_norm(h @ b["down"][0] + b["down"][1] + x, b["ln2"])
-        return x
+            states.append(x)
+        return states
+
+    def _forward(self, ids: Any) -> Any:
+        """Token vectors (n_tokens, hidden) of one unpadded sequence (the last hidden state)."""
+        return self.hidden_states(ids)[-1]
 
     def encode(self, texts: list[str]) -> Any:
         np = self._np

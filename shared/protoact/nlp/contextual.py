@@ -36,27 +36,7 @@ class ContextualVectors:
 
     def _hidden(self, ids: np.ndarray) -> list[np.ndarray]:
         """Hidden states (embedding output = layer 0, then each block) of one unpadded sequence."""
-        enc = self.encoder
-        n = ids.shape[0]
-        x = enc.word[ids] + enc.position[:n] + enc.token_type[0]
-        x = enc._layer_norm(x, enc.emb_ln)
-        states = [x]
-        hidden = x.shape[1]
-        head_dim = hidden // enc.heads
-        scale = np.float32(1.0 / np.sqrt(head_dim))
-        for b in enc.blocks:
-            q, k, v = ((x @ b[name][0] + b[name][1]).reshape(n, enc.heads, head_dim).transpose(1, 0, 2)
-                       for name in ("q", "k", "v"))
-            scores = (q @ k.transpose(0, 2, 1)) * scale
-            scores -= scores.max(axis=-1, keepdims=True)
-            np.exp(scores, out=scores)
-            scores /= scores.sum(axis=-1, keepdims=True)
-            context = (scores @ v).transpose(1, 0, 2).reshape(n, hidden)
-            x = enc._layer_norm(context @ b["out"][0] + b["out"][1] + x, b["ln1"])
-            h = enc._gelu(x @ b["up"][0] + b["up"][1])
-            x = enc._layer_norm(h @ b["down"][0] + b["down"][1] + x, b["ln2"])
-            states.append(x)
-        return states
+        return self.encoder.hidden_states(ids)
 
     def piece_vectors(self, text: str) -> tuple[np.ndarray, list[tuple[int, int]]]:
         """(pieces, dim) vectors of the word pieces of `text` and their character offsets."""
