@@ -328,7 +328,7 @@ def test_no_setting_is_attached_that_the_sentence_does_not_state():
 
 
 def test_a_liquid_transfer_and_a_shake_carry_their_stated_volume_speed_and_time():
-    text = ("1. Add 200 µL of buffer to the tube.\n2. Transfer 40 µL of the supernatant to a new tube.\n"
+    text = ("1. Add 200 µL of buffer to the tube.\n2. Transfer 40 µL of supernatant to a second tube.\n"
             "3. Add 1 mL of PBS to the flask and shake the flask at 120 rpm for 3 min.\n")
     items = _items(_rec(text))
     move, spans = _one(items, "transfer_liquid")
