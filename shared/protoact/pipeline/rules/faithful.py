@@ -326,6 +326,21 @@ def _unnamed(body: Mapping[str, Any], key: str, text: str) -> str | None:
     return UNNAMED_CONTAINER
 
 
+# Amounts a protocol states in words, which the action space admits as symbolic values: a relative
+# volume ("an equal volume", "the same volume") or a vague duration ("several minutes").
+_WORDED = {
+    "volume": re.compile(r"\b(?:equal|same|identical|double|half)\s+volumes?\b", re.I),
+    "duration": re.compile(r"\b(?:several|a few|a couple of)\s+(?:seconds|minutes|hours|days)\b", re.I),
+}
+
+
+def _stated_symbol(kind: str, text: str, source: tuple[Span, ...]) -> Span | None:
+    pattern = _WORDED.get(kind)
+    if pattern is None:
+        return None
+    return next(((m.start(), m.end()) for a, b in source if (m := pattern.search(text, a, b))), None)
+
+
 def _sentence_text(text: str, source: tuple[Span, ...]) -> str:
     return " ".join(text[a:b] for a, b in source)
 
@@ -371,8 +386,13 @@ def faithful_item(body: dict[str, Any], source: tuple[Span, ...], text: str, con
         if conventions != "none" or kind not in MEASURED | {"count", "action_name"}:
             continue  # names without an anchor are counted by the audit; biop2e keeps its values (warned there)
         if kind in _SYMBOLIC:
-            body[key] = _SYMBOLIC[kind]
-            values[key] = ValueOrigin.text(*source[0]) if source else ValueOrigin.by_note(None)
+            stated = _stated_symbol(kind, text, source)
+            if stated is not None:  # the sentence says it in words ("an equal volume", "a few minutes")
+                body[key] = text[stated[0]:stated[1]].lower()
+                values[key] = ValueOrigin.text(*stated)
+            else:
+                body[key] = _SYMBOLIC[kind]
+                values[key] = ValueOrigin.text(*source[0]) if source else ValueOrigin.by_note(None)
         elif not required:
             del body[key]
         elif (general := _GENERAL_FORM.get(_primitive(body))) is not None:
@@ -757,13 +777,17 @@ def _same_name(a: str, b: str) -> bool:
     return bool(wa) and bool(wb) and wa[-1] == wb[-1] and (set(wa) <= set(wb) or set(wb) <= set(wa)) and not any(c.isdigit() for c in a + b)
 
 
+def _worded_values(item: Item) -> set[str]:
+    return {v for v in map(str, item.body.values()) if any(p.fullmatch(v) for p in _WORDED.values())}
+
+
 def _keep_unnamed(item: Item, body: dict[str, Any]) -> dict[str, Any]:
     """The Y1 text still reads the names the item replaced (conventions off: see `_unnamed`): the
     item's unnamed roles, its shortened resource list and its left-out optional names stand."""
     for key, value in item.body.items():
         if key not in body or str(body[key]) == str(value):
             continue
-        if str(value).startswith("unnamed ") or (key == "prepare" and set(str(value).split(", ")) < set(str(body[key]).split(", "))):
+        if str(value).startswith("unnamed ") or str(value) in _worded_values(item) or (key == "prepare" and set(str(value).split(", ")) < set(str(body[key]).split(", "))):
             body[key] = value
     for key in [k for k in body if k not in item.body and k not in ("action", "type") and _kind_of(body, k)[0] == "text"]:
         del body[key]
@@ -997,7 +1021,8 @@ def value_problems(text: str, trace: list[dict[str, Any]], program: dict[str, An
             kind, _ = _kind_of(body, key)
             piece = text[a:b]
             written = str(body[key])
-            if kind in MEASURED and written not in _SYMBOLIC.values() \
+            worded = written[:1].isalpha() and written.lower() in piece.lower()
+            if kind in MEASURED and written not in _SYMBOLIC.values() and not worded \
                     and not any(same_quantity(q, written) for q in find_quantities(piece)):
                 out.append(f"{entry['path']}.{key}={written!r} not in {piece!r}")
     return out

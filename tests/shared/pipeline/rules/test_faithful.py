@@ -370,3 +370,15 @@ def test_a_final_wait_is_kept_as_a_last_stage():
     rec = record("1. Add 200 ul of buffer to the tube.\n2. Leave it for 5 min at room temperature.\n")
     last = rec["program"]["stages"][-1]
     assert last["subtasks"] == [] and last["monitor"][0]["type"] == "wait_time" and last["monitor"][0]["time"] == "5min"
+
+
+def test_an_amount_stated_in_words_is_written_as_stated_with_its_span():
+    text = "1. Add an equal volume of chloroform to the tube.\n"
+    rec = record(text)
+    for entry, body in _values(rec):
+        if body.get("action") in ("aspirate", "dispense"):
+            assert body["amount"] == "equal volume"
+            a, b = entry["values"]["amount"]["span"]
+            assert text[a:b].lower() == "equal volume"
+    assert value_problems(text, rec["trace"], rec["program"]) == []
+    assert any(b.get("amount") == "2mL" for _, b in _values(record(text, "biop2e")))  # the BioP2E convention
