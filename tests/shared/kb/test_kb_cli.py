@@ -30,7 +30,7 @@ def test_cli_add_list_search_remove(tmp_path: Path, examples_dir: Path) -> None:
     listed = json.loads(_kb(["list", "--json"], kb_dir).stdout)
     assert {e["title"] for e in listed} == {"hek293-passage-trypsin", "hela-seeding-96-well", "pbmc-isolation-ficoll"}
 
-    found = _kb(["search", "dilute HeLa cells to 5×10^4 cells/mL and seed 100 μL into each well of a 96-well plate", "-k", "2", "--json"], kb_dir)
+    found = _kb(["search", "dilute HeLa cells to 5×10^4 cells/mL and seed 100 μL per well in a 96-well plate", "-k", "2", "--json"], kb_dir)
     hits = json.loads(found.stdout)
     assert len(hits) == 2 and hits[0]["source"] == "hela-seeding-96-well"
     text = _kb(["search", "trypsin", "-k", "1"], kb_dir)

@@ -38,7 +38,7 @@ def test_add_list_search_remove(kb: KnowledgeBase, examples_dir: Path) -> None:
     removed = kb.remove(hela["id"][:6])  # a unique prefix works
     assert removed["id"] == hela["id"]
     assert {e["title"] for e in kb.list()} == SLUGS - {"hela-seeding-96-well"}
-    assert all(r.metadata["entry_id"] != hela["id"] for r in kb.search("seed 100 μL into each well of a 96-well plate", 10))
+    assert all(r.metadata["entry_id"] != hela["id"] for r in kb.search("seed 100 μL per well in a 96-well plate", 10))
     with pytest.raises(NotFound):
         kb.remove(hela["id"])
 

@@ -25,7 +25,7 @@ PROTOCOL = """1. Take the culture dish out of the incubator and remove the spent
 2. Add 2 mL of PBS, swirl the dish and remove the PBS.
 3. Add 1 mL of trypsin and incubate at 37 °C for 3 min.
 4. Collect the cells into a 15 mL centrifuge tube and centrifuge at 200 × g for 5 min.
-5. Discard the supernatant and resuspend the cells in 4 mL of DMEM with 10% FBS."""
+5. Discard the supernatant, then resuspend the cells in 4 mL of DMEM with 10% FBS."""
 
 READABLE = "After the supernatant is discarded, gently shake the 15 mL centrifuge tube."
 UNREADABLE = "Have a look at the pellet before the DMEM goes in."
@@ -119,7 +119,7 @@ def test_recorded_malformed_answer_is_repaired_once_then_the_rules_outcome_stand
     assert write_ir(y1) == write_ir(y0)
 
 
-SHORT = "1. Centrifuge the cells in a 15 mL tube at 300 × g for 5 min and discard the supernatant."
+SHORT = "1. Centrifuge the cells in a 15 mL tube at 300 × g for 5 min, then discard the supernatant."
 
 
 @pytest.mark.llm_server

@@ -40,7 +40,7 @@ Subtask 4: Remove the 15 mL centrifuge tube from the centrifuge."""
 
 Y1 = Y0 + "\nSubtask 5: Use the pipette to aspirate the supernatant from the 15 mL centrifuge tube and dispense it into the waste container."
 
-PROTOCOL = "Centrifuge the cell suspension in a 15 mL tube at 300 × g for 5 min and discard the supernatant."
+PROTOCOL = "Centrifuge the cell suspension in a 15 mL tube at 300 × g for 5 min, then discard the supernatant."
 NOTES = "1. The supernatant must be removed after centrifugation.\n2. Use the 15 mL tube named in the protocol.\n3. Add a wash with PBS."
 
 PROGRAM = {"stages": [

@@ -100,7 +100,7 @@ def test_repair_rounds_feed_violations_back_and_are_bounded(llm_server: str) -> 
 def test_judge_score_is_on_the_scale(llm_server: str) -> None:
     backend = OpenAIBackend(client_for(llm_server), structured_mode="json_object_schema", repair_rounds=1,
                             max_tokens=300)
-    result = judge_parse("Centrifuge at 300 g for 5 min and discard the supernatant.",
+    result = judge_parse("Centrifuge at 300 g for 5 min, then discard the supernatant.",
                          "Monitor Condition: The centrifuge has completed the 5-min run.\n"
                          "Subtask 1: Remove the centrifuge tube from the centrifuge.", backend=backend)
     assert result.score in SCORES

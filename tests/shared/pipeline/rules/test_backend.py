@@ -13,7 +13,7 @@ SYNTHETIC = """Initial state: HEK293 cells are grown in MEM with 10% FBS in a T2
 
 1. Remove the medium from the T25 flask and rinse the cells twice with 3 mL of DPBS.
 2. Add 1 mL of Accutase and incubate at 37 °C for 4 min. When the cells detach, add 4 mL of MEM.
-3. Centrifuge at 250 × g for 4 min, discard the supernatant and resuspend the cells in 2 mL of MEM.
+3. Centrifuge at 250 × g for 4 min, discard the supernatant, then resuspend the cells in 2 mL of MEM.
 4. Dilute the cells to 2 × 10^5 cells/mL and seed 500 μL into each well of a 24-well plate. Culture for 24 h.
 5. Add 50 μL of MTT solution to each well and read the absorbance at 570 nm."""
 
