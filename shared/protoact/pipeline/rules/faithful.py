@@ -534,7 +534,6 @@ def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], l
             src = sub_srcs[k] if k < len(sub_srcs) else ()
             bodies = [a for a, n in zip(stage["subtasks"], owners[b], strict=True) if n == sub.number]
             sentence = _sentence_text(text, src)
-            implicit_ok = "implicit_steps" in conv.SETS.get(conventions, ())
             flagged = k < len(implied) and implied[k]
             items = [it for a in bodies if ((stated := stated_by(a, sentence) and not flagged) or implicit_ok) and (it := faithful_item(
                 a, src, text, conventions, problems,

@@ -226,7 +226,7 @@ def test_a_co2_level_or_a_named_incubator_states_the_device():
     for text in ("1. Incubate the plate at 37 C with 5% CO2 for 2 hours.\n",
                  "1. Put the plate in the incubator.\n2. Incubate at 37 C for 2 hours.\n"):
         rec = record(text)
-        assert "put_into_incubator" in _actions(rec) or "start_device" in _actions(rec)
+        assert {"put_into_incubator", "start_device", "take_out_incubator"} <= set(_actions(rec))
         for entry, body in _values(rec):
             if body.get("device") == "incubator":
                 assert entry["values"]["device"]["origin"] == "text"
