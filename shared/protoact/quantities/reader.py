@@ -131,7 +131,7 @@ def _unit_table() -> tuple[re.Pattern[str], dict[str, UnitSpelling]]:
 _BETWEEN = re.compile(r"\bbetween\s+$", re.I)
 _BETWEEN_AND = re.compile(r"\s*(?:and|&)\s+")
 _GAP = re.compile(r"\*?[ \t\u00a0\u2009\u202f]?-?[ \t\u00a0\u2009\u202f]?")
-_UNIT_RANGE_SEP = re.compile(r"\s*(?:-|–|—|~|∼|to)\s*")
+_UNIT_RANGE_SEP = re.compile(r"\s*(?:-|‐|‑|–|—|~|∼|to)\s*")
 _TOLERANCE = re.compile(r"\s*(?:±|\+/-|\+-)\s*")
 _APPROX_BEFORE = re.compile(r"(?:~|≈|∼|\b(?:approx\.?|approximately|about|around|ca\.|circa|roughly|nearly|"
                             r"almost|some))\s*$", re.I)

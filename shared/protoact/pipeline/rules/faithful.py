@@ -545,6 +545,7 @@ def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], l
         blocks.append(replace(block, monitor=mon_text, subtasks=tuple(subs), monitor_items=tuple(mon_items)))
     if "paper_parameters_only" not in conv.SETS.get(conventions, ()):
         blocks = attach_stated_values(blocks, [tuple(cond) for cond, _subs, _implied in block_sources], text)
+        return add_stated_holds(settle_text(replace(y0, blocks=tuple(blocks)), program, owners), text)
     return settle_text(replace(y0, blocks=tuple(blocks)), program, owners)
 
 
@@ -664,6 +665,14 @@ def _spelled(q: Quantity, value_kind: str) -> str | None:
     return value
 
 
+def _claimed_spans(blocks: Iterable[Any]) -> list[Span]:
+    """The spans of the text that a measured value of an item already reads. A name's span, or the
+    whole sentence behind a placeholder ("appropriate volume"), reads no quantity and claims none."""
+    return [v.span for b in blocks for it in (*(b.monitor_items or ()), *(i for sub in b.subtasks for i in sub.items or ()))
+            for key, v in it.values.items() if v.span is not None and v.origin is Origin.TEXT
+            and _kind_of(it.body, key)[0] in MEASURED and not str(it.body.get(key, "")).startswith("appropriate ")]
+
+
 def attach_stated_values(blocks: list[Any], cond_sources: list[tuple[Span, ...]], text: str) -> list[Any]:
     """A volume, duration, temperature, force or speed that the text states in an item's own sentence
     but that no value of the program carries ("incubate at room temperature for 10 min": the wait
@@ -671,8 +680,7 @@ def attach_stated_values(blocks: list[Any], cond_sources: list[tuple[Span, ...]]
     value of a free field of an item of that sentence (its action first, then its condition), with
     the quantity's span as its origin. A value is never guessed: only what the sentence states, and
     only into a field of its kind."""
-    claimed: list[Span] = [v.span for b in blocks for it in (*(b.monitor_items or ()), *(i for sub in b.subtasks for i in sub.items or ()))
-                           for v in it.values.values() if v.span is not None and v.origin is Origin.TEXT]
+    claimed = _claimed_spans(blocks)
     # (block, "sub"/"mon", subtask index, item index, own sentence spans), actions before conditions
     slots: list[tuple[int, str, int, int, tuple[Span, ...]]] = []
     for b, block in enumerate(blocks):
@@ -715,6 +723,124 @@ def attach_stated_values(blocks: list[Any], cond_sources: list[tuple[Span, ...]]
                      for k, sub in enumerate(block.subtasks))
         out.append(replace(block, subtasks=subs, monitor_items=mons if block.monitor_items is not None else None))
     return out
+
+
+# ------------------------------------------------------------------------------- stated holds
+# "Rinse the slide in buffer for 5 min", "chill on ice for 10 min", "let it stand 2 h at room
+# temperature": the sentence states how long the sample is held after its action, and no item of the
+# sentence has a field for it (the add carries no time). The program then waits that long before the
+# next step, as the paper's format says a wait: a `wait_time` condition on the next block. Only a
+# duration that a verb of holding governs (not "vortex 10 s", "every 5 min", "1 h after ...") is taken.
+_HOLD_VERBS = re.compile(
+    r"\b(?:incubat\w*|chill\w*|cool\w*|leave|leaving|left|let|allow\w*|stand\w*|sit|sitting|place[ds]?|placing|put|keep\w*|"
+    r"kept|hold\w*|soak\w*|immers\w*|submerg\w*|rins\w*|wash\w*|equilibrat\w*|dry|dried|drying|air-dry\w*|warm\w*|heat\w*|"
+    r"boil\w*|rest\w*|settl\w*|stain\w*|block\w*|fix|fixed|fixing|permeabili[sz]\w*|digest\w*|react\w*|expos\w*|treat\w*|"
+    r"store[ds]?|storing|freez\w*|thaw\w*|melt\w*|cultur\w*|grow\w*|grown|dehydrat\w*|denatur\w*|anneal\w*|elut\w*|"
+    r"precipitat\w*|bak\w*|dip\w*|wait\w*|pause\w*|steep\w*)\b", re.I)
+# words after which a duration is not a hold: a frequency, a delay before something, a deadline or a schedule
+_NOT_HOLD_BEFORE = re.compile(r"\b(?:every|each|after|before|within|until|till|per|than|up\s+to|no\s+more\s+than|over|in|by|from|since|of|"
+                              r"last|first|next|later|ago)\s*[~≈]?\s*(?:about|approximately|approx\.?|roughly|around)?\s*$", re.I)
+_CLAUSE_CUT = re.compile(r"[.;:!?]|\bthen\b|,\s*and\b|\band\s+then\b", re.I)
+_ACTION_VERBS = re.compile(r"\b(?:centrifug\w*|spin\w*|spun|vortex\w*|mix\w*|shak\w*|sonicat\w*|pipett?\w*|invert\w*|flick\w*|"
+                           r"rotat\w*|rock\w*|agitat\w*|stir\w*|homogeni[sz]\w*|run\w*|read\w*|measur\w*|imag\w*|scan\w*|count\w*|"
+                           r"electrophores\w*|electroporat\w*|pcr|cycl\w*|aspirat\w*|dispens\w*|transfer\w*|add\w*|remov\w*|discard\w*|"
+                           r"pour\w*|grind\w*|ground|lys[ei]\w*|beat\w*|disrupt\w*|shear\w*|cut\w*|minc\w*|filter\w*|load\w*|"
+                           r"spread\w*|streak\w*|seed\w*|inoculat\w*|dilut\w*|resuspend\w*|aliquot\w*|weigh\w*|dissolv\w*|"
+                           r"microfug\w*|examin\w*|observ\w*|record\w*|photograph\w*|purif\w*)\b", re.I)
+# a clause that forbids or limits the hold ("do not leave ... longer than 25 min") states no wait
+_NEGATED = re.compile(r"\b(?:do\s+not|don't|never|avoid\w*|not\s+(?:more|longer)|no\s+(?:more|longer)|must\s+not|should\s+not|without)\b", re.I)
+
+
+def _hold_quantities(text: str, sentence: Span, claimed: list[Span]) -> tuple[tuple[Quantity, Span], tuple[Quantity, Span] | None] | None:
+    """The first unclaimed duration of the sentence that a verb of holding governs, and the unclaimed
+    temperature of the same clause (or None), each with its span in the text."""
+    found = _quantities(text, sentence)
+
+    def free(where: Span) -> bool:
+        return not any(a < where[1] and where[0] < b for a, b in claimed)
+    for q, where in found:
+        if (q.kind is not Kind.DURATION or q.ambiguous or q.per or q.bound in ("<", "<=") or not free(where)
+                or _spelled(q, "duration") is None):
+            continue
+        before = text[sentence[0]:where[0]]
+        if before.count("(") > before.count(")") or re.search(r"\bor\s*$", before):
+            continue  # an aside in brackets, or the second of two alternatives ("20 min or overnight")
+        cuts = list(_CLAUSE_CUT.finditer(before))
+        clause_start = sentence[0] + (cuts[-1].end() if cuts else 0)
+        head = text[clause_start:where[0]]
+        if _NOT_HOLD_BEFORE.search(head) or not _HOLD_VERBS.search(head) or _NEGATED.search(head):
+            continue
+        verbs = list(_HOLD_VERBS.finditer(head))
+        if _ACTION_VERBS.search(head[verbs[-1].end():]):
+            continue  # another action between the holding verb and the duration ("place ..., vortex 10 s")
+        rest = text[where[1]:sentence[1]]
+        cut = _CLAUSE_CUT.search(rest)
+        clause_end = where[1] + (cut.start() if cut else len(rest))
+        temp = next(((t, w) for t, w in found if t.kind is Kind.TEMPERATURE and clause_start <= w[0] and w[1] <= clause_end
+                     and free(w) and not t.attributive and _spelled(t, "temperature") is not None), None)
+        return (q, where), temp
+    return None
+
+
+def add_stated_holds(y0: IntermediateParse, text: str) -> IntermediateParse:
+    """Y0 with a `wait_time` condition after the last subtask of each sentence that states a hold the
+    program does not carry (see above); the wait's values have the spans of the sentence's duration
+    and temperature, and its source is the sentence."""
+    from protoact.ir.model import IRBlock
+
+    claimed = _claimed_spans(y0.blocks)
+    last: dict[Span, tuple[int, int]] = {}  # sentence -> (block, subtask index) of its last subtask
+    for b, block in enumerate(y0.blocks):
+        for k, sub in enumerate(block.subtasks):
+            for it in sub.items or ():
+                if it.body.get("action") == "repeat":
+                    continue
+                for span in it.source:
+                    last[span] = (b, k)
+    holds: dict[tuple[int, int], Item] = {}
+    for sentence, where in sorted(last.items(), key=lambda x: x[0]):
+        if where in holds:
+            continue
+        found = _hold_quantities(text, sentence, claimed)
+        if found is None:
+            continue
+        (q, span), temp = found
+        body: dict[str, Any] = {"type": "wait_time", "time": _spelled(q, "duration")}
+        values = {"time": ValueOrigin.text(*span)}
+        if temp is not None:
+            body["temp"] = _spelled(temp[0], "temperature")
+            values["temp"] = ValueOrigin.text(*temp[1])
+        if not _valid(body):
+            continue
+        holds[where] = Item(body=body, source=(sentence,), values=values)
+        claimed.extend(v.span for v in values.values() if v.span is not None)
+    if not holds:
+        return y0
+    blocks: list[IRBlock] = []
+    carry: Item | None = None  # a wait that falls after the last subtask of a block: the next block's condition
+    for b, block in enumerate(y0.blocks):
+        if carry is not None:
+            mons = block.monitor_items or ()
+            if not any(m.body.get("type") == "wait_time" for m in mons):
+                mons = (carry, *mons)
+                block = replace(block, monitor_items=mons, monitor=monitor_sentence([m.body for m in mons]) or block.monitor)
+            carry = None
+        start = 0
+        head = block
+        for k in range(len(block.subtasks)):
+            item = holds.get((b, k))
+            if item is None:
+                continue
+            if k == len(block.subtasks) - 1:
+                carry = item
+                break
+            blocks.append(replace(head, subtasks=block.subtasks[start:k + 1]))
+            start = k + 1
+            head = IRBlock(monitor=monitor_sentence([item.body]), subtasks=(), monitor_items=(item,))
+        blocks.append(replace(head, subtasks=block.subtasks[start:]))
+    if carry is not None:
+        blocks.append(IRBlock(monitor=monitor_sentence([carry.body]), subtasks=(), monitor_items=(carry,)))
+    return replace(y0, blocks=tuple(blocks))
 
 
 # ------------------------------------------------------------------------------- ActSchema
