@@ -46,7 +46,7 @@ def test_return_and_continue_culturing_is_one_incubation():
 
 
 def test_seed_at_density_after_explicit_count_still_dilutes():
-    acts = actions("1. Centrifuge at 300 × g for 5 min. 2. Count the cells using trypan blue. "
+    acts = actions("1. Centrifuge at 300 × g for 5 min. 2. Count the cells by trypan blue exclusion. "
                    "Seed the cells into a T25 flask at a density of 2×10^5 cells/mL.")
     assert acts.count("count_cells_trypan_blue") == 1
     assert acts.index("cell_dilution") < acts.index("cell_seed")
@@ -54,7 +54,7 @@ def test_seed_at_density_after_explicit_count_still_dilutes():
 
 def test_dilution_without_stated_density_is_kept():
     acts = actions("1. Centrifuge at 300 × g for 5 min, discard the supernatant. 2. Resuspend and dilute the cells in MEM. "
-                   "Seed 100 μL into each well of a 96-well plate.")
+                   "Seed 100 μL into each well of the 96-well plate.")
     assert "cell_dilution" in acts
 
 
@@ -98,33 +98,33 @@ def test_time_then_state_condition_and_bare_time_ends_open_incubation():
 
 
 def test_thousands_separator_and_decimal_concentration():
-    text = y0_text("1. Add 0.25% dispase solution to the T25 flask. Centrifuge at 1,200 rpm for 5 min.")
+    text = y0_text("1. Add 0.25% dispase solution to the T25 flask. Centrifuge at 1,200 rpm for 4 min.")
     assert "0.25% dispase solution" in text
     assert "1200" in text
 
 
 def test_medium_change_on_day_n_splits_the_culture():
-    acts = actions("1. Seed the cells into a T25 flask and culture them at 37°C with 5% CO₂ for 6 days. "
+    acts = actions("1. Seed the cells into a T25 flask and culture them for 6 days at 37°C with 5% CO₂. "
                    "Replace the culture medium on Day 2.")
     assert acts.count("put_into_incubator") == 2 and acts.count("take_out_incubator") == 2
-    text = y0_text("1. Seed the cells into a T25 flask and culture them at 37°C with 5% CO₂ for 6 days. "
+    text = y0_text("1. Seed the cells into a T25 flask and culture them for 6 days at 37°C with 5% CO₂. "
                    "Replace the culture medium on Day 2.")
     assert "cultured for 2 days" in text and "cultured for 4 days" in text
 
 
 def test_adjust_density_is_a_dilution_with_counting():
-    acts = actions("1. Centrifuge at 300 × g for 5 min. Discard the supernatant and adjust the cell density to 3 × 10^5 cells/mL.")
+    acts = actions("1. Centrifuge at 300 × g for 5 min. Discard the supernatant, then adjust the cell density to 3 × 10^5 cells/mL.")
     assert acts[-2:] == ["count_cells_trypan_blue", "cell_dilution"]
 
 
 def test_take_out_written_once_after_a_timed_culture():
-    acts = actions("1. Culture the T25 flask at 37°C with 5% CO₂ for 12 h. After culture, remove the T25 flask "
-                   "from the incubator and allow it to stand for 2 h. Discard the culture medium.")
+    acts = actions("1. Culture the T25 flask for 12 h at 37°C with 5% CO₂. After culture, remove the T25 flask "
+                   "from the incubator and leave it to stand for 2 h. Discard the culture medium.")
     assert acts.count("take_out_incubator") == 1 and acts.count("put_into_incubator") == 1
 
 
 def test_medium_change_after_time_cultures_first():
-    acts = actions("1. Seed the cells into a T25 flask. Replace the culture medium after 24 h and continue culturing the cells.")
+    acts = actions("1. Seed the cells into a T25 flask. Replace the culture medium after 24 h, then continue culturing the cells.")
     assert acts[acts.index("cell_seed") + 1:] == ["put_into_incubator", "set_incubator", "start_device", "take_out_incubator",
                                                  "discard_medium", "aspirate", "dispense",
                                                  "put_into_incubator", "set_incubator", "start_device"]
@@ -132,27 +132,27 @@ def test_medium_change_after_time_cultures_first():
 
 def test_preset_device_is_started_waited_and_emptied():
     text = y0_text("1. Remove the cryovial from the liquid-nitrogen tank and place it in a cell-thawing device. "
-                   "After the thawing cycle is complete, centrifuge the cells at 300 × g for 5 min.")
+                   "After the thawing cycle is complete, centrifuge at 300 × g for 5 min.")
     assert "Set the cell-thawing device" not in text
     assert "The cell-thawing device cycle has been completed." in text
     acts = actions("1. Remove the cryovial from the liquid-nitrogen tank and place it in a cell-thawing device. "
-                   "After the thawing cycle is complete, centrifuge the cells at 300 × g for 5 min.")
+                   "After the thawing cycle is complete, centrifuge at 300 × g for 5 min.")
     assert acts[:5] == ["put_into_device", "start_device", "take_out_device", "transfer_liquid", "put_into_centrifuge"]
     assert "cell_storage" not in acts
 
 
 def test_aliquoting_into_cryovials_is_storage():
-    acts = actions("1. Centrifuge at 300 × g for 5 min, discard the supernatant, resuspend the cells in 2 mL of freezing medium "
-                   "and aliquot 1 mL into each cryovial.")
+    acts = actions("1. Centrifuge at 300 × g for 5 min, discard the supernatant, resuspend the cells in 2 mL of freezing medium, "
+                   "then aliquot 1 mL into each cryovial.")
     assert acts[-1] == "cell_storage"
 
 
 def test_transfer_them_into_prefilled_dish():
     acts = actions("1. Centrifuge at 300 × g for 5 min, discard the supernatant. Resuspend the cells in 1 mL of MEM and "
-                   "transfer them to a culture dish containing 4 mL of MEM.")
+                   "transfer them into a culture dish containing 4 mL of MEM.")
     assert acts[-3:] == ["aspirate", "dispense", "transfer_liquid"]
     text = y0_text("1. Centrifuge at 300 × g for 5 min, discard the supernatant. Resuspend the cells in 1 mL of MEM and "
-                   "transfer them to a culture dish containing 4 mL of MEM.")
+                   "transfer them into a culture dish containing 4 mL of MEM.")
     assert "from the centrifuge tube into the culture dish" in text
 
 
@@ -179,8 +179,8 @@ def test_storage_is_not_started_and_waits_for_storage_time():
 
 
 def test_preheated_device_is_a_device_state():
-    text = ("1. Take the cryovial out of the liquid-nitrogen storage tank and place it in a preheated cell-thawing device. "
-            "2. After the thawing cycle is complete, centrifuge the cells at 300 × g for 5 min.")
+    text = ("1. Take the cryovial out of the liquid-nitrogen storage tank and put it into a preheated cell-thawing device. "
+            "2. After the thawing cycle is complete, centrifuge at 300 × g for 5 min.")
     mons = monitors(text)
     states = [m for m in mons if m["type"] == "device_state"]
     assert states and states[0]["state"] == "preheated" and states[0]["device"] == "cell-thawing device"
@@ -188,7 +188,7 @@ def test_preheated_device_is_a_device_state():
 
 
 def test_container_moved_between_places_is_one_transfer():
-    text = "1. Remove the cryovial from the liquid-nitrogen storage tank and immediately place it in a cell-thawing device."
+    text = "1. Remove the cryovial from the liquid-nitrogen tank and immediately place it in a cell-thawing device."
     program, _, _ = ir_to_program(parse_ir(y0_text(text)))
     first = program["stages"][0]["subtasks"][0]
     assert first["action"] == "transfer" and "tank" in first["source"] and first["target"] == "cell-thawing device"
@@ -196,14 +196,14 @@ def test_container_moved_between_places_is_one_transfer():
 
 def test_observation_then_condition_opens_a_state_block():
     text = ("1. After the cells have been cultured for 2 days, observe them under a microscope. If extensive cell clumping is "
-            "present, centrifuge the cells at 300 × g for 5 min and discard the supernatant.")
+            "present, centrifuge the cells at 300 × g for 5 min, then discard the supernatant.")
     out = y0_text(text)
     assert "Extensive cell clumping is present." in out
     assert any(m["type"] == "visual_state" and "clumping" in m["observe"] for m in monitors(text))
 
 
 def test_proceed_if_state_and_number_word_duration():
-    text = ("After the cells have been cultured for two days, proceed with the following steps if the cells are observed to be "
+    text = ("After the cells have been cultured for two days, proceed with the steps below if the cells are observed to be "
             "evenly suspended:\na. Centrifuge the cells at 300 × g for 5 min.")
     mons = monitors(text)
     assert mons[0]["type"] == "wait_time" and mons[0]["time"] == "2d"
@@ -211,8 +211,8 @@ def test_proceed_if_state_and_number_word_duration():
 
 
 def test_bare_volume_to_wells_and_dilution_as_noun():
-    text = ("1. Dilute the cells to 1 × 10^5 cells/mL with RPMI medium, and add 100 μL to each well of a 96-well plate. "
-            "2. Add 100 μL of each dilution to the wells of the 96-well plate.")
+    text = ("1. Dilute the cells to 1 × 10^5 cells/mL with RPMI medium, then add 100 μL to each well of the 96-well plate. "
+            "2. Add 100 μL of each dilution to wells of the 96-well plate.")
     out = y0_text(text)
     assert "100 μL of 100 μL" not in out
     assert "add 100 μL of cell suspension to each well" in out
