@@ -14,10 +14,10 @@ from protoact.pipeline.types import Reference
 
 from .conftest import biop2e_dirs, require_data
 
-EXAMPLE = ("1. Centrifuge the cells at 300 × g for 5 min and discard the supernatant.\n"
-           "2. Resuspend the pellet in 2 mL of cold freezing medium and aliquot 1 mL into each cryovial.\n"
-           "3. Place the cryovials in a -80°C freezer. After 12 h, transfer them to a liquid-nitrogen storage tank.")
-NEW = ("1. Take the cryovial out of the liquid-nitrogen storage tank and thaw it in a 37°C water bath.\n"
+EXAMPLE = ("1. Centrifuge the cells at 300 × g for 5 min, then discard the supernatant.\n"
+           "2. Resuspend the pellet in 2 mL of cold freezing medium, then aliquot 1 mL into each cryovial.\n"
+           "3. Place the cryovials into a -80°C freezer. After 12 h, move them to a liquid-nitrogen storage tank.")
+NEW = ("1. Take the cryovial out of the liquid-nitrogen storage tank and thaw it in a water bath at 37°C.\n"
        "2. Transfer the cell suspension from the cryovial to a centrifuge tube containing 5 mL of culture medium "
        "and centrifuge at 200 × g for 5 min.")
 RENAMES = {"cryovials": "cell cryopreservation tubes", "cryovial": "cell cryopreservation tube",
