@@ -127,7 +127,7 @@ cases:
 
   - id: tissue-wash-cycle-defined
     protocol: examples/tissue-digestion-filtration
-    note: "Each PBS wash should consist of: add 5 mL of PBS, resuspend the cells, centrifuge at 300 x g for 5 min, and remove the supernatant; two washes in total."
+    note: "Each PBS wash should consist of: add 5 mL of PBS, resuspend the cells, centrifuge at 300 x g for 5 min, then remove the supernatant; two washes in total."
     outcome: already_satisfied
 
   # --- examples/cck8-viability-assay --------------------------------------------------------

@@ -18,7 +18,7 @@ from protoact.refine.reader import NotePlan
 PROTOCOL = """1. Take the T25 flask out of the incubator and remove the spent medium.
 2. Add 2 mL of DPBS, swirl the flask and take the DPBS off.
 3. Collect the cell suspension into a 15 mL centrifuge tube and centrifuge at 250 × g for 4 min.
-4. Discard the supernatant and resuspend the cells in 3 mL of MEM with 10% FBS.
+4. Discard the supernatant, then resuspend the cells in 3 mL of MEM with 10% FBS.
 5. Seed 1 mL of the suspension into a new T25 flask and culture it at 37 °C with 5% CO2."""
 
 

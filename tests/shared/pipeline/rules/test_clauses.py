@@ -9,7 +9,7 @@ def test_split_protocol_steps_and_initial_state():
 
 
 def test_clauses_split_on_verbs_and_conditions():
-    clauses = split_clauses("a", "Centrifuge at 300 × g for 4 min, discard the supernatant, and resuspend the cells.")
+    clauses = split_clauses("a", "Centrifuge at 300 × g for 4 min, discard the supernatant, and resuspend the pellet.")
     assert [c.text.split()[0].lower() for c in clauses] == ["centrifuge", "discard", "resuspend"]
     assert clauses[0].force == "300g" and clauses[0].duration == "4min"
     cond = split_clauses("b", "When the cells round up, add 3 mL of medium.")

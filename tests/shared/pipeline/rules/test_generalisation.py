@@ -46,7 +46,7 @@ def test_dilution_to_a_density_still_counts_first():
 
 
 def test_the_diluted_liquid_is_no_new_dilution():
-    text = y0_text("1. The blood was diluted with 4 mL of saline.\n2. Seed 100 μL of the diluted suspension into each well of a 96-well plate.")
+    text = y0_text("1. The blood was diluted with 4 mL of saline.\n2. Seed 100 μL of the diluted suspension into each well of the 96-well plate.")
     assert text.count("V mL") == 0
     assert "seed 100 μL" in text
 
@@ -203,7 +203,7 @@ def test_passive_protocol_gives_the_same_program_as_the_imperative():
                "after which the supernatant was discarded.\n"
                "2. The pellet was resuspended in 4 mL of RPMI 1640.")
     active = ("Initial state: K562 cells are suspended in 8 mL of RPMI 1640 in a T25 flask.\n"
-              "1. Transfer the cell suspension to a 15 mL centrifuge tube, centrifuge at 300 × g for 5 min and discard the supernatant.\n"
+              "1. Transfer the cell suspension to a 15 mL centrifuge tube, centrifuge at 300 × g for 5 min, then discard the supernatant.\n"
               "2. Resuspend the pellet in 4 mL of RPMI 1640.")
     assert actions(passive) == actions(active)
 
@@ -284,7 +284,7 @@ def test_strainer_after_through_and_the_tube_it_sits_on():
 
 def test_digestion_in_a_shaking_water_bath_with_a_short_container_name():
     text = y0_text("Initial state: Minced spleen fragments are in a 10 mL glass flask.\n"
-                   "Four millilitres of 0.2% collagenase I are added, and the flask is digested in a shaking water bath at 37 °C for 20 min.")
+                   "Four millilitres of 0.2% collagenase I are added, and the flask is digested at 37 °C in a shaking water bath for 20 min.")
     assert "aspirate 4 mL of 0.2% collagenase I and dispense it into the 10 mL glass flask" in text
     assert "Place the 10 mL glass flask into the shaking water bath." in text
     assert "37°C and 20 min" in text

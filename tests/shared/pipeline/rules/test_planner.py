@@ -29,11 +29,11 @@ def test_wash_convention_add_shake_remove_repeat_total_minus_one_in_mapper():
 
 
 def test_culture_convention_three_subtasks_then_wait():
-    text = y0_text("1. Add 5 mL of MEM to the T75 flask. Culture at 37 °C with 5% CO2 for 24 h.")
+    text = y0_text("1. Add 5 mL of MEM to the T75 flask. Culture at 37 °C with 5% CO2 for 20 h.")
     assert "Place the T75 flask into the incubator." in text
     assert "Set the incubator to 37°C and 5% CO₂" in text
     assert "Start the incubator." in text
-    assert "Monitor Condition: The cells have been cultured for 24 h." in text
+    assert "Monitor Condition: The cells have been cultured for 20 h." in text
 
 
 def test_dilution_to_density_needs_counting_first():
