@@ -575,7 +575,7 @@ def monitor_sentence(bodies: list[Mapping[str, Any]]) -> str:
 
 def settle_text(y0: IntermediateParse, program: Mapping[str, Any], owners: list[list[int]]) -> IntermediateParse:
     """Y0 whose lines say what their items say (see above)."""
-    from protoact.refine.compose import render  # the parser's canonical sentence for an action
+    from protoact.pipeline.rules.rendering import render  # the parser's canonical sentence for an action
 
     kept: dict[int, int] = {}  # old subtask number -> new
     blocks = []
