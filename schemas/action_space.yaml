@@ -135,11 +135,13 @@ actions:
     description: Remove the supernatant above a pellet and send it to waste.
     parameters:
       object: {kind: text, required: true, description: The container holding the supernatant.}
+      volume: {kind: volume, required: false, description: How much is removed, when the text states a part ("remove 40 µL of the supernatant"); absent, all of it.}
   discard_medium:
     category: liquid_handling
     description: Remove the culture medium or wash liquid from a culture vessel and send it to waste.
     parameters:
       object: {kind: text, required: true, description: The vessel emptied.}
+      volume: {kind: volume, required: false, description: How much is removed, when the text states a part; absent, all of it.}
   # --- devices ---
   put_into_centrifuge:
     category: device
@@ -230,6 +232,7 @@ actions:
       source: {kind: text, required: true, description: The container holding the suspension.}
       container: {kind: text, required: true, description: The storage vials.}
       volume: {kind: volume, required: true, description: Volume per vial.}
+      temp: {kind: temperature, required: false, description: The storage temperature, when the text states it (-80℃, 4℃).}
   cell_seed:
     category: biological
     description: Seed a cell suspension into a culture vessel or plate.
@@ -268,6 +271,7 @@ actions:
       source: {kind: text, required: true, description: The container holding the suspension.}
       filter_tool: {kind: text, required: true, description: The mesh or strainer.}
       target: {kind: text, required: true, description: The container that collects the filtrate.}
+      volume: {kind: volume, required: false, description: How much is passed through, when the text states it.}
   cut_in_piece:
     category: biological
     description: Mince tissue into small fragments.

@@ -251,6 +251,7 @@ def _read_at(text: str, start: int) -> Quantity | None:
         number = Number(number.value * 1000, number.start, k.end())
     end = number.end
     high: Number | None = None
+    shared_end: int | None = None  # the end of a unit written once after a list ("15 or 50 mL")
     tolerance: float | None = None
     tol = _TOLERANCE.match(text, end)
     if tol:
@@ -268,7 +269,7 @@ def _read_at(text: str, start: int) -> Quantity | None:
     if unit is None:
         shared = _shared_unit(text, end)
         if shared is not None:
-            unit_at, unit = (end, end), shared
+            (unit, shared_end), unit_at = shared, (end, end)
     if unit is None:
         sep = _UNIT_RANGE_SEP.match(text, end)
         if sep:
@@ -340,8 +341,9 @@ def _read_at(text: str, start: int) -> Quantity | None:
         per, span_end = p.group("item"), p.end()
     elif _EACH.match(text, span_end) and kind in (Kind.VOLUME, Kind.MASS):
         per = "each"
-    if kind in (Kind.VOLUME, Kind.LENGTH, Kind.AREA) and _followed_by_container(text, span_end):
-        attributive = True
+    if kind in (Kind.VOLUME, Kind.LENGTH, Kind.AREA) and (_followed_by_container(text, span_end)
+                                                         or (shared_end is not None and _followed_by_container(text, shared_end))):
+        attributive = True  # "a 15 mL tube"; "15 or 50 mL tubes": the sizes of containers
     before = text[max(0, start - 40):start]
     approx = bool(_APPROX_BEFORE.search(before))
     bound_m = _BOUND_BEFORE.search(before)
@@ -361,8 +363,9 @@ _PER_TIME = re.compile(r"\s*/\s*(?P<unit>min|h|s)(?:r|ec)?\b")
 _LIST_SEP = re.compile(r"\s*(?:,\s*(?:or\s+|and\s+)?|or\s+|and\s+)")
 
 
-def _shared_unit(text: str, pos: int) -> tuple[UnitSpelling, str] | None:
-    """The unit written once after a list of numbers ("-20 or -80 °C", "on days 14 and 21")."""
+def _shared_unit(text: str, pos: int) -> tuple[tuple[UnitSpelling, str], int] | None:
+    """The unit written once after a list of numbers ("-20 or -80 °C", "on days 14 and 21"), and
+    where that unit ends."""
     sep = _LIST_SEP.match(text, pos)
     while sep:
         nxt = sep.end()
@@ -371,10 +374,10 @@ def _shared_unit(text: str, pos: int) -> tuple[UnitSpelling, str] | None:
         number = read_number(text, nxt)
         if number is None:
             return None
-        _, unit = _match_unit(text, number.end)
+        unit_at, unit = _match_unit(text, number.end)
         if unit is not None:
-            return unit if unit[0].kind in (Kind.TEMPERATURE, Kind.DURATION, Kind.VOLUME, Kind.SPEED,
-                                            Kind.FORCE, Kind.PERCENT) else None
+            return (unit, unit_at[1]) if unit[0].kind in (Kind.TEMPERATURE, Kind.DURATION, Kind.VOLUME, Kind.SPEED,
+                                                          Kind.FORCE, Kind.PERCENT) else None
         sep = _LIST_SEP.match(text, number.end)
     return None
 

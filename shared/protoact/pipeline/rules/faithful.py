@@ -665,6 +665,12 @@ def _spelled(q: Quantity, value_kind: str) -> str | None:
     return value
 
 
+def _states_itself(q: Quantity) -> bool:
+    """Does the quantity's own span state it ("15 or 50 mL": the "15" borrows its unit, and a span
+    on "15" alone would not say 15 mL)?"""
+    return q.symbolic is not None or any(x.kind is q.kind for x in find_quantities(q.text))
+
+
 def _claimed_spans(blocks: Iterable[Any]) -> list[Span]:
     """The spans of the text that a measured value of an item already reads. A name's span, or the
     whole sentence behind a placeholder ("appropriate volume"), reads no quantity and claims none."""
@@ -697,7 +703,8 @@ def attach_stated_values(blocks: list[Any], cond_sources: list[tuple[Span, ...]]
     for sentence in sentences:
         for q, where in _quantities(text, sentence):
             value_kind = _FILLS.get(q.kind)
-            if value_kind is None or q.attributive or q.ambiguous or any(a < where[1] and where[0] < b for a, b in claimed):
+            if (value_kind is None or q.attributive or q.ambiguous or any(a < where[1] and where[0] < b for a, b in claimed)
+                    or not _states_itself(q)):
                 continue
             value = _spelled(q, value_kind)
             if value is None:
@@ -760,7 +767,7 @@ def _hold_quantities(text: str, sentence: Span, claimed: list[Span]) -> tuple[tu
         return not any(a < where[1] and where[0] < b for a, b in claimed)
     for q, where in found:
         if (q.kind is not Kind.DURATION or q.ambiguous or q.per or q.bound in ("<", "<=") or not free(where)
-                or _spelled(q, "duration") is None):
+                or _spelled(q, "duration") is None or not _states_itself(q)):
             continue
         before = text[sentence[0]:where[0]]
         if before.count("(") > before.count(")") or re.search(r"\bor\s*$", before):
@@ -777,7 +784,7 @@ def _hold_quantities(text: str, sentence: Span, claimed: list[Span]) -> tuple[tu
         cut = _CLAUSE_CUT.search(rest)
         clause_end = where[1] + (cut.start() if cut else len(rest))
         temp = next(((t, w) for t, w in found if t.kind is Kind.TEMPERATURE and clause_start <= w[0] and w[1] <= clause_end
-                     and free(w) and not t.attributive and _spelled(t, "temperature") is not None), None)
+                     and free(w) and not t.attributive and _spelled(t, "temperature") is not None and _states_itself(t)), None)
         return (q, where), temp
     return None
 
@@ -986,6 +993,9 @@ _NOTE = re.compile(r"^\W*(?:notes?|caution|warning|tips?|important|critical|atte
                    r"safety|n\.?b\.?)\b", re.I)
 _OPTIONAL = re.compile(r"\b(?:alternative(?:ly)?|optional(?:ly)?|if (?:desired|needed|necessary|required|preferred)|"
                        r"or instead|you (?:may|can|could)|can also be|may also be|may be (?:used|substituted))\b", re.I)
+# "Do not vortex.", "Never let the pellet dry.", "Avoid repeated freezing": what the robot must not do
+# is no step to run (planning its verb would do the forbidden thing)
+_PROHIBITION = re.compile(r"^\W*(?:do\s+not|don'?t|never|avoid|must\s+not|should\s+not|cannot|can't)\b", re.I)
 _TABLE_RULE = re.compile(r"^\s*\|?[\s:|+-]+\|?\s*$")
 _RATIONALE = re.compile(r"^\W*(?:this|these|it|because|since|the (?:purpose|aim|goal)|in order)\b", re.I)
 _VERBISH = re.compile(r"\b(?:add|remove|aspirate|discard|transfer|centrifuge|spin|wash|rinse|incubate|culture|seed|plate|"
@@ -1004,6 +1014,8 @@ def non_procedural_reason(line: str) -> str | None:
         return "title or heading"
     if _NOTE.match(t):
         return "note or warning (no instruction)"
+    if _PROHIBITION.match(t.lstrip("0123456789.) -*•")):
+        return "prohibition (what not to do: no step to run)"
     if _OPTIONAL.search(t):
         return "optional or alternative branch (not part of the main procedure)"
     if _HEADING_END.search(t) and len(t.split()) <= 8:
@@ -1039,7 +1051,12 @@ def is_aside(clause_source_text: str) -> bool:
     """A note, warning or optional branch: read as no instruction (its operations are not planned)."""
     t = clause_source_text.strip()
     t = re.sub(r"^\s*(?:step\s*)?(?:\(?\d{1,2}\)|\d{1,2}[.):]|[-*•–])\s*", "", t, flags=re.I)
-    return bool(_NOTE.match(t) or _OPTIONAL.search(t))
+    return bool(_NOTE.match(t) or _OPTIONAL.search(t) or _PROHIBITION.match(t))
+
+
+def is_prohibition(clause_text: str) -> bool:
+    """A clause that says what not to do ("..., do not vortex"): never planned."""
+    return _PROHIBITION.match(clause_text) is not None
 
 
 from protoact.pipeline.record import REFUSED  # noqa: E402  (reason prefix kept by link_sentences)

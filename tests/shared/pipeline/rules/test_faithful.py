@@ -382,3 +382,77 @@ def test_an_amount_stated_in_words_is_written_as_stated_with_its_span():
             assert text[a:b].lower() == "equal volume"
     assert value_problems(text, rec["trace"], rec["program"]) == []
     assert any(b.get("amount") == "2mL" for _, b in _values(record(text, "biop2e")))  # the BioP2E convention
+
+
+# ------------------------------------------------------------------ stated holds
+def _waits(rec):
+    return [(entry, body) for entry, body in _values(rec) if body.get("type") == "wait_time"]
+
+
+def test_a_hold_stated_after_an_addition_becomes_a_wait_before_the_next_step():
+    text = "1. Rinse the slide in wash buffer for 5 min.\n2. Add 1 mL of PBS to the slide.\n"
+    rec = record(text)
+    waits = _waits(rec)
+    assert len(waits) == 1
+    entry, body = waits[0]
+    assert body["time"] == "5min"
+    start, end = entry["values"]["time"]["span"]
+    assert text[start:end] == "5 min"
+    assert entry["source"] == [[0, text.index("\n")]]
+    stage = int(entry["path"].split("/")[2])
+    # the rinse is in the stage before the wait; the next addition comes after it
+    assert [a.get("object") for a in rec["program"]["stages"][stage - 1]["subtasks"]][:1] == ["wash buffer"]
+    assert [a["amount"] for a in rec["program"]["stages"][stage]["subtasks"]] == ["1mL", "1mL"], "the next addition follows the wait"
+
+
+def test_a_final_hold_on_ice_becomes_a_last_stage_with_its_temperature():
+    text = "1. Add 200 µL of lysis buffer to the tube.\n2. Keep the tube on ice for 10 min.\n"
+    rec = record(text)
+    last = rec["program"]["stages"][-1]
+    waits = [m for m in last["monitor"] if m["type"] == "wait_time"]
+    assert waits and waits[0]["time"] == "10min" and waits[0]["temp"] == "on ice"
+    (entry, _body), = _waits(rec)
+    for key, written in (("time", "10 min"), ("temp", "on ice")):
+        a, b = entry["values"][key]["span"]
+        assert text[a:b] == written
+
+
+@pytest.mark.parametrize("text", [
+    "1. Add 1 mL of buffer to the tube and vortex for 10 s.\n",  # an action's own duration, not a hold
+    "1. Add 1 mL of ethanol to the beads. Do not leave the beads in ethanol for 5 min or more.\n",  # forbidden
+    "1. Add 50 µL of medium to the well every 30 min.\n",  # a frequency
+    "1. Add 1 mL of stain to the slide (the stain keeps for 2 h).\n",  # an aside
+])
+def test_durations_that_are_no_hold_make_no_wait(text):
+    assert _waits(record(text)) == []
+
+
+def test_biop2e_adds_no_stated_hold():
+    text = "1. Rinse the slide in wash buffer for 5 min.\n2. Move the slide to a clean dish.\n"
+    assert _waits(record(text, conventions="biop2e")) == []
+
+
+# ------------------------------------------------------------------ prohibitions, partial removal, storage
+def test_a_prohibition_is_no_step_and_its_verb_is_not_run():
+    text = "1. Add 1 mL of buffer to the tube.\n2. Do not vortex the tube.\n3. Mix gently by inversion, never vortex.\n"
+    rec = record(text)
+    actions = [a["action"] for st in rec["program"]["stages"] for a in st["subtasks"]]
+    assert actions.count("shake") == 1, actions  # the inversion only
+    second = next(s for s in rec["sentences"] if text[s["span"][0]:s["span"][1]].startswith("2."))
+    assert second["status"] == "not_procedural" and "prohibition" in second["reason"]
+
+
+def test_a_stated_part_of_the_supernatant_is_the_volume_removed():
+    text = "1. Spin the tube at 500 x g for 5 min.\n2. Remove and discard 40 µL of the supernatant.\n"
+    rec = record(text)
+    (entry, body), = [(e, b) for e, b in _values(rec) if b.get("action") == "discard_supernatant"]
+    assert body["volume"] == "40μL"
+    a, b = entry["values"]["volume"]["span"]
+    assert text[a:b] == "40 µL"
+
+
+def test_a_container_size_listed_with_another_is_no_amount():
+    text = "1. Pass the lysate through a 0.2 µm syringe filter into a new 15 or 50 mL tube.\n"
+    rec = record(text)
+    assert value_problems(text, rec["trace"], rec["program"]) == []
+    assert not any(v in ("15mL", "50mL") for _e, body in _values(rec) for v in body.values())
