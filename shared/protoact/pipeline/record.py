@@ -37,9 +37,19 @@ def _overlapping_entries(units: list[tuple[int, int]], entries: list[list[tuple[
     return [sorted(f) for f in found]
 
 
-def link_sentences(sentences: list[dict[str, Any]], trace: list[dict[str, Any]], dropped: list[dict[str, Any]]) -> list[dict[str, Any]]:
+def _resource_check_paths(program: dict[str, Any] | None) -> set[str]:
+    if not program:
+        return set()
+    return {f"/stages/{s}/monitor/{i}" for s, stage in enumerate(program.get("stages", []))
+            for i, m in enumerate(stage.get("monitor", [])) if m.get("type") == "resource_ready"}
+
+
+def link_sentences(sentences: list[dict[str, Any]], trace: list[dict[str, Any]], dropped: list[dict[str, Any]],
+                   program: dict[str, Any] | None = None) -> list[dict[str, Any]]:
     """The sentence records with the program pointers of the trace; a sentence whose items were all
-    removed (a reviewer note, the audit, invalid) says so."""
+    removed (a reviewer note, the audit, invalid) says so. A sentence whose only items are resource
+    checks of the program keeps the status it was given (its operation is not in the program)."""
+    resource_checks = _resource_check_paths(program)
     out = []
     units = [(rec["span"][0], rec["span"][1]) for rec in sentences]
     overlapping = _overlapping_entries(units, [[(s[0], s[1]) for s in t["source"]] for t in trace])
@@ -50,6 +60,8 @@ def link_sentences(sentences: list[dict[str, Any]], trace: list[dict[str, Any]],
         new = dict(rec)
         if paths and str(rec.get("reason") or "").startswith(REFUSED):
             new["items"] = paths  # a refused item: not understood, the items that remain listed
+        elif paths and rec["status"] != SentenceStatus.MAPPED and all(p in resource_checks for p in paths):
+            new["items"] = paths  # only the materials it names: its status and reason stand
         elif paths:
             new.update(status=str(SentenceStatus.MAPPED), items=paths)
             new.pop("reason", None)

@@ -101,7 +101,7 @@ def act_schema(y1: IntermediateParse, *, backend: Backend, require_valid: bool =
     if sentences and trace:
         from protoact.pipeline.record import link_sentences
 
-        linked = link_sentences(sentences, trace, dropped)
+        linked = link_sentences(sentences, trace, dropped, program)
     return ActSchemaResult(program=program, info=info, violations=violations,
                            repair_rounds=int(info.extra.get("repair_rounds", 0)), trace=trace, sentences=linked)
 

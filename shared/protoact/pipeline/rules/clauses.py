@@ -478,11 +478,12 @@ def lx_liquid(text: str) -> str | None:
 
 def make_clause(step: str, text: str, condition: str | None = None, source: tuple[tuple[int, int], ...] = ()) -> Clause:
     text = text.strip(" ,.;")
-    return Clause(step=step, text=text, condition=condition, source=source, volume=q.find_volume(text),
-                  volumes=tuple(q.find_volumes(text)), force=q.find_force(text), speed=q.find_speed(text),
-                  duration=q.find_duration(text), temperature=q.find_temperature(text), co2=q.find_co2(text),
-                  density=q.find_density(text), wavelength=q.find_wavelength(text), mesh=q.find_mesh(text),
-                  size=q.find_size(text), times=q.repeat_total(text))
+    read = q.first_alternative(text)  # "at 16 °C overnight or at room temperature for 2 h": one choice, not a mix
+    return Clause(step=step, text=text, condition=condition, source=source, volume=q.find_volume(read),
+                  volumes=tuple(q.find_volumes(read)), force=q.find_force(read), speed=q.find_speed(read),
+                  duration=q.find_duration(read), temperature=q.find_temperature(read), co2=q.find_co2(read),
+                  density=q.find_density(read), wavelength=q.find_wavelength(read), mesh=q.find_mesh(read),
+                  size=q.find_size(read), times=q.repeat_total(text))
 
 
 def sentence_spans(original: str, line: tuple[int, int]) -> list[tuple[int, int]]:

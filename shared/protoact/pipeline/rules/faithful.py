@@ -38,6 +38,7 @@ from protoact import conventions as conv
 from protoact.action_space import validate_program
 from protoact.action_space.spec import load_action_space
 from protoact.ir import IntermediateParse
+from protoact.pipeline.rules.quantities import alternative_start
 from protoact.provenance import Item, Origin, SentenceRecord, SentenceStatus, Span, ValueOrigin, trace_entry
 from protoact.quantities import Kind, Quantity, find_quantities
 from protoact.quantities.convert import convert
@@ -601,8 +602,8 @@ def settle_text(y0: IntermediateParse, program: Mapping[str, Any], owners: list[
             n += 1
             kept[sub.number] = n
             subs.append(replace(sub, number=n, text=text))
-        if subs or block.monitor_items:
-            blocks.append(replace(block, subtasks=tuple(subs)))
+        if subs or any(m.body.get("type") != "resource_ready" for m in block.monitor_items or ()):
+            blocks.append(replace(block, subtasks=tuple(subs)))  # (a resource check with no step after it checks for nothing)
     if len(kept) == y0.subtask_count:
         return replace(y0, blocks=tuple(blocks))
     numbers = sorted(kept)
@@ -665,6 +666,13 @@ def _spelled(q: Quantity, value_kind: str) -> str | None:
     return value
 
 
+def _alternative_at(text: str, sentence: Span) -> int:
+    """Where the sentence's second alternative of settings begins (its end when it offers none)."""
+    body = text[sentence[0]:sentence[1]]
+    cut = alternative_start(body) if " or " in body.lower() else None
+    return sentence[1] if cut is None else sentence[0] + cut
+
+
 def _states_itself(q: Quantity) -> bool:
     """Does the quantity's own span state it ("15 or 50 mL": the "15" borrows its unit, and a span
     on "15" alone would not say 15 mL)?"""
@@ -701,7 +709,10 @@ def attach_stated_values(blocks: list[Any], cond_sources: list[tuple[Span, ...]]
     sentences = list(dict.fromkeys(span for *_rest, own in slots for span in own))
     updates: dict[tuple[int, str, int, int], Item] = {}
     for sentence in sentences:
+        alternative = _alternative_at(text, sentence)
         for q, where in _quantities(text, sentence):
+            if where[0] >= alternative:
+                break  # the sentence's second choice of settings ("... or at 4 °C overnight"): not this program's
             value_kind = _FILLS.get(q.kind)
             if (value_kind is None or q.attributive or q.ambiguous or any(a < where[1] and where[0] < b for a, b in claimed)
                     or not _states_itself(q)):
@@ -1073,8 +1084,10 @@ def sentence_records(text: str, clause_units: Mapping[Span, list[str]], op_units
                      problems: list[tuple[tuple[Span, ...], str]]) -> list[dict[str, Any]]:
     """One record per sentence unit (see the module docstring); mapped ones get their program
     pointers at ActSchema (`link_sentences`)."""
+    # a resource check names what a step needs; it is no step: a sentence whose only items are
+    # resource checks was not mapped (its operation did not reach the program)
     item_spans = [s for b in itemised.blocks for it in (*(b.monitor_items or ()), *(i for sub in b.subtasks for i in sub.items or ()))
-                  for s in it.source]
+                  if it.body.get("type") != "resource_ready" for s in it.source]
     records = []
     lists = list_units(text)
     touches_item = _overlap_test(item_spans)

@@ -44,6 +44,33 @@ def _first(text: str, kind: Kind, *, amounts_only: bool = True) -> str | None:
     return None
 
 
+_OR = re.compile(r"\bor\b", re.I)
+_SETTING_KINDS = frozenset({Kind.DURATION, Kind.TEMPERATURE, Kind.FORCE, Kind.SPEED, Kind.VOLUME})
+
+
+def _stated_kinds(text: str) -> set[Kind]:
+    return {q.kind for q in find_quantities(text) if q.kind in _SETTING_KINDS and not q.attributive
+            and any(x.kind is q.kind for x in find_quantities(q.text))}
+
+
+def alternative_start(text: str) -> int | None:
+    """Where a second alternative of the settings begins ("incubate at 16 °C overnight or at room
+    temperature for 2 h", "for 20 min or overnight"): the "or" before which and after which a
+    setting of the same kind is stated. Values on both sides are never combined into one operation;
+    the first alternative is the one read. None when the text offers no such choice ("15 or 50 mL":
+    the first number borrows its unit and states nothing alone)."""
+    for m in _OR.finditer(text):
+        if _stated_kinds(text[:m.start()]) & _stated_kinds(text[m.end():]):
+            return m.start()
+    return None
+
+
+def first_alternative(text: str) -> str:
+    """The text up to its second alternative of settings (see `alternative_start`), or all of it."""
+    cut = alternative_start(text) if " or " in text.lower() else None
+    return text if cut is None else text[:cut]
+
+
 def find_volume(text: str) -> str | None:
     """First liquid volume (``2mL``, ``100μL``); a symbolic ``V mL`` counts too. The size of a
     container ("a 15 mL tube") is no volume to move."""

@@ -456,3 +456,27 @@ def test_a_container_size_listed_with_another_is_no_amount():
     rec = record(text)
     assert value_problems(text, rec["trace"], rec["program"]) == []
     assert not any(v in ("15mL", "50mL") for _e, body in _values(rec) for v in body.values())
+
+
+@pytest.mark.parametrize("text, time, temp", [
+    ("1. Add 2 µL of enzyme to the tube.\n2. Incubate at 16 °C overnight or at room temperature for 2 hours.\n", "overnight", "16℃"),
+    ("1. Add 2 µL of enzyme to the tube.\n2. Incubate for 30 min at room temperature, or overnight at 4 °C.\n", "30min",
+     "room temperature"),
+])
+def test_alternative_settings_are_never_mixed_the_first_choice_is_read(text, time, temp):
+    rec = record(text)
+    waits = [body for _e, body in _waits(rec)]
+    assert waits == [{"type": "wait_time", "time": time, "temp": temp}]
+
+
+def test_a_step_of_which_only_its_materials_reached_the_program_is_not_mapped():
+    # the second step's liquid transfer names no container the program can use (conventions off): its
+    # resource check alone is no step, so the sentence says it was not understood, and no stage of
+    # resource checks with nothing to do is left behind
+    text = "1. Spin the tube at 500 x g for 5 min.\n2. Put 1 mL of resin on the column.\n"
+    rec = record(text)
+    second = rec["sentences"][-1]
+    assert text[second["span"][0]:second["span"][1]].startswith("2.")
+    assert second["status"] == "not_understood" and second["reason"]
+    for stage in rec["program"]["stages"]:
+        assert stage["subtasks"] or any(m["type"] != "resource_ready" for m in stage["monitor"])
