@@ -127,7 +127,7 @@ class _Run:
     unrecognised: list[str]
     block_sources: list = field(default_factory=list)
     clause_units: dict = field(default_factory=dict)  # source span -> clause texts read from it
-    op_units: dict = field(default_factory=dict)  # source span -> operation kinds read from it
+    op_units: dict = field(default_factory=dict)  # source span -> labels of the operations read from it
     initial_span: tuple[int, int] | None = None
 
 
@@ -149,7 +149,7 @@ def _rules_run(text: str) -> _Run:
         if found:
             ops.extend(found)
             for span in clause.source:
-                op_units.setdefault(span, []).extend(o.kind for o in found)
+                op_units.setdefault(span, []).extend(o.label for o in found)
         elif not is_noise(clause):
             unrecognised.append(clause.text)
     ops = split_culture_at_medium_change(merge_repeated_culture(merge_device_settings(merge_aspirate_then_transfer(ops))))

@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import re
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
+from typing import ClassVar
 
 from protoact import conventions as _conv
 from protoact.pipeline.rules import lexicon as lx
@@ -21,7 +22,13 @@ from protoact.pipeline.rules.clauses import Clause, is_state_condition
 
 @dataclass
 class Op:
-    kind: str
+    """One operation read from a clause. The concrete classes below are the closed set of operations
+    (`OPERATION_CLASSES`); each adds the typed settings it carries. The shared roles are the things a
+    clause can name: the liquid and its volume, the container acted on (or the source), the
+    destination, a solid object (tissue) and a device. `label` is the operation's name in the
+    parse record's sentence reasons ("read as add, culture ...")."""
+
+    label: ClassVar[str] = ""
     clause: Clause
     liquid: str | None = None
     volume: str | None = None
@@ -29,10 +36,210 @@ class Op:
     target: str | None = None  # destination container
     obj: str | None = None  # tissue or other solid
     device: str | None = None
-    extra: dict[str, str | int | None] = field(default_factory=dict)
+
+    def __init_subclass__(cls, label: str = "", **kwargs: object) -> None:
+        super().__init_subclass__(**kwargs)
+        if label:
+            cls.label = label
+
+
+@dataclass(kw_only=True)
+class Repeat(Op, label="repeat"):
+    """Repeat what came before. `cycle`: the count is the total of the cycle before (rule
+    count_modifier), otherwise the subtasks of the current block are repeated."""
+
+    times: int
+    cycle: bool = False
+
+
+@dataclass
+class CycleStart(Op, label="cycle_start"):
+    """A named cycle ("Wash the cells: ...") starts here."""
+
+
+@dataclass(kw_only=True)
+class Cut(Op, label="cut"):
+    size: str
+
+
+@dataclass
+class Count(Op, label="count"):
+    pass
+
+
+@dataclass(kw_only=True)
+class Measure(Op, label="measure"):
+    wavelength: str
+
+
+@dataclass(kw_only=True)
+class Filter(Op, label="filter"):
+    tool: str
+
+
+@dataclass
+class RinseFilter(Op, label="rinse_filter"):
+    pass
+
+
+@dataclass(kw_only=True)
+class Wash(Op, label="wash"):
+    times: int
+    centrifuge: bool = False  # washed by centrifugation (add, resuspend, spin)
+
+
+@dataclass(kw_only=True)
+class Centrifuge(Op, label="centrifuge"):
+    force: str | None = None
+    speed: str | None = None
+    time: str | None = None
+
+
+@dataclass
+class DiscardSupernatant(Op, label="discard_supernatant"):
+    pass
+
+
+@dataclass
+class TakeOut(Op, label="take_out"):
+    """The vessel is taken out of the incubator."""
+
+
+@dataclass
+class DiscardSolid(Op, label="discard_solid"):
+    pass
+
+
+@dataclass
+class RemoveMedium(Op, label="remove_medium"):
+    pass
+
+
+@dataclass
+class ReplaceMedium(Op, label="replace_medium"):
+    pass
+
+
+@dataclass(kw_only=True)
+class Add(Op, label="add"):
+    prefill: bool = False  # the target is filled first; the material stays where it was
+
+
+@dataclass
+class Resuspend(Op, label="resuspend"):
+    pass
+
+
+@dataclass(kw_only=True)
+class Dilute(Op, label="dilute"):
+    density: str | None = None
+
+
+@dataclass
+class Shake(Op, label="shake"):
+    pass
+
+
+@dataclass
+class GradientDilution(Op, label="gradient_dilution"):
+    pass
+
+
+@dataclass(kw_only=True)
+class Seed(Op, label="seed"):
+    density: str | None = None
+
+
+@dataclass
+class Store(Op, label="store"):
+    """Aliquoting into storage vials."""
+
+
+@dataclass
+class AddToWells(Op, label="add_to_wells"):
+    pass
+
+
+@dataclass
+class Observe(Op, label="observe"):
+    pass
+
+
+@dataclass(kw_only=True)
+class DeviceRun(Op, label="device_run"):
+    """A run on a shaker, water bath or other device with its settings."""
+
+    device: str  # the device is what makes it a device run
+    temp: str | None = None
+    speed: str | None = None
+    time: str | None = None
+
+
+@dataclass(kw_only=True)
+class Incubated(Op, label="incubated"):
+    """An incubation in progress has run its time. `bare`: only a time ("After 48 h") that ends an
+    open-ended incubation; `consumed`: the planner already used it (a storage time)."""
+
+    time: str | None = None
+    bare: bool = False
+    consumed: bool = False
+
+
+@dataclass
+class ToStorage(Op, label="to_storage"):
+    """Containers moved into a cold-storage place."""
+
+
+@dataclass(kw_only=True)
+class Incubation(Op):
+    """Settings shared by a culture and a stand. `until`: a state checked under the microscope at the
+    end; `until_visual`: a seen end point with no time (the next checkpoint); `consumed`: the planner
+    already used it as the end of the device run before it."""
+
+    time: str | None = None
+    temp: str | None = None
+    co2: str | None = None
+    until: str | None = None
+    until_visual: str | None = None
+    consumed: bool = False
+
+
+@dataclass(kw_only=True)
+class Culture(Incubation, label="culture"):
+    """Incubation in the incubator."""
+
+
+@dataclass(kw_only=True)
+class Stand(Incubation, label="stand"):
+    """Standing at room temperature."""
+
+
+@dataclass(kw_only=True)
+class TransferLiquid(Op, label="transfer_liquid"):
+    """`fraction`: only part is moved; `new_vessel`: into a new vessel like the first one; `layer`:
+    layered onto the liquid just put into the target."""
+
+    fraction: str | None = None
+    new_vessel: bool = False
+    layer: bool = False
+
+
+@dataclass
+class TransferSolid(Op, label="transfer_solid"):
+    pass
+
+
+# the closed set of operations (the planner has one handler for each)
+OPERATION_CLASSES: tuple[type[Op], ...] = (
+    Repeat, CycleStart, Cut, Count, Measure, Filter, RinseFilter, Wash, Centrifuge, DiscardSupernatant, TakeOut,
+    DiscardSolid, RemoveMedium, ReplaceMedium, Add, Resuspend, Dilute, Shake, GradientDilution, Seed, Store,
+    AddToWells, Observe, DeviceRun, Incubated, ToStorage, Culture, Stand, TransferLiquid, TransferSolid)
 
 
 OpRule = Callable[[Clause], list[Op] | None]
+
+# "repeat the wash" with no count: the wash once more (convention default_repeat), so twice in total
+_DEFAULT_REPEAT_TOTAL = 1 + int(_conv.value("default_repeat"))
 
 _OF = re.compile(r"(?:\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL|μl|ul|L)|(?:an?\s+)?(?:equal|appropriate|same|sufficient)\s+(?:volume|amount))\s+(?:of\s+)", re.I)
 
@@ -71,14 +278,14 @@ def op_repeat_previous(c: Clause) -> list[Op] | None:
     """ "Repeat the wash twice" / "repeat steps 2-3 three times"."""
     if not _has(c, r"^(?:repeat|perform .* again)\b"):
         return None
-    return [Op("repeat", c, extra={"times": c.times or 2})]
+    return [Repeat(c, times=c.times or _DEFAULT_REPEAT_TOTAL)]
 
 
 def op_cycle_start(c: Clause) -> list[Op] | None:
     """rule cycle_header (clauses.py): the named cycle ("Wash the cells: ...") starts here."""
     if not c.text.startswith("cycle start: "):
         return None
-    return [Op("cycle_start", c)]
+    return [CycleStart(c)]
 
 
 _COUNT_MODIFIER = re.compile(
@@ -93,7 +300,7 @@ def op_count_modifier(c: Clause) -> list[Op] | None:
     "The wash is performed three times") sets the total of the cycle before it; it names no liquid."""
     if not _COUNT_MODIFIER.match(c.text.strip(" .")) or not c.times:
         return None
-    return [Op("repeat", c, extra={"times": c.times, "cycle": True})]
+    return [Repeat(c, times=c.times, cycle=True)]
 
 
 def op_cut(c: Clause) -> list[Op] | None:
@@ -101,19 +308,19 @@ def op_cut(c: Clause) -> list[Op] | None:
         return None
     m = re.search(r"\b(?:cut|mince|chop|dice)\s+(?:the\s+)?(.+?)(?:\s+(?:into|to|with|using)\b|[,.]|$)", c.text, re.I)
     obj = lx.clean_name(m.group(1)) if m else "tissue"
-    return [Op("cut", c, obj=obj, extra={"size": c.size or _conv.value("default_piece_size")})]
+    return [Cut(c, obj=obj, size=c.size or _conv.value("default_piece_size"))]
 
 
 def op_count(c: Clause) -> list[Op] | None:
     if not _has(c, r"\bcount(?:ing)?\b|hemocytometer|trypan"):
         return None
-    return [Op("count", c)]
+    return [Count(c)]
 
 
 def op_measure(c: Clause) -> list[Op] | None:
     if not _has(c, r"absorbance|optical density|\bod\s*\d|plate reader|microplate"):
         return None
-    return [Op("measure", c, extra={"wavelength": c.wavelength or _conv.value("default_wavelength")})]
+    return [Measure(c, wavelength=c.wavelength or _conv.value("default_wavelength"))]
 
 
 def op_filter(c: Clause) -> list[Op] | None:
@@ -133,14 +340,14 @@ def op_filter(c: Clause) -> list[Op] | None:
     if target is None and sits:
         target = lx.first_container(c.text[sits.end():])
     source = lx.container_after(c.text[: sits.start()] if sits else c.text, ("in", "from"))
-    return [Op("filter", c, vessel=source, target=target, extra={"tool": tool})]
+    return [Filter(c, vessel=source, target=target, tool=tool)]
 
 
 def op_rinse_filter(c: Clause) -> list[Op] | None:
     if not _has(c, r"\b(?:rinse|wash)\b") or not _has(c, r"strainer|screen|mesh|filter|sieve"):
         return None
     liquid = _liquid(c, r"\bwith\s+") or None
-    return [Op("rinse_filter", c, liquid=liquid, volume=c.volume)]
+    return [RinseFilter(c, liquid=liquid, volume=c.volume)]
 
 
 def op_wash(c: Clause) -> list[Op] | None:
@@ -158,8 +365,8 @@ def op_wash(c: Clause) -> list[Op] | None:
     washed = lx.clean_name(m.group(1)) if m else None
     vessel = lx.first_container(c.text)
     by_centrifuge = _has(c, r"centrifug")
-    return [Op("wash", c, liquid=liquid, volume=c.volume, vessel=vessel, obj=washed,
-               extra={"times": c.times or 1, "centrifuge": by_centrifuge})]
+    return [Wash(c, liquid=liquid, volume=c.volume, vessel=vessel, obj=washed,
+                 times=c.times or 1, centrifuge=by_centrifuge)]
 
 
 def op_centrifuge(c: Clause) -> list[Op] | None:
@@ -167,19 +374,19 @@ def op_centrifuge(c: Clause) -> list[Op] | None:
         return None
     if not (c.force or c.speed or c.duration):
         if _has(c, r"^centrifug"):
-            return [Op("centrifuge", c, extra={"force": None, "speed": None, "time": None})]
+            return [Centrifuge(c)]
         return None
     ops = []
     if _has(c, r"\b(?:collect|transfer)\b.*\b(?:supernatant|suspension)\b"):
         ops.extend(op_transfer_liquid(c) or [])
-    ops.append(Op("centrifuge", c, extra={"force": c.force, "speed": c.speed, "time": c.duration}))
+    ops.append(Centrifuge(c, force=c.force, speed=c.speed, time=c.duration))
     return ops
 
 
 def op_discard_supernatant(c: Clause) -> list[Op] | None:
     if not _has(c, r"supernatant") or not _has(c, r"\b(?:discard|remove|aspirate|decant|pour off)\b"):
         return None
-    return [Op("discard_supernatant", c)]
+    return [DiscardSupernatant(c)]
 
 
 def op_take_out(c: Clause) -> list[Op] | None:
@@ -188,7 +395,7 @@ def op_take_out(c: Clause) -> list[Op] | None:
     m = re.search(r"\b(?:remove|take)\s+(?:out\s+)?(?:the\s+)?(.+?)\s+(?:out\s+)?(?:of|from)\s+(?:the\s+)?incubator\b", c.text, re.I)
     if not m or not lx.first_container(m.group(1)):
         return None
-    return [Op("take_out", c, vessel=lx.first_container(m.group(1)))]
+    return [TakeOut(c, vessel=lx.first_container(m.group(1)))]
 
 
 def op_remove_medium(c: Clause) -> list[Op] | None:
@@ -198,7 +405,7 @@ def op_remove_medium(c: Clause) -> list[Op] | None:
         return None
     if _has(c, r"\b(?:discard|remove)\s+(?:the\s+)?(?:\w+\s+){0,2}(?:tissue|aorta|organ|fragments|pieces|debris)\b"):
         m = re.search(r"\b(?:discard|remove)\s+(?:the\s+)?(.+?)(?:\s+(?:from|into)\b|[,.]|$)", c.text, re.I)
-        return [Op("discard_solid", c, obj=lx.clean_name(m.group(1)) if m else "tissue", vessel=_source(c))]
+        return [DiscardSolid(c, obj=lx.clean_name(m.group(1)) if m else "tissue", vessel=_source(c))]
     m = re.search(r"\b(?:discard|remove|aspirate|decant|withdraw)\s+(?:off\s+)?(?:the\s+)?(.+?)(?:\s+(?:from|in)\b|[,.]|$)", c.text, re.I)
     liquid = lx.clean_name(m.group(1)) if m else "culture medium"
     if liquid.lower() in ("it", "them", "solution", "liquid"):
@@ -206,13 +413,13 @@ def op_remove_medium(c: Clause) -> list[Op] | None:
     # rule removed_thing_is_a_container: "remove the cryovial from the tank" moves a container
     if m and lx.first_container(liquid) and not lx.is_liquid_word(liquid):
         return None
-    return [Op("remove_medium", c, liquid=liquid, vessel=_source(c))]
+    return [RemoveMedium(c, liquid=liquid, vessel=_source(c))]
 
 
 def op_replace_medium(c: Clause) -> list[Op] | None:
     if not _has(c, r"\b(?:replace|change|refresh|renew)\b.*\b(?:medium|media)\b|\bmedium (?:change|replacement)\b"):
         return None
-    return [Op("replace_medium", c, liquid=_liquid(c, r"\bwith\s+"), volume=c.volume)]
+    return [ReplaceMedium(c, liquid=_liquid(c, r"\bwith\s+"), volume=c.volume)]
 
 
 # a product name such as "PB1 Resuspension Buffer" names a liquid, not a resuspension (rule product_name_not_verb)
@@ -229,15 +436,15 @@ def op_resuspend(c: Clause) -> list[Op] | None:
         liquid = None
     ops = []
     if liquid:
-        ops.append(Op("add", c, liquid=liquid, volume=c.volume))
-    ops.append(Op("resuspend", c))
+        ops.append(Add(c, liquid=liquid, volume=c.volume))
+    ops.append(Resuspend(c))
     return ops
 
 
 def op_dilute(c: Clause) -> list[Op] | None:
     # rule adjust_density_is_dilution: "adjust to 3 × 10^5 cells/mL (density)" is a dilution
     if _has(c, r"\badjust\w*\b.*\b(?:density|concentration)\b") and c.density:
-        return [Op("dilute", c, liquid=None, extra={"density": c.density})]
+        return [Dilute(c, liquid=None, density=c.density)]
     if not _has(c, r"\bdilut") or _has(c, r"serial|gradient"):
         return None
     # rule diluted_as_adjective (2): "the diluted blood" / "the diluted suspension" names what was diluted
@@ -261,11 +468,11 @@ def op_dilute(c: Clause) -> list[Op] | None:
     # no target density: a plain addition of that amount (+ the mixing asked for), no count
     if not c.density and c.volume and liquid and not _has(c, r"\bdensity|concentration|cells?\s*/"):
         liquid = re.sub(r"^\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL)\s+of\s+", "", liquid)
-        ops = [Op("add", c, liquid=liquid, volume=c.volume)]
+        ops = [Add(c, liquid=liquid, volume=c.volume)]
         if _has(c, r"\bmix\w*|\bswirl|\binvert"):
-            ops.append(Op("shake", c))
+            ops.append(Shake(c))
         return ops
-    return [Op("dilute", c, liquid=liquid, extra={"density": c.density})]
+    return [Dilute(c, liquid=liquid, density=c.density)]
 
 
 def op_gradient(c: Clause) -> list[Op] | None:
@@ -273,7 +480,7 @@ def op_gradient(c: Clause) -> list[Op] | None:
         return None
     if _has(c, r"\b(?:add|each well)\b"):
         return None
-    return [Op("gradient_dilution", c, liquid=_liquid(c, r"\b(?:with|in)\s+"))]
+    return [GradientDilution(c, liquid=_liquid(c, r"\b(?:with|in)\s+"))]
 
 
 def op_seed(c: Clause) -> list[Op] | None:
@@ -282,7 +489,7 @@ def op_seed(c: Clause) -> list[Op] | None:
     plate = None
     for _, name in lx.containers(c.text):
         plate = name
-    return [Op("seed", c, target=plate, volume=c.volume, extra={"density": c.density})]
+    return [Seed(c, target=plate, volume=c.volume, density=c.density)]
 
 
 def op_store(c: Clause) -> list[Op] | None:
@@ -296,7 +503,7 @@ def op_store(c: Clause) -> list[Op] | None:
     container = None
     for _, name in lx.containers(c.text):
         container = name
-    return [Op("store", c, target=container or "cryovials", volume=c.volume)]
+    return [Store(c, target=container or "cryovials", volume=c.volume)]
 
 
 def op_add_to_wells(c: Clause) -> list[Op] | None:
@@ -307,13 +514,13 @@ def op_add_to_wells(c: Clause) -> list[Op] | None:
     liquid = _liquid(c) or _liquid(c, r"\badd\s+")
     if liquid and q.find_volume(liquid) and not re.search(r"[A-Za-z]{3,}", re.sub(r"\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL)", "", liquid)):
         liquid = None  # rule bare_volume_to_wells: "put 50 μL per well" names no liquid
-    return [Op("add_to_wells", c, liquid=liquid, volume=c.volume, target=lx.first_container(c.text))]
+    return [AddToWells(c, liquid=liquid, volume=c.volume, target=lx.first_container(c.text))]
 
 
 def op_observe(c: Clause) -> list[Op] | None:
     if not _has(c, r"microscop|\bobserve|\bexamine|\bcheck (?:the )?cells"):
         return None
-    return [Op("observe", c, vessel=lx.first_container(c.text))]
+    return [Observe(c, vessel=lx.first_container(c.text))]
 
 
 def _device_of(c: Clause) -> str | None:
@@ -328,8 +535,8 @@ def op_device_run(c: Clause) -> list[Op] | None:
     device = _device_of(c)
     if device is None:
         return None
-    return [Op("device_run", c, device=device, vessel=lx.first_container(c.text),
-               extra={"temp": c.temperature, "speed": c.speed, "time": c.duration})]
+    return [DeviceRun(c, device=device, vessel=lx.first_container(c.text),
+                      temp=c.temperature, speed=c.speed, time=c.duration)]
 
 
 _ALREADY_CULTURED = re.compile(r"^(?:after|once|when)\s+(?:the\s+)?(?:[\w-]+\s+){0,3}?(?:cells?|tissues?|cultures?|\w+)\s+(?:have|has)\s+been\s+(?:cultured|incubated|grown|maintained)\b", re.I)
@@ -343,7 +550,7 @@ def op_after_time(c: Clause) -> list[Op] | None:
     length of that incubation (the planner ignores it when nothing is incubating)."""
     if not _AFTER_TIME.match(c.text.strip()) or not c.duration:
         return None
-    return [Op("incubated", c, extra={"time": c.duration, "bare": True})]
+    return [Incubated(c, time=c.duration, bare=True)]
 
 
 # rule containers_to_storage: "move the vials into the LN2 dewar" moves the containers
@@ -356,9 +563,9 @@ def op_to_storage(c: Clause) -> list[Op] | None:
     m = _TO_STORAGE.match(c.text.strip())
     if not m or _has(c, r"suspension|supernatant|liquid(?![- ]nitrogen)|medium|solution"):
         return None
-    ops = [Op("to_storage", c, target=lx.clean_name(m.group(2)))]
+    ops = [ToStorage(c, target=lx.clean_name(m.group(2)))]
     if m.group(1) and (t := q.find_duration(m.group(1))):  # "After 6 h of freezing, move them to ..."
-        ops.insert(0, Op("incubated", c, extra={"time": t, "bare": True}))
+        ops.insert(0, Incubated(c, time=t, bare=True))
     return ops
 
 
@@ -367,14 +574,14 @@ def op_culture(c: Clause) -> list[Op] | None:
     # rule already_cultured_is_a_wait: "Once the culture has grown for 2 days, ..." states the
     # end of an incubation in progress: a wait monitor and taking the vessel out, not a new incubation
     if _ALREADY_CULTURED.search(c.text) and c.duration:
-        return [Op("incubated", c, extra={"time": c.duration})]
+        return [Incubated(c, time=c.duration)]
     if not _has(c, r"\b(?:incubat\w*|cultur(?:e|ed|ing)\b|return\w* .*incubator|place\w* .*incubator|digest\w*|"
                    r"stand\b|allow\w* .*to stand|leave\b|left\b|let .*sit|keep\b)"):
         return None
     if _has(c, r"culture (?:medium|media|dish|flask|plate|vessel)") and not _has(c, r"\b(?:incubat|cultur(?:e|ed|ing)\s+(?:for|at|in|the|them|it|overnight|until))|incubator|continue"):
         return None
     room = _has(c, r"room temperature|\bstand(?:ing)?\b|\bleave\b|\bleft\b|let .*sit|\bkeep\b") and not _has(c, r"incubator|co2|co₂|37")
-    kind = "stand" if room else "culture"
+    kind = Stand if room else Culture
     # rule until_state_is_checked: "incubate ... for 2 min until the cells round up and detach" ends with
     # taking the vessel out and checking that state under the microscope
     until = re.search(r"\buntil\s+(.+)$", c.text, re.I)
@@ -390,8 +597,8 @@ def op_culture(c: Clause) -> list[Op] | None:
                                                r"disappears?|clears?|visible|gone)\b", until.group(1), re.I):
         visual = until.group(1).strip(" .")
         visual = re.sub(r"^only\s+(a|an)\s+(.+?)\s+remains?$", r"Only \1 \2 remains in the vessel", visual, flags=re.I)
-    return [Op(kind, c, vessel=vessel, extra={"time": c.duration, "temp": c.temperature, "co2": c.co2, "until": until_state,
-                                             "until_visual": visual})]
+    return [kind(c, vessel=vessel, time=c.duration, temp=c.temperature, co2=c.co2, until=until_state,
+                 until_visual=visual)]
 
 
 def op_transfer_solid(c: Clause) -> list[Op] | None:
@@ -400,7 +607,7 @@ def op_transfer_solid(c: Clause) -> list[Op] | None:
     if not any(re.search(rf"\b{w}\b", c.low) for w in lx.TISSUE_WORDS):
         return None
     m = re.search(r"\b(?:transfer|move|place|put)\s+(?:the\s+)?(.+?)(?:\s+(?:from|into|to|onto|in|with|using|by)\b|[,.]|$)", c.text, re.I)
-    return [Op("transfer_solid", c, obj=lx.clean_name(m.group(1)) if m else "tissue pieces", vessel=lx.container_after(c.text, ("from",)),
+    return [TransferSolid(c, obj=lx.clean_name(m.group(1)) if m else "tissue pieces", vessel=lx.container_after(c.text, ("from",)),
                target=_target(c))]
 
 
@@ -431,19 +638,19 @@ def op_transfer_liquid(c: Clause) -> list[Op] | None:
     if prefilled and target:
         liquid = lx.liquid_after(c.text, prefilled.end())
         if liquid:
-            return [Op("add", c, liquid=liquid, volume=q.find_volume(prefilled.group(2)), target=target, extra={"prefill": True}),
-                    Op("transfer_liquid", c, liquid=what, vessel=lx.container_after(c.text, ("from",)), target=target,
-                       volume=c.volume if c.volume != q.find_volume(prefilled.group(2)) else None, extra={"fraction": fraction, "prefilled": True})]
+            return [Add(c, liquid=liquid, volume=q.find_volume(prefilled.group(2)), target=target, prefill=True),
+                    TransferLiquid(c, liquid=what, vessel=lx.container_after(c.text, ("from",)), target=target,
+                                   volume=c.volume if c.volume != q.find_volume(prefilled.group(2)) else None, fraction=fraction)]
     into_liquid = re.search(r"\binto\s+(\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL))\s+of\s+", c.text)
     if into_liquid and target is None:
-        ops = [Op("transfer_liquid", c, liquid=what, vessel=lx.container_after(c.text, ("from",)), target=None,
-                  extra={"fraction": fraction or "part", "new_vessel": True}),
-               Op("add", c, liquid=lx.liquid_after(c.text, into_liquid.end()), volume=q.find_volume(into_liquid.group(1)))]
+        ops = [TransferLiquid(c, liquid=what, vessel=lx.container_after(c.text, ("from",)), target=None,
+                              fraction=fraction or "part", new_vessel=True),
+               Add(c, liquid=lx.liquid_after(c.text, into_liquid.end()), volume=q.find_volume(into_liquid.group(1)))]
         if re.search(r"\bcultur", c.low[into_liquid.end():]):
-            ops.append(Op("culture", c, extra={"time": c.duration, "temp": c.temperature, "co2": c.co2}))
+            ops.append(Culture(c, time=c.duration, temp=c.temperature, co2=c.co2))
         return ops
-    return [Op("transfer_liquid", c, liquid=what, vessel=lx.container_after(c.text, ("from",)), target=target,
-               volume=_amount_of_liquid(c), extra={"fraction": fraction})]
+    return [TransferLiquid(c, liquid=what, vessel=lx.container_after(c.text, ("from",)), target=target,
+                           volume=_amount_of_liquid(c), fraction=fraction)]
 
 
 _ORDINAL_CONTAINER = re.compile(r"\s+(?:\d+(?:\.\d+)?\s*(?:mL|ml)\s+)?(?:[\w-]+\s+){0,2}?(?:tube|flask|dish|plate|vial|bottle|beaker)s?\b", re.I)
@@ -467,8 +674,7 @@ def op_add(c: Clause) -> list[Op] | None:
     if liquid is None:
         return None
     liquid = re.sub(r"^(?:another|additional|more)\s+", "", liquid)
-    return [Op("add", c, liquid=liquid, volume=c.volume, target=_target(c),
-               extra={"total": bool(re.search(r"total volume|bring", c.low))})]
+    return [Add(c, liquid=liquid, volume=c.volume, target=_target(c))]
 
 
 _BARE_VOLUME = re.compile(r"^(?:then\s+|and\s+|another\s+|finally\s+)?\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL|L)\s+of\s+", re.I)
@@ -483,7 +689,7 @@ def op_bare_volume(c: Clause) -> list[Op] | None:
     liquid = lx.liquid_after(c.text, m.end())
     if not liquid:
         return None
-    return [Op("add", c, liquid=liquid, volume=c.volume, target=_target(c))]
+    return [Add(c, liquid=liquid, volume=c.volume, target=_target(c))]
 
 
 def op_stop_digestion(c: Clause) -> list[Op] | None:
@@ -494,7 +700,7 @@ def op_stop_digestion(c: Clause) -> list[Op] | None:
     liquid = _liquid(c) or _liquid(c, r"\b(?:with|using|by adding)\s+(?:fresh\s+|an?\s+)?")
     if not liquid:
         return None
-    return [Op("add", c, liquid=liquid, volume=c.volume)]
+    return [Add(c, liquid=liquid, volume=c.volume)]
 
 
 def op_layer(c: Clause) -> list[Op] | None:
@@ -506,13 +712,13 @@ def op_layer(c: Clause) -> list[Op] | None:
     what = lx.clean_name(m.group(1))
     if what.lower() in ("it", "them", "suspension"):
         what = "cell suspension"
-    return [Op("transfer_liquid", c, liquid=what, target=lx.container_after(c.text, ("onto", "into")), extra={"layer": True})]
+    return [TransferLiquid(c, liquid=what, target=lx.container_after(c.text, ("onto", "into")), layer=True)]
 
 
 def op_shake(c: Clause) -> list[Op] | None:
     if not _has(c, r"\b(?:shake|swirl|rock|agitate|mix gently|gently mix|tilt)\b"):
         return None
-    return [Op("shake", c, vessel=lx.first_container(c.text))]
+    return [Shake(c, vessel=lx.first_container(c.text))]
 
 
 OPERATION_RULES: tuple[tuple[str, OpRule], ...] = (
@@ -558,11 +764,11 @@ def merge_device_settings(ops: list[Op]) -> list[Op]:
     out: list[Op] = []
     for op in ops:
         prev = out[-1] if out else None
-        if (prev is not None and prev.kind == "device_run" and op.kind in ("culture", "stand")
-                and op.clause.step == prev.clause.step and not prev.extra.get("time")):
-            for key in ("temp", "time"):
-                prev.extra[key] = prev.extra.get(key) or op.extra.get(key)
-            prev.extra["speed"] = prev.extra.get("speed") or op.clause.speed
+        if (isinstance(prev, DeviceRun) and isinstance(op, Incubation)
+                and op.clause.step == prev.clause.step and not prev.time):
+            prev.temp = prev.temp or op.temp
+            prev.time = prev.time or op.time
+            prev.speed = prev.speed or op.clause.speed
             continue
         out.append(op)
     return out
@@ -595,16 +801,17 @@ def split_culture_at_medium_change(ops: list[Op]) -> list[Op]:
     out: list[Op] = []
     for i, op in enumerate(ops):
         out.append(op)
-        if op.kind != "culture" or not str(op.extra.get("time") or "").endswith("d"):
+        if not isinstance(op, Culture) or not str(op.time or "").endswith("d"):
             continue
         nxt = ops[i + 1] if i + 1 < len(ops) else None
-        if nxt is None or nxt.kind != "replace_medium" or not (m := _DAY.search(nxt.clause.text)):
+        if not isinstance(nxt, ReplaceMedium) or not (m := _DAY.search(nxt.clause.text)):
             continue
-        total, day = float(str(op.extra["time"])[:-1]), int(m.group(1))
+        total, day = float(str(op.time)[:-1]), int(m.group(1))
         if not 0 < day < total:
             continue
-        op.extra["time"] = f"{day}d"
-        rest = Op("culture", nxt.clause, vessel=op.vessel, extra={**op.extra, "time": f"{total - day:g}d"})
+        op.time = f"{day}d"
+        rest = Culture(nxt.clause, vessel=op.vessel, time=f"{total - day:g}d", temp=op.temp, co2=op.co2, until=op.until,
+                       until_visual=op.until_visual, consumed=op.consumed)
         ops.insert(i + 2, rest)
     return out
 
@@ -615,10 +822,11 @@ def merge_aspirate_then_transfer(ops: list[Op]) -> list[Op]:
     out: list[Op] = []
     for op in ops:
         prev = out[-1] if out else None
-        if (prev is not None and prev.kind == "remove_medium" and op.kind == "transfer_liquid" and op.target
+        if (isinstance(prev, RemoveMedium) and isinstance(op, TransferLiquid) and op.target
                 and op.clause.step == prev.clause.step and re.match(r"^(?:then\s+)?(?:transfer|move|pipette|put)\s+(?:it|them)\b", op.clause.text.strip(), re.I)):
             what = re.sub(r"\s+(?:at|on|near|above|below)\s+(?:the\s+)?[\w/ -]+$", "", prev.liquid or "") or op.liquid
-            out[-1] = Op("transfer_liquid", op.clause, liquid=what, vessel=prev.vessel, target=op.target, extra=dict(op.extra))
+            out[-1] = TransferLiquid(op.clause, liquid=what, vessel=prev.vessel, target=op.target, fraction=op.fraction,
+                                     new_vessel=op.new_vessel, layer=op.layer)
             continue
         out.append(op)
     return out
@@ -630,10 +838,11 @@ def merge_repeated_culture(ops: list[Op]) -> list[Op]:
     out: list[Op] = []
     for op in ops:
         prev = out[-1] if out else None
-        if (prev is not None and prev.kind == "culture" and op.kind == "culture" and op.clause.step == prev.clause.step
-                and not (prev.extra.get("time") and op.extra.get("time"))):
-            for key in ("time", "temp", "co2"):
-                prev.extra[key] = prev.extra.get(key) or op.extra.get(key)
+        if (isinstance(prev, Culture) and isinstance(op, Culture) and op.clause.step == prev.clause.step
+                and not (prev.time and op.time)):
+            prev.time = prev.time or op.time
+            prev.temp = prev.temp or op.temp
+            prev.co2 = prev.co2 or op.co2
             prev.vessel = prev.vessel or op.vessel
             continue
         out.append(op)

@@ -19,7 +19,9 @@ introduced) and applies the BioP2E annotation conventions, each as a named metho
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any, Literal, TypeVar
 
 from protoact import conventions as _conv
 from protoact.ir import IntermediateParse
@@ -27,7 +29,41 @@ from protoact.pipeline.rules import lexicon as lx
 from protoact.pipeline.rules import phrasing as ph
 from protoact.pipeline.rules import quantities as q
 from protoact.pipeline.rules.clauses import Clause
-from protoact.pipeline.rules.operations import Op
+from protoact.pipeline.rules.operations import (
+    OPERATION_CLASSES,
+    Add,
+    AddToWells,
+    Centrifuge,
+    Count,
+    Culture,
+    Cut,
+    CycleStart,
+    DeviceRun,
+    Dilute,
+    DiscardSolid,
+    DiscardSupernatant,
+    Filter,
+    GradientDilution,
+    Incubated,
+    Incubation,
+    Measure,
+    Observe,
+    Op,
+    RemoveMedium,
+    Repeat,
+    ReplaceMedium,
+    Resuspend,
+    RinseFilter,
+    Seed,
+    Shake,
+    Stand,
+    Store,
+    TakeOut,
+    ToStorage,
+    TransferLiquid,
+    TransferSolid,
+    Wash,
+)
 
 DEFAULT_VOLUME = _conv.value("default_volume")
 _STATED_TAKE_OUT = True
@@ -201,9 +237,9 @@ class Planner:
         self.world.in_tube = True
         return tube
 
-    def centrifuge(self, op: Op, next_op: Op | None) -> None:
+    def centrifuge(self, op: Centrifuge, next_op: Op | None) -> None:
         tube = self.ensure_in_centrifuge_tube()
-        force, speed, time = op.extra.get("force"), op.extra.get("speed"), op.extra.get("time")
+        force, speed, time = op.force, op.speed, op.time
         if not (force or speed):
             self.warnings.append(f"step {op.clause.step}: centrifugation without a force or speed; assumed 300 × g")
         time = time or _conv.value("default_centrifuge_time")
@@ -212,11 +248,11 @@ class Planner:
         self.emit(ph.start("centrifuge"))
         self.new_block(ph.waited("cells", time, "centrifuge"))
         self.emit(ph.take_out(tube, "centrifuge"))
-        uses_supernatant = next_op is not None and next_op.kind == "transfer_liquid" and next_op.liquid == "supernatant"
+        uses_supernatant = isinstance(next_op, TransferLiquid) and next_op.liquid == "supernatant"
         # rule layer_kept: a density-gradient run is followed by collecting a layer, not by discarding
-        if next_op is not None and next_op.kind == "transfer_liquid" and next_op.liquid and re.search(r"\b(?:ring|layer|band|interphase)\b", next_op.liquid):
+        if isinstance(next_op, TransferLiquid) and next_op.liquid and re.search(r"\b(?:ring|layer|band|interphase)\b", next_op.liquid):
             uses_supernatant = True
-        explicit_discard = next_op is not None and next_op.kind in ("discard_supernatant", "remove_medium")
+        explicit_discard = isinstance(next_op, (DiscardSupernatant, RemoveMedium))
         if not uses_supernatant and not explicit_discard:
             self.discard_supernatant()
 
@@ -249,7 +285,7 @@ class Planner:
         self.world.last_volume, self.world.resuspended_in = volume, None
         self.set_vessel(target)
 
-    def wash(self, op: Op) -> None:
+    def wash(self, op: Wash) -> None:
         if self.world.filter_tool and re.search(r"strainer|screen|mesh|filter", op.clause.low):
             self.rinse_filter(op.liquid, op.volume)
             return
@@ -258,13 +294,12 @@ class Planner:
         if op.vessel and op.vessel != vessel and not self.world.in_tube:
             vessel = op.vessel
             self.set_vessel(vessel)
-        times = int(op.extra.get("times") or 1)
+        times = op.times
         volume = op.volume or DEFAULT_VOLUME
-        if op.extra.get("centrifuge"):
+        if op.centrifuge:
             first = self.emit(ph.add_liquid(volume, liquid, vessel), liquids=(liquid,))
             self.emit(ph.resuspend(vessel))
-            self.centrifuge(Op("centrifuge", op.clause, extra={"force": op.clause.force, "speed": op.clause.speed,
-                                                               "time": op.clause.duration}), None)
+            self.centrifuge(Centrifuge(op.clause, force=op.clause.force, speed=op.clause.speed, time=op.clause.duration), None)
             if times > 1:
                 self.emit(ph.repeat(first, self.subtask_count, times))
             return
@@ -276,37 +311,37 @@ class Planner:
         self.new_block(ph.removed(liquid, vessel))
         self.world.last_liquid = liquid
 
-    def culture(self, op: Op, remaining: int) -> None:
+    def culture(self, op: Culture) -> None:
         vessel = self.resolve_container(op.vessel if op.vessel and "medium" not in op.vessel.lower() else None)
         if op.vessel:
             self.set_vessel(vessel)
-        temp = op.extra.get("temp") or _conv.value("incubator_temperature")
-        co2 = op.extra.get("co2") or _conv.value("incubator_co2")
+        temp = op.temp or _conv.value("incubator_temperature")
+        co2 = op.co2 or _conv.value("incubator_co2")
         self.emit(ph.put_into(vessel, "incubator"), containers=(vessel,))
         self.emit(ph.set_incubator(str(temp), str(co2)))
         self.emit(ph.start("incubator"))
-        time = op.extra.get("time")
+        time = op.time
         self.world.at_incubator = not time
         if time:
             self.new_block(ph.waited(self.world.subject, str(time), "incubator"))
             self.emit(ph.take_out(vessel, "incubator"))
-            if op.extra.get("until"):
-                self.observe(str(op.extra["until"]))
+            if op.until:
+                self.observe(op.until)
 
-    def incubated(self, op: Op) -> None:
+    def incubated(self, op: Incubated) -> None:
         """The culture already in the incubator has run its time: wait, then take the vessel out."""
         vessel = self.world.vessel
-        self.new_block(ph.waited(self.world.subject, str(op.extra.get("time")), "incubator"))
+        self.new_block(ph.waited(self.world.subject, str(op.time), "incubator"))
         self.emit(ph.take_out(vessel, "incubator"), containers=(vessel,))
         self.world.at_incubator = False
 
-    def stand(self, op: Op) -> None:
-        time = op.extra.get("time")
+    def stand(self, op: Stand) -> None:
+        time = op.time
         if time:
             self.new_block(ph.waited(self.world.subject, str(time), None))
 
-    def device_run(self, op: Op, nxt: Op | None = None) -> None:
-        device = op.device or "shaker"
+    def device_run(self, op: DeviceRun, nxt: Op | None = None) -> None:
+        device = op.device
         # rule container_words_subset (devices): "digest the flask in a shaking water bath" is the current
         # "25 mL conical flask"
         vessel = self.resolve_container(op.vessel) if op.vessel else self.world.vessel
@@ -321,25 +356,24 @@ class Planner:
             self.new_block(f"The {device} has been preheated" + (f" to {warm}." if warm else "."))
             src = re.search(r"\b(?:out of|from)\s+(?:the\s+)?((?:[\w-]+\s+){0,3}?(?:tank|dewar|freezer|refrigerator|fridge|box|rack))\b", op.clause.low)
             self.emit(ph.move_between(vessel, lx.clean_name(src.group(1)), device) if src else ph.put_into(vessel, device), containers=(vessel,))
-            state = nxt.extra.get("until_visual") if nxt is not None else None
-            if state:
-                nxt.extra["consumed"] = True
+            state = nxt.until_visual if isinstance(nxt, Incubation) else None
+            if state and isinstance(nxt, Incubation):
+                nxt.consumed = True
                 self.new_block(state[:1].upper() + state[1:].rstrip(".").replace(" in the vessel", f" in the {vessel}") + ".")
             else:
-                self.new_block(ph.waited(self.world.subject, str(op.extra["time"]), device) if op.extra.get("time") else f"The {device} cycle has been completed.")
+                self.new_block(ph.waited(self.world.subject, str(op.time), device) if op.time else f"The {device} cycle has been completed.")
             self.emit(ph.take_out(vessel, device))
             return
         # rule preheated_device: "place it in a preheated thawing device" -> a device-state checkpoint
         if re.search(r"\b(?:pre-?heated|pre-?warmed)\s+(?:[\w-]+\s+){0,2}?" + re.escape(device), op.clause.low):
             self.new_block(f"The {device} has been preheated.")
         storage = bool(_STORAGE.search(device))
-        time = op.extra.get("time")
-        if storage and not time and nxt is not None and nxt.kind == "incubated" and nxt.extra.get("bare"):
-            time = nxt.extra.get("time")  # "After 12 h of freezing" is how long it stays in storage
-            nxt.extra["consumed"] = True
+        time = op.time
+        if storage and not time and isinstance(nxt, Incubated) and nxt.bare:
+            time = nxt.time  # "After 12 h of freezing" is how long it stays in storage
+            nxt.consumed = True
         settings = []
-        for key in ("temp", "speed", "time"):
-            value = op.extra.get(key)
+        for key, value in (("temp", op.temp), ("speed", op.speed), ("time", op.time)):
             if value:
                 settings.append(ph.human_temp(str(value)) if key == "temp" else ph.human_time(str(value)) if key == "time" else str(value))
         # rule container_between_places: "remove the vial from the storage tank and place it in the
@@ -366,7 +400,7 @@ class Planner:
         self.new_block(ph.waited(self.world.subject, str(time), device) if time else f"The {device} cycle has been completed.")
         self.emit(ph.take_out(vessel, device))
 
-    def to_storage(self, op: Op) -> None:
+    def to_storage(self, op: ToStorage) -> None:
         place = op.target or "liquid-nitrogen storage tank"
         vessel = self.world.vessel
         last = self.block.subtasks[-1] if self.block.subtasks else ""
@@ -376,8 +410,8 @@ class Planner:
         else:
             self.emit(ph.move_between(vessel, "workspace", place))
 
-    def filter(self, op: Op, next_ops: list[Op]) -> None:
-        tool = str(op.extra.get("tool"))
+    def filter(self, op: Filter, next_ops: list[Op]) -> None:
+        tool = op.tool
         source = op.vessel or self.world.vessel
         if source and "tube" in source.lower() and op.vessel is None and self.world.in_tube:
             source = self.world.vessel
@@ -394,7 +428,7 @@ class Planner:
         self.new_block(f"Most of the cell suspension in {ph._the(source)} has been filtered.")
         self.set_vessel(target)
         self.world.in_tube = "tube" in target.lower()
-        rinse = next((o for o in next_ops[:2] if o.kind in ("rinse_filter",) or (o.kind == "wash" and re.search(r"strainer|screen|mesh|filter", o.clause.low))), None)
+        rinse = next((o for o in next_ops[:2] if isinstance(o, RinseFilter) or (isinstance(o, Wash) and re.search(r"strainer|screen|mesh|filter", o.clause.low))), None)
         if rinse is None:  # convention: the strainer is rinsed after filtering
             self.implied = True
             self.rinse_filter(None, None)
@@ -430,16 +464,16 @@ class Planner:
             self.emit(text)
         self.world.counted = True
 
-    def dilute(self, op: Op) -> None:
+    def dilute(self, op: Dilute) -> None:
         self.count()
         medium = self.resolve_liquid(op.liquid)
-        density = op.extra.get("density")
+        density = op.density
         d = f" ({str(density).replace('cell/', 'cells/')})" if density else ""
         self.new_block(f"Based on the counting result and the target density{d}, the required volume V mL of {medium} has been calculated.")
         self.emit(ph.dilute(medium, self.world.vessel, str(density) if density else None), liquids=(medium,))
         self.world.diluted = True
 
-    def seed(self, op: Op) -> None:
+    def seed(self, op: Seed) -> None:
         plate = op.target or "culture plate"
         per_well = bool(re.search(r"well", plate + op.clause.low))
         # rule seed_whole_resuspension: "taken up in 4 mL of medium, seeded into a new dish" seeds the
@@ -448,8 +482,8 @@ class Planner:
         volume = op.volume or (_conv.value("per_well_volume_96") if per_well and re.search(r"96", plate) else whole or DEFAULT_VOLUME)
         # rule seed_at_density_dilutes: seeding "at a density of ..." needs the suspension diluted to it
         # (after a trypan-blue count); an explicit count before does not replace the dilution
-        if not self.world.diluted and (op.extra.get("density") or re.search(r"density|cells/", op.clause.low)):
-            self.dilute(Op("dilute", op.clause, liquid=None, extra={"density": op.extra.get("density")}))
+        if not self.world.diluted and (op.density or re.search(r"density|cells/", op.clause.low)):
+            self.dilute(Dilute(op.clause, liquid=None, density=op.density))
         self.emit(ph.seed(volume, self.world.vessel, plate, per_well), containers=(plate,))
         self.set_vessel(plate)
 
@@ -472,10 +506,299 @@ def _state_sentence(condition: str) -> str:
 _MASS = re.compile(r"(?<![×x*]\s)(?<![×x*])\b(\d+(?:\.\d+)?)\s*g\s+(?:of\b|tissue\b|\w+ tissue\b)")
 
 
+@dataclass
+class Step:
+    """Where the operation being planned stands: the whole list, its index, and the operation planned
+    before it (None at the start, or when every one before restated a line already written)."""
+
+    ops: list[Op]
+    i: int
+    last: Op | None
+
+    @property
+    def nxt(self) -> Op | None:
+        return self.ops[self.i + 1] if self.i + 1 < len(self.ops) else None
+
+
+# A handler plans one operation. It returns False when the operation restates a line already
+# written (it then does not count as the operation before the next one), otherwise None.
+Handled = Literal[False] | None
+Handler = Callable[[Planner, Any, Step], Handled]
+HANDLERS: dict[type[Op], Handler] = {}
+_O = TypeVar("_O", bound=Op)
+
+
+def handles(cls: type[_O]) -> Callable[[Callable[[Planner, _O, Step], Handled]], Callable[[Planner, _O, Step], Handled]]:
+    """Register the planner's handler for one operation class (exactly that class, not its subclasses)."""
+    def register(fn: Callable[[Planner, _O, Step], Handled]) -> Callable[[Planner, _O, Step], Handled]:
+        if cls in HANDLERS:
+            raise ValueError(f"two planner handlers for {cls.__name__}")
+        HANDLERS[cls] = fn
+        return fn
+    return register
+
+
+def handler_for(op: Op) -> Handler:
+    try:
+        return HANDLERS[type(op)]
+    except KeyError:
+        known = ", ".join(c.__name__ for c in OPERATION_CLASSES)
+        raise TypeError(f"the planner has no handler for the operation class {type(op).__name__} "
+                        f"(operations are one of: {known})") from None
+
+
+@handles(Add)
+def _add(p: Planner, op: Add, s: Step) -> None:
+    holder = p.world.vessel, p.world.in_tube
+    p.add(op.liquid, op.volume, op.target, op.clause)
+    # rule spread_dissociation_reagent: trypsin added onto an adherent layer is swirled over it
+    # before the digestion (unless the protocol mixes it itself)
+    if (re.search(r"\b(?:trypsin|accutase|tryple)\b", str(op.liquid), re.I) and re.search(r"\b(?:flask|dish|plate)\b", p.world.vessel)
+            and not isinstance(s.nxt, (Shake, Resuspend))):
+        p.emit(ph.shake(p.world.vessel))
+    if op.prefill:  # the suspension is still where it was
+        p.world.vessel, p.world.in_tube = holder
+
+
+@handles(Shake)
+def _shake(p: Planner, op: Shake, s: Step) -> None:
+    p.emit(ph.shake(p.resolve_container(op.vessel)))
+
+
+@handles(RemoveMedium)
+def _remove_medium(p: Planner, op: RemoveMedium, s: Step) -> None:
+    p.remove_liquid(op.liquid, op.vessel)
+    if isinstance(s.nxt, Wash):
+        p.new_block(ph.removed(op.liquid or "culture medium", p.world.vessel))
+
+
+@handles(DiscardSupernatant)
+def _discard_supernatant(p: Planner, op: DiscardSupernatant, s: Step) -> Handled:
+    if p.block.subtasks and "supernatant" in p.block.subtasks[-1] and "waste" in p.block.subtasks[-1]:
+        return False
+    if p.block.conditions and any("supernatant has been removed" in x for x in p.block.conditions) and not p.block.subtasks:
+        return False
+    p.discard_supernatant()
+    return None
+
+
+@handles(Wash)
+def _wash(p: Planner, op: Wash, s: Step) -> None:
+    p.wash(op)
+
+
+@handles(Centrifuge)
+def _centrifuge(p: Planner, op: Centrifuge, s: Step) -> None:
+    p.centrifuge(op, s.nxt)
+
+
+@handles(Resuspend)
+def _resuspend(p: Planner, op: Resuspend, s: Step) -> None:
+    p.emit(ph.resuspend(p.world.vessel))
+    p.world.resuspended_in = p.world.last_volume
+
+
+@handles(CycleStart)
+def _cycle_start(p: Planner, op: CycleStart, s: Step) -> None:
+    p.world.cycle_first = p.subtask_count + 1
+
+
+@handles(TransferLiquid)
+def _transfer_liquid(p: Planner, op: TransferLiquid, s: Step) -> None:
+    if op.layer:
+        source = p.world.prev_vessel or p.world.vessel
+        target = p.resolve_container(op.target) if op.target else p.world.vessel
+        p.emit(ph.transfer_suspension(op.liquid or "cell suspension", source, target), containers=(target,))
+        p.set_vessel(target)
+        return
+    target = op.target or ("centrifuge tube" if p.world.tube_count == 0 else "new centrifuge tube")
+    if op.new_vessel:
+        target = "new " + (p.world.first_vessel or "culture dish")
+    if "centrifuge tube" in target.lower():
+        p.world.tube_count += 1
+    source = op.vessel or p.world.vessel
+    # rule dropwise_addition: the tube just filled with medium is the target; the cells come from
+    # the vessel before it
+    if source.lower() == target.lower() and p.world.prev_vessel:
+        source = p.world.prev_vessel
+    volume = op.volume if op.fraction is None else None
+    text = ph.transfer_suspension(op.liquid or "cell suspension", source, target, volume)
+    if op.fraction:
+        text = text.replace("transfer all ", "transfer V mL of ", 1)
+    p.emit(text, containers=(target,))
+    p.set_vessel(target)
+
+
+@handles(TransferSolid)
+def _transfer_solid(p: Planner, op: TransferSolid, s: Step) -> None:
+    target = op.target or p.world.vessel
+    p.emit(ph.transfer_solid(op.obj or "tissue pieces", op.vessel, target), containers=(target,))
+    p.set_vessel(target)
+
+
+@handles(DiscardSolid)
+def _discard_solid(p: Planner, op: DiscardSolid, s: Step) -> None:
+    p.emit(f"Use forceps to transfer {ph._the(op.obj or 'tissue')} from {ph._the(op.vessel or p.world.vessel)} into the waste container.")
+
+
+@handles(Culture)
+def _culture(p: Planner, op: Culture, s: Step) -> None:
+    p.culture(op)
+
+
+@handles(Stand)
+def _stand(p: Planner, op: Stand, s: Step) -> None:
+    if not op.consumed:
+        p.stand(op)
+
+
+@handles(TakeOut)
+def _take_out(p: Planner, op: TakeOut, s: Step) -> None:
+    vessel = p.resolve_container(op.vessel)
+    done = any(t.startswith(f"Remove {ph._the(vessel)} from the incubator") for t in p.block.subtasks[-2:])
+    # rule take_out_stated: the text says the vessel is in the incubator; when nothing planned so
+    # far involves the incubator (a protocol that starts there), the removal is written as stated
+    stated = not any("incubator" in t.lower() for blk in p.blocks for t in blk.subtasks)
+    if (p.world.at_incubator or (stated and _STATED_TAKE_OUT)) and not done:
+        p.emit(ph.take_out(vessel, "incubator"))
+        p.set_vessel(vessel)
+        p.world.at_incubator = False
+
+
+@handles(Incubated)
+def _incubated(p: Planner, op: Incubated, s: Step) -> None:
+    if op.consumed:
+        return
+    if op.bare and not p.world.at_incubator:
+        return  # "After 48 h" restating a wait already written
+    if not (isinstance(s.last, Culture) and s.last.time):
+        p.incubated(op)
+
+
+@handles(DeviceRun)
+def _device_run(p: Planner, op: DeviceRun, s: Step) -> None:
+    p.device_run(op, s.nxt)
+
+
+@handles(ToStorage)
+def _to_storage(p: Planner, op: ToStorage, s: Step) -> None:
+    p.to_storage(op)
+
+
+@handles(Filter)
+def _filter(p: Planner, op: Filter, s: Step) -> None:
+    p.filter(op, s.ops[s.i + 1:])
+
+
+@handles(RinseFilter)
+def _rinse_filter(p: Planner, op: RinseFilter, s: Step) -> None:
+    p.rinse_filter(op.liquid, op.volume)
+
+
+@handles(Observe)
+def _observe(p: Planner, op: Observe, s: Step) -> None:
+    # rule observation_then_condition: "observe them. If clustering is present, ..." -- the
+    # observed state is the next block's checkpoint
+    nxt = s.nxt
+    cond = op.clause.condition or (nxt.clause.condition if nxt is not None and nxt.clause.condition else None)
+    p.observe(cond)
+
+
+@handles(Count)
+def _count(p: Planner, op: Count, s: Step) -> None:
+    p.count()
+    if not any(isinstance(o, (Dilute, Seed)) for o in s.ops[s.i + 1:s.i + 3]):
+        p.new_block("The cell counting result has been obtained.")
+
+
+@handles(Dilute)
+def _dilute(p: Planner, op: Dilute, s: Step) -> None:
+    p.dilute(op)
+
+
+@handles(Seed)
+def _seed(p: Planner, op: Seed, s: Step) -> None:
+    p.seed(op)
+
+
+@handles(AddToWells)
+def _add_to_wells(p: Planner, op: AddToWells, s: Step) -> None:
+    plate = op.target or p.world.vessel
+    # a bare volume added to wells after the cells were diluted is the cell suspension
+    liquid = op.liquid or ("cell suspension" if p.world.diluted else "reagent")
+    p.emit(ph.add_to_wells(op.volume or DEFAULT_VOLUME, liquid, plate), liquids=(liquid,), containers=(plate,))
+    p.set_vessel(plate)
+
+
+@handles(Measure)
+def _measure(p: Planner, op: Measure, s: Step) -> None:
+    p.emit(ph.measure(op.wavelength, p.world.vessel))
+
+
+@handles(Cut)
+def _cut(p: Planner, op: Cut, s: Step) -> None:
+    p.emit(ph.cut(op.obj or "tissue", op.size))
+
+
+@handles(Store)
+def _store(p: Planner, op: Store, s: Step) -> None:
+    target = op.target or "cryovials"
+    p.emit(ph.store(op.volume or _conv.value("default_storage_volume"), p.world.vessel, target), containers=(target,))
+
+
+@handles(GradientDilution)
+def _gradient_dilution(p: Planner, op: GradientDilution, s: Step) -> None:
+    p.emit(ph.gradient("test substance", op.liquid or p.resolve_liquid(None)), liquids=(op.liquid,))
+
+
+@handles(ReplaceMedium)
+def _replace_medium(p: Planner, op: ReplaceMedium, s: Step) -> None:
+    c = op.clause
+    # rule medium_change_after_time: "replace the medium after 24 h" (with no culture of that
+    # length written before) means: culture for 24 h, take the vessel out, then change it
+    after = re.search(r"\bafter\s+(\d+(?:\.\d+)?\s*(?:h|hours?|d|days?))\b", c.text, re.I)
+    if after and not (isinstance(s.last, (Culture, Incubated)) and s.last.time):
+        p.culture(Culture(c, time=q.find_duration(after.group(1))))
+    liquid = p.resolve_liquid(op.liquid)
+    p.remove_liquid("culture medium", p.world.vessel)
+    p.add(liquid, op.volume, p.world.vessel)
+
+
+@handles(Repeat)
+def _repeat(p: Planner, op: Repeat, s: Step) -> None:
+    if not op.cycle:
+        n = p.subtask_count
+        if n:
+            start = max(1, n - len(p.block.subtasks) + 1)
+            p.emit(ph.repeat(start, n, op.times))
+        return
+    # rule count_modifier: the whole cycle before (the named cycle, else this step's subtasks,
+    # else the previous step's) is done that many times in total
+    c = op.clause
+    n, times = p.subtask_count, op.times
+    first = p.world.cycle_first
+    if first is None:
+        first = p.world.step_first.get(c.step, n + 1)
+        if first > n:  # the count stands alone in its step: the step before
+            prev = [v for lab, v in p.world.step_first.items() if lab != c.step and v <= n]
+            first = max(prev) if prev else 1
+    p.world.cycle_first = None
+    if n and times > 1 and first <= n:
+        pending = None
+        if len(p.blocks) > 1 and not p.block.subtasks:
+            # the cycle ended by opening a monitor-only block ("supernatant removed"): the repeat
+            # belongs to the cycle's last block, the monitor comes after it
+            pending = p.blocks.pop()
+        p.emit(ph.repeat(first, n, times))
+        if pending is not None:
+            p.blocks.append(pending)
+
+
 def plan(initial: str | None, ops: list[Op], full_text: str = "", initial_span: Span | None = None,
          sources_out: list[tuple[tuple[Span, ...], list[tuple[Span, ...]]]] | None = None) -> tuple[IntermediateParse, list[str]]:
     """Y0 and warnings. With `sources_out` (a list), it receives one (monitor sources, [subtask
-    sources]) pair per block of Y0: the spans of the protocol text each line was planned from."""
+    sources]) pair per block of Y0: the spans of the protocol text each line was planned from.
+    Each operation goes to the handler registered for its class (`HANDLERS`)."""
     p = Planner()
     p.current = (initial_span,) if initial_span else ()
     mass = _MASS.search(full_text)
@@ -484,172 +807,16 @@ def plan(initial: str | None, ops: list[Op], full_text: str = "", initial_span: 
     first_vessel = next((o.vessel for o in ops if o.vessel), None) or next((o.target for o in ops if o.target), None)
     p.world.first_vessel = first_vessel
     p.start_from_initial_state(initial, first_vessel)
-    last_kind = None
     last_op: Op | None = None
     for i, op in enumerate(ops):
-        nxt = ops[i + 1] if i + 1 < len(ops) else None
+        handler = handler_for(op)
         c = op.clause
         p.current = c.source
         p.world.step_first.setdefault(c.step, p.subtask_count + 1)
-        if c.condition and last_kind != "observe" and op.kind not in ("observe",):
+        if c.condition and not isinstance(last_op, Observe) and not isinstance(op, Observe):
             p.observe(c.condition)
-        k = op.kind
-        if k == "add":
-            holder = p.world.vessel, p.world.in_tube
-            p.add(op.liquid, op.volume, op.target, c)
-            # rule spread_dissociation_reagent: trypsin added onto an adherent layer is swirled over it
-            # before the digestion (unless the protocol mixes it itself)
-            if (re.search(r"\b(?:trypsin|accutase|tryple)\b", str(op.liquid), re.I) and re.search(r"\b(?:flask|dish|plate)\b", p.world.vessel)
-                    and not (nxt is not None and nxt.kind in ("shake", "resuspend"))):
-                p.emit(ph.shake(p.world.vessel))
-            if op.extra.get("prefill"):  # the suspension is still where it was
-                p.world.vessel, p.world.in_tube = holder
-        elif k == "shake":
-            p.emit(ph.shake(p.resolve_container(op.vessel)))
-        elif k == "remove_medium":
-            p.remove_liquid(op.liquid, op.vessel)
-            if nxt is not None and nxt.kind == "wash":
-                p.new_block(ph.removed(op.liquid or "culture medium", p.world.vessel))
-        elif k == "discard_supernatant":
-            if p.block.subtasks and "supernatant" in p.block.subtasks[-1] and "waste" in p.block.subtasks[-1]:
-                continue
-            if p.block.conditions and any("supernatant has been removed" in x for x in p.block.conditions) and not p.block.subtasks:
-                continue
-            p.discard_supernatant()
-        elif k == "wash":
-            p.wash(op)
-        elif k == "centrifuge":
-            p.centrifuge(op, nxt)
-        elif k == "resuspend":
-            p.emit(ph.resuspend(p.world.vessel))
-            p.world.resuspended_in = p.world.last_volume
-        elif k == "cycle_start":
-            p.world.cycle_first = p.subtask_count + 1
-        elif k == "transfer_liquid" and op.extra.get("layer"):
-            source = p.world.prev_vessel or p.world.vessel
-            target = p.resolve_container(op.target) if op.target else p.world.vessel
-            p.emit(ph.transfer_suspension(op.liquid or "cell suspension", source, target), containers=(target,))
-            p.set_vessel(target)
-        elif k == "transfer_liquid":
-            target = op.target or ("centrifuge tube" if p.world.tube_count == 0 else "new centrifuge tube")
-            if op.extra.get("new_vessel"):
-                target = "new " + (p.world.first_vessel or "culture dish")
-            if "centrifuge tube" in target.lower():
-                p.world.tube_count += 1
-            source = op.vessel or p.world.vessel
-            # rule dropwise_addition: the tube just filled with medium is the target; the cells come from
-            # the vessel before it
-            if source.lower() == target.lower() and p.world.prev_vessel:
-                source = p.world.prev_vessel
-            volume = op.volume if op.extra.get("fraction") is None else None
-            text = ph.transfer_suspension(op.liquid or "cell suspension", source, target, volume)
-            if op.extra.get("fraction"):
-                text = text.replace("transfer all ", "transfer V mL of ", 1)
-            p.emit(text, containers=(target,))
-            p.set_vessel(target)
-            if re.search(r"\b(?:containing|with)\b.*\b(?:\d+\s*mL|medium)\b", c.low) and op.clause.volume and target:
-                pass
-        elif k == "transfer_solid":
-            target = op.target or p.world.vessel
-            p.emit(ph.transfer_solid(op.obj or "tissue pieces", op.vessel, target), containers=(target,))
-            p.set_vessel(target)
-        elif k == "discard_solid":
-            p.emit(f"Use forceps to transfer {ph._the(op.obj or 'tissue')} from {ph._the(op.vessel or p.world.vessel)} into the waste container.")
-        elif k == "culture":
-            p.culture(op, len(ops) - i - 1)
-        elif k == "stand":
-            if not op.extra.get("consumed"):
-                p.stand(op)
-        elif k == "take_out":
-            vessel = p.resolve_container(op.vessel)
-            done = any(t.startswith(f"Remove {ph._the(vessel)} from the incubator") for t in p.block.subtasks[-2:])
-            # rule take_out_stated: the text says the vessel is in the incubator; when nothing planned so
-            # far involves the incubator (a protocol that starts there), the removal is written as stated
-            stated = not any("incubator" in t.lower() for blk in p.blocks for t in blk.subtasks)
-            if (p.world.at_incubator or (stated and _STATED_TAKE_OUT)) and not done:
-                p.emit(ph.take_out(vessel, "incubator"))
-                p.set_vessel(vessel)
-                p.world.at_incubator = False
-        elif k == "incubated":
-            if op.extra.get("consumed"):
-                pass
-            elif op.extra.get("bare") and not p.world.at_incubator:
-                pass  # "After 48 h" restating a wait already written
-            elif not (last_op is not None and last_op.kind == "culture" and last_op.extra.get("time")):
-                p.incubated(op)
-        elif k == "device_run":
-            p.device_run(op, nxt)
-        elif k == "to_storage":
-            p.to_storage(op)
-        elif k == "filter":
-            p.filter(op, ops[i + 1:])
-        elif k == "rinse_filter":
-            p.rinse_filter(op.liquid, op.volume)
-        elif k == "observe":
-            # rule observation_then_condition: "observe them. If clustering is present, ..." -- the
-            # observed state is the next block's checkpoint
-            cond = c.condition or (nxt.clause.condition if nxt is not None and nxt.clause.condition else None)
-            p.observe(cond)
-        elif k == "count":
-            p.count()
-            if not any(o.kind in ("dilute", "seed") for o in ops[i + 1:i + 3]):
-                p.new_block("The cell counting result has been obtained.")
-        elif k == "dilute":
-            p.dilute(op)
-        elif k == "seed":
-            p.seed(op)
-        elif k == "add_to_wells":
-            plate = op.target or p.world.vessel
-            # a bare volume added to wells after the cells were diluted is the cell suspension
-            liquid = op.liquid or ("cell suspension" if p.world.diluted else "reagent")
-            p.emit(ph.add_to_wells(op.volume or DEFAULT_VOLUME, liquid, plate), liquids=(liquid,), containers=(plate,))
-            p.set_vessel(plate)
-        elif k == "measure":
-            p.emit(ph.measure(str(op.extra.get("wavelength") or _conv.value("default_wavelength")), p.world.vessel))
-        elif k == "cut":
-            p.emit(ph.cut(op.obj or "tissue", str(op.extra.get("size") or _conv.value("default_piece_size"))))
-        elif k == "store":
-            target = op.target or "cryovials"
-            p.emit(ph.store(op.volume or _conv.value("default_storage_volume"), p.world.vessel, target), containers=(target,))
-        elif k == "gradient_dilution":
-            p.emit(ph.gradient("test substance", op.liquid or p.resolve_liquid(None)), liquids=(op.liquid,))
-        elif k == "replace_medium":
-            # rule medium_change_after_time: "replace the medium after 24 h" (with no culture of that
-            # length written before) means: culture for 24 h, take the vessel out, then change it
-            after = re.search(r"\bafter\s+(\d+(?:\.\d+)?\s*(?:h|hours?|d|days?))\b", c.text, re.I)
-            if after and not (last_op is not None and last_op.kind in ("culture", "incubated") and last_op.extra.get("time")):
-                p.culture(Op("culture", c, extra={"time": q.find_duration(after.group(1))}), 0)
-            liquid = p.resolve_liquid(op.liquid)
-            p.remove_liquid("culture medium", p.world.vessel)
-            p.add(liquid, op.volume, p.world.vessel)
-        elif k == "repeat" and op.extra.get("cycle"):
-            # rule count_modifier: the whole cycle before (the named cycle, else this step's subtasks,
-            # else the previous step's) is done that many times in total
-            n, times = p.subtask_count, int(op.extra.get("times") or 2)
-            first = p.world.cycle_first
-            if first is None:
-                first = p.world.step_first.get(c.step, n + 1)
-                if first > n:  # the count stands alone in its step: the step before
-                    prev = [v for lab, v in p.world.step_first.items() if lab != c.step and v <= n]
-                    first = max(prev) if prev else 1
-            p.world.cycle_first = None
-            if n and times > 1 and first <= n:
-                pending = None
-                if len(p.blocks) > 1 and not p.block.subtasks:
-                    # the cycle ended by opening a monitor-only block ("supernatant removed"): the repeat
-                    # belongs to the cycle's last block, the monitor comes after it
-                    pending = p.blocks.pop()
-                p.emit(ph.repeat(first, n, times))
-                if pending is not None:
-                    p.blocks.append(pending)
-        elif k == "repeat":
-            times = int(op.extra.get("times") or 2)
-            n = p.subtask_count
-            if n:
-                start = max(1, n - len(p.block.subtasks) + 1)
-                p.emit(ph.repeat(start, n, times))
-        last_kind = k
-        last_op = op
+        if handler(p, op, Step(ops, i, last_op)) is not False:
+            last_op = op
     return _assemble(p, sources_out), p.warnings
 
 
@@ -674,4 +841,4 @@ def _assemble(p: Planner, sources_out: list | None = None) -> IntermediateParse:
     return IntermediateParse.from_lists(blocks)
 
 
-__all__ = ["Block", "Clause", "Planner", "World", "plan", "q"]
+__all__ = ["HANDLERS", "Block", "Clause", "Planner", "Step", "World", "handler_for", "handles", "plan", "q"]

@@ -1,7 +1,10 @@
+from dataclasses import dataclass
+
+import pytest
 from protoact.ir import write_ir
-from protoact.pipeline.rules.clauses import read_protocol
-from protoact.pipeline.rules.operations import merge_device_settings, recognise
-from protoact.pipeline.rules.planner import plan
+from protoact.pipeline.rules.clauses import make_clause, read_protocol
+from protoact.pipeline.rules.operations import OPERATION_CLASSES, Add, Op, merge_device_settings, recognise
+from protoact.pipeline.rules.planner import HANDLERS, handler_for, handles, plan
 
 
 def y0_text(protocol: str) -> str:
@@ -44,3 +47,34 @@ def test_dilution_to_density_needs_counting_first():
 def test_resources_listed_in_monitor():
     text = y0_text("1. Add 4 mL of Accutase to the T25 flask.")
     assert "Accutase and T25 flask are available." in text
+
+
+def test_every_operation_class_has_a_registered_handler():
+    assert set(HANDLERS) == set(OPERATION_CLASSES)
+    assert all(callable(HANDLERS[cls]) for cls in OPERATION_CLASSES)
+    assert handler_for(Add(make_clause("1", "Add 1 mL of PBS"))) is HANDLERS[Add]
+
+
+@dataclass
+class Unplanned(Op, label="unplanned"):
+    """An operation class no handler was registered for (defined only in this test)."""
+
+
+def test_an_operation_class_without_a_handler_is_refused_by_name():
+    op = Unplanned(make_clause("1", "Homogenise the tissue with a pestle"))
+    with pytest.raises(TypeError, match="no handler for the operation class Unplanned"):
+        plan(None, [Add(make_clause("1", "Add 1 mL of PBS"), liquid="PBS", volume="1mL"), op])
+
+
+def test_a_second_handler_for_a_class_is_refused():
+    with pytest.raises(ValueError, match="two planner handlers for Add"):
+        handles(Add)(lambda p, op, s: None)
+
+
+def test_handlers_dispatch_on_the_exact_class():
+    @dataclass
+    class MyAdd(Add, label="my_add"):
+        """A subclass is not its parent's operation: it needs its own handler."""
+
+    with pytest.raises(TypeError, match="MyAdd"):
+        handler_for(MyAdd(make_clause("1", "Add 1 mL of PBS")))
