@@ -64,6 +64,27 @@ CONVENTIONS: tuple[Convention, ...] = (
                "volume, a shake's time or speed): BioP2E gold programs never write these",
                "nothing: such settings are left out of the program (with no convention they are written, each with "
                "its text span)", "", "", ()),
+    # Names the planner gives to what the text leaves unnamed. They are written into Y0 as BioP2E's
+    # annotations write them; with no conventions the faithful pass writes a name the text never gives
+    # as an unnamed container / liquid / tool instead (faithful.py), so no parameter is listed here.
+    Convention("default_vessel", "the container holding the material is not named (before the text names one)",
+               "the container name 'culture dish'", "text", "culture dish", ()),
+    Convention("default_medium", "a liquid is added, removed or used to dilute, the text names none, and no medium "
+               "or earlier liquid is known", "the liquid name 'culture medium'", "text", "culture medium", ()),
+    Convention("default_wash_liquid", "a wash or a filter rinse names no liquid and no liquid was used before",
+               "the liquid name 'PBS'", "text", "PBS", ()),
+    Convention("default_filter_tool", "a filtration names no strainer, mesh or filter", "the tool name 'cell strainer'",
+               "text", "cell strainer", ()),
+    Convention("default_storage_vials", "cells are aliquoted for freezing and the text names no vial",
+               "the container name 'cryovials'", "text", "cryovials", ()),
+    Convention("default_seed_plate", "cells are seeded and the text names no plate or dish",
+               "the container name 'culture plate'", "text", "culture plate", ()),
+    Convention("default_solid", "tissue is cut, discarded or moved and the text names no piece of it",
+               "the name 'tissue' ('tissue pieces' for pieces moved)", "text", "tissue", ()),
+    Convention("default_well_reagent", "a liquid is added to wells, the text names none and the cells were not diluted "
+               "for it", "the liquid name 'reagent'", "text", "reagent", ()),
+    Convention("default_gradient_solute", "a serial (gradient) dilution is made", "the solute name 'test substance'",
+               "text", "test substance", ()),
 )
 
 SETS: dict[str, tuple[str, ...]] = {

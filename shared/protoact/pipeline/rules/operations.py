@@ -185,9 +185,11 @@ class Incubated(Op, label="incubated"):
     consumed: bool = False
 
 
-@dataclass
+@dataclass(kw_only=True)
 class ToStorage(Op, label="to_storage"):
-    """Containers moved into a cold-storage place."""
+    """Containers moved into a cold-storage place (`target`, always named)."""
+
+    target: str
 
 
 @dataclass(kw_only=True)
@@ -240,6 +242,7 @@ OpRule = Callable[[Clause], list[Op] | None]
 
 # "repeat the wash" with no count: the wash once more (convention default_repeat), so twice in total
 _DEFAULT_REPEAT_TOTAL = 1 + int(_conv.value("default_repeat"))
+SOLID_PIECES = f"{_conv.value('default_solid')} pieces"  # convention default_solid, for pieces moved
 
 _OF = re.compile(r"(?:\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL|μl|ul|L)|(?:an?\s+)?(?:equal|appropriate|same|sufficient)\s+(?:volume|amount))\s+(?:of\s+)", re.I)
 
@@ -307,7 +310,7 @@ def op_cut(c: Clause) -> list[Op] | None:
     if not _has(c, r"\b(?:cut|mince|chop|dice)\b") or _has(c, r"has been|have been|was|were"):
         return None
     m = re.search(r"\b(?:cut|mince|chop|dice)\s+(?:the\s+)?(.+?)(?:\s+(?:into|to|with|using)\b|[,.]|$)", c.text, re.I)
-    obj = lx.clean_name(m.group(1)) if m else "tissue"
+    obj = lx.clean_name(m.group(1)) if m else _conv.value("default_solid")
     return [Cut(c, obj=obj, size=c.size or _conv.value("default_piece_size"))]
 
 
@@ -332,7 +335,7 @@ def op_filter(c: Clause) -> list[Op] | None:
     # 50 mL tube" -- the tool is the phrase after "through" (not the verb), the tube it sits on the target
     thr = re.search(r"\bthrough\s+", c.text, re.I)
     tool = (lx.filter_tool(c.text[thr.end():]) if thr else None) or lx.filter_tool(re.sub(r"^\s*filter\w*\s+", "", c.text, flags=re.I)) \
-        or (f"{c.mesh} nylon mesh" if c.mesh else "cell strainer")
+        or (f"{c.mesh} nylon mesh" if c.mesh else _conv.value("default_filter_tool"))
     if c.mesh and c.mesh not in tool.replace(" ", ""):
         tool = f"{c.mesh} {tool}"
     target = lx.container_after(c.text, ("into", "in")) if _has(c, r"collect|into") else None
@@ -405,9 +408,9 @@ def op_remove_medium(c: Clause) -> list[Op] | None:
         return None
     if _has(c, r"\b(?:discard|remove)\s+(?:the\s+)?(?:\w+\s+){0,2}(?:tissue|aorta|organ|fragments|pieces|debris)\b"):
         m = re.search(r"\b(?:discard|remove)\s+(?:the\s+)?(.+?)(?:\s+(?:from|into)\b|[,.]|$)", c.text, re.I)
-        return [DiscardSolid(c, obj=lx.clean_name(m.group(1)) if m else "tissue", vessel=_source(c))]
+        return [DiscardSolid(c, obj=lx.clean_name(m.group(1)) if m else _conv.value("default_solid"), vessel=_source(c))]
     m = re.search(r"\b(?:discard|remove|aspirate|decant|withdraw)\s+(?:off\s+)?(?:the\s+)?(.+?)(?:\s+(?:from|in)\b|[,.]|$)", c.text, re.I)
-    liquid = lx.clean_name(m.group(1)) if m else "culture medium"
+    liquid = lx.clean_name(m.group(1)) if m else _conv.value("default_medium")
     if liquid.lower() in ("it", "them", "solution", "liquid"):
         liquid = "solution"
     # rule removed_thing_is_a_container: "remove the cryovial from the tank" moves a container
@@ -503,7 +506,7 @@ def op_store(c: Clause) -> list[Op] | None:
     container = None
     for _, name in lx.containers(c.text):
         container = name
-    return [Store(c, target=container or "cryovials", volume=c.volume)]
+    return [Store(c, target=container or _conv.value("default_storage_vials"), volume=c.volume)]
 
 
 def op_add_to_wells(c: Clause) -> list[Op] | None:
@@ -607,7 +610,7 @@ def op_transfer_solid(c: Clause) -> list[Op] | None:
     if not any(re.search(rf"\b{w}\b", c.low) for w in lx.TISSUE_WORDS):
         return None
     m = re.search(r"\b(?:transfer|move|place|put)\s+(?:the\s+)?(.+?)(?:\s+(?:from|into|to|onto|in|with|using|by)\b|[,.]|$)", c.text, re.I)
-    return [TransferSolid(c, obj=lx.clean_name(m.group(1)) if m else "tissue pieces", vessel=lx.container_after(c.text, ("from",)),
+    return [TransferSolid(c, obj=lx.clean_name(m.group(1)) if m else SOLID_PIECES, vessel=lx.container_after(c.text, ("from",)),
                target=_target(c))]
 
 

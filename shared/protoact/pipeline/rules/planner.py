@@ -2,7 +2,8 @@
 
 The planner walks the operations in order with a small world state (which container holds the
 material, whether it is already in a centrifuge tube, which liquids and containers have been
-introduced) and applies the BioP2E annotation conventions, each as a named method:
+introduced) and applies the BioP2E annotation conventions. Each operation class has one handler
+(`HANDLERS`, registered with `@handles`); the conventions are named methods of `Planner`:
 
 * centrifuging needs the suspension in a centrifuge tube (implicit transfer), runs as put / set /
   start, waits in a monitor, then takes the tube out and discards the supernatant unless the next
@@ -12,7 +13,8 @@ introduced) and applies the BioP2E annotation conventions, each as a named metho
 * waiting appears only in monitors; a "when <state>" condition becomes a microscope check and a
   visual monitor;
 * diluting to a density needs trypan-blue counting first; seeding uses the word seed;
-* unstated volumes default to 2 mL;
+* a value or name the text does not state comes from the conventions table (`protoact.conventions`:
+  a 2 mL volume, the "culture dish" holding the material, ...), not from a literal here;
 * each monitor lists the liquids the block uses and the containers it introduces.
 """
 
@@ -31,6 +33,7 @@ from protoact.pipeline.rules import quantities as q
 from protoact.pipeline.rules.clauses import Clause
 from protoact.pipeline.rules.operations import (
     OPERATION_CLASSES,
+    SOLID_PIECES,
     Add,
     AddToWells,
     Centrifuge,
@@ -66,6 +69,10 @@ from protoact.pipeline.rules.operations import (
 )
 
 DEFAULT_VOLUME = _conv.value("default_volume")
+DEFAULT_VESSEL = _conv.value("default_vessel")
+DEFAULT_MEDIUM = _conv.value("default_medium")
+DEFAULT_WASH_LIQUID = _conv.value("default_wash_liquid")
+DEFAULT_SOLID = _conv.value("default_solid")
 _STATED_TAKE_OUT = True
 
 
@@ -90,7 +97,7 @@ class Block:
 
 @dataclass
 class World:
-    vessel: str = "culture dish"  # where the material is now
+    vessel: str = DEFAULT_VESSEL  # where the material is now
     vessel_named: bool = False
     medium: str | None = None  # the culture medium named in the initial state
     last_liquid: str | None = None
@@ -152,7 +159,7 @@ class Planner:
     def resolve_liquid(self, liquid: str | None) -> str:
         """A generic "culture medium" means the medium named in the initial state."""
         if not liquid:
-            return self.world.last_liquid or self.world.medium or "culture medium"
+            return self.world.last_liquid or self.world.medium or DEFAULT_MEDIUM
         low = liquid.lower()
         if self.world.medium and re.fullmatch(r"(?:fresh |complete |the )?(?:culture )?medium|media", low):
             return self.world.medium
@@ -241,7 +248,8 @@ class Planner:
         tube = self.ensure_in_centrifuge_tube()
         force, speed, time = op.force, op.speed, op.time
         if not (force or speed):
-            self.warnings.append(f"step {op.clause.step}: centrifugation without a force or speed; assumed 300 × g")
+            force = _conv.value("default_centrifuge_force")
+            self.warnings.append(f"step {op.clause.step}: centrifugation without a force or speed; assumed {ph.human_force(force)}")
         time = time or _conv.value("default_centrifuge_time")
         self.emit(ph.put_into(tube, "centrifuge"))
         self.emit(ph.set_centrifuge(force, speed, time))
@@ -263,7 +271,7 @@ class Planner:
 
     def remove_liquid(self, liquid: str | None, vessel: str | None) -> None:
         vessel = self.resolve_container(vessel)
-        liquid = liquid or "culture medium"
+        liquid = liquid or DEFAULT_MEDIUM
         if re.fullmatch(r"(?:the )?(?:solution|liquid|medium|it)", liquid, re.I) and self.world.last_liquid:
             liquid = self.world.last_liquid
         self.set_vessel(vessel)
@@ -289,7 +297,7 @@ class Planner:
         if self.world.filter_tool and re.search(r"strainer|screen|mesh|filter", op.clause.low):
             self.rinse_filter(op.liquid, op.volume)
             return
-        liquid = self.resolve_liquid(op.liquid) if op.liquid else (self.world.last_liquid or "PBS")
+        liquid = self.resolve_liquid(op.liquid) if op.liquid else (self.world.last_liquid or DEFAULT_WASH_LIQUID)
         vessel = self.world.vessel
         if op.vessel and op.vessel != vessel and not self.world.in_tube:
             vessel = op.vessel
@@ -401,7 +409,7 @@ class Planner:
         self.emit(ph.take_out(vessel, device))
 
     def to_storage(self, op: ToStorage) -> None:
-        place = op.target or "liquid-nitrogen storage tank"
+        place = op.target
         vessel = self.world.vessel
         last = self.block.subtasks[-1] if self.block.subtasks else ""
         m = re.match(r"^Remove (?:the )?(.+?) from (?:the )?(.+?) and place it in the workspace\.$", last)
@@ -436,7 +444,7 @@ class Planner:
 
     def rinse_filter(self, liquid: str | None, volume: str | None) -> None:
         tool = self.world.filter_tool or "filter"
-        liquid = self.resolve_liquid(liquid) if liquid else (self.world.last_liquid or "PBS")
+        liquid = self.resolve_liquid(liquid) if liquid else (self.world.last_liquid or DEFAULT_WASH_LIQUID)
         self.emit(ph.aspirate_only(volume or DEFAULT_VOLUME, liquid), liquids=(liquid,))
         self.emit(ph.rinse_filter(tool))
         self.new_block(f"All the filtrate has been collected in {ph._the(self.world.vessel)}.")
@@ -474,7 +482,7 @@ class Planner:
         self.world.diluted = True
 
     def seed(self, op: Seed) -> None:
-        plate = op.target or "culture plate"
+        plate = op.target or _conv.value("default_seed_plate")
         per_well = bool(re.search(r"well", plate + op.clause.low))
         # rule seed_whole_resuspension: "taken up in 4 mL of medium, seeded into a new dish" seeds the
         # whole resuspension (no per-well seeding, no dilution in between)
@@ -569,7 +577,7 @@ def _shake(p: Planner, op: Shake, s: Step) -> None:
 def _remove_medium(p: Planner, op: RemoveMedium, s: Step) -> None:
     p.remove_liquid(op.liquid, op.vessel)
     if isinstance(s.nxt, Wash):
-        p.new_block(ph.removed(op.liquid or "culture medium", p.world.vessel))
+        p.new_block(ph.removed(op.liquid or DEFAULT_MEDIUM, p.world.vessel))
 
 
 @handles(DiscardSupernatant)
@@ -613,7 +621,7 @@ def _transfer_liquid(p: Planner, op: TransferLiquid, s: Step) -> None:
         return
     target = op.target or ("centrifuge tube" if p.world.tube_count == 0 else "new centrifuge tube")
     if op.new_vessel:
-        target = "new " + (p.world.first_vessel or "culture dish")
+        target = "new " + (p.world.first_vessel or DEFAULT_VESSEL)
     if "centrifuge tube" in target.lower():
         p.world.tube_count += 1
     source = op.vessel or p.world.vessel
@@ -632,13 +640,13 @@ def _transfer_liquid(p: Planner, op: TransferLiquid, s: Step) -> None:
 @handles(TransferSolid)
 def _transfer_solid(p: Planner, op: TransferSolid, s: Step) -> None:
     target = op.target or p.world.vessel
-    p.emit(ph.transfer_solid(op.obj or "tissue pieces", op.vessel, target), containers=(target,))
+    p.emit(ph.transfer_solid(op.obj or SOLID_PIECES, op.vessel, target), containers=(target,))
     p.set_vessel(target)
 
 
 @handles(DiscardSolid)
 def _discard_solid(p: Planner, op: DiscardSolid, s: Step) -> None:
-    p.emit(f"Use forceps to transfer {ph._the(op.obj or 'tissue')} from {ph._the(op.vessel or p.world.vessel)} into the waste container.")
+    p.emit(f"Use forceps to transfer {ph._the(op.obj or DEFAULT_SOLID)} from {ph._the(op.vessel or p.world.vessel)} into the waste container.")
 
 
 @handles(Culture)
@@ -725,7 +733,7 @@ def _seed(p: Planner, op: Seed, s: Step) -> None:
 def _add_to_wells(p: Planner, op: AddToWells, s: Step) -> None:
     plate = op.target or p.world.vessel
     # a bare volume added to wells after the cells were diluted is the cell suspension
-    liquid = op.liquid or ("cell suspension" if p.world.diluted else "reagent")
+    liquid = op.liquid or ("cell suspension" if p.world.diluted else _conv.value("default_well_reagent"))
     p.emit(ph.add_to_wells(op.volume or DEFAULT_VOLUME, liquid, plate), liquids=(liquid,), containers=(plate,))
     p.set_vessel(plate)
 
@@ -737,18 +745,18 @@ def _measure(p: Planner, op: Measure, s: Step) -> None:
 
 @handles(Cut)
 def _cut(p: Planner, op: Cut, s: Step) -> None:
-    p.emit(ph.cut(op.obj or "tissue", op.size))
+    p.emit(ph.cut(op.obj or DEFAULT_SOLID, op.size))
 
 
 @handles(Store)
 def _store(p: Planner, op: Store, s: Step) -> None:
-    target = op.target or "cryovials"
+    target = op.target or _conv.value("default_storage_vials")
     p.emit(ph.store(op.volume or _conv.value("default_storage_volume"), p.world.vessel, target), containers=(target,))
 
 
 @handles(GradientDilution)
 def _gradient_dilution(p: Planner, op: GradientDilution, s: Step) -> None:
-    p.emit(ph.gradient("test substance", op.liquid or p.resolve_liquid(None)), liquids=(op.liquid,))
+    p.emit(ph.gradient(_conv.value("default_gradient_solute"), op.liquid or p.resolve_liquid(None)), liquids=(op.liquid,))
 
 
 @handles(ReplaceMedium)
@@ -760,7 +768,7 @@ def _replace_medium(p: Planner, op: ReplaceMedium, s: Step) -> None:
     if after and not (isinstance(s.last, (Culture, Incubated)) and s.last.time):
         p.culture(Culture(c, time=q.find_duration(after.group(1))))
     liquid = p.resolve_liquid(op.liquid)
-    p.remove_liquid("culture medium", p.world.vessel)
+    p.remove_liquid(DEFAULT_MEDIUM, p.world.vessel)  # the medium being replaced
     p.add(liquid, op.volume, p.world.vessel)
 
 

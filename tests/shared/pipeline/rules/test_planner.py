@@ -1,6 +1,7 @@
 from dataclasses import dataclass
 
 import pytest
+from protoact import conventions as conv
 from protoact.ir import write_ir
 from protoact.pipeline.rules.clauses import make_clause, read_protocol
 from protoact.pipeline.rules.operations import OPERATION_CLASSES, Add, Op, merge_device_settings, recognise
@@ -78,3 +79,20 @@ def test_handlers_dispatch_on_the_exact_class():
 
     with pytest.raises(TypeError, match="MyAdd"):
         handler_for(MyAdd(make_clause("1", "Add 1 mL of PBS")))
+
+
+def test_unnamed_vessel_and_wash_liquid_are_the_conventions_names():
+    text = y0_text("1. Aspirate the medium.\n2. Wash the cells gently, three times.")
+    vessel, liquid = conv.value("default_vessel"), conv.value("default_wash_liquid")
+    assert (vessel, liquid) == ("culture dish", "PBS")
+    assert f"aspirate 2 mL of {liquid} and dispense it into the {vessel}" in text
+    assert f"Aspirate the medium from the {vessel} with a pipette" in text
+    assert "Repeat Subtasks 2–4 for a total of three times." in text
+
+
+def test_a_spin_with_no_setting_warns_with_the_conventions_force():
+    initial, clauses = read_protocol("1. Collect the cells. 2. Centrifuge the cells.")
+    ops = [o for c in clauses for o in recognise(c)[0]]
+    y0, warnings = plan(initial, ops, "")
+    assert warnings == ["step 1: centrifugation without a force or speed; assumed 300 × g"]
+    assert "Set the centrifuge to 300 × g for 5 min" in write_ir(y0)
