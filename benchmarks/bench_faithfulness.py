@@ -163,6 +163,9 @@ def run_split(folder: Path, conventions: str, limit: int | None) -> dict:
                                 examples["no_origin"].append(f"{path.name}: {body.get('action') or body.get('type')}.{key}={value!r}")
                         elif origin["origin"] == "convention":
                             c[f"{group}_convention"] += 1
+                        elif group == "measured" and origin["origin"] == "text" and not any(
+                                a <= origin["span"][0] and origin["span"][1] <= b for a, b in entry.get("source", [])):
+                            c["measured_carried"] += 1  # stated in an earlier sentence the item's sentence refers back to
         bad = value_problems(text, trace, program)
         c["bad_span"] += len(bad)
         examples["bad_span"].extend(f"{path.name}: {b}" for b in bad)
@@ -208,7 +211,8 @@ def report(name: str, r: dict) -> None:
     c, st = r["counts"], r["statuses"]
     print(f"\n== WLP {name}: {c['protocols']} protocols parsed, {c['errors']} crashed, {c['seconds']:.1f} s")
     print(f"  measured values: {c['measured_values']}; no origin: {c['measured_no_origin']} (target 0); "
-          f"text origin whose span lacks the value: {c['bad_span']} (target 0); from a convention: {c['measured_convention']}")
+          f"text origin whose span lacks the value: {c['bad_span']} (target 0); from a convention: {c['measured_convention']}; "
+          f"stated in an earlier sentence that the item's sentence refers back to, or that sets the same device: {c['measured_carried']}")
     print(f"  name values: {c['name_values']}; words not found in the text: {c['name_no_origin']}; from a convention: {c['name_convention']}")
     print(f"  malformed values: {c['malformed']} (target 0)")
     print(f"  non-blank lines: {c['lines']}; without a sentence record: {c['uncovered_lines']} (target 0)")

@@ -12,9 +12,9 @@ value_kinds:
   text:
     description: Free text naming an object, a place, a reagent or a condition.
   volume:
-    description: A liquid volume with its unit, written without a space (2mL, 500μL), or a range the text states (1-2mL).
+    description: A liquid volume with its unit, written without a space (2mL, 500μL), a range the text states (1-2mL), or a multiple of the liquid already there as the text states it (2 volumes, 1/10 volume).
     units: [mL, μL, µL, L, nL]
-    pattern: '^[0-9]+(?:\.[0-9]+)?(?:-[0-9]+(?:\.[0-9]+)?)?\s?(?:mL|μL|µL|L|nL)$'
+    pattern: '^(?:[0-9]+(?:\.[0-9]+)?(?:-[0-9]+(?:\.[0-9]+)?)?\s?(?:mL|μL|µL|L|nL)|[0-9]+(?:\.[0-9]+)?(?:/[0-9]+)?\s(?:volumes?|vol))$'
     symbolic: true
   force:
     description: Relative centrifugal force in multiples of g (650g), or a range the text states (300-400g).

@@ -238,6 +238,8 @@ def origin_of(body: Mapping[str, Any], key: str, text: str, source: tuple[Span, 
             # a setting carried from earlier ("spin again") -- never when the item's own sentence states
             # a different quantity of the same kind: then the value contradicts its sentence
             where = _find_quantity(written, text, earlier)
+            if where is not None and not _carried(body, text, source, where):
+                where = None  # the same number elsewhere in the text is no origin: the sentence does not refer to it
         if where:
             return ValueOrigin.text(*where)
         c = conv.explaining(_primitive(body), key, written, conventions, same_value)
@@ -260,6 +262,38 @@ def origin_of(body: Mapping[str, Any], key: str, text: str, source: tuple[Span, 
         return ValueOrigin.text(*where)
     c = conv.explaining(_primitive(body), key, written, conventions)
     return ValueOrigin.by_convention(c.name) if c else None
+
+
+# A value stated earlier is this item's value only when the item's sentence refers back to it ("spin
+# again", "wash as before", "with the same buffer") or when the earlier sentence set the same device
+# ("set the centrifuge to 4 °C" ... "spin at 500 x g"). Otherwise an earlier "2 mL" or "5%" that
+# happens to equal a planner's default would pass for the text's value.
+_REFERS_BACK = re.compile(r"\b(?:again|repeat\w*|same|as (?:before|above|previously|described|in step)|previous(?:ly)?|"
+                          r"once more|another|the rest|remaining)\b", re.I)
+
+
+def _carried(body: Mapping[str, Any], text: str, source: tuple[Span, ...], where: Span) -> bool:
+    if any(_REFERS_BACK.search(text, a, b) for a, b in source):
+        return True
+    device = _device_of(body)
+    if device is None:
+        return False
+    line_start = text.rfind("\n", 0, where[0]) + 1
+    line_end = text.find("\n", where[1])
+    earlier_line = text[line_start:len(text) if line_end < 0 else line_end]
+    pattern = _DEVICE_ENTAILED_BY.get(device)
+    return bool(re.search(r"\b" + re.escape(device), earlier_line, re.I) or (pattern and pattern.search(earlier_line)))
+
+
+def _device_of(body: Mapping[str, Any]) -> str | None:
+    """The device whose setting the item carries (None for a liquid amount or a wait of no device)."""
+    action = str(body.get("action") or body.get("type") or "")
+    if action in ("set_centrifuge", "put_into_centrifuge", "take_out_centrifuge"):
+        return "centrifuge"
+    if action in _USES_INCUBATOR:
+        return "incubator"
+    device = body.get("device")
+    return str(device).lower() if device else None
 
 
 # Words that name a device's operation so closely that they state the device: a g-force or a spin
@@ -330,7 +364,8 @@ def _unnamed(body: Mapping[str, Any], key: str, text: str) -> str | None:
 # Amounts a protocol states in words, which the action space admits as symbolic values: a relative
 # volume ("an equal volume", "the same volume") or a vague duration ("several minutes").
 _WORDED = {
-    "volume": re.compile(r"\b(?:equal|same|identical|double|half)\s+volumes?\b", re.I),
+    "volume": re.compile(r"\b(?:equal|same|identical|double|half)\s+volumes?\b|"
+                         r"(?<![\w.])[0-9]+(?:\.[0-9]+)?(?:/[0-9]+)?\s(?:volumes?|vol)\b", re.I),  # "2 volumes", "1/10 volume"
     "duration": re.compile(r"\b(?:several|a few|a couple of)\s+(?:seconds|minutes|hours|days)\b", re.I),
 }
 

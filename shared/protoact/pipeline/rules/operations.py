@@ -244,7 +244,8 @@ OpRule = Callable[[Clause], list[Op] | None]
 _DEFAULT_REPEAT_TOTAL = 1 + int(_conv.value("default_repeat"))
 SOLID_PIECES = f"{_conv.value('default_solid')} pieces"  # convention default_solid, for pieces moved
 
-_OF = re.compile(r"(?:\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL|μl|ul|L)|(?:an?\s+)?(?:equal|appropriate|same|sufficient)\s+(?:volume|amount))\s+(?:of\s+)", re.I)
+_OF = re.compile(r"(?:\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL|μl|ul|L)|(?:an?\s+)?(?:equal|appropriate|same|sufficient)\s+(?:volume|amount)|"
+                 r"\d+(?:\.\d+)?(?:/\d+)?\s+vol(?:ume)?s?)\s+(?:of\s+)", re.I)
 
 
 def _liquid(c: Clause, after: str | None = None) -> str | None:

@@ -74,6 +74,7 @@ DEFAULT_MEDIUM = _conv.value("default_medium")
 DEFAULT_WASH_LIQUID = _conv.value("default_wash_liquid")
 DEFAULT_SOLID = _conv.value("default_solid")
 _STATED_TAKE_OUT = True
+_REFERS_BACK = re.compile(r"\b(?:again|same|as (?:before|above|previously)|previous|once more|repeat\w*)\b")
 
 
 Span = tuple[int, int]
@@ -118,6 +119,7 @@ class World:
     step_first: dict[str, int] = field(default_factory=dict)  # step label -> its first subtask number
     last_volume: str | None = None
     resuspended_in: str | None = None  # volume the cells were last taken up in (rule seed_whole_resuspension)
+    last_spin: tuple[str | None, str | None, str] | None = None  # (force, speed, time) of the last stated run
 
 
 class Planner:
@@ -247,10 +249,16 @@ class Planner:
     def centrifuge(self, op: Centrifuge, next_op: Op | None) -> None:
         tube = self.ensure_in_centrifuge_tube()
         force, speed, time = op.force, op.speed, op.time
+        if not (force or speed) and self.world.last_spin and _REFERS_BACK.search(op.clause.low):
+            # "spin again", "centrifuge as before": the last run's setting (its time too, unless stated)
+            force, speed = self.world.last_spin[0], self.world.last_spin[1]
+            time = time or self.world.last_spin[2]
         if not (force or speed):
             force = _conv.value("default_centrifuge_force")
             self.warnings.append(f"step {op.clause.step}: centrifugation without a force or speed; assumed {ph.human_force(force)}")
         time = time or _conv.value("default_centrifuge_time")
+        if op.force or op.speed:
+            self.world.last_spin = (force, speed, time)
         self.emit(ph.put_into(tube, "centrifuge"))
         self.emit(ph.set_centrifuge(force, speed, time))
         self.emit(ph.start("centrifuge"))

@@ -480,3 +480,24 @@ def test_a_step_of_which_only_its_materials_reached_the_program_is_not_mapped():
     assert second["status"] == "not_understood" and second["reason"]
     for stage in rec["program"]["stages"]:
         assert stage["subtasks"] or any(m["type"] != "resource_ready" for m in stage["monitor"])
+
+
+# ------------------------------------------------------------------ values carried from earlier
+def test_an_earlier_equal_number_is_no_origin_for_a_sentence_that_does_not_refer_to_it():
+    text = ("1. Add 2 mL of buffer to the flask.\n2. Add 1 volume of ethanol to the tube.\n"
+            "3. Incubate the flask at 18 °C until colonies appear.\n")
+    rec = record(text)
+    amounts = [b["amount"] for _e, b in _values(rec) if b.get("action") == "aspirate"]
+    assert amounts == ["2mL", "1 volume"]
+    assert not any(b.get("CO2") for _e, b in _values(rec))
+
+
+def test_a_spin_that_says_again_carries_the_earlier_settings():
+    text = "1. Spin the tube at 400 x g for 4 min.\n2. Resuspend the pellet in 1 mL of buffer.\n3. Spin it again for 3 min.\n"
+    rec = record(text)
+    spins = [(e, b) for e, b in _values(rec) if b.get("action") == "set_centrifuge"]
+    assert len(spins) == 2
+    entry, body = spins[1]
+    assert (body["force"], body["time"]) == ("400g", "3min")
+    a, b = entry["values"]["force"]["span"]
+    assert text[a:b] == "400 x g" and b < text.index("\n")
