@@ -55,6 +55,7 @@ _FIELD_KIND = {Kind.VOLUME: "volume", Kind.DURATION: "duration", Kind.TEMPERATUR
 MISS_CAUSES = {
     "not_read": "the quantity reader read no quantity there",
     "no_kind": "read, but no primitive of the action space has a field of its kind (mass, concentration, ...)",
+    "container_size": "read as the size of a container ('a 1.5 mL tube'), which no amount field takes",
     "symbolic": "a symbolic value (room temperature, overnight, on ice) no item of the sentence carries",
     "range_or_bound": "a range or bound the action space cannot spell for that kind",
     "no_field": "read, but no item of the sentence has a field of its kind (e.g. a wait's temperature)",
@@ -90,6 +91,8 @@ def classify_miss(text: str, span: tuple[int, int], sentence: tuple[int, int], i
     if not read:
         return "not_read"
     q = read[0]
+    if q.attributive:
+        return "container_size"
     kind = _FIELD_KIND.get(q.kind)
     if kind is None:
         return "no_kind"

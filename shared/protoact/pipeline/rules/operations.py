@@ -678,7 +678,45 @@ def op_add(c: Clause) -> list[Op] | None:
     if liquid is None:
         return None
     liquid = re.sub(r"^(?:another|additional|more)\s+", "", liquid)
-    return [Add(c, liquid=liquid, volume=c.volume, target=_target(c))]
+    target = _target(c)
+    listed = _listed_amounts(c.text)
+    if listed:  # "add 10 mL of buffer A and 3 mL of buffer B to the tube": one addition each
+        return [Add(c, liquid=name, volume=volume, target=target) for volume, name in listed]
+    return [Add(c, liquid=liquid, volume=c.volume, target=target)]
+
+
+_TARGET_WORD = re.compile(r"\s(?:to|into|onto|in)\s", re.I)
+_LIST_JOIN = re.compile(r"^\s*(?:,\s*(?:and\s+|then\s+)?|and\s+(?:then\s+)?|\+\s*|&\s*|plus\s+)$", re.I)
+
+
+def _listed_amounts(text: str) -> list[tuple[str, str]] | None:
+    """The (volume, liquid) pairs of an addition that lists two or more measured liquids before its
+    destination, joined by "and", a comma or "+"; None for one liquid. A volume after "to"/"into"
+    is what the destination holds ("add 25 µL of beads to 200 µL of extract"), not an addition."""
+    volumes = q.volume_quantities(text)
+    if len(volumes) < 2:
+        return None
+    first_end = volumes[0][0].span[1]
+    dest = _TARGET_WORD.search(text, first_end)
+    volumes = [v for v in volumes if dest is None or v[0].span[0] < dest.start()]
+    if len(volumes) < 2:
+        return None
+    pairs: list[tuple[str, str]] = []
+    for k, (quantity, spelled) in enumerate(volumes):
+        start = quantity.span[1]
+        of = re.match(r"\s*(?:of\s+)?", text[start:])
+        end = volumes[k + 1][0].span[0] if k + 1 < len(volumes) else (dest.start() if dest else len(text))
+        name = lx.liquid_after(text[:end], start + (of.end() if of else 0))
+        if not name:
+            return None
+        if k + 1 < len(volumes):  # the words between this liquid and the next volume must only join them
+            tail = text[start + (of.end() if of else 0) + len(name):end]
+            if not _LIST_JOIN.match(tail):
+                name_end = text.find(name, start) + len(name)
+                if not _LIST_JOIN.match(text[name_end:end]):
+                    return None
+        pairs.append((spelled, re.sub(r"\s*(?:,|and|\+|&|plus)\s*$", "", name).strip()))
+    return pairs
 
 
 _BARE_VOLUME = re.compile(r"^(?:then\s+|and\s+|another\s+|finally\s+)?\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL|L)\s+of\s+", re.I)

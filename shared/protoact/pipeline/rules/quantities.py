@@ -85,6 +85,13 @@ def find_volume(text: str) -> str | None:
     return f"{sym.group(1)} {sym.group(2)}" if sym else None
 
 
+def volume_quantities(text: str) -> list[tuple[Quantity, str]]:
+    """The amounts of liquid of the text (container sizes and per-item amounts left out), each with
+    its action-space spelling, in order."""
+    return [(x, v) for x in _all(text, Kind.VOLUME) if not x.per and (v := _spell(x)) is not None
+            and any(y.kind is Kind.VOLUME for y in find_quantities(x.text))]
+
+
 def find_volumes(text: str) -> list[str]:
     """Every volume written in the text, container sizes included, in order."""
     return [v for q in _all(text, Kind.VOLUME, amounts_only=False) if (v := _spell(q)) is not None]
