@@ -318,6 +318,21 @@ def _incubator_unstated(body: Mapping[str, Any], text: str, source: tuple[Span, 
             "the incubator is the convention incubation_device (--conventions biop2e); the item is not emitted")
 
 
+_INCUBATOR_TO_DEVICE = {"put_into_incubator": "put_into_device", "take_out_incubator": "take_out_device",
+                        "set_incubator": "set_device"}
+
+
+def _on_unnamed_device(body: Mapping[str, Any]) -> dict[str, Any] | None:
+    """The incubator item as the same step on an unnamed device (None when it has no such form)."""
+    action = str(body.get("action") or "")
+    if action in _INCUBATOR_TO_DEVICE:
+        rest = {k: v for k, v in body.items() if k not in ("action", "device") and not (action == "set_incubator" and k == "CO2")}
+        return {"action": _INCUBATOR_TO_DEVICE[action], "device": UNNAMED_DEVICE, **rest}
+    if str(body.get("device", "")).lower() == "incubator":
+        return {**body, "device": UNNAMED_DEVICE}
+    return None
+
+
 # With conventions off, a name the text never gives (the planner's "culture dish" for material whose
 # vessel is not named, "PBS" for a wash that names no liquid) is written as what it is: a container or
 # liquid the protocol leaves unnamed, for the user or the robot's own state to resolve. The robot's
@@ -394,8 +409,13 @@ def faithful_item(body: dict[str, Any], source: tuple[Span, ...], text: str, con
     body = dict(body)
     values: dict[str, ValueOrigin] = {}
     if (unstated := _incubator_unstated(body, text, source, conventions)) is not None:
-        problems.append((source, unstated))
-        return None
+        if conventions != "none" or (general := _on_unnamed_device(body)) is None:
+            problems.append((source, unstated))
+            return None
+        # the text says to incubate (at its temperature, for its time) and names no device: the run is
+        # kept on an "unnamed device" for the operator or robot to choose, never in a CO2 incubator
+        body = general
+        values["device"] = ValueOrigin.text(*source[0]) if source else ValueOrigin.by_note(None)
     if body.get("type") == "visual_state" and _CHECKPOINT.search(str(body.get("observe", ""))):
         if "default_checkpoint" not in conv.SETS.get(conventions, ()):
             return None  # no stated condition: with conventions off there is no checkpoint

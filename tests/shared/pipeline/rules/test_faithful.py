@@ -209,13 +209,23 @@ def test_biop2e_adds_the_supernatant_discard_after_a_spin():
     assert "discard_supernatant" in _actions(record(SPIN, "biop2e"))
 
 
-def test_an_incubation_that_names_no_device_is_not_understood_with_conventions_off():
+def test_an_incubation_that_names_no_device_runs_on_an_unnamed_device_with_conventions_off():
     text = "1. Add 200 ul of binding buffer to the tube.\n2. Incubate the tube at 56 C for 12 minutes.\n"
     rec = record(text)
-    assert not {"put_into_incubator", "set_incubator", "start_device", "take_out_incubator"} & set(_actions(rec))
+    actions = _actions(rec)
+    assert not {"put_into_incubator", "set_incubator", "take_out_incubator"} & set(actions)
+    assert {"put_into_device", "set_device", "start_device", "take_out_device"} <= set(actions)
+    line = (text.index("2."), len(text) - 1)
+    for entry, body in _values(rec):
+        if "device" in body:
+            assert body["device"] == faithful.UNNAMED_DEVICE, body  # never the CO2 incubator
+            assert entry["values"]["device"] == {"origin": "text", "span": list(line)}
+    setting = next(b for _e, b in _values(rec) if b.get("action") == "set_device")
+    assert setting == {"action": "set_device", "device": faithful.UNNAMED_DEVICE, "temp": "56℃"}
+    wait = next(b for _e, b in _values(rec) if b.get("type") == "wait_time")
+    assert wait["time"] == "12min"
     second = next(s for s in rec["sentences"] if text[s["span"][0]:s["span"][1]].startswith("2."))
-    assert second["status"] == "not_understood"
-    assert "names no device" in second["reason"] and "incubation_device" in second["reason"]
+    assert second["status"] == "mapped"
     with_convention = record(text, "biop2e")
     assert "put_into_incubator" in _actions(with_convention)
     devices = [e["values"]["device"] for e, b in _values(with_convention) if b.get("device") == "incubator"]
@@ -263,7 +273,8 @@ def test_y0_lines_say_what_the_program_does_with_conventions_off():
     assert [sub.number for _, sub in y0.iter_subtasks()] == list(range(1, len(lines) + 1))
     assert all(sub.items for _, sub in y0.iter_subtasks())  # no line without a program item behind it
     written = "\n".join([*lines, *(b.monitor for b in y0.blocks)])
-    assert "incubator" not in written.lower() and "50" not in written  # the refused incubation is gone
+    assert "incubator" not in written.lower()  # the incubation names no device: never the CO2 incubator
+    assert "Set the unnamed device to 50°C" in written and "10 min" in written
     assert "5 min" not in written and "culture dish" not in written  # no planner default shows
     repeat = next(line for line in lines if line.startswith("Repeat Subtasks"))
     first, last = (int(x) for x in re.findall(r"\d+", repeat)[:2])
