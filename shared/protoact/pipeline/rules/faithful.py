@@ -238,7 +238,7 @@ def origin_of(body: Mapping[str, Any], key: str, text: str, source: tuple[Span, 
             # a setting carried from earlier ("spin again") -- never when the item's own sentence states
             # a different quantity of the same kind: then the value contradicts its sentence
             where = _find_quantity(written, text, earlier)
-            if where is not None and not _carried(body, text, source, where):
+            if where is not None and not _carried(body, key, text, source, where):
                 where = None  # the same number elsewhere in the text is no origin: the sentence does not refer to it
         if where:
             return ValueOrigin.text(*where)
@@ -268,15 +268,20 @@ def origin_of(body: Mapping[str, Any], key: str, text: str, source: tuple[Span, 
 # again", "wash as before", "with the same buffer") or when the earlier sentence set the same device
 # ("set the centrifuge to 4 °C" ... "spin at 500 x g"). Otherwise an earlier "2 mL" or "5%" that
 # happens to equal a planner's default would pass for the text's value.
-_REFERS_BACK = re.compile(r"\b(?:again|repeat\w*|same|as (?:before|above|previously|described|in step)|previous(?:ly)?|"
-                          r"once more|another|the rest|remaining)\b", re.I)
+_REFERS_BACK = re.compile(r"\b(?:again|repeat\w*|(?:the\s+)?same\s+(?:volume|amount|settings?|conditions?|speed|time)|"
+                          r"as (?:before|above|previously|described|in step)|once more)\b", re.I)
 
 
-def _carried(body: Mapping[str, Any], text: str, source: tuple[Span, ...], where: Span) -> bool:
-    if any(_REFERS_BACK.search(text, a, b) for a, b in source):
+def _carried(body: Mapping[str, Any], key: str, text: str, source: tuple[Span, ...], where: Span) -> bool:
+    # a value equal to a convention's default (2 mL, 5 min, 5% CO2) is indistinguishable from the
+    # planner's default: it is carried only when the sentence refers back AND the earlier line set the
+    # same device ("centrifuge as in step 2")
+    looks_default = conv.explaining(_primitive(body), key, str(body[key]), "biop2e", same_value) is not None
+    refers_back = any(_REFERS_BACK.search(text, a, b) for a, b in source)
+    if refers_back and not looks_default:
         return True
     device = _device_of(body)
-    if device is None:
+    if device is None or (looks_default and not refers_back):
         return False
     line_start = text.rfind("\n", 0, where[0]) + 1
     line_end = text.find("\n", where[1])
