@@ -496,7 +496,7 @@ _STATES = {
     "put_into_centrifuge": r"centrifug|spin|spun|pellet",
     "take_out_centrifuge": r"(?:remove|take)\w*[^.;]*centrifuge",
     "set_centrifuge": r"centrifug|spin|spun|pellet|×\s?g|x\s?g|rpm|rcf",
-    "put_into_incubator": r"incubat|cultur|return|place|put|grow|maintain|keep|leave",
+    "put_into_incubator": r"incubat|cultur|return|place|put|grow|maintain|keep|leave|\bheat|\bwarm|\bbak(?:e|ed|ing)\b|denatur",
     "take_out_incubator": r"(?:remove|take)\w*[^.;]*incubator|out of the incubator",
     "set_incubator": r"incubat|cultur|°C|℃|CO2|CO₂|grow|maintain",
     "start_device": r"\bstart|\brun\b|switch on|turn on",
@@ -531,7 +531,8 @@ def stated_by(body: Mapping[str, Any], sentence: str) -> bool:
 # their own (discarding the supernatant, moving to a new tube, counting) are not entailed.
 _OPERATES = {
     "centrifuge": _STATES_RE["set_centrifuge"],
-    "incubator": re.compile(r"incubat|cultur", re.I),
+    # an incubation, or a hold at a stated temperature ("heat ... at 95 °C"), runs the device it is planned on
+    "incubator": re.compile(r"incubat|cultur|\bheat|\bwarm|\bbak(?:e|ed|ing)\b|denatur", re.I),
 }
 _UNLOADS = {"take_out_centrifuge": "centrifuge", "take_out_incubator": "incubator"}
 

@@ -573,18 +573,31 @@ def op_to_storage(c: Clause) -> list[Op] | None:
     return ops
 
 
+def _degrees(temperature: str) -> float:
+    """The (lower) number of a spelled temperature ("95℃", "55-60℃"), or +inf when there is none."""
+    m = re.match(r"-?\d+(?:\.\d+)?", temperature)
+    return float(m.group(0)) if m else float("inf")
+
+
 def op_culture(c: Clause) -> list[Op] | None:
     """Incubation in the incubator (37 °C / CO2 / "culture"), or standing at room temperature."""
     # rule already_cultured_is_a_wait: "Once the culture has grown for 2 days, ..." states the
     # end of an incubation in progress: a wait monitor and taking the vessel out, not a new incubation
     if _ALREADY_CULTURED.search(c.text) and c.duration:
         return [Incubated(c, time=c.duration)]
-    if not _has(c, r"\b(?:incubat\w*|cultur(?:e|ed|ing)\b|return\w* .*incubator|place\w* .*incubator|digest\w*|"
-                   r"stand\b|allow\w* .*to stand|leave\b|left\b|let .*sit|keep\b)"):
+    # a hold at a temperature ("heat for 10 min at 95 °C", "cool on ice for 2 min", "thaw at room
+    # temperature for 5 min") is an incubation of the sample when the clause states how long
+    held = bool(c.duration) and _has(c, r"^(?:\w+\s+){0,2}(?:heat\w*|warm\w*|bak(?:e|ed|ing)|cool\w*|chill\w*|thaw\w*|"
+                                        r"dry|dried|drying|air-dry\w*|equilibrat\w*|denatur\w*)\b")
+    if not held and not _has(c, r"\b(?:incubat\w*|cultur(?:e|ed|ing)\b|return\w* .*incubator|place\w* .*incubator|digest\w*|"
+                                r"stand\b|allow\w* .*to stand|leave\b|left\b|let .*sit|keep\b)"):
         return None
     if _has(c, r"culture (?:medium|media|dish|flask|plate|vessel)") and not _has(c, r"\b(?:incubat|cultur(?:e|ed|ing)\s+(?:for|at|in|the|them|it|overnight|until))|incubator|continue"):
         return None
     room = _has(c, r"room temperature|\bstand(?:ing)?\b|\bleave\b|\bleft\b|let .*sit|\bkeep\b") and not _has(c, r"incubator|co2|co₂|37")
+    if held:  # on ice, at room temperature or below: the bench; warmer: a device (named, or unnamed with conventions off)
+        room = _has(c, r"\bon ice\b|\bice\b|room temp\w*|\brt\b") or (c.temperature is not None and _degrees(c.temperature) <= 25)
+        room = room or (c.temperature is None and not _has(c, r"heat|warm|bak|oven|block|bath|denatur"))
     kind = Stand if room else Culture
     # rule until_state_is_checked: "incubate ... for 2 min until the cells round up and detach" ends with
     # taking the vessel out and checking that state under the microscope

@@ -512,3 +512,17 @@ def test_a_spin_that_says_again_carries_the_earlier_settings():
     assert (body["force"], body["time"]) == ("400g", "3min")
     a, b = entry["values"]["force"]["span"]
     assert text[a:b] == "400 x g" and b < text.index("\n")
+
+
+def test_a_timed_hold_at_a_temperature_is_a_run_or_a_wait():
+    text = "1. Add 10 µL of loading dye to the sample.\n2. Heat for 10 minutes at 95°C.\n3. Cool on ice for 2 minutes.\n"
+    rec = record(text)
+    actions = _actions(rec)
+    # heating needs a device the text does not name: the unnamed one, loaded, set, started, unloaded
+    assert [a for a in actions if a.endswith("_device")] == ["put_into_device", "set_device", "start_device", "take_out_device"]
+    setting = next(b for _e, b in _values(rec) if b.get("action") == "set_device")
+    assert setting["temp"] == "95℃" and setting["device"] == faithful.UNNAMED_DEVICE
+    waits = [b for _e, b in _waits(rec)]
+    assert {"type": "wait_time", "time": "10min", "device": faithful.UNNAMED_DEVICE} in waits
+    assert {"type": "wait_time", "time": "2min", "temp": "on ice"} in waits  # cooling on ice is a wait on the bench
+    assert all(s["status"] == "mapped" for s in rec["sentences"])
