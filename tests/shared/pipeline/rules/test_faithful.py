@@ -526,3 +526,19 @@ def test_a_timed_hold_at_a_temperature_is_a_run_or_a_wait():
     assert {"type": "wait_time", "time": "10min", "device": faithful.UNNAMED_DEVICE} in waits
     assert {"type": "wait_time", "time": "2min", "temp": "on ice"} in waits  # cooling on ice is a wait on the bench
     assert all(s["status"] == "mapped" for s in rec["sentences"])
+
+
+@pytest.mark.parametrize("step, expected", [
+    ("Vortex the tube briefly.", "shake"),
+    ("Invert the tube five times.", "shake"),
+    ("Mix well.", "shake"),
+    ("Mix by pipetting up and down.", "resuspension"),
+])
+def test_mixing_a_closed_vessel_is_a_shake_and_mixing_by_pipetting_a_resuspension(step, expected):
+    rec = record(f"1. Add 10 µL of buffer to the tube.\n2. {step}\n")
+    assert _actions(rec)[-1] == expected
+
+
+def test_mixing_stated_amounts_of_two_liquids_is_no_shake():
+    rec = record("1. Mix 10 µL of solution A with 20 µL of solution B.\n")
+    assert "shake" not in _actions(rec)
