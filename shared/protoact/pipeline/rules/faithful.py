@@ -935,8 +935,14 @@ def assemble(y1: IntermediateParse, conventions: str) -> tuple[dict[str, Any], l
     from protoact.pipeline.rules.mapper import ir_to_program_shared
 
     warnings: list[str] = []
-    prog, _w, stats = ir_to_program_shared(y1)
     items: list[dict[str, list[Item]]] = []
+    if all(block.monitor_items is not None and all(sub.items is not None for sub in block.subtasks) for block in y1.blocks):
+        # every line carries the items it was written from (the parser's lines, and the refiner's lines
+        # that it built from items): the items are the program, and the English is not read again
+        items = [{"monitor": list(block.monitor_items or ()), "subtasks": [i for sub in block.subtasks for i in sub.items or ()]}
+                 for block in y1.blocks]
+        return _finish(items, conventions, warnings)
+    prog, _w, stats = ir_to_program_shared(y1)
     for b, block in enumerate(y1.blocks):
         stage = prog["stages"][b]
         mons = _merge(block.monitor_items, stage["monitor"])
@@ -945,6 +951,11 @@ def assemble(y1: IntermediateParse, conventions: str) -> tuple[dict[str, Any], l
             text_bodies = [a for a, n in zip(stage["subtasks"], stats["owners"][b], strict=True) if n == sub.number]
             acts.extend(_merge(sub.items, text_bodies))
         items.append({"monitor": mons, "subtasks": acts})
+    return _finish(items, conventions, warnings)
+
+
+def _finish(items: list[dict[str, list[Item]]], conventions: str, warnings: list[str]
+            ) -> tuple[dict[str, Any], list[dict[str, Any]], list[str], list[dict[str, Any]]]:
     audit(items, conventions, warnings)
     dropped = _drop_invalid(items, warnings)
     stages = [{"monitor": [dict(i.body) for i in st["monitor"]], "subtasks": [dict(i.body) for i in st["subtasks"]]} for st in items]
