@@ -348,6 +348,24 @@ _LIQUID_ROLES = frozenset({"aspirate.object", "cell_dilution.diluent", "gradient
 UNNAMED_LIQUID, UNNAMED_CONTAINER, UNNAMED_TOOL, UNNAMED_DEVICE = "unnamed liquid", "unnamed container", "unnamed filter", "unnamed device"
 
 
+_STATE_THINGS = re.compile(r"\b(?:cell suspension|filtrate|supernatant|pellet|medium|cells)\b", re.I)
+
+
+def _state_names_stated(observe: str, text: str) -> bool:
+    """Does the text name every container and material a state description speaks of (each of their
+    words, so "new centrifuge tube" is not stated by a text that says only "tube")?"""
+    from protoact.pipeline.rules import lexicon as lx
+
+    phrases = [name for _at, name in lx.containers(observe)] + [m.group(0) for m in _STATE_THINGS.finditer(observe)]
+    for phrase in phrases:
+        for word in _WORD.findall(phrase):
+            if word.lower() in _STOP or any(ch.isdigit() for ch in word):
+                continue
+            if not re.search(rf"\b{re.escape(word[:5])}", text, re.I):
+                return False
+    return True
+
+
 def _head_named(written: str, text: str) -> bool:
     """Does the text name this thing (its head noun, the last word, singular or plural)?"""
     words = [w for w in _WORD.findall(written) if w.lower() not in _STOP]
@@ -588,6 +606,8 @@ def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], l
             src = all_src if m.get("type") == "resource_ready" or not cond_src else tuple(cond_src)
             if not implicit_ok and m.get("type") == "visual_state" and not observed_in(str(m.get("observe") or ""), _sentence_text(text, src)):
                 continue  # the state that follows a step the text leaves implicit (e.g. "supernatant removed" after a bare spin)
+            if not implicit_ok and m.get("type") == "visual_state" and not _state_names_stated(str(m.get("observe") or ""), text):
+                continue  # a state described with things the text never names ("the cell suspension in the new tube")
             item = faithful_item(m, src, text, conventions, problems)
             if item is not None:
                 mon_items.append(item)

@@ -542,3 +542,10 @@ def test_mixing_a_closed_vessel_is_a_shake_and_mixing_by_pipetting_a_resuspensio
 def test_mixing_stated_amounts_of_two_liquids_is_no_shake():
     rec = record("1. Mix 10 µL of solution A with 20 µL of solution B.\n")
     assert "shake" not in _actions(rec)
+
+
+def test_a_state_described_with_things_the_text_never_names_is_left_out():
+    rec = record("1. Filter the lysate through a 0.45 µm syringe filter.\n")
+    assert "filter_cell_suspension" in _actions(rec)
+    states = [b["observe"] for _e, b in _values(rec) if b.get("type") == "visual_state"]
+    assert not any("culture dish" in s or "cell suspension" in s for s in states), states
