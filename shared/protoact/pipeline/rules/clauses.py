@@ -262,6 +262,38 @@ def _day_interval(line: str, prev_day: int | None) -> tuple[int, str | None] | N
     return n, (f"{d} day" + ("s" if d != 1 else "")) if d > 0 else None
 
 
+_TABLE_SEPARATOR = re.compile(r"^\|?\s*:?-{2,}:?\s*(?:\|\s*:?-{2,}:?\s*)+\|?$")
+_EMPTY_CELL = re.compile(r"^(?:-+|–|—|n/?a|none|)$", re.I)
+_STEP_HEADER = re.compile(r"^(?:step|no\.?|#|nr\.?)$", re.I)
+
+
+def _cells(line: str) -> list[str]:
+    return [c.strip() for c in line.strip().strip("|").split("|")]
+
+
+def _table_rows(lines: list[str]) -> dict[int, tuple[str | None, str]]:
+    """Line index -> (step label, step text) for the lines of markdown tables (a header row, a
+    separator row, data rows). A data row reads as its non-empty cells in column order ("Add trypsin
+    to each well, 0.5 mL, 4 min at 37 °C"); a column headed "Step" gives the label. The header and
+    separator rows give no step (empty text)."""
+    rows: dict[int, tuple[str | None, str]] = {}
+    for k, line in enumerate(lines):
+        if not _TABLE_SEPARATOR.match(line) or k == 0 or "|" not in lines[k - 1]:
+            continue
+        header = _cells(lines[k - 1])
+        rows[k - 1] = (None, "")
+        rows[k] = (None, "")
+        step_col = next((j for j, h in enumerate(header) if _STEP_HEADER.match(h)), None)
+        j = k + 1
+        while j < len(lines) and lines[j].startswith("|") and lines[j].count("|") >= 2:
+            cells = _cells(lines[j])
+            label = cells[step_col] if step_col is not None and step_col < len(cells) else None
+            body = ", ".join(c for n, c in enumerate(cells) if n != step_col and not _EMPTY_CELL.match(c))
+            rows[j] = (label if label and re.fullmatch(r"\w{1,4}", label) else None, body)
+            j += 1
+    return rows
+
+
 def split_protocol(text: str, line_spans: list[tuple[int, int]] | None = None) -> ProtocolText:
     """Initial-state line and numbered steps. Unnumbered paragraphs are steps too. `line_spans`
     gives, for each non-blank line of `text`, its span in the original text (for provenance)."""
@@ -288,7 +320,16 @@ def split_protocol(text: str, line_spans: list[tuple[int, int]] | None = None) -
 
     lines = [raw.strip() for raw in text.split("\n") if raw.strip()]
     spans = line_spans if line_spans is not None and len(line_spans) == len(lines) else [(0, 0)] * len(lines)
+    table_rows = _table_rows(lines)
     for i, line in enumerate(lines):
+        if i in table_rows:  # a markdown table: each data row is one step, never joined with the next
+            flush()
+            label, body = table_rows[i]
+            if body:
+                auto += 1
+                current_label, current_lines, current_spans = label or str(auto), [body], [spans[i]]
+                flush()
+            continue
         if initial is None and not steps and not current_lines and (m := _INITIAL.match(line)):
             initial = line[m.end():].strip()
             initial_span = spans[i]

@@ -549,3 +549,26 @@ def test_a_state_described_with_things_the_text_never_names_is_left_out():
     assert "filter_cell_suspension" in _actions(rec)
     states = [b["observe"] for _e, b in _values(rec) if b.get("type") == "visual_state"]
     assert not any("culture dish" in s or "cell suspension" in s for s in states), states
+
+
+TABLE_STEPS = """| Step | Action | Volume | Time |
+|---|---|---|---|
+| 1 | Aspirate the old medium from the 6-well plate | all | - |
+| 2 | Add trypsin to each well | 0.5 mL | - |
+| 3 | Spin the cells at 300 g | - | 5 min |
+"""
+
+
+def test_each_row_of_a_table_of_steps_is_its_own_step_with_its_own_values():
+    rec = record(TABLE_STEPS)
+    spin = next((e, b) for e, b in _values(rec) if b.get("action") == "set_centrifuge")
+    assert spin[1] == {"action": "set_centrifuge", "force": "300g", "time": "5min"}
+    row = (TABLE_STEPS.index("| 3 |"), TABLE_STEPS.index("| 3 |") + len("| 3 | Spin the cells at 300 g | - | 5 min |"))
+    assert spin[0]["source"] == [list(row)]
+    for key in ("force", "time"):  # each value from its own row
+        a, b = spin[0]["values"][key]["span"]
+        assert row[0] <= a < b <= row[1]
+    adds = [b for _e, b in _values(rec) if b.get("action") == "add_reagent_to_plate"]
+    assert adds and adds[0]["volume"] == "0.5mL"
+    statuses = [s["status"] for s in rec["sentences"]]
+    assert statuses[:2] == ["not_procedural", "not_procedural"] and statuses[2:] == ["mapped"] * 3
