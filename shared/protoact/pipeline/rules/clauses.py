@@ -169,6 +169,10 @@ _SHORTHAND = (
     (re.compile(r"\bw/o(?=\s)"), "without"),
     (re.compile(r"\bw/(?=\s)"), "with"),
     (re.compile(r"\b(?:approx\.|~)\s*(?=\d)"), "about "),
+    # bench shorthand: "aspirate sup", "discard the supe", "resusp in 1 ml"
+    (re.compile(r"\b((?:aspirat|discard|remov|decant|collect|transfer|pour)\w*(?:\s+off)?(?:\s+the)?\s+)sup(?:e|t|n)?\b(?!\.)", re.I),
+     r"\1supernatant"),
+    (re.compile(r"\b([Rr])esusp\b\.?"), r"\1esuspend"),
 )
 _ABBREV_DOT = {"sup": "supernatant", "supt": "supernatant", "supn": "supernatant", "susp": "suspension",
                "calc": "calculate", "soln": "solution", "approx": "approximately", "conc": "concentration",

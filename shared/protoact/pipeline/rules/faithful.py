@@ -188,6 +188,10 @@ def _find_quantity(written: str, text: str, spans: Iterable[Span], count: bool =
                 for end in [where[1], *(w[1] for _q, w in found[k + 1:k + 4])]:
                     if any(same_quantity(x, written) for x in _read(text, where[0], end)):
                         return (where[0], end)
+                # a reading that needs its context ("spin 5'": a prime is minutes after a verb of timing,
+                # not in "the 5' end"): the span runs from the sentence's start, which states it
+                if any(same_quantity(x, written) for x in _read(text, span[0], where[1])):
+                    return (span[0], where[1])
     return None
 
 
@@ -521,7 +525,7 @@ _STATES = {
     "set_device": r"\bset\b|adjust|°C|℃|rpm|speed|temperature|program",
     "put_into_device": r"place|put|insert|load|into the|in the|immerse|transfer",
     "take_out_device": r"remov|take|out of",
-    "resuspension": r"resuspend|re-suspend|pipet\w* up and down|triturat|mix|disperse|suspend",
+    "resuspension": r"resusp|re-suspend|pipet\w* up and down|triturat|mix|disperse|suspend",
     "microscopic_observe": r"observ|microscop|check|inspect|examin|monitor|look|view|confluen",
     "cell_dilution": r"dilut|adjust|bring",
     "cell_storage": r"stor|freez|froz|aliquot|cryo|vial",
@@ -747,6 +751,28 @@ def _spelled(q: Quantity, value_kind: str) -> str | None:
     return value
 
 
+_CLAUSE_BREAK = re.compile(r"[,;:]\s*(?:and\s+then\s+|and\s+|then\s+)?|\s+(?:and\s+then|and|then)\s+", re.I)
+
+
+def _same_clause(body: Mapping[str, Any], where: Span, text: str, sentence: Span) -> bool:
+    """Is the quantity at `where` in the clause of the item's own verb (no clause with a verb of its
+    own between them)? An item whose verb the sentence does not spell is given the benefit."""
+    pattern = _STATES_RE.get(str(body.get("action")))
+    compiled = (pattern if isinstance(pattern, re.Pattern) else re.compile(pattern, re.I)) if pattern else None
+    verbs = list(compiled.finditer(text, sentence[0], sentence[1])) if compiled else []
+    if not verbs:
+        return True
+    # the mention of the item's verb nearest to the quantity ("remove and discard 40 µL": "discard")
+    at = min((v.start() for v in verbs), key=lambda p: (p > where[0], abs(where[0] - p)))
+    a, b = (at, where[0]) if at < where[0] else (where[1], at)
+    between = text[a:b]
+    for m in _CLAUSE_BREAK.finditer(between):
+        rest = between[m.end():]
+        if _VERBISH.match(rest) or _ACTION_VERBS.match(rest) or _HOLD_VERBS.match(rest) or re.match(r"resusp", rest, re.I):
+            return False
+    return True
+
+
 def _alternative_at(text: str, sentence: Span) -> int:
     """Where the sentence's second alternative of settings begins (its end when it offers none)."""
     body = text[sentence[0]:sentence[1]]
@@ -807,6 +833,8 @@ def attach_stated_values(blocks: list[Any], cond_sources: list[tuple[Span, ...]]
                 key_ = (b, where_kind, k, i)
                 item = updates.get(key_) or (blocks[b].subtasks[k].items[i] if where_kind == "sub" else blocks[b].monitor_items[i])
                 key = _free_field(item.body, value_kind)
+                if key is not None and not _same_clause(item.body, where, text, sentence):
+                    continue  # "aspirate the supernatant, resuspend in 1 mL": the 1 mL is the resuspension's
                 if key is None or not _valid({**item.body, key: value}):
                     continue  # an item the validator would refuse ("centrifuge" with no force or speed) takes nothing
                 updates[key_] = replace(item, body={**item.body, key: value}, values={**item.values, key: ValueOrigin.text(*where)})

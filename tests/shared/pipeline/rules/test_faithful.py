@@ -572,3 +572,15 @@ def test_each_row_of_a_table_of_steps_is_its_own_step_with_its_own_values():
     assert adds and adds[0]["volume"] == "0.5mL"
     statuses = [s["status"] for s in rec["sentences"]]
     assert statuses[:2] == ["not_procedural", "not_procedural"] and statuses[2:] == ["mapped"] * 3
+
+
+def test_bench_shorthand_is_read_and_values_stay_in_their_own_clause():
+    text = "- spin 5' @ 1200rpm\n- aspirate sup, resusp in 1ml media\n"
+    rec = record(text)
+    bodies = [b for _e, b in _values(rec)]
+    spin = next(b for b in bodies if b.get("action") == "set_centrifuge")
+    assert spin["time"] == "5min" and spin["speed"] == "1200r/min"
+    discard = next(b for b in bodies if b.get("action") in ("discard_supernatant", "discard_medium"))
+    assert discard == {"action": "discard_supernatant", "object": faithful.UNNAMED_CONTAINER}  # all of it, not 1 mL
+    assert "resuspension" in _actions(rec)
+    assert [b["amount"] for b in bodies if b.get("action") == "aspirate"] == ["1mL"]
