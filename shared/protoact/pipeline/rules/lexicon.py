@@ -23,7 +23,7 @@ DEVICE_HEADS = ("shaking water bath", "water bath", "shaker", "orbital shaker", 
                 "hybridization oven", "refrigerator", "freezer", "ultrasonic cleaner", "sonicator",
                 "cell-thawing device", "thawing device", "thawing instrument", "programmed freezer", "heat block",
                 "heat-block", "thermoblock", "block heater", "thermal cycler", "thermocycler", "hot plate", "heating plate",
-                "shaking incubator", "incubator shaker", "rocker", "nutator")
+                "shaking incubator", "incubator shaker", "rocker", "nutator", "bath", "speed-vac", "speedvac", "vacuum concentrator")
 FILTER_HEADS = ("strainer", "screen", "mesh", "filter", "sieve", "gauze")
 LIQUID_WORDS = ("medium", "media", "solution", "buffer", "pbs", "saline", "serum", "fbs", "trypsin", "edta",
                 "collagenase", "dispase", "hyaluronidase", "dnase", "enzyme", "reagent", "water", "ethanol",
