@@ -554,7 +554,7 @@ def stated_by(body: Mapping[str, Any], sentence: str) -> bool:
 _OPERATES = {
     "centrifuge": _STATES_RE["set_centrifuge"],
     # an incubation, or a hold at a stated temperature ("heat ... at 95 °C"), runs the device it is planned on
-    "incubator": re.compile(r"incubat|cultur|\bheat|\bwarm|\bbak(?:e|ed|ing)\b|denatur", re.I),
+    "incubator": re.compile(r"incubat|cultur|\bheat|\bwarm|\bbak(?:e|ed|ing)\b|denatur|\bat\s+\d+(?:\.\d+)?\s?(?:°\s?C|℃|C\b)", re.I),
 }
 _UNLOADS = {"take_out_centrifuge": "centrifuge", "take_out_incubator": "incubator"}
 

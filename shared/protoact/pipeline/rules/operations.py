@@ -588,7 +588,9 @@ def op_culture(c: Clause) -> list[Op] | None:
     # a hold at a temperature ("heat for 10 min at 95 °C", "cool on ice for 2 min", "thaw at room
     # temperature for 5 min") is an incubation of the sample when the clause states how long
     held = bool(c.duration) and _has(c, r"^(?:\w+\s+){0,2}(?:heat\w*|warm\w*|bak(?:e|ed|ing)|cool\w*|chill\w*|thaw\w*|"
-                                        r"dry|dried|drying|air-dry\w*|equilibrat\w*)\b")
+                                        r"dry|dried|drying|air-dry\w*|equilibrat\w*)\b"
+                                        r"|^(?:place|put|set|keep|hold|leave|store)\b(?:(?!\b(?:in|into|onto)\s+(?:a|an|the)\b).)*"
+                                        r"\b(?:on ice\b|at\s+-?\d|at room temp|at rt\b)")
     if not held and not _has(c, r"\b(?:incubat\w*|cultur(?:e|ed|ing)\b|return\w* .*incubator|place\w* .*incubator|digest\w*|"
                                 r"stand\b|allow\w* .*to stand|leave\b|left\b|let .*sit|keep\b)"):
         return None

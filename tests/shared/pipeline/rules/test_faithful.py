@@ -584,3 +584,14 @@ def test_bench_shorthand_is_read_and_values_stay_in_their_own_clause():
     assert discard == {"action": "discard_supernatant", "object": faithful.UNNAMED_CONTAINER}  # all of it, not 1 mL
     assert "resuspension" in _actions(rec)
     assert [b["amount"] for b in bodies if b.get("action") == "aspirate"] == ["1mL"]
+
+
+def test_placing_a_sample_on_ice_or_at_a_temperature_for_a_time_is_a_hold():
+    text = "1. Add 100 µL of buffer to the tube.\n2. Place the mixture on ice for 30 minutes.\n3. Place at 37°C for 60 minutes.\n"
+    rec = record(text)
+    waits = [b for _e, b in _waits(rec)]
+    assert {"type": "wait_time", "time": "30min", "temp": "on ice"} in waits
+    assert {"type": "wait_time", "time": "60min", "device": faithful.UNNAMED_DEVICE} in waits
+    setting = next(b for _e, b in _values(rec) if b.get("action") == "set_device")
+    assert setting["temp"] == "37℃"
+    assert all(s["status"] == "mapped" for s in rec["sentences"])
