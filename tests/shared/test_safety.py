@@ -414,3 +414,11 @@ def test_more_british_spellings():
                    "The homogenised sample was lifted out of the centrifuge.")
     assert not flagged({"action": "put_into_centrifuge", "object": "tube"},
                        "The neutralised suspension was centrifuged at 200 g.")
+
+
+def test_a_container_read_as_the_liquid_to_draw_up_is_refused():
+    reason = review({"action": "aspirate", "object": "clean 1.5 mL tube", "amount": "appropriate volume"},
+                    "Set the spin column into a clean 1.5 mL tube, then add 50 µL of elution buffer.")
+    assert reason is not None and "container" in reason
+    assert review({"action": "aspirate", "object": "elution buffer", "amount": "50μL"},
+                  "Set the spin column into a clean 1.5 mL tube, then add 50 µL of elution buffer.") is None

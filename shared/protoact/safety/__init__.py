@@ -19,7 +19,8 @@ sample because the sentence says otherwise or leaves it open:
   cell_storage) the wrong way round, or a destination (dispense, pick_and_place...) that the
   sentence names as the source;
 - any item whose verb the sentence negates ("do not", "without", "avoid"), and any item of an
-  optional or alternative sentence ("optionally", "alternatively", "if desired").
+  optional or alternative sentence ("optionally", "alternatively", "if desired");
+- drawing up a "liquid" whose name is a vessel ("clean 1.5 mL tube").
 
 The checker reads the sentence shallowly (`protoact.safety.reading`) with the cue tables of
 `protoact.safety.lexicon`: general cues per role, not patterns of particular sentences. It does not
@@ -46,6 +47,8 @@ def review(body: Mapping[str, Any], sentence: str) -> str | None:
     r = read(sentence)
     if r.option is not None:
         return f"the sentence is optional or an alternative ({r.option!r}); not a step to run as written"
+    if (reason := _container_as_liquid(action, body)) is not None:
+        return reason
     if action in lx.DESTRUCTIVE:
         return _discard(action, r)
     reason = _negation(action, r)
@@ -58,6 +61,22 @@ def review(body: Mapping[str, Any], sentence: str) -> str | None:
     if reason is None and action in lx.DESTINATIONS:
         reason = _destination(action, body, r)
     return reason
+
+
+# --- a vessel read as a liquid ---------------------------------------------------------------------
+
+_LIQUID_ROLES = {"aspirate": "object", "add_reagent_to_plate": "reagent", "cell_dilution": "diluent"}
+
+
+def _container_as_liquid(action: str, body: Mapping[str, Any]) -> str | None:
+    """"Place the column in a clean 1.5 mL tube" read as aspirating the tube: the liquid drawn up
+    names a container, so the item would pipette from the wrong thing."""
+    role = _LIQUID_ROLES.get(action)
+    words = str(body.get(role) or "").lower().split() if role else []
+    # the name's head noun is a vessel ("clean 1.5 mL tube"), not a liquid in one ("medium in the tube")
+    if words and words[-1].rstrip("s") in lx.KEEP_CONTAINERS and not set(words) & {"in", "from", "of", "inside"}:
+        return f"the liquid {_name(action)} would draw is a container ({body.get(role)!r}); not a liquid to pipette"
+    return None
 
 
 # --- discarding ----------------------------------------------------------------------------------

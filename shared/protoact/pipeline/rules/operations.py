@@ -355,7 +355,8 @@ def op_rinse_filter(c: Clause) -> list[Op] | None:
 
 
 def op_wash(c: Clause) -> list[Op] | None:
-    if not _has(c, r"\b(?:wash|rinse|clean)\w*\b"):
+    # "clean" washes only as the clause's verb ("Clean the slide with ethanol"), not as an adjective ("a clean tube")
+    if not _has(c, r"\b(?:wash|rinse)\w*\b|^(?:then\s+|and\s+)?clean\b"):
         return None
     if _has(c, r"has been washed|have been washed|washed and"):
         return None
