@@ -512,7 +512,7 @@ def op_store(c: Clause) -> list[Op] | None:
 
 
 def op_add_to_wells(c: Clause) -> list[Op] | None:
-    if not _has(c, r"each well|every well|per well|all wells|to the wells"):
+    if not _has(c, r"each well|every well|per well|all wells|to the (?:\w+\s+)?wells\b|into the (?:\w+\s+)?wells\b"):
         return None
     if _has(c, r"\bseed"):
         return None
@@ -592,7 +592,9 @@ def op_culture(c: Clause) -> list[Op] | None:
                                         r"dry|dried|drying|air-dry\w*|equilibrat\w*)\b"
                                         r"|^(?:place|put|set|keep|hold|leave|store)\b(?:(?!\b(?:in|into|onto)\s+(?:a|an|the)\b).)*"
                                         r"\b(?:on ice\b|at\s+-?\d|at room temp|at rt\b)")
-    if not held and not _has(c, r"\b(?:incubat\w*|cultur(?:e|ed|ing)\b|return\w* .*incubator|place\w* .*incubator|digest\w*|"
+    # "culture" as a verb ("culture the cells", "were cultured", "culturing"), not the noun ("1 mL of culture")
+    if not held and not _has(c, r"\b(?:incubat\w*|(?:^|\b(?:and|then|to|were|was|are|be|is)\s+)cultur(?:e|ed|ing)\b|"
+                                r"cultured\b|culturing\b|return\w* .*incubator|place\w* .*incubator|digest\w*|"
                                 r"stand\b|allow\w* .*to stand|leave\b|left\b|let .*sit|keep\b)"):
         return None
     if _has(c, r"culture (?:medium|media|dish|flask|plate|vessel)") and not _has(c, r"\b(?:incubat|cultur(?:e|ed|ing)\s+(?:for|at|in|the|them|it|overnight|until))|incubator|continue"):

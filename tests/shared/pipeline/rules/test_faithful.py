@@ -595,3 +595,10 @@ def test_placing_a_sample_on_ice_or_at_a_temperature_for_a_time_is_a_hold():
     setting = next(b for _e, b in _values(rec) if b.get("action") == "set_device")
     assert setting["temp"] == "37℃"
     assert all(s["status"] == "mapped" for s in rec["sentences"])
+
+
+def test_culture_and_dilution_as_nouns_are_liquids_not_operations():
+    rec = record("1. Move 1 mL of the overnight culture into a sterile cryovial.\n2. Add 200 µL of each sample dilution to the plate.\n")
+    actions = _actions(rec)
+    assert not {"put_into_incubator", "set_incubator", "put_into_device", "cell_dilution"} & set(actions), actions
+    assert "add_reagent_to_plate" in actions or "dispense" in actions
