@@ -601,4 +601,5 @@ def test_culture_and_dilution_as_nouns_are_liquids_not_operations():
     rec = record("1. Move 1 mL of the overnight culture into a sterile cryovial.\n2. Add 200 µL of each sample dilution to the plate.\n")
     actions = _actions(rec)
     assert not {"put_into_incubator", "set_incubator", "put_into_device", "cell_dilution"} & set(actions), actions
-    assert "add_reagent_to_plate" in actions or "dispense" in actions
+    drawn = [b for _e, b in _values(rec) if b.get("action") == "aspirate"]
+    assert drawn == [{"action": "aspirate", "object": "each sample dilution", "amount": "200μL"}]
