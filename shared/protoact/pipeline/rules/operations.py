@@ -328,7 +328,13 @@ def op_measure(c: Clause) -> list[Op] | None:
 
 
 def op_filter(c: Clause) -> list[Op] | None:
-    if not _has(c, r"\bfilter|\bstrain\b|\bsieve|through (?:a |an |the )?\S*\s*(?:mesh|strainer|screen|sieve|filter)"):
+    # filtering is the clause's verb ("filter the lysate", "pass it through a strainer", "was filtered"),
+    # not a participle naming a liquid ("0.02 µm filtered BSA") or a filter named as a thing ("discard the spin filter")
+    if not _has(c, r"^(?:then\s+|and\s+|gently\s+|carefully\s+)?(?:filter|strain|sieve)\w*\b|\b(?:and|then|to)\s+(?:filter|strain|sieve)\b"
+                   r"|\b(?:was|were|is|are|be|been)\s+(?:\w+\s+)?(?:filtered|strained|sieved)\b|\bfilter[- ]steril\w*"
+                   r"|\b(?:pass\w*|pour\w*|run|push\w*|force\w*|pipett?e?\w*|filter\w*|strain\w*|\w+)\s+(?:\w+\s+){0,6}?through\s+"
+                   r"(?:a |an |the )?(?:\S+\s+){0,3}?(?:mesh|strainer|screen|sieve|filter|membrane|gauze)\b"
+                   r"|^(?:steril\w*|clarif\w*)\b.*\b(?:using|with|through)\s+(?:a |an |the )?(?:\S+\s+){0,3}?(?:filter|membrane)\b"):
         return None
     if _has(c, r"^(?:after filtration,?\s*)?(?:rinse|wash)"):
         return None
@@ -481,7 +487,8 @@ def op_dilute(c: Clause) -> list[Op] | None:
 
 
 def op_gradient(c: Clause) -> list[Op] | None:
-    if not _has(c, r"serial(?:ly)? dilut|gradient|series of concentrations"):
+    # a density gradient (a centrifugation medium) is no concentration series of a test substance
+    if not _has(c, r"serial(?:ly)? dilut|(?<!density )gradient(?! centrifug| tube| fraction| medium)|series of concentrations"):
         return None
     if _has(c, r"\b(?:add|each well)\b"):
         return None

@@ -603,3 +603,16 @@ def test_culture_and_dilution_as_nouns_are_liquids_not_operations():
     assert not {"put_into_incubator", "set_incubator", "put_into_device", "cell_dilution"} & set(actions), actions
     drawn = [b for _e, b in _values(rec) if b.get("action") == "aspirate"]
     assert drawn == [{"action": "aspirate", "object": "each sample dilution", "amount": "200μL"}]
+
+
+@pytest.mark.parametrize("step", [
+    "Add 500 µL of 0.2 µm filtered 1% BSA to the tube.",  # a filtered liquid is added, not filtered
+    "Load at least 10 µg of DNA for density gradient centrifugation.",  # a density gradient is no dilution series
+])
+def test_participles_and_compound_nouns_are_not_read_as_operations(step):
+    actions = _actions(record(f"1. {step}\n"))
+    assert not {"filter_cell_suspension", "gradient_dilution"} & set(actions), actions
+
+
+def test_filtering_through_a_strainer_is_still_filtering():
+    assert "filter_cell_suspension" in _actions(record("1. Pass the lysate through a 40 µm cell strainer into a new tube.\n"))
