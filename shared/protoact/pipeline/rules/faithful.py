@@ -371,9 +371,13 @@ def _state_names_stated(observe: str, text: str) -> bool:
 
 
 def _head_named(written: str, text: str) -> bool:
-    """Does the text name this thing (its head noun, the last word, singular or plural)?"""
+    """Does the text name this thing: its head noun (the last word, singular or plural), and every
+    other word of the name somewhere (a planner's "culture medium to prepare a concentration
+    gradient" is not named by a text that says only "gradient")?"""
     words = [w for w in _WORD.findall(written) if w.lower() not in _STOP]
-    return bool(words) and _find_words(words[-1], text, [(0, len(text))]) is not None
+    if not words or _find_words(words[-1], text, [(0, len(text))]) is None:
+        return False
+    return all(re.search(rf"\b{re.escape(w[:5])}", text, re.I) for w in words[:-1])
 
 
 def _unnamed(body: Mapping[str, Any], key: str, text: str) -> str | None:
