@@ -361,6 +361,9 @@ def _state_names_stated(observe: str, text: str) -> bool:
     from protoact.pipeline.rules import lexicon as lx
 
     phrases = [name for _at, name in lx.containers(observe)] + [m.group(0) for m in _STATE_THINGS.finditer(observe)]
+    removed = re.match(r"^(?:most of the\s+)?(.+?)\s+(?:has been\s+|have been\s+)?removed\b", observe, re.I)
+    if removed and not _head_named(removed.group(1), text):
+        return False  # "PBS removed" after a wash whose liquid the text does not name
     for phrase in phrases:
         for word in _WORD.findall(phrase):
             if word.lower() in _STOP or any(ch.isdigit() for ch in word):
