@@ -361,6 +361,8 @@ def _state_names_stated(observe: str, text: str) -> bool:
     from protoact.pipeline.rules import lexicon as lx
 
     phrases = [name for _at, name in lx.containers(observe)] + [m.group(0) for m in _STATE_THINGS.finditer(observe)]
+    if re.search(r"\bV\s?mL\b|required volume", observe) and not re.search(r"\bV\s?mL\b|required volume", text, re.I):
+        return False  # a seeding calculation ("the required volume V mL ... calculated") the text does not ask for
     removed = re.match(r"^(?:most of the\s+)?(.+?)\s+(?:has been\s+|have been\s+)?removed\b", observe, re.I)
     if removed and not _head_named(removed.group(1), text):
         return False  # "PBS removed" after a wash whose liquid the text does not name
