@@ -616,3 +616,10 @@ def test_participles_and_compound_nouns_are_not_read_as_operations(step):
 
 def test_filtering_through_a_strainer_is_still_filtering():
     assert "filter_cell_suspension" in _actions(record("1. Pass the lysate through a 40 µm cell strainer into a new tube.\n"))
+
+
+def test_no_seeding_calculation_state_the_text_does_not_ask_for():
+    rec = record("1. Count the cells.\n2. Seed 2e5 cells per well in a 6-well plate.\n")
+    assert "cell_seed" in _actions(rec)
+    assert not any("V mL" in b.get("observe", "") for _e, b in _values(rec))
+    assert any("V mL" in b.get("observe", "") for _e, b in _values(record("1. Count the cells.\n2. Seed 2e5 cells per well in a 6-well plate.\n", "biop2e")))
