@@ -384,7 +384,10 @@ def op_centrifuge(c: Clause) -> list[Op] | None:
     if not _has(c, r"\bcentrifug(?:e|ed|ation)\b(?!\s+tubes?)|\bspin\b|\bpellet the\b"):
         return None
     if not (c.force or c.speed or c.duration):
-        if _has(c, r"^centrifug"):
+        # "centrifuge the tube", "spin briefly at maximum speed", "give it a quick spin": a run whose
+        # settings the text leaves unstated (or states only as a symbol)
+        if _has(c, r"^(?:then\s+)?(?:centrifug|spin\b)|\b(?:quick|brief|short|pulse)[- ]spin\b|\bspin\s+(?:\w+\s+)?(?:briefly|down)\b"
+                   r"|\b(?:max(?:imum|imal)?|full|top)\s+speed\b"):
             return [Centrifuge(c)]
         return None
     ops = []

@@ -623,3 +623,9 @@ def test_no_seeding_calculation_state_the_text_does_not_ask_for():
     assert "cell_seed" in _actions(rec)
     assert not any("V mL" in b.get("observe", "") for _e, b in _values(rec))
     assert any("V mL" in b.get("observe", "") for _e, b in _values(record("1. Count the cells.\n2. Seed 2e5 cells per well in a 6-well plate.\n", "biop2e")))
+
+
+def test_a_brief_spin_at_a_symbolic_speed_is_a_run_with_that_speed():
+    rec = record("1. Spin the tube briefly at maximum speed.\n")
+    spin = next(b for _e, b in _values(rec) if b.get("action") == "set_centrifuge")
+    assert spin["speed"] == "maximum speed" and spin["time"] == "appropriate time"  # no time is made up
