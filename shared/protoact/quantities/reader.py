@@ -130,7 +130,9 @@ def _unit_table() -> tuple[re.Pattern[str], dict[str, UnitSpelling]]:
 
 _BETWEEN = re.compile(r"\bbetween\s+$", re.I)
 _BETWEEN_AND = re.compile(r"\s*(?:and|&)\s+")
-_GAP = re.compile(r"\*?[ \t\u00a0\u2009\u202f]?-?[ \t\u00a0\u2009\u202f]?")
+# between a number and its unit: a space, a hyphen ("5-min"), an open-ended "+" ("3-6+ hours") or a
+# word that counts on from before ("1 additional minute", "2 more mL")
+_GAP = re.compile(r"\*?\+?[ \t\u00a0\u2009\u202f]?-?[ \t\u00a0\u2009\u202f]?(?:(?:more|additional|extra|further)\s+)?")
 _UNIT_RANGE_SEP = re.compile(r"\s*(?:-|‐|‑|–|—|~|∼|to)\s*")
 _TOLERANCE = re.compile(r"\s*(?:±|\+/-|\+-)\s*")
 _APPROX_BEFORE = re.compile(r"(?:~|≈|∼|\b(?:approx\.?|approximately|about|around|ca\.|circa|roughly|nearly|"

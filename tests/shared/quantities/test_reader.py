@@ -183,3 +183,13 @@ def test_a_number_right_after_a_comma_that_follows_a_unit():
 
 def test_a_zero_with_a_prime_is_no_duration():
     assert read("note the reading at 'time 0' first") == []
+
+
+@pytest.mark.parametrize("text, value, high, unit", [
+    ("spin for 1 additional minute", 1.0, None, "min"),
+    ("add 2 more mL of buffer", 2.0, None, "mL"),
+    ("leave for 3-6+ hours", 3.0, 6.0, "h"),
+])
+def test_a_word_counting_on_between_number_and_unit_is_read(text, value, high, unit):
+    (q,) = find_quantities(text)
+    assert (q.value, q.high, q.unit) == (value, high, unit)
