@@ -60,3 +60,46 @@ def test_head_trained_with_torch_predicts_with_numpy(tmp_path):
     log_probs = head.log_probs(test)
     assert np.allclose(np.exp(log_probs).sum(axis=1), 1.0, atol=1e-4)
     assert (log_probs.argmax(axis=1) == expected).mean() > 0.9
+
+
+def _context_task(rng, count):
+    """Segments whose label is readable only from the neighbours: B-Time after a token with x0 > 0.8,
+    I-Time before a token with x1 > 0.8, O otherwise."""
+    vectors, expected = [], []
+    for _ in range(count):
+        n = int(rng.integers(3, 9))
+        v = rng.normal(size=(n, 4)).astype(np.float32)
+        seq = []
+        for i in range(n):
+            if i > 0 and v[i - 1, 0] > 0.8:
+                seq.append(0)
+            elif i + 1 < n and v[i + 1, 1] > 0.8:
+                seq.append(1)
+            else:
+                seq.append(2)
+        vectors.append(v)
+        expected.append(np.array(seq))
+    return vectors, expected
+
+
+@pytest.mark.parametrize("kind", ["lstm", "conv"])
+def test_a_head_reads_the_neighbours_and_numpy_agrees_with_training(tmp_path, kind):
+    pytest.importorskip("torch", reason="training the head needs torch")
+    from protoact.nlp.head import TokenHead, train_head
+
+    rng = np.random.default_rng(2)
+    names = ["B-Time", "I-Time", "O"]
+    vectors, expected = _context_task(rng, 1500)
+    labels = [[names[j] for j in seq] for seq in expected]
+    path = train_head(vectors, labels, names, tmp_path / "head.npz", layers=(6,), kind=kind, hidden=16,
+                      epochs=40, lr=1e-2, dropout=0.0, members=2, weight=2.0)
+    head = TokenHead(path)
+    assert len(head.members) == 2 and head.weight == 2.0 and head.info["kind"] == kind
+    test_vectors, test_expected = _context_task(rng, 200)
+    right = total = 0
+    for v, seq in zip(test_vectors, test_expected, strict=True):
+        log_probs = head.log_probs(v)
+        assert np.allclose(np.exp(log_probs).sum(axis=1), 1.0, atol=1e-3)
+        right += int((log_probs.argmax(axis=1) == seq).sum())
+        total += len(seq)
+    assert right / total > 0.9
