@@ -10,9 +10,11 @@
 # protocol out and scores on it (a figure on data that played no part in any choice);
 # `--build-clusters` / `--clusters TABLE` and `--gazetteer-folds 5` add the optional word-cluster and
 # gazetteer features (not used by the shipped model: they did not help on wlp/dev).
-# `--head` (passed by default) also trains the neural head on frozen MiniLM token vectors: about 10
-# minutes of one core for the vectors of wlp/train and 7 for the head (torch, CPU), measured on this
-# busy machine; `--head-only` keeps the CRF already in OUT_DIR and trains the head alone.
+# `--head` (passed by default) also trains the neural head (a BiLSTM; `--head-kinds conv` for the
+# earlier convolution, `--head-kinds lstm,conv` for two averaged members) on frozen MiniLM token
+# vectors: about 5 minutes for the vectors of wlp/train and 7-8 for the head (torch, CPU, one
+# thread), measured on this busy machine; `--head-only` keeps the CRF already in OUT_DIR and trains
+# the head alone.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 DATA_ROOT="${PROTOACT_DATA_ROOT:-../shared}"

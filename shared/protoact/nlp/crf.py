@@ -147,8 +147,12 @@ class CRFTagger:
             from protoact.nlp.contextual import ContextualVectors
 
             self._contextual = ContextualVectors(self.head.layers)
+        from protoact.kb.minilm import _one_blas_thread
+
         vectors = self._contextual.segments_vectors(text, pieces)
-        scores = np.concatenate([self.head.log_probs(v) for v in vectors])
+        # small matrices, one after another: one BLAS thread is faster than several (as for the encoder)
+        with _one_blas_thread():
+            scores = np.concatenate([self.head.log_probs(v) for v in vectors])
         out = scores[:, np.maximum(self._head_columns, 0)]
         out[:, self._head_columns < 0] = -20.0  # a label the head never saw
         return out

@@ -7,8 +7,9 @@ their neighbours, by one of two kinds of layer:
 - `lstm`: a bidirectional LSTM over the whole segment, whose outputs are concatenated with the
   projected token itself;
 
-and a linear layer gives a score per BIO label. A head file may hold several such members (the
-same kind and size, trained from different seeds); their log-probabilities are averaged. The head's
+and a linear layer gives a score per BIO label. A head file may hold several such members (of
+either kind, the same size, trained from successive seeds); their log-probabilities are averaged
+(and renormalised). The head's
 log-probabilities are added, with a weight, to the CRF's state scores before Viterbi (a product of
 the two models). Trained with torch on CPU (`train_head`); run with NumPy (`TokenHead`), so
 `annotate` needs no torch.
@@ -88,11 +89,10 @@ class TokenHead:
         with np.load(path) as npz:
             self.labels = npz["labels"].tobytes().decode("utf-8").split("\n")
             self.info = json.loads(npz["info"].tobytes().decode("utf-8"))
-            kind = self.info.get("kind", "conv")
-            members = int(self.info.get("members", 1))
+            kinds = self.info.get("kinds", ["conv"])  # the first heads' files: one convolution member
             # one member: unprefixed arrays (the first heads' files); several: "m0/", "m1/", ...
-            prefixes = [""] if "w_in" in npz.files else [f"m{i}/" for i in range(members)]
-            self.members = [_Member(npz, p, kind) for p in prefixes]
+            prefixes = [""] if "w_in" in npz.files else [f"m{i}/" for i in range(len(kinds))]
+            self.members = [_Member(npz, p, kind) for p, kind in zip(prefixes, kinds, strict=True)]
         self.layers = tuple(self.info["layers"])
         self.weight = float(self.info.get("weight", 1.0))
 
@@ -208,27 +208,29 @@ def _train_member(vectors, labels, index, *, kind, hidden, epochs, lr, dropout, 
 
 
 def train_head(vectors: Sequence[np.ndarray], labels: Sequence[Sequence[str]], label_names: Sequence[str],
-               out: Path, *, layers: Sequence[int], kind: str = "conv", hidden: int = 256, epochs: int = 12,
-               lr: float = 1e-3, dropout: float = 0.3, seed: int = 0, members: int = 1, weight: float = 1.0,
+               out: Path, *, layers: Sequence[int], kinds: Sequence[str] = ("conv",), hidden: int = 256,
+               epochs: int = 12, lr: float = 1e-3, dropout: float = 0.3, seed: int = 0, weight: float = 1.0,
                verbose: bool = False) -> Path:
     """Train on per-segment (tokens, dim) vectors and BIO labels; write `out` (npz).
 
-    `members` > 1 trains that many heads from seeds `seed`, `seed + 1`, ... into one file.
+    One member per entry of `kinds` ("conv" or "lstm"), from seeds `seed`, `seed + 1`, ..., in one file.
     """
     import torch
 
-    if kind not in KINDS:
-        raise ValueError(f"unknown head kind {kind!r} (one of {', '.join(KINDS)})")
+    kinds = list(kinds)
+    unknown = [kind for kind in kinds if kind not in KINDS]
+    if unknown or not kinds:
+        raise ValueError(f"head kinds {kinds!r}: each must be one of {', '.join(KINDS)}")
     torch.set_num_threads(1)
     index = {label: i for i, label in enumerate(label_names)}
     arrays = {}
-    for m in range(members):
+    for m, kind in enumerate(kinds):
         trained = _train_member(vectors, labels, index, kind=kind, hidden=hidden, epochs=epochs, lr=lr,
                                 dropout=dropout, seed=seed + m, verbose=verbose)
-        prefix = "" if members == 1 else f"m{m}/"
+        prefix = "" if len(kinds) == 1 else f"m{m}/"
         arrays.update({prefix + k: v for k, v in trained.items()})
-    info = {"kind": kind, "layers": list(layers), "hidden": hidden, "epochs": epochs, "lr": lr, "dropout": dropout,
-            "seed": seed, "members": members, "weight": weight}
+    info = {"kinds": kinds, "layers": list(layers), "hidden": hidden, "epochs": epochs, "lr": lr,
+            "dropout": dropout, "seed": seed, "weight": weight}
     out = Path(out)
     np.savez_compressed(
         out,

@@ -14,9 +14,14 @@ vectors (`protoact.nlp.contextual`, layers 0-6 concatenated) and ships it beside
 tagging time its log-probabilities, times `--head-weight`, are added to the CRF's state scores.
 `--head-only` keeps the CRF already in `--out` and trains the head alone. The head's layers, size,
 epochs and weight were chosen on the held-out fifth of wlp/train (`--holdout-every 5`, CRF and head
-trained on the other four fifths): CRF alone 0.782 exact there, head alone 0.648 (last layer) /
-0.736 (layers 2, 4, 6) / 0.751 (layers 0-6), CRF + head 0.807 / 0.811 / 0.812 / 0.810 / 0.804 at
-weights 0.5 / 1 / 1.5 / 2 / 3.
+trained on the other four fifths): CRF alone 0.782 exact there. First round (convolution head, peak
+learning rate 1e-3, 8 epochs): head alone 0.648 (last layer) / 0.736 (layers 2, 4, 6) / 0.751
+(layers 0-6), CRF + head 0.807 / 0.811 / 0.812 / 0.810 / 0.804 at weights 0.5 / 1 / 1.5 / 2 / 3.
+Second round (layers 0-6, hidden 256; exact F1 of the head alone, then of CRF + head at the best
+weight of 1, 1.5, 2, 2.5): convolution at 3e-3, 8 epochs 0.769 / 0.812; BiLSTM at 1e-3, 8 epochs
+0.733 / 0.814; BiLSTM at 3e-3, 8 epochs 0.772 / 0.817; BiLSTM at 3e-3, 12 epochs 0.786 / 0.818
+(weight 2; the shipped default); that BiLSTM with the 3e-3 convolution as a second member
+0.790 / 0.819 (weight 1.5), not worth twice the training time.
 """
 
 from __future__ import annotations
@@ -30,8 +35,8 @@ from protoact.nlp.corpus import Document, read_folder
 from protoact.nlp.scoring import EntityScores, format_table, score_entities, score_relations
 
 # what the feature set, the word clusters and the CRF's settings were chosen on
-HEAD_TUNED_ON = ("the head (layers, size, epochs, weight) on the held-out fifth of wlp/train (every 5th protocol "
-                 "by name; CRF and head trained on the rest), never on wlp/dev")
+HEAD_TUNED_ON = ("the head (kind, layers, size, epochs, learning rate, weight) on the held-out fifth of wlp/train "
+                 "(every 5th protocol by name; CRF and head trained on the rest), never on wlp/dev")
 TUNED_ON = ("the CRF: its feature set chosen, and word clusters and gazetteer left out, by scores on wlp/dev "
             "(c1, c2 and iterations set once, not searched)")
 # the types the team's target is stated over (issue 9); the model learns all WLP types
@@ -61,7 +66,8 @@ def evaluate(model_dir: Path, docs: list[Document], types=MAIN_TYPES) -> dict[st
 HEAD_LAYERS = tuple(range(7))
 
 
-def train_head_on(docs: list[Document], out_dir: Path, *, weight: float, epochs: int, hidden: int) -> None:
+def train_head_on(docs: list[Document], out_dir: Path, *, weight: float, epochs: int, hidden: int,
+                  kinds: tuple[str, ...] = ("conv",), seed: int = 0, lr: float = 1e-3) -> None:
     """Token vectors of every training segment (NumPy MiniLM), then the head (torch, CPU)."""
     from protoact.nlp.contextual import ContextualVectors
     from protoact.nlp.corpus import sentences
@@ -76,11 +82,12 @@ def train_head_on(docs: list[Document], out_dir: Path, *, weight: float, epochs:
         labels += [s.labels for s in sents]
     print(f"token vectors of {len(vectors)} segments in {time.perf_counter() - started:.0f} s", flush=True)
     names = sorted({label for seq in labels for label in seq})
-    train_head(vectors, labels, names, Path(out_dir) / HEAD_FILE, layers=HEAD_LAYERS, hidden=hidden,
-               epochs=epochs, weight=weight)
+    train_head(vectors, labels, names, Path(out_dir) / HEAD_FILE, layers=HEAD_LAYERS, kinds=kinds, hidden=hidden,
+               epochs=epochs, weight=weight, seed=seed, lr=lr, verbose=True)
     meta_path = Path(out_dir) / "meta.json"
     info = json.loads(meta_path.read_text(encoding="utf-8"))
-    info["head"] = {"layers": list(HEAD_LAYERS), "hidden": hidden, "epochs": epochs, "weight": weight,
+    info["head"] = {"kinds": list(kinds), "layers": list(HEAD_LAYERS), "hidden": hidden, "epochs": epochs,
+                    "lr": lr, "seed": seed, "weight": weight,
                     "trained_on": f"{len(docs)} protocols", "tuned_on": HEAD_TUNED_ON}
     meta_path.write_text(json.dumps(info, indent=2) + "\n", encoding="utf-8")
 
@@ -103,9 +110,14 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--no-relations", action="store_true", help="Train the entity tagger only")
     parser.add_argument("--head", action="store_true", help="Also train the neural head on MiniLM token vectors")
     parser.add_argument("--head-only", action="store_true", help="Keep the CRF in --out and train the head only")
-    parser.add_argument("--head-weight", type=float, default=1.5, help="Weight of the head's log-probabilities")
-    parser.add_argument("--head-epochs", type=int, default=8)
+    parser.add_argument("--head-weight", type=float, default=2.0, help="Weight of the head's log-probabilities")
+    parser.add_argument("--head-epochs", type=int, default=12)
     parser.add_argument("--head-hidden", type=int, default=256)
+    parser.add_argument("--head-kinds", default="lstm",
+                        help="Comma-separated members of the head, each 'conv' (width-3 convolution over the "
+                             "tokens) or 'lstm' (BiLSTM); trained from successive seeds, log-probabilities averaged")
+    parser.add_argument("--head-seed", type=int, default=0)
+    parser.add_argument("--head-lr", type=float, default=3e-3, help="Peak learning rate of the head (one-cycle)")
     parser.add_argument("--relations-only", action="store_true",
                         help="Keep the tagger in --out and train (or retrain) its relation linker only")
     args = parser.parse_args(argv)
@@ -144,7 +156,8 @@ def main(argv: list[str] | None = None) -> None:
         print(f"tagger trained on {len(docs)} protocols in {time.perf_counter() - started:.0f} s -> {args.out}",
               flush=True)
     if args.head or args.head_only:
-        train_head_on(docs, args.out, weight=args.head_weight, epochs=args.head_epochs, hidden=args.head_hidden)
+        train_head_on(docs, args.out, weight=args.head_weight, epochs=args.head_epochs, hidden=args.head_hidden,
+                      kinds=tuple(args.head_kinds.split(",")), seed=args.head_seed, lr=args.head_lr)
         print(f"head trained ({time.perf_counter() - started:.0f} s in all)", flush=True)
     if not args.no_relations and not args.head_only:
         from protoact.nlp.corpus import relation_examples

@@ -82,8 +82,8 @@ def _context_task(rng, count):
     return vectors, expected
 
 
-@pytest.mark.parametrize("kind", ["lstm", "conv"])
-def test_a_head_reads_the_neighbours_and_numpy_agrees_with_training(tmp_path, kind):
+@pytest.mark.parametrize("kinds", [("lstm",), ("conv", "lstm")])
+def test_a_head_reads_the_neighbours_and_numpy_agrees_with_training(tmp_path, kinds):
     pytest.importorskip("torch", reason="training the head needs torch")
     from protoact.nlp.head import TokenHead, train_head
 
@@ -91,10 +91,10 @@ def test_a_head_reads_the_neighbours_and_numpy_agrees_with_training(tmp_path, ki
     names = ["B-Time", "I-Time", "O"]
     vectors, expected = _context_task(rng, 1500)
     labels = [[names[j] for j in seq] for seq in expected]
-    path = train_head(vectors, labels, names, tmp_path / "head.npz", layers=(6,), kind=kind, hidden=16,
-                      epochs=40, lr=1e-2, dropout=0.0, members=2, weight=2.0)
+    path = train_head(vectors, labels, names, tmp_path / "head.npz", layers=(6,), kinds=kinds, hidden=16,
+                      epochs=40, lr=1e-2, dropout=0.0, weight=2.0)
     head = TokenHead(path)
-    assert len(head.members) == 2 and head.weight == 2.0 and head.info["kind"] == kind
+    assert [m.kind for m in head.members] == list(kinds) and head.weight == 2.0
     test_vectors, test_expected = _context_task(rng, 200)
     right = total = 0
     for v, seq in zip(test_vectors, test_expected, strict=True):
