@@ -454,16 +454,16 @@ def test_a_prohibition_is_no_step_and_its_verb_is_not_run():
 
 
 def test_a_stated_part_of_the_supernatant_is_the_volume_removed():
-    text = "1. Spin the tube at 500 x g for 5 min.\n2. Remove and discard 40 µL of the supernatant.\n"
+    text = "1. Spin the tube at 500 x g for 5 min.\n2. Take off and discard just 35 µL of that supernatant.\n"
     rec = record(text)
     (entry, body), = [(e, b) for e, b in _values(rec) if b.get("action") == "discard_supernatant"]
-    assert body["volume"] == "40μL"
+    assert body["volume"] == "35μL"
     a, b = entry["values"]["volume"]["span"]
-    assert text[a:b] == "40 µL"
+    assert text[a:b] == "35 µL"
 
 
 def test_a_container_size_listed_with_another_is_no_amount():
-    text = "1. Pass the lysate through a 0.2 µm syringe filter into a new 15 or 50 mL tube.\n"
+    text = "1. Push the clarified lysate through a 0.45 µm filter unit, collecting it in a fresh 15 or 50 mL tube.\n"
     rec = record(text)
     assert value_problems(text, rec["trace"], rec["program"]) == []
     assert not any(v in ("15mL", "50mL") for _e, body in _values(rec) for v in body.values())
@@ -471,8 +471,8 @@ def test_a_container_size_listed_with_another_is_no_amount():
 
 @pytest.mark.parametrize("text, time, temp", [
     ("1. Add 2 µL of enzyme to the tube.\n2. Incubate at 16 °C overnight or at room temperature for 2 hours.\n", "overnight", "16℃"),
-    ("1. Add 2 µL of enzyme to the tube.\n2. Incubate for 30 min at room temperature, or overnight at 4 °C.\n", "30min",
-     "room temperature"),
+    ("1. Add 2 µL of enzyme to the tube.\n2. Incubate for 45 min at room temperature, or else leave it at 8 °C until morning.\n",
+     "45min", "room temperature"),
 ])
 def test_alternative_settings_are_never_mixed_the_first_choice_is_read(text, time, temp):
     rec = record(text)
@@ -587,27 +587,27 @@ def test_bench_shorthand_is_read_and_values_stay_in_their_own_clause():
 
 
 def test_placing_a_sample_on_ice_or_at_a_temperature_for_a_time_is_a_hold():
-    text = "1. Add 100 µL of buffer to the tube.\n2. Place the mixture on ice for 30 minutes.\n3. Place at 37°C for 60 minutes.\n"
+    text = "1. Add 100 µL of buffer to the tube.\n2. Place the sample tube on ice for 25 minutes.\n3. Place it at 42°C for 50 minutes.\n"
     rec = record(text)
     waits = [b for _e, b in _waits(rec)]
-    assert {"type": "wait_time", "time": "30min", "temp": "on ice"} in waits
-    assert {"type": "wait_time", "time": "60min", "device": faithful.UNNAMED_DEVICE} in waits
+    assert {"type": "wait_time", "time": "25min", "temp": "on ice"} in waits
+    assert {"type": "wait_time", "time": "50min", "device": faithful.UNNAMED_DEVICE} in waits
     setting = next(b for _e, b in _values(rec) if b.get("action") == "set_device")
-    assert setting["temp"] == "37℃"
+    assert setting["temp"] == "42℃"
     assert all(s["status"] == "mapped" for s in rec["sentences"])
 
 
 def test_culture_and_dilution_as_nouns_are_liquids_not_operations():
-    rec = record("1. Move 1 mL of the overnight culture into a sterile cryovial.\n2. Add 200 µL of each sample dilution to the plate.\n")
+    rec = record("1. Move 1 mL of the overnight culture into a sterile cryovial.\n2. Add 150 µL of each prepared sample dilution into the plate.\n")
     actions = _actions(rec)
     assert not {"put_into_incubator", "set_incubator", "put_into_device", "cell_dilution"} & set(actions), actions
     drawn = [b for _e, b in _values(rec) if b.get("action") == "aspirate"]
-    assert drawn == [{"action": "aspirate", "object": "each sample dilution", "amount": "200μL"}]
+    assert drawn == [{"action": "aspirate", "object": "each prepared sample dilution", "amount": "150μL"}]
 
 
 @pytest.mark.parametrize("step", [
     "Add 500 µL of 0.2 µm filtered 1% BSA to the tube.",  # a filtered liquid is added, not filtered
-    "Load at least 10 µg of DNA for density gradient centrifugation.",  # a density gradient is no dilution series
+    "Layer 8 µg of plasmid onto a caesium density gradient before the ultracentrifuge run.",  # no dilution series
 ])
 def test_participles_and_compound_nouns_are_not_read_as_operations(step):
     actions = _actions(record(f"1. {step}\n"))
