@@ -37,8 +37,9 @@ from typing import Any
 from protoact import conventions as conv
 from protoact.action_space import validate_program
 from protoact.action_space.spec import load_action_space
-from protoact.ir import IntermediateParse
-from protoact.pipeline.rules.quantities import alternative_start
+from protoact.ir import IntermediateParse, IRBlock
+from protoact.pipeline.rules import lexicon as lx
+from protoact.pipeline.rules.quantities import alternative_start, states_itself
 from protoact.provenance import Item, Origin, SentenceRecord, SentenceStatus, Span, ValueOrigin, trace_entry
 from protoact.quantities import Kind, Quantity, find_quantities
 from protoact.quantities.convert import convert
@@ -272,16 +273,13 @@ def origin_of(body: Mapping[str, Any], key: str, text: str, source: tuple[Span, 
 # again", "wash as before", "with the same buffer") or when the earlier sentence set the same device
 # ("set the centrifuge to 4 °C" ... "spin at 500 x g"). Otherwise an earlier "2 mL" or "5%" that
 # happens to equal a planner's default would pass for the text's value.
-_REFERS_BACK = re.compile(r"\b(?:again|repeat\w*|(?:the\s+)?same\s+(?:volume|amount|settings?|conditions?|speed|time)|"
-                          r"as (?:before|above|previously|described|in step)|once more)\b", re.I)
-
 
 def _carried(body: Mapping[str, Any], key: str, text: str, source: tuple[Span, ...], where: Span) -> bool:
     # a value equal to a convention's default (2 mL, 5 min, 5% CO2) is indistinguishable from the
     # planner's default: it is carried only when the sentence refers back AND the earlier line set the
     # same device ("centrifuge as in step 2")
     looks_default = conv.explaining(_primitive(body), key, str(body[key]), "biop2e", same_value) is not None
-    refers_back = any(_REFERS_BACK.search(text, a, b) for a, b in source)
+    refers_back = any(lx.REFERS_BACK.search(text, a, b) for a, b in source)
     if refers_back and not looks_default:
         return True
     device = _device_of(body)
@@ -358,21 +356,19 @@ _STATE_THINGS = re.compile(r"\b(?:cell suspension|filtrate|supernatant|pellet|me
 def _state_names_stated(observe: str, text: str) -> bool:
     """Does the text name every container and material a state description speaks of (each of their
     words, so "new centrifuge tube" is not stated by a text that says only "tube")?"""
-    from protoact.pipeline.rules import lexicon as lx
-
     phrases = [name for _at, name in lx.containers(observe)] + [m.group(0) for m in _STATE_THINGS.finditer(observe)]
     if re.search(r"\bV\s?mL\b|required volume", observe) and not re.search(r"\bV\s?mL\b|required volume", text, re.I):
         return False  # a seeding calculation ("the required volume V mL ... calculated") the text does not ask for
     removed = re.match(r"^(?:most of the\s+)?(.+?)\s+(?:has been\s+|have been\s+)?removed\b", observe, re.I)
     if removed and not _head_named(removed.group(1), text):
         return False  # "PBS removed" after a wash whose liquid the text does not name
-    for phrase in phrases:
-        for word in _WORD.findall(phrase):
-            if word.lower() in _STOP or any(ch.isdigit() for ch in word):
-                continue
-            if not re.search(rf"\b{re.escape(word[:5])}", text, re.I):
-                return False
-    return True
+    return all(_words_occur([w for w in _WORD.findall(phrase) if w.lower() not in _STOP and not any(ch.isdigit() for ch in w)], text)
+               for phrase in phrases)
+
+
+def _words_occur(words: Iterable[str], text: str) -> bool:
+    """Does each word occur in the text (by its first five letters, so plurals and inflections count)?"""
+    return all(re.search(rf"\b{re.escape(w[:5])}", text, re.I) for w in words)
 
 
 def _head_named(written: str, text: str) -> bool:
@@ -382,7 +378,7 @@ def _head_named(written: str, text: str) -> bool:
     words = [w for w in _WORD.findall(written) if w.lower() not in _STOP]
     if not words or _find_words(words[-1], text, [(0, len(text))]) is None:
         return False
-    return all(re.search(rf"\b{re.escape(w[:5])}", text, re.I) for w in words[:-1])
+    return _words_occur(words[:-1], text)
 
 
 def _unnamed(body: Mapping[str, Any], key: str, text: str) -> str | None:
@@ -767,8 +763,7 @@ def _same_clause(body: Mapping[str, Any], where: Span, text: str, sentence: Span
     """Is the quantity at `where` in the clause of the item's own verb (no clause with a verb of its
     own between them)? An item whose verb the sentence does not spell is given the benefit."""
     pattern = _STATES_RE.get(str(body.get("action")))
-    compiled = (pattern if isinstance(pattern, re.Pattern) else re.compile(pattern, re.I)) if pattern else None
-    verbs = list(compiled.finditer(text, sentence[0], sentence[1])) if compiled else []
+    verbs = list(pattern.finditer(text, sentence[0], sentence[1])) if pattern else []
     if not verbs:
         return True
     # the mention of the item's verb nearest to the quantity ("remove and discard 40 µL": "discard")
@@ -784,15 +779,8 @@ def _same_clause(body: Mapping[str, Any], where: Span, text: str, sentence: Span
 
 def _alternative_at(text: str, sentence: Span) -> int:
     """Where the sentence's second alternative of settings begins (its end when it offers none)."""
-    body = text[sentence[0]:sentence[1]]
-    cut = alternative_start(body) if " or " in body.lower() else None
+    cut = alternative_start(text[sentence[0]:sentence[1]])
     return sentence[1] if cut is None else sentence[0] + cut
-
-
-def _states_itself(q: Quantity) -> bool:
-    """Does the quantity's own span state it ("15 or 50 mL": the "15" borrows its unit, and a span
-    on "15" alone would not say 15 mL)?"""
-    return q.symbolic is not None or any(x.kind is q.kind for x in find_quantities(q.text))
 
 
 def _claimed_spans(blocks: Iterable[Any]) -> list[Span]:
@@ -831,7 +819,7 @@ def attach_stated_values(blocks: list[Any], cond_sources: list[tuple[Span, ...]]
                 break  # the sentence's second choice of settings ("... or at 4 °C overnight"): not this program's
             value_kind = _FILLS.get(q.kind)
             if (value_kind is None or q.attributive or q.ambiguous or any(a < where[1] and where[0] < b for a, b in claimed)
-                    or not _states_itself(q)):
+                    or not states_itself(q)):
                 continue
             value = _spelled(q, value_kind)
             if value is None:
@@ -896,7 +884,7 @@ def _hold_quantities(text: str, sentence: Span, claimed: list[Span]) -> tuple[tu
         return not any(a < where[1] and where[0] < b for a, b in claimed)
     for q, where in found:
         if (q.kind is not Kind.DURATION or q.ambiguous or q.per or q.bound in ("<", "<=") or not free(where)
-                or _spelled(q, "duration") is None or not _states_itself(q)):
+                or _spelled(q, "duration") is None or not states_itself(q)):
             continue
         before = text[sentence[0]:where[0]]
         if before.count("(") > before.count(")") or re.search(r"\bor\s*$", before):
@@ -913,7 +901,7 @@ def _hold_quantities(text: str, sentence: Span, claimed: list[Span]) -> tuple[tu
         cut = _CLAUSE_CUT.search(rest)
         clause_end = where[1] + (cut.start() if cut else len(rest))
         temp = next(((t, w) for t, w in found if t.kind is Kind.TEMPERATURE and clause_start <= w[0] and w[1] <= clause_end
-                     and free(w) and not t.attributive and _spelled(t, "temperature") is not None and _states_itself(t)), None)
+                     and free(w) and not t.attributive and _spelled(t, "temperature") is not None and states_itself(t)), None)
         return (q, where), temp
     return None
 
@@ -922,8 +910,6 @@ def add_stated_holds(y0: IntermediateParse, text: str) -> IntermediateParse:
     """Y0 with a `wait_time` condition after the last subtask of each sentence that states a hold the
     program does not carry (see above); the wait's values have the spans of the sentence's duration
     and temperature, and its source is the sentence."""
-    from protoact.ir.model import IRBlock
-
     claimed = _claimed_spans(y0.blocks)
     last: dict[Span, tuple[int, int]] = {}  # sentence -> (block, subtask index) of its last subtask
     for b, block in enumerate(y0.blocks):

@@ -24,6 +24,9 @@ DEVICE_HEADS = ("shaking water bath", "water bath", "shaker", "orbital shaker", 
                 "cell-thawing device", "thawing device", "thawing instrument", "programmed freezer", "heat block",
                 "heat-block", "thermoblock", "block heater", "thermal cycler", "thermocycler", "hot plate", "heating plate",
                 "shaking incubator", "incubator shaker", "rocker", "nutator", "bath", "speed-vac", "speedvac", "vacuum concentrator")
+# a sentence that refers back to an earlier setting ("spin again", "centrifuge as in step 2", "the same volume")
+REFERS_BACK = re.compile(r"\b(?:again|repeat\w*|(?:the\s+)?same\s+(?:volume|amount|settings?|conditions?|speed|time)|"
+                         r"as (?:before|above|previously|described|in step)|once more)\b", re.I)
 FILTER_HEADS = ("strainer", "screen", "mesh", "filter", "sieve", "gauze")
 LIQUID_WORDS = ("medium", "media", "solution", "buffer", "pbs", "saline", "serum", "fbs", "trypsin", "edta",
                 "collagenase", "dispase", "hyaluronidase", "dnase", "enzyme", "reagent", "water", "ethanol",

@@ -74,7 +74,6 @@ DEFAULT_MEDIUM = _conv.value("default_medium")
 DEFAULT_WASH_LIQUID = _conv.value("default_wash_liquid")
 DEFAULT_SOLID = _conv.value("default_solid")
 _STATED_TAKE_OUT = True
-_REFERS_BACK = re.compile(r"\b(?:again|same|as (?:before|above|previously)|previous|once more|repeat\w*)\b")
 
 
 Span = tuple[int, int]
@@ -249,7 +248,7 @@ class Planner:
     def centrifuge(self, op: Centrifuge, next_op: Op | None) -> None:
         tube = self.ensure_in_centrifuge_tube()
         force, speed, time = op.force, op.speed, op.time
-        if not (force or speed) and self.world.last_spin and _REFERS_BACK.search(op.clause.low):
+        if not (force or speed) and self.world.last_spin and lx.REFERS_BACK.search(op.clause.low):
             # "spin again", "centrifuge as before": the last run's setting (its time too, unless stated)
             force, speed = self.world.last_spin[0], self.world.last_spin[1]
             time = time or self.world.last_spin[2]

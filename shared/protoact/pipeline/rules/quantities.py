@@ -48,9 +48,14 @@ _OR = re.compile(r"\bor\b", re.I)
 _SETTING_KINDS = frozenset({Kind.DURATION, Kind.TEMPERATURE, Kind.FORCE, Kind.SPEED, Kind.VOLUME})
 
 
+def states_itself(q: Quantity) -> bool:
+    """Does the quantity's own span state it ("15 or 50 mL": the "15" borrows its unit, and a span
+    on "15" alone would not say 15 mL)?"""
+    return q.symbolic is not None or any(x.kind is q.kind for x in find_quantities(q.text))
+
+
 def _stated_kinds(text: str) -> set[Kind]:
-    return {q.kind for q in find_quantities(text) if q.kind in _SETTING_KINDS and not q.attributive
-            and any(x.kind is q.kind for x in find_quantities(q.text))}
+    return {q.kind for q in find_quantities(text) if q.kind in _SETTING_KINDS and not q.attributive and states_itself(q)}
 
 
 def alternative_start(text: str) -> int | None:
@@ -59,6 +64,8 @@ def alternative_start(text: str) -> int | None:
     setting of the same kind is stated. Values on both sides are never combined into one operation;
     the first alternative is the one read. None when the text offers no such choice ("15 or 50 mL":
     the first number borrows its unit and states nothing alone)."""
+    if " or " not in text.lower():
+        return None
     for m in _OR.finditer(text):
         if _stated_kinds(text[:m.start()]) & _stated_kinds(text[m.end():]):
             return m.start()
@@ -67,7 +74,7 @@ def alternative_start(text: str) -> int | None:
 
 def first_alternative(text: str) -> str:
     """The text up to its second alternative of settings (see `alternative_start`), or all of it."""
-    cut = alternative_start(text) if " or " in text.lower() else None
+    cut = alternative_start(text)
     return text if cut is None else text[:cut]
 
 
@@ -88,8 +95,7 @@ def find_volume(text: str) -> str | None:
 def volume_quantities(text: str) -> list[tuple[Quantity, str]]:
     """The amounts of liquid of the text (container sizes and per-item amounts left out), each with
     its action-space spelling, in order."""
-    return [(x, v) for x in _all(text, Kind.VOLUME) if not x.per and (v := _spell(x)) is not None
-            and any(y.kind is Kind.VOLUME for y in find_quantities(x.text))]
+    return [(x, v) for x in _all(text, Kind.VOLUME) if not x.per and (v := _spell(x)) is not None and states_itself(x)]
 
 
 def find_volumes(text: str) -> list[str]:
