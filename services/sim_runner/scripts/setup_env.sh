@@ -8,6 +8,18 @@ HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"     # services/sim_runne
 ROOT="$(cd "$HERE/../.." && pwd)"                          # repository root
 VENV="${SIM_VENV:-$ROOT/.venv-sim}"
 PY="${SIM_PYTHON:-python3.11}"
+# torch 2.14.1 is a CUDA build: several GB of wheels. Where they are not on this disk pip downloads
+# them, and its cache would hold a second copy beside the venv; a CI machine ran out of disk that way.
+export PIP_NO_CACHE_DIR=1
+need_mb=6000
+if [ ! -x "$VENV/bin/python" ] || ! "$VENV/bin/python" -c "import torch" 2>/dev/null; then
+  parent="$(dirname "$VENV")"
+  free_mb=$(df -Pm "$parent" | awk 'NR==2 {print $4}')
+  if [ -n "$free_mb" ] && [ "$free_mb" -lt "$need_mb" ]; then
+    echo "setup_env: only ${free_mb} MB free under $parent; the sim environment needs about ${need_mb} MB (torch 2.14.1 with its CUDA libraries)" >&2
+    exit 1
+  fi
+fi
 
 # Headless GL for MuJoCo rendering (EGL, OSMesa fallback). Guarded: only when missing, only as root.
 if ! ldconfig -p 2>/dev/null | grep -q 'libEGL.so.1' || ! ldconfig -p 2>/dev/null | grep -q 'libOSMesa.so'; then
