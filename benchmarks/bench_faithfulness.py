@@ -177,6 +177,7 @@ def run_split(folder: Path, conventions: str, limit: int | None) -> dict:
         examples["uncovered"].extend(f"{path.name}: {text[a:b][:60]!r}" for a, b in missing)
         c["lines"] += sum(1 for ln in text.splitlines() if ln.strip())
         statuses.update(x["status"] for x in sentences)
+        c["partly_unread"] += sum(1 for x in sentences if x["status"] == "mapped" and x.get("unread"))
         mapped = [tuple(x["span"]) for x in sentences if x["status"] == "mapped"]
         # a value reaches a gold entity when its text span overlaps it; a symbolic placeholder ("appropriate
         # volume", whose origin is the whole sentence asking for an unstated amount) states no quantity and a
@@ -226,6 +227,7 @@ def report(name: str, r: dict) -> None:
     print(f"  (counting any text-origin value span, placeholders and names included, as before: {loose:.3f})")
     total = sum(st.values()) or 1
     print("  sentence statuses: " + ", ".join(f"{k} {v} ({v / total:.0%})" for k, v in st.most_common()))
+    print(f"  mapped sentences with a part no operation was read from (listed in the record's `unread`): {c['partly_unread']}")
     misses, total_missed = r["misses"], sum(v for (t, _c), v in r["misses"].items() if t == "all")
     if total_missed:
         print(f"  misses (gold entities in mapped sentences reached by no value): {total_missed}")

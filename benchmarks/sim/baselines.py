@@ -22,7 +22,7 @@ def run_one(name: str, task: str, episodes: int, seed: int) -> tuple[str, str, d
     from protoact_sim.expert import ScriptedPolicy
     from protoact_sim.runner import evaluate
 
-    policies = {p.name: p for p in baseline_policies(seed)}
+    policies = {p.name: p for p in baseline_policies(seed, task=task)}
     policies["expert"] = ScriptedPolicy()
     t0 = time.perf_counter()
     res = evaluate(policies[name], [task], episodes, seed, progress=False, spec=NO_CAMERAS)
@@ -42,7 +42,10 @@ def main() -> None:
     ap.add_argument("--json", default=None, help="results file; rows already in it are not run again")
     a = ap.parse_args()
     tasks = resolve_tasks(a.tasks)
-    names = ["expert", *(p.name for p in baseline_policies(a.seed))]
+    # the offset experts differ by task (protoact_sim.baselines.TASK_OFFSETS): a row per name, "-"
+    # where a task has no such baseline
+    per_task = {t: ["expert", *(p.name for p in baseline_policies(a.seed, task=t))] for t in tasks}
+    names = list(dict.fromkeys(n for t in tasks for n in per_task[t]))
     if a.policies != "all":
         names = [n for n in names if n in a.policies.split(",")]
     t0 = time.perf_counter()
@@ -51,7 +54,7 @@ def main() -> None:
         prev = json.loads(Path(a.json).read_text())
         if prev.get("episodes") == a.episodes and prev.get("seed") == a.seed:
             done = {(r["policy"], r["task"]): r for r in prev["rows"]}
-    units = [(n, t) for n in names for t in tasks if (n, t) not in done]
+    units = [(n, t) for n in names for t in tasks if n in per_task[t] and (n, t) not in done]
     with ProcessPoolExecutor(a.jobs) as pool:
         futures = [pool.submit(run_one, n, t, a.episodes, a.seed) for n, t in units]
         for fut in futures:
@@ -67,11 +70,12 @@ def main() -> None:
     print("|---|" + "---|" * (len(tasks) + 1))
     ok_all = True
     for name in names:
-        rates = [done[(name, t)]["success_rate"] for t in tasks]
-        ok = all(r >= 0.95 for r in rates) if name == "expert" else all(r <= 0.02 for r in rates)
+        rates = [done[(name, t)]["success_rate"] if (name, t) in done else None for t in tasks]
+        given = [r for r in rates if r is not None]
+        ok = all(r >= 0.95 for r in given) if name == "expert" else all(r <= 0.02 for r in given)
         ok_all &= ok
-        print(f"| {name} | " + " | ".join(f"{100 * r:.0f}%" for r in rates) + f" | {'yes' if ok else 'NO'} |")
-    errors = {n: sum(done[(n, t)]["error"] for t in tasks) for n in names}
+        print(f"| {name} | " + " | ".join("-" if r is None else f"{100 * r:.0f}%" for r in rates) + f" | {'yes' if ok else 'NO'} |")
+    errors = {n: sum(done[(n, t)]["error"] for t in tasks if (n, t) in done) for n in names}
     print(f"\nerrored episodes: {errors}")
     print(f"all targets met: {ok_all}; wall time {time.perf_counter() - t0:.0f}s")
 

@@ -132,17 +132,22 @@ class SentenceRecord:
     status: SentenceStatus
     items: list[str] = field(default_factory=list)  # JSON pointers into the program, e.g. /stages/0/subtasks/3
     reason: str | None = None
+    # a mapped sentence's clauses that no operation was read from ("take 1 mL of the culture" before
+    # "and centrifuge"): the rest of the sentence runs, these parts do not
+    unread: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
         d: dict[str, Any] = {"span": list(self.span), "status": str(self.status), "items": list(self.items)}
         if self.reason is not None:
             d["reason"] = self.reason
+        if self.unread:
+            d["unread"] = list(self.unread)
         return d
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> SentenceRecord:
         return cls(span=tuple(d["span"]), status=SentenceStatus(d["status"]),  # type: ignore[arg-type]
-                   items=list(d.get("items") or []), reason=d.get("reason"))
+                   items=list(d.get("items") or []), reason=d.get("reason"), unread=list(d.get("unread") or []))
 
 
 def trace_entry(path: str, item: Item) -> dict[str, Any]:

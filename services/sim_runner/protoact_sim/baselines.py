@@ -101,9 +101,23 @@ class OffsetExpert(ScriptedPolicy):
 # far enough that the gripper closes beside or above the object (the pads are 24 x 40 mm; the
 # tube is 17 mm wide with its cap 60 mm up, the dish 60 mm across, the handle bar 14 mm thick)
 DEFAULT_OFFSETS = ((0.04, 0.0, 0.0), (-0.04, 0.0, 0.0), (0.0, 0.0, 0.06))
+# An offset is a miss only across the way the hand meets the object. The tube and the dish are
+# taken from above, so +-x and +z miss them. The hand meets the lid's handle bar moving along +x
+# with the bar between its pads: aiming 4 cm beyond the bar only takes it deeper between the pads,
+# which is still a grasp, so the lid tasks aim short, high and low instead.
+TASK_OFFSETS = {
+    "lid_open": ((-0.04, 0.0, 0.0), (0.0, 0.0, 0.06), (0.0, 0.0, -0.04)),
+    "lid_close": ((-0.04, 0.0, 0.0), (0.0, 0.0, 0.06), (0.0, 0.0, -0.04)),
+}
 
 
-def baseline_policies(seed: int = 0, offsets=DEFAULT_OFFSETS, model=None) -> list:
+def offsets_for(task: str | None):
+    return TASK_OFFSETS.get(task or "", DEFAULT_OFFSETS)
+
+
+def baseline_policies(seed: int = 0, offsets=None, model=None, task: str | None = None) -> list:
+    """The baselines for one task (its offsets: `offsets_for(task)`), or with the offsets given."""
     m = model if model is not None else load_model()
+    offsets = offsets if offsets is not None else offsets_for(task)
     return [DoNothing(), UniformRandom(seed, model=m), RandomWalk(seed, model=m),
             GripperNeverCloses(model=m), *(OffsetExpert(o, model=m) for o in offsets)]

@@ -64,7 +64,8 @@ def link_sentences(sentences: list[dict[str, Any]], trace: list[dict[str, Any]],
             new["items"] = paths  # only the materials it names: its status and reason stand
         elif paths:
             new.update(status=str(SentenceStatus.MAPPED), items=paths)
-            new.pop("reason", None)
+            if not rec.get("unread"):
+                new.pop("reason", None)  # (a partly mapped sentence keeps the reason that names its unread parts)
         elif rec["status"] == SentenceStatus.MAPPED:
             why = next((d["reason"] for d, spans in dropped_spans if _overlap(unit, spans)), None)  # type: ignore[arg-type]
             new.update(status=str(SentenceStatus.NOT_UNDERSTOOD), items=[],

@@ -98,7 +98,7 @@ def act_schema(y1: IntermediateParse, *, backend: Backend, require_valid: bool =
     trace = info.extra.pop("trace", None) or []
     dropped = info.extra.pop("dropped", None) or []
     linked: list[dict[str, Any]] = []
-    if sentences and trace:
+    if sentences and (trace or dropped):
         from protoact.pipeline.record import link_sentences
 
         linked = link_sentences(sentences, trace, dropped, program)

@@ -346,13 +346,7 @@ def _read_at(text: str, start: int) -> Quantity | None:
     if kind in (Kind.VOLUME, Kind.LENGTH, Kind.AREA) and (_followed_by_container(text, span_end)
                                                          or (shared_end is not None and _followed_by_container(text, shared_end))):
         attributive = True  # "a 15 mL tube"; "15 or 50 mL tubes": the sizes of containers
-    before = text[max(0, start - 40):start]
-    approx = bool(_APPROX_BEFORE.search(before))
-    bound_m = _BOUND_BEFORE.search(before)
-    bound = None
-    if bound_m:
-        bound = bound_m.group("sym") or _BOUND_WORDS.get(bound_m.group("word").lower())
-        bound = {"≤": "<=", "≥": ">="}.get(bound or "", bound)
+    approx, bound = _qualifiers(text, start)
     return Quantity(kind=kind, value=value, unit=canonical, span=(start, span_end), text=text[start:span_end],
                     high=None if high is None else high.value, approx=approx, bound=bound, tolerance=tolerance,
                     per=per, exponent=exponent, attributive=attributive, ambiguous=ambiguous)
@@ -490,6 +484,17 @@ class _WordMatch:
         return self.where
 
 
+def _qualifiers(text: str, start: int) -> tuple[bool, str | None]:
+    """Is the quantity that starts at `start` approximate ("about"), and is it a bound ("up to")?"""
+    before = text[max(0, start - 40):start]
+    bound_m = _BOUND_BEFORE.search(before)
+    bound = None
+    if bound_m:
+        bound = bound_m.group("sym") or _BOUND_WORDS.get(bound_m.group("word").lower())
+        bound = {"≤": "<=", "≥": ">="}.get(bound or "", bound)
+    return bool(_APPROX_BEFORE.search(before)), bound
+
+
 def _scan_words(text: str) -> Iterable[Quantity]:
     for u in _WORD_UNIT.finditer(text):
         w = _NUMBER_WORD_BEFORE.search(text, max(0, u.start() - 16), u.start())
@@ -508,7 +513,8 @@ def _scan_words(text: str) -> Iterable[Quantity]:
             continue
         unit, kind = _WORD_UNITS.get(unit_word, (None, None))
         if unit is not None and kind is not None:
-            yield Quantity(kind, value, unit, m.span(), m.group(0))
+            approx, bound = _qualifiers(text, w.start())  # "for up to one week", "about two hours"
+            yield Quantity(kind, value, unit, m.span(), m.group(0), approx=approx, bound=bound)
     for m in _ONCE.finditer(text):
         yield Quantity(Kind.COUNT, float({"once": 1, "twice": 2, "thrice": 3}[m.group("word").lower()]), "times",
                        m.span(), m.group(0))

@@ -20,7 +20,7 @@ sample because the sentence says otherwise or leaves it open:
   sentence names as the source;
 - any item whose verb the sentence negates ("do not", "without", "avoid"), and any item of an
   optional or alternative sentence ("optionally", "alternatively", "if desired");
-- drawing up a "liquid" whose name is a vessel ("clean 1.5 mL tube").
+- drawing up a "liquid" whose name is a vessel or a solid ("clean 1.5 mL tube", "the lid") or is weighed out ("7.5 g of agar").
 
 The checker reads the sentence shallowly (`protoact.safety.reading`) with the cue tables of
 `protoact.safety.lexicon`: general cues per role, not patterns of particular sentences. It does not
@@ -29,6 +29,7 @@ judge items the sentence says nothing about (conventions add those), so silence 
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
 from functools import lru_cache
 from typing import Any
@@ -74,9 +75,14 @@ def _container_as_liquid(action: str, body: Mapping[str, Any]) -> str | None:
     role = _LIQUID_ROLES.get(action)
     words = str(body.get(role) or "").lower().split() if role else []
     # the name's head noun is a vessel ("clean 1.5 mL tube"), not a liquid in one ("medium in the tube")
-    if words and words[-1].rstrip("s") in lx.KEEP_CONTAINERS and not set(words) & {"in", "from", "of", "inside"}:
-        return f"the liquid {_name(action)} would draw is a container ({body.get(role)!r}); not a liquid to pipette"
+    if words and words[-1].rstrip("s") in lx.SOLIDS and not set(words) & {"in", "from", "of", "inside"}:
+        return f"the liquid {_name(action)} would draw is a container or a solid ({body.get(role)!r}); not a liquid to pipette"
+    if words and _MASS.search(" ".join(words)):
+        return f"the liquid {_name(action)} would draw is weighed out ({body.get(role)!r}); a solid, not a liquid to pipette"
     return None
+
+
+_MASS = re.compile(r"(?<![\w.])\d+(?:\.\d+)?\s?(?:g|mg|µg|μg|ug|ng|kg)\b")
 
 
 # --- discarding ----------------------------------------------------------------------------------

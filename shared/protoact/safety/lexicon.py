@@ -55,7 +55,8 @@ KEEP_CONTAINERS = frozenset({
 })
 # solid things a discard verb may act on: discarding one of them is not discarding a liquid
 SOLIDS = KEEP_CONTAINERS | frozenset({"column", "filter", "syringe", "membrane", "gel", "strainer", "glove",
-                                      "cap", "lid", "needle", "cartridge", "mesh", "insert"})
+                                      "cap", "lid", "needle", "cartridge", "mesh", "insert", "coverslip",
+                                      "coverglass", "parafilm", "foil", "paper", "towel", "blade", "scalpel"})
 # verbs whose product is a liquid that is kept even when the sentence does not name it ("elute")
 PRODUCT_VERBS = {"elute": "eluate"}
 # adjectives that mark a fresh destination container ("a new tube")

@@ -51,7 +51,8 @@ _TRACE = ("Where each program item came from: one entry per monitor/action with 
           "origin: text / convention / note / reference) and optionally `added_by`. Empty where the "
           "backend records no provenance.")
 _SENTENCES = ("Every step and sentence of the protocol: `span`, `status` (mapped, not_procedural, unsupported, "
-              "not_understood), `items` (program pointers) and `reason`. Empty where not recorded.")
+              "not_understood), `items` (program pointers), `reason`, and on a mapped sentence whose parts were "
+              "not all read, `unread` (those parts' text). Empty where not recorded.")
 
 
 class ParseOut(BaseModel):

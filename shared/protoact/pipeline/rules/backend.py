@@ -67,7 +67,8 @@ class RulesBackend:
             warnings = [*warnings, "no laboratory operation recognised: the program is empty (see the sentence records)"]
         for _src, reason in problems:
             warnings.append(f"item not emitted: {reason}")
-        info.extra["sentences"] = faithful.sentence_records(text, run.clause_units, run.op_units, run.initial_span, y0, problems)
+        info.extra["sentences"] = faithful.sentence_records(text, run.clause_units, run.op_units, run.initial_span, y0, problems,
+                                                                 run.unread_units)
         info.extra["conventions"] = self.conventions
         info.warnings.extend(warnings)
         for t in unrecognised[:20]:
@@ -129,6 +130,7 @@ class _Run:
     clause_units: dict = field(default_factory=dict)  # source span -> clause texts read from it
     op_units: dict = field(default_factory=dict)  # source span -> labels of the operations read from it
     initial_span: tuple[int, int] | None = None
+    unread_units: dict = field(default_factory=dict)  # source span -> clause texts no operation was read from
 
 
 def _rules_run(text: str) -> _Run:
@@ -138,6 +140,7 @@ def _rules_run(text: str) -> _Run:
     unrecognised = []
     clause_units: dict = {}
     op_units: dict = {}
+    unread_units: dict = {}
     lists = faithful.list_units(text)
     for clause in clauses:
         for span in clause.source:
@@ -153,12 +156,16 @@ def _rules_run(text: str) -> _Run:
                 op_units.setdefault(span, []).extend(o.label for o in found)
         elif not is_noise(clause):
             unrecognised.append(clause.text)
+            for span in clause.source:
+                unread_units.setdefault(span, []).append(clause.text)
     ops = split_culture_at_medium_change(merge_repeated_culture(merge_device_settings(merge_aspirate_then_transfer(ops))))
     if not ops:
-        return _Run(IntermediateParse(), [], (len(clauses), 0), unrecognised, [], clause_units, op_units, parsed.initial_span)
+        return _Run(IntermediateParse(), [], (len(clauses), 0), unrecognised, [], clause_units, op_units, parsed.initial_span,
+                    unread_units)
     block_sources: list = []
     y0, warnings = plan(parsed.initial_state, ops, text, parsed.initial_span, block_sources)
-    return _Run(y0, warnings, (len(clauses), len(ops)), unrecognised, block_sources, clause_units, op_units, parsed.initial_span)
+    return _Run(y0, warnings, (len(clauses), len(ops)), unrecognised, block_sources, clause_units, op_units, parsed.initial_span,
+                unread_units)
 
 
 def _rules_y0(text: str) -> tuple[IntermediateParse, list[str], tuple[int, int], list[str]]:

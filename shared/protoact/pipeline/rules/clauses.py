@@ -8,7 +8,9 @@ from __future__ import annotations
 import re
 import unicodedata
 from dataclasses import dataclass, field
+from functools import cached_property
 
+from protoact.nlp.verbs import coordinated_verbs, run_on_verbs
 from protoact.pipeline.rules import quantities as q
 
 _STEP_MARK = re.compile(
@@ -23,7 +25,23 @@ _CLAUSE_SPLIT = re.compile(
     r"remove|resuspend|transfer|wash|rinse|incubate|culture|seed|filter|aspirate|collect|place|shake|gently|swirl|"
     r"digest|count|dilute|observe|measure|read|return|replace|calculate|continue|cut|mince|allow|leave|perform|layer|put\s+(?:the|it|them)\s+[^,;]*?\bback)\b)"
     # rule adverb_then_verb: "... and slowly layer the blood on top" is a new clause
-    r"|\s+and\s+(?=(?:slowly|carefully|gently)\s+(?:layer|overlay|add|transfer|pipette|dispense|pour|collect)\b)", re.I)
+    r"|\s+and\s+(?=(?:slowly|carefully|gently)\s+(?:layer|overlay|add|transfer|pipette|dispense|pour|collect)\b)"
+    # rule learned_clause_verbs: the verbs that open a coordinated clause in the WLP training split
+    # ("... and spin for 1 min", "..., vortex"), and the capitalised ones that open an instruction whose
+    # full stop is missing ("... the trypsin Centrifuge at 500 rpm"); see protoact.nlp.verbs
+    r"|(?:\s+and|,)\s+(?=(?:" + "|".join(sorted(coordinated_verbs(), key=len, reverse=True)) + r")\b(?![-/]))"
+    r"|(?<=[a-z0-9)%])\s+(?=(?-i:(?:" + "|".join(w.capitalize() for w in sorted(run_on_verbs(), key=len, reverse=True)) + r"))\b(?![-/]))",
+    re.I)
+
+
+# "-ed" words after a word that is neither a form of "be"/"have", nor a coordinator, nor the start
+# of the clause (after adverbs): "the resuspended cells", "X-100 diluted in TBS", "washed cells"
+_MODIFIER_PARTICIPLE = re.compile(
+    r"((?<![\w-])(?!(?:is|are|was|were|be|been|being|has|have|had|and|then|or|gently|carefully|slowly|immediately|briefly|"
+    r"quickly|thoroughly|well|again|first|next)\b)[\w%.-]+[ ,]+)([a-z]{3,}ed)\b(?!\s*$)")
+
+
+_LIQUID_NAME_WORD = re.compile(r"((?<![\w-])(?!(?:and|then|or)\b)[\w%.µμ-]+\s+)([a-z]+)(?=\s+(?:buffers?|solutions?|reagents?|mix|stock)\b)")
 
 
 @dataclass(frozen=True)
@@ -52,6 +70,15 @@ class Clause:
     @property
     def low(self) -> str:
         return self.text.lower()
+
+    @cached_property
+    def verb_low(self) -> str:
+        """`low` with the participles that only describe a thing blanked out (same length, so spans
+        hold): "add the buffer to the resuspended cells" and "triton diluted in TBS" resuspend and
+        dilute nothing. A participle at the head of the clause or after a form of "be" is a verb."""
+        low = _MODIFIER_PARTICIPLE.sub(lambda m: m.group(1) + "_" * len(m.group(2)), self.low)
+        # "add 150 µL of rinse buffer", "resuspension buffer": a word naming a liquid washes nothing
+        return _LIQUID_NAME_WORD.sub(lambda m: m.group(1) + "_" * len(m.group(2)), low)
 
 
 @dataclass
@@ -596,7 +623,7 @@ def split_clauses(step: str, text: str, sources: list[tuple[tuple[int, int], ...
         if hm and _CLAUSE_SPLIT.search(sentence[hm.end():]):
             header, sentence = sentence[:hm.end()].strip(" :"), sentence[hm.end():]
             out.append(make_clause(step, "cycle start: " + header))
-        parts = [passive_to_imperative(x) for p in _passive_split(sentence) for x in _CLAUSE_SPLIT.split(p) if x and x.strip(" ,.;")]
+        parts = [passive_to_imperative(x) for p in _passive_split(sentence) for x in _rejoin_moves(_CLAUSE_SPLIT.split(p)) if x and x.strip(" ,.;")]
         # rule proceed_if_state: "..., go on only when the cells look
         # rounded" makes the stated cell state the checkpoint of an observation
         for i, part in enumerate(parts):
@@ -609,6 +636,24 @@ def split_clauses(step: str, text: str, sources: list[tuple[tuple[int, int], ...
                 break
         for i, part in enumerate(parts):
             out.append(make_clause(step, part, condition if i == 0 else None))
+    return out
+
+
+_TAKEN_FROM = re.compile(r"^(?:\w+ly\s+)?(?:(?:take|remove|lift|retrieve|get)\b.*\b(?:out of|from)\b|"
+                         r"(?:aspirate|collect|draw|withdraw|pick up|harvest)\b)", re.I)
+_PUT_IT = re.compile(r"^(?:\w+ly\s+)?(?:put|place|transfer|move|set|dispense|add|pour|load|return)\s+(?:it|them)\b", re.I)
+
+
+def _rejoin_moves(parts: list[str]) -> list[str]:
+    """"Take the vial out of the tank and put it into the bath", "aspirate the ring of cells and
+    transfer it to a tube": one thing taken and put somewhere is one move (the "it" is what was
+    taken), so the split at "and put" / "and transfer" is undone."""
+    out: list[str] = []
+    for part in parts:
+        if out and _PUT_IT.match(part.strip()) and _TAKEN_FROM.match(out[-1].strip()):
+            out[-1] = f"{out[-1]} and {part.strip()}"
+            continue
+        out.append(part)
     return out
 
 

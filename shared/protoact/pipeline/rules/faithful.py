@@ -260,9 +260,11 @@ def origin_of(body: Mapping[str, Any], key: str, text: str, source: tuple[Span, 
         c = conv.explaining(_primitive(body), "count", count, conventions, same_value)
         return ValueOrigin.by_convention(c.name) if c else None
     # a name: its words in the source sentence, else where the text named it before
-    where = _find_words(written, text, source) or _find_words(written, text, [(0, before)]) or _find_words(written, text, [(0, len(text))])
+    # ("spin" names the centrifuge in its own sentence, before any other sentence's "centrifuge")
+    where = _find_words(written, text, source)
     if where is None and (entails := _DEVICE_ENTAILED_BY.get(written.lower())) is not None:
         where = next(((m.start(), m.end()) for a, b in source if (m := entails.search(text, a, b))), None)
+    where = where or _find_words(written, text, [(0, before)]) or _find_words(written, text, [(0, len(text))])
     if where:
         return ValueOrigin.text(*where)
     c = conv.explaining(_primitive(body), key, written, conventions)
@@ -381,10 +383,12 @@ def _head_named(written: str, text: str) -> bool:
     return _words_occur(words[:-1], text)
 
 
-def _unnamed(body: Mapping[str, Any], key: str, text: str) -> str | None:
+def _unnamed(body: Mapping[str, Any], key: str, text: str, sentence: str = "") -> str | None:
     """The name to write for a name value the text does not give (with conventions off): the value
-    itself when named somewhere in the text or a place of the robot's world; None to leave an optional
-    one out; else the unnamed role. A resource list keeps only the entries the text names."""
+    itself when named somewhere in the text or a place of the robot's world; the item's own sentence's
+    container of the same kind when the planner's name adds words to it ("culture dish" where the
+    sentence says "the dish"); None to leave an optional one out; else the unnamed role. A resource
+    list keeps only the entries the text names."""
     written = str(body[key])
     if body.get("type") == "resource_ready" and key == "prepare":
         kept = [e for e in (x.strip() for x in written.split(",")) if e and (e.lower() in _WORLD_PLACES or _head_named(e, text))]
@@ -395,6 +399,10 @@ def _unnamed(body: Mapping[str, Any], key: str, text: str) -> str | None:
         return written
     if (d := _DEVICE_ENTAILED_BY.get(written.lower())) is not None and d.search(text):
         return written
+    head = written.lower().split()[-1].rstrip("s") if written.split() else ""
+    same_head = [name for _at, name in lx.containers(sentence) if name.lower().split()[-1].rstrip("s") == head]
+    if head and len(same_head) == 1:
+        return same_head[0]
     _kind, required = _kind_of(body, key)
     if not required:
         return None
@@ -460,7 +468,7 @@ def faithful_item(body: dict[str, Any], source: tuple[Span, ...], text: str, con
     for key in [k for k in body if k not in ("action", "type")]:
         kind, required = _kind_of(body, key)
         if conventions == "none" and kind == "text" and key != "prepare":
-            if (named := _unnamed(body, key, text)) is None:
+            if (named := _unnamed(body, key, text, _sentence_text(text, source))) is None:
                 del body[key]
                 continue
             if named != body[key]:
@@ -560,6 +568,9 @@ _OPERATES = {
     "centrifuge": _STATES_RE["set_centrifuge"],
     # an incubation, or a hold at a stated temperature ("heat ... at 95 °C"), runs the device it is planned on
     "incubator": re.compile(r"incubat|cultur|\bheat|\bwarm|\bbak(?:e|ed|ing)\b|denatur|\bat\s+\d+(?:\.\d+)?\s?(?:°\s?C|℃|C\b)", re.I),
+    # "store the DNA at -20 °C" puts it into the cold store the planner calls a freezer or refrigerator
+    "freezer": re.compile(r"\bstor(?:e|ed|ing)\b|\bfreez|\bfroze", re.I),
+    "refrigerator": re.compile(r"\bstor(?:e|ed|ing)\b|\brefrigerat|\bfridge", re.I),
 }
 _UNLOADS = {"take_out_centrifuge": "centrifuge", "take_out_incubator": "incubator"}
 
@@ -576,11 +587,16 @@ _GENERIC_STATE_WORDS = frozenset(["most", "all", "been", "have", "has", "the", "
 
 def observed_in(observe: str, sentence: str) -> bool:
     """Does the sentence speak of the state a visual_state monitor waits for (a content word, by stem)?"""
-    words = [w for w in re.findall(r"[a-z]{4,}", observe.lower()) if w not in _GENERIC_STATE_WORDS]
+    low = sentence.lower()
+    if re.search(r"\bremoved\b", observe, re.I) and not _REMOVAL.search(low):
+        return False  # "wash buffer removed" after a sentence that adds the buffer and removes nothing
+    words = [w for w in re.findall(r"[a-z]{4,}", observe.lower()) if w not in _GENERIC_STATE_WORDS | {"removed"}]
     if not words:
         return True
-    low = sentence.lower()
     return any(w[:5] in low for w in words)
+
+
+_REMOVAL = re.compile(r"\b(?:remov|discard|aspirat|decant|pour(?:ed|ing)?\s+off|drain|suck|withdr[ae]w|pipet(?:te)?\s+off|tip\s+off)", re.I)
 
 
 def entailed_by(body: Mapping[str, Any], sentence: str) -> bool:
@@ -626,9 +642,12 @@ def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], l
             bodies = [a for a, n in zip(stage["subtasks"], owners[b], strict=True) if n == sub.number]
             sentence = _sentence_text(text, src)
             flagged = k < len(implied) and implied[k]
+            refused_before = len(problems)
             items = [it for a in bodies if ((stated := stated_by(a, sentence) and not flagged) or implicit_ok) and (it := faithful_item(
                 a, src, text, conventions, problems,
                 added_by=None if stated else ValueOrigin.by_convention("implicit_steps"))) is not None]
+            if len(problems) > refused_before:
+                items = []  # one line is one operation: its dispense without the refused aspirate would run half of it
             subs.append(replace(sub, items=tuple(items)))
         mon_text = block.monitor
         if [i.body for i in mon_items] != list(stage["monitor"]):
@@ -819,8 +838,8 @@ def attach_stated_values(blocks: list[Any], cond_sources: list[tuple[Span, ...]]
                 break  # the sentence's second choice of settings ("... or at 4 °C overnight"): not this program's
             value_kind = _FILLS.get(q.kind)
             if (value_kind is None or q.attributive or q.ambiguous or any(a < where[1] and where[0] < b for a, b in claimed)
-                    or not states_itself(q)):
-                continue
+                    or not states_itself(q) or q.bound in ("<", "<=")):
+                continue  # (an upper limit, "store for up to a week", says how long at most, not how long)
             value = _spelled(q, value_kind)
             if value is None:
                 continue
@@ -1068,6 +1087,14 @@ def _drop_invalid(items: list[dict[str, list[Item]]], warnings: list[str]) -> li
                 bad.setdefault((int(parts[1]), parts[2], int(parts[3])), v.message)
         if not bad:
             break
+        for (s, field_, i), reason in list(bad.items()):
+            # an aspirate and the dispense after it are one pipetting step: neither runs alone
+            subs = items[s]["subtasks"] if field_ == "subtasks" else []
+            action = subs[i].body.get("action") if i < len(subs) else None
+            partner = i + 1 if action == "aspirate" else i - 1 if action == "dispense" else None
+            if partner is not None and 0 <= partner < len(subs) and subs[partner].source == subs[i].source \
+                    and subs[partner].body.get("action") == ("dispense" if action == "aspirate" else "aspirate"):
+                bad.setdefault((s, field_, partner), f"its {action} was not emitted ({reason})")
         for (s, field_, i), reason in bad.items():
             item = items[s][field_][i]
             warnings.append(f"item not emitted (invalid): {reason}")
@@ -1196,7 +1223,8 @@ def sentence_units(text: str) -> list[Span]:
 
 def sentence_records(text: str, clause_units: Mapping[Span, list[str]], op_units: Mapping[Span, list[str]],
                      initial_span: Span | None, itemised: IntermediateParse,
-                     problems: list[tuple[tuple[Span, ...], str]]) -> list[dict[str, Any]]:
+                     problems: list[tuple[tuple[Span, ...], str]],
+                     unread_units: Mapping[Span, list[str]] | None = None) -> list[dict[str, Any]]:
     """One record per sentence unit (see the module docstring); mapped ones get their program
     pointers at ActSchema (`link_sentences`)."""
     # a resource check names what a step needs; it is no step: a sentence whose only items are
@@ -1214,7 +1242,9 @@ def sentence_records(text: str, clause_units: Mapping[Span, list[str]], op_units
             records.append(SentenceRecord(unit, SentenceStatus.NOT_UNDERSTOOD, reason=REFUSED + problem))
             continue
         if overlaps:
-            records.append(SentenceRecord(unit, SentenceStatus.MAPPED))
+            unread = [t for k, v in (unread_units or {}).items() if _overlap(unit, [k]) for t in v]
+            records.append(SentenceRecord(unit, SentenceStatus.MAPPED, unread=list(dict.fromkeys(unread)),
+                                          reason=f"partly mapped: {len(unread)} part(s) not read into a primitive" if unread else None))
             continue
         why = non_procedural_reason(body) or ("material or reagent list entry" if _overlap(unit, lists) else None)
         if why:

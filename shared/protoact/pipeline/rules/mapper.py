@@ -366,6 +366,20 @@ def rule_microscope(sub: Sub, state: MapperState) -> list[Action] | None:
     return out
 
 
+_SET_DOWN = re.compile(r"^Pick up (?:the )?(?P<obj>.+?) and set (?:it|them) down (?:on|onto|in|into|inside) (?:the )?(?P<place>.+?)\.$")
+
+
+def rule_pick_and_place(sub: Sub, state: MapperState) -> list[Action] | None:
+    """A solid set down somewhere ("place the tube on ice") -> pick_and_place(object, place)."""
+    m = _SET_DOWN.match(sub.text.strip())
+    if not m:
+        return None
+    obj, place = m.group("obj"), m.group("place")
+    state.locations[obj] = place
+    state.touch(obj)
+    return [{"action": "pick_and_place", "object": obj, "place": place}]
+
+
 def rule_move_vessel(sub: Sub, state: MapperState) -> list[Action] | None:
     """Moving a container (not a liquid) between places: transfer(object, source, target)."""
     low = sub.low
@@ -642,6 +656,7 @@ SUBTASK_RULES: tuple[tuple[str, Rule], ...] = (
     ("discard", rule_discard),
     ("add_and_resuspend", rule_add_and_resuspend),
     ("resuspend", rule_resuspend),
+    ("pick_and_place", rule_pick_and_place),
     ("move_vessel", rule_move_vessel),
     ("transfer_solid", rule_transfer_solid),
     ("transfer_liquid", rule_transfer_liquid),

@@ -231,11 +231,20 @@ class TransferSolid(Op, label="transfer_solid"):
     pass
 
 
+@dataclass(kw_only=True)
+class Place(Op, label="place"):
+    """A container or other solid set down somewhere ("place the tube on ice"); `obj` None: the
+    current container. `preposition` is the text's ("on", "in", "into")."""
+
+    place: str
+    preposition: str = "on"
+
+
 # the closed set of operations (the planner has one handler for each)
 OPERATION_CLASSES: tuple[type[Op], ...] = (
     Repeat, CycleStart, Cut, Count, Measure, Filter, RinseFilter, Wash, Centrifuge, DiscardSupernatant, TakeOut,
     DiscardSolid, RemoveMedium, ReplaceMedium, Add, Resuspend, Dilute, Shake, GradientDilution, Seed, Store,
-    AddToWells, Observe, DeviceRun, Incubated, ToStorage, Culture, Stand, TransferLiquid, TransferSolid)
+    AddToWells, Observe, DeviceRun, Incubated, ToStorage, Culture, Stand, TransferLiquid, TransferSolid, Place)
 
 
 OpRule = Callable[[Clause], list[Op] | None]
@@ -248,8 +257,12 @@ _OF = re.compile(r"(?:\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL|μl|ul|L)|(?:an?\s+)?(
                  r"\d+(?:\.\d+)?(?:/\d+)?\s+vol(?:ume)?s?)\s+(?:of\s+)", re.I)
 
 
+_END_POINT = re.compile(r"\b(?:until|till|so that|such that)\b.*$", re.I)
+
+
 def _liquid(c: Clause, after: str | None = None) -> str | None:
-    text = c.text
+    # "... until the beads are in a homogenous suspension" states an end point, not a liquid to add
+    text = _END_POINT.sub("", c.text)
     m = _OF.search(text)
     if m:
         return lx.liquid_after(text, m.end())
@@ -272,7 +285,7 @@ _rx = lru_cache(maxsize=None)(re.compile)  # cheaper per call than re.search's o
 
 
 def _has(c: Clause, pattern: str) -> bool:
-    return _rx(pattern).search(c.low) is not None
+    return _rx(pattern).search(c.verb_low) is not None
 
 
 # ------------------------------------------------------------------------------- recognisers
@@ -381,7 +394,9 @@ def op_wash(c: Clause) -> list[Op] | None:
 
 
 def op_centrifuge(c: Clause) -> list[Op] | None:
-    if not _has(c, r"\bcentrifug(?:e|ed|ation)\b(?!\s+tubes?)|\bspin\b|\bpellet the\b"):
+    # "pellet the cells", and "pellet" opening a clause that states a run ("pellet beads at 500 g")
+    pellet_run = _has(c, r"^(?:\w+ly\s+)?pellet\b") and (c.force or c.speed)
+    if not (_has(c, r"\bcentrifug(?:e|ed|ation)\b(?!\s+tubes?)|\bspin\b|\bpellet the\b") or pellet_run):
         return None
     if not (c.force or c.speed or c.duration):
         # "centrifuge the tube", "spin briefly at maximum speed", "give it a quick spin": a run whose
@@ -443,7 +458,7 @@ _NAMED_PRODUCT = re.compile(r"\b(?:[A-Z0-9][\w-]*\s+)*(?:Re-?[Ss]uspension|Resus
 def op_resuspend(c: Clause) -> list[Op] | None:
     if _NAMED_PRODUCT.search(c.text) and not re.search(r"resuspen", _NAMED_PRODUCT.sub("", c.text), re.I):
         return None
-    if not _has(c, r"resuspen|re-suspen|pipett\w* up and down|triturat|blow\w* (?:gently|repeatedly)|\bmix\w*\b.*\bby (?:gentle |repeated )?pipett|pipett\w* (?:gently |repeatedly )?to mix"):
+    if not _has(c, r"resuspen|re-suspen|pipet\w* up and down|triturat|blow\w* (?:gently|repeatedly)|\bmix\w*\b.*\bby (?:gentle |repeated )?pipet|pipet\w* (?:gently |repeatedly )?to mix"):
         return None
     liquid = _liquid(c) or _liquid(c, r"\bin\s+(?:fresh\s+)?")
     if liquid and not lx.is_liquid_word(liquid):
@@ -490,8 +505,9 @@ def op_dilute(c: Clause) -> list[Op] | None:
 
 
 def op_gradient(c: Clause) -> list[Op] | None:
-    # a density gradient (a centrifugation medium) is no concentration series of a test substance
-    if not _has(c, r"serial(?:ly)? dilut|(?<!density )gradient(?! centrifug| tube| fraction| medium)|series of concentrations"):
+    # a gradient by itself is most often a density gradient (sucrose, CsCl, Percoll layers: a
+    # centrifugation medium), no concentration series of a test substance: only a dilution series is
+    if not _has(c, r"serial(?:ly)? dilut|dilution series|gradient dilut|concentration gradient|series of concentrations"):
         return None
     if _has(c, r"\b(?:add|each well)\b"):
         return None
@@ -519,6 +535,21 @@ def op_store(c: Clause) -> list[Op] | None:
     for _, name in lx.containers(c.text):
         container = name
     return [Store(c, target=container or _conv.value("default_storage_vials"), volume=c.volume)]
+
+
+def op_store_at(c: Clause) -> list[Op] | None:
+    """rule store_at_temperature: "store the DNA at -20 °C" puts the sample into cold storage held at
+    that temperature. The text names no device, so the program's device stays unnamed; the planner
+    only needs to know it is a store that is not started. How long it may stay ("for up to a week")
+    is no wait."""
+    if not _has(c, r"^(?:\w+ly\s+)?(?:store|freeze)\b") or not c.temperature:
+        return None
+    degrees = _degrees(c.temperature)
+    if degrees > 10:
+        return None  # "store at room temperature": left on the bench, no device
+    named = _device_of(c)
+    device = named or ("freezer" if degrees < 0 else "refrigerator")
+    return [DeviceRun(c, device=device, vessel=lx.first_container(c.text), temp=c.temperature)]
 
 
 def op_add_to_wells(c: Clause) -> list[Op] | None:
@@ -638,15 +669,45 @@ def op_transfer_solid(c: Clause) -> list[Op] | None:
         return None
     if not any(re.search(rf"\b{w}\b", c.low) for w in lx.TISSUE_WORDS):
         return None
-    m = re.search(r"\b(?:transfer|move|place|put)\s+(?:the\s+)?(.+?)(?:\s+(?:from|into|to|onto|in|with|using|by)\b|[,.]|$)", c.text, re.I)
+    m = re.search(r"\b(?:transfer|move|place|put)\s+(?:the\s+)?(.+?)(?:\s+(?:from|into|to|onto|on|in|with|using|by|at|for)\b|[,.]|$)", c.text, re.I)
+    if m and lx.first_container(m.group(1)):
+        return None  # "place the sample tube on ice" moves a container (op_place), not tissue
     return [TransferSolid(c, obj=lx.clean_name(m.group(1)) if m else SOLID_PIECES, vessel=lx.container_after(c.text, ("from",)),
                target=_target(c))]
+
+
+_PLACE = re.compile(r"^(?:\w+ly\s+)?(?:place|put|set|stand|return)\s+(?:(?P<obj>(?:the|a|an|each|all|your|both)?\s*[^,;]*?)\s+)??"
+                    r"(?P<prep>on|onto|in|into|inside)\s+(?P<place>[^,;]+?)(?=\s+(?:for|at|until|till|to|and|with|while|so|before|after|"
+                    r"overnight|immediately)\b|[,;.]|$)", re.I)
+_NOT_A_PLACE = re.compile(r"^(?:the\s+)?(?:dark|darkness|light|order|turn|place|position|advance|use|case|parallel|duplicate|"
+                          r"triplicate|total|addition|each|every|between|half|series)\b", re.I)
+
+
+def op_place(c: Clause) -> list[Op] | None:
+    """rule place_object: "place the tube on ice", "put the column into a new tube": a container or
+    other solid is picked up and set down. Nothing liquid is placed ("place 1 mL of medium in the
+    dish" is an addition), and "in the dark" or "in order" is no place."""
+    m = _PLACE.match(c.text.strip())
+    if not m or _NOT_A_PLACE.match(m.group("place")):
+        return None
+    obj = (m.group("obj") or "").strip()
+    if obj and (_OF.search(obj) or q.find_volume(obj) or lx.is_liquid_word(obj.split()[-1])):
+        return None
+    if obj.lower() in ("it", "them", "this", "these", "samples", "the samples", "sample", "the sample"):
+        obj = ""
+    place = lx.clean_name(m.group("place"))
+    if not place or not re.search(r"[a-z]{2,}", place, re.I):
+        return None
+    if lx.devices(place) or re.search(r"\b(?:incubator|centrifuge|rotor)\b", place, re.I):
+        return None  # into a device: loading it is part of that device's run (its own rules)
+    obj = re.sub(r"\s+back$", "", obj)
+    return [Place(c, obj=lx.clean_name(obj) if obj else None, place=place, preposition=m.group("prep").lower())]
 
 
 def op_transfer_liquid(c: Clause) -> list[Op] | None:
     if not _has(c, r"\b(?:transfer|collect|move|pour|harvest)\b"):
         return None
-    if not _has(c, r"suspension|supernatant|liquid|mixture|filtrate|cells|digest|contents|solution|layer|particles"):
+    if not _has(c, r"suspension|supernatant|liquid|mixture|filtrate|cells|digest|contents|solution|layer|particles|everything"):
         # "move them into a dish" right after resuspending: the cells
         if not (_has(c, r"^(?:transfer|move)\s+(?:them|it)\b") and _target(c)):
             return None
@@ -789,7 +850,7 @@ def op_shake(c: Clause) -> list[Op] | None:
     """Shaking, swirling, vortexing, inverting or flicking a closed vessel ("mix by inverting"). A
     "mix" that names amounts of liquids combines them (an addition), and mixing by pipetting is a
     resuspension: neither is a shake."""
-    if not _has(c, r"\b(?:shake|swirl|rock|agitate|mix gently|gently mix|tilt|vortex\w*|invert\w*|flick\w*)\b"):
+    if not _has(c, r"\b(?:shake|swirl\w*|rock|rocking|agitat\w*|mix gently|gently mix|tilt|vortex\w*|invert\w*|flick\w*)\b"):
         if not _has(c, r"^(?:\w+\s+)?mix(?:es|ed|ing)?\b") or c.volume or _has(c, r"pipett|following|together|with\b|and\b.*\binto\b"):
             return None
     if _has(c, r"\b(?:vortex\w*|shak\w*)\s+(?:table|platform|mixer)\b|\bon\s+(?:a|the)\s+(?:vortex|shaker)\b.*\bfor\b") and not c.duration:
@@ -815,6 +876,7 @@ OPERATION_RULES: tuple[tuple[str, OpRule], ...] = (
     ("dilute", op_dilute),
     ("seed", op_seed),
     ("store", op_store),
+    ("store_at", op_store_at),
     ("add_to_wells", op_add_to_wells),
     ("to_storage", op_to_storage),
     ("transfer_first", lambda c: op_transfer_liquid(c) if _has(c, r"^(?:transfer|collect|move|pour)\b") else None),
@@ -824,6 +886,7 @@ OPERATION_RULES: tuple[tuple[str, OpRule], ...] = (
     ("observe", op_observe),
     ("device_run", op_device_run),
     ("transfer_solid", op_transfer_solid),
+    ("place", op_place),
     ("transfer_liquid", op_transfer_liquid),
     ("add", op_add),
     ("stop_digestion", op_stop_digestion),

@@ -177,6 +177,10 @@ def cut(obj: str, size: str) -> str:
     return f"Use surgical scissors to cut {_the(obj)} into pieces of approximately {size.replace('mm', ' mm')}."
 
 
+def set_down(obj: str, preposition: str, place: str) -> str:
+    return f"Pick up {_the(obj)} and set {'them' if obj.endswith('s') else 'it'} down {preposition} {_the(place)}."
+
+
 def transfer_solid(obj: str, source: str | None, target: str) -> str:
     src = f" from {_the(source)}" if source else ""
     return f"Use forceps to transfer {_the(obj)}{src} into {_the(target)}."

@@ -62,6 +62,7 @@ from protoact.pipeline.rules.operations import (
     Stand,
     Store,
     TakeOut,
+    Place,
     ToStorage,
     TransferLiquid,
     TransferSolid,
@@ -240,7 +241,10 @@ class Planner:
         tube = "centrifuge tube" if self.world.tube_count == 0 else "new centrifuge tube"
         self.world.tube_count += 1
         what = "cell suspension"
+        # a convention: the text spins what it has; moving it into a centrifuge tube first is not stated
+        implied, self.implied = self.implied, True
         self.emit(ph.transfer_suspension(what, self.world.vessel, tube), containers=(tube,))
+        self.implied = implied
         self.world.vessel = tube
         self.world.in_tube = True
         return tube
@@ -649,6 +653,12 @@ def _transfer_solid(p: Planner, op: TransferSolid, s: Step) -> None:
     target = op.target or p.world.vessel
     p.emit(ph.transfer_solid(op.obj or SOLID_PIECES, op.vessel, target), containers=(target,))
     p.set_vessel(target)
+
+
+@handles(Place)
+def _place(p: Planner, op: Place, s: Step) -> None:
+    obj = p.resolve_container(op.obj) if op.obj and lx.first_container(op.obj) else (op.obj or p.world.vessel)
+    p.emit(ph.set_down(obj, op.preposition, op.place), containers=(obj,) if lx.first_container(obj) else ())
 
 
 @handles(DiscardSolid)

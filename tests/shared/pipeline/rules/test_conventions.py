@@ -137,7 +137,8 @@ def test_preset_device_is_started_waited_and_emptied():
     assert "The cell-thawing device cycle has been completed." in text
     acts = actions("1. Remove the cryovial from the liquid-nitrogen tank and place it in a cell-thawing device. "
                    "After the thawing cycle is complete, centrifuge at 300 × g for 5 min.")
-    assert acts[:5] == ["put_into_device", "start_device", "take_out_device", "transfer_liquid", "put_into_centrifuge"]
+    # taken from the tank and put into the device in one move (a transfer naming both), then run
+    assert acts[:5] == ["transfer", "start_device", "take_out_device", "transfer_liquid", "put_into_centrifuge"]
     assert "cell_storage" not in acts
 
 

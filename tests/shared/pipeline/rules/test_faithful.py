@@ -82,11 +82,15 @@ def test_headings_lists_tables_notes_and_alternatives_are_not_procedural():
     assert not any(tuple(alt["span"]) == tuple(src) for t in rec["trace"] for src in t["source"])
     wash = next(s for t, s in by_text.items() if t.startswith("2. Wash"))
     assert wash["status"] == "mapped"
-    # The prose sentence is read (its spin and discard are items), but the planner's transfer there has
-    # source and destination swapped, which the safety review refuses: the sentence says so.
+    # The prose sentence is read: the cells go into the 15 mL tube, which is spun and emptied of its
+    # supernatant (the planner's own move into "a centrifuge tube" is a convention, not stated, and
+    # with conventions off it is not emitted, so no transfer runs the wrong way)
     prose = next(s for t, s in by_text.items() if t.startswith("The detached cells"))
-    assert prose["status"] == "not_understood" and "swapped" in prose["reason"]
-    assert prose["items"]
+    assert prose["status"] == "mapped" and prose["items"]
+    bodies = [b for _e, b in _values(rec)]
+    assert {"action": "put_into_centrifuge", "object": "15 mL tube"} in bodies
+    assert [b for b in bodies if b.get("action") == "transfer_liquid"] == [
+        {"action": "transfer_liquid", "source": "T75 flask", "target": "15 mL tube"}]
 
 
 @pytest.mark.parametrize("conventions", ["none", "biop2e"])
@@ -629,3 +633,63 @@ def test_a_brief_spin_at_a_symbolic_speed_is_a_run_with_that_speed():
     rec = record("1. Spin the tube briefly at maximum speed.\n")
     spin = next(b for _e, b in _values(rec) if b.get("action") == "set_centrifuge")
     assert spin["speed"] == "maximum speed" and spin["time"] == "appropriate time"  # no time is made up
+
+
+def test_an_addition_joined_to_a_spin_by_and_is_both_and_states_no_removal():
+    rec = record("1. Pipette 150 µL of rinse buffer onto the column and spin for 1 minute at 12,000 x g.\n"
+                 "2. Centrifuge the column again.\n")
+    actions = [b["action"] for _e, b in _values(rec) if "action" in b]
+    assert actions[:2] == ["aspirate", "dispense"] and "set_centrifuge" in actions, actions
+    assert not any("removed" in str(b.get("observe", "")) for _e, b in _values(rec))
+    text = "1. Pipette 150 µL of rinse buffer onto the column and spin for 1 minute at 12,000 x g.\n"
+    start = next(e for e, b in _values(record(text + "2. Centrifuge the column again.\n")) if b.get("action") == "start_device")
+    assert start["values"]["device"]["span"][1] <= len(text)  # "spin" names it in its own sentence, not step 2
+
+
+@pytest.mark.parametrize("step, not_wanted", [
+    ("Add 300 µL of lysis buffer to the resuspended pellet.", "resuspension"),
+    ("Incubate the resuspended beads for 3 minutes at room temperature.", "resuspension"),
+    ("Incubate the slides with 0.3% Triton diluted in PBS for 20 minutes.", "cell_dilution"),
+])
+def test_a_participle_that_describes_a_thing_is_no_operation(step, not_wanted):
+    assert not_wanted not in _actions(record(f"1. {step}\n"))
+
+
+def test_pellet_opening_a_clause_with_a_force_is_a_spin_before_the_discard():
+    actions = _actions(record("1. Pellet the beads at 400 g for 45 seconds and discard the supernatant.\n"))
+    assert actions.index("set_centrifuge") < actions.index("discard_supernatant"), actions
+
+
+@pytest.mark.parametrize("step", ["Add the cap to the tube.", "Add 2.5 g of agarose to the bottle."])
+def test_a_solid_or_weighed_thing_is_never_pipetted_and_the_line_goes_whole(step):
+    rec = record(f"1. {step}\n")
+    assert not {"aspirate", "dispense"} & set(_actions(rec))
+    assert rec["sentences"][0]["status"] == "not_understood"
+
+
+def test_store_at_a_cold_temperature_is_a_cold_store_with_no_invented_device_or_time():
+    rec = record("1. Store the eluted plasmid at -20 °C for up to three months.\n")
+    bodies = [b for _e, b in _values(rec) if "action" in b]
+    assert [b["action"] for b in bodies] == ["put_into_device", "set_device"]
+    assert bodies[1] == {"action": "set_device", "device": faithful.UNNAMED_DEVICE, "temp": "-20℃"}  # an upper limit is no time
+
+
+def test_placing_a_container_somewhere_is_pick_and_place_and_a_liquid_is_not():
+    rec = record("1. Place the sample tube on ice for 3 minutes.\n")
+    assert {"action": "pick_and_place", "object": "sample tube", "place": "ice"} in [b for _e, b in _values(rec)]
+    assert {"type": "wait_time", "time": "3min", "temp": "on ice"} in [b for _e, b in _values(rec)]
+    assert "pick_and_place" not in _actions(record("1. Place 4 mL of medium into the dish.\n"))
+    assert "pick_and_place" not in _actions(record("1. Place the plate in the dark for 15 minutes.\n"))
+
+
+def test_a_sentence_with_a_part_no_operation_was_read_from_says_so():
+    rec = record("1. Take 2 mL of the starter culture and centrifuge at 9,000 x g for 3 minutes.\n")
+    s = rec["sentences"][0]
+    assert s["status"] == "mapped" and s["unread"] == ["Take 2 mL of the starter culture"]
+    assert "partly mapped" in s["reason"]
+    assert "unread" not in record("1. Centrifuge at 9,000 x g for 3 minutes.\n")["sentences"][0]
+
+
+def test_the_sentence_own_container_is_kept_when_the_planner_names_it_longer():
+    rec = record("1. Add 6 mL of medium to the dish.\n")
+    assert {"action": "dispense", "place": "dish", "amount": "6mL"} in [b for _e, b in _values(rec)]
