@@ -82,7 +82,8 @@ def _container_as_liquid(action: str, body: Mapping[str, Any]) -> str | None:
     return None
 
 
-_MASS = re.compile(r"(?<![\w.])\d+(?:\.\d+)?\s?(?:g|mg|µg|μg|ug|ng|kg)\b")
+# a mass, not a concentration ("100 µg/mL proteinase K" is a liquid)
+_MASS = re.compile(r"(?<![\w./-])\d+(?:\.\d+)?\s?(?:g|mg|µg|μg|ug|ng|kg)\b(?!\s?/)")
 
 
 # --- discarding ----------------------------------------------------------------------------------

@@ -518,7 +518,7 @@ _STATES = {
     "pick_and_place": r"pick|place|put|move|transfer",
     "transfer": r"transfer|move|place|put|return|bring|take|remove|carry",
     "repeat": r"repeat|again|times|twice|thrice|washes|rinses|each",
-    "shake": r"shak|swirl|rock|tilt|agitat|mix|invert|tap|vortex|flick",
+    "shake": r"shak|swirl|rock|tilt|agitat|mix|invert|tap|vortex|flick|rotat",
     "aspirate": r"aspirat|pipet|add|transfer|remov|wash|rins|resuspend|collect|withdraw|draw|take up|dilut|replac|chang|"
                 r"supplement|fill|dispens|load|seed|plate|neutrali|stop|cover|layer|apply|pour",
     "dispense": r"dispens|pipet|add|transfer|wash|rins|resuspend|collect|discard|dilut|replac|chang|supplement|fill|"

@@ -380,15 +380,15 @@ def op_wash(c: Clause) -> list[Op] | None:
     if _has(c, r"has been washed|have been washed|washed and"):
         return None
     liquid = _liquid(c, r"\bwith\s+") or _liquid(c, r"\bin\s+")
-    if liquid and re.match(r"(?:once|twice|\d)", liquid):
-        liquid = None
+    if liquid and re.match(r"(?:once|twice|thrice|\d+\s*(?:x|×|times)\b|\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|L)\b)", liquid):
+        liquid = None  # a count or a bare volume, not a liquid ("70% ethanol" is one)
     if liquid:
         liquid = re.sub(r"\s+(?:once|twice|thrice|\w+ times)$", "", liquid)
         liquid = re.sub(r"^(?:\d+(?:\.\d+)?\s*(?:mL|μL)\s+of\s+)", "", liquid)
     m = re.search(r"\b(?:wash|rinse)\w*\s+(?:the\s+)?(.+?)(?:\s+(?:with|in|using|once|twice|three|two|\d)\b|[,.]|$)", c.text, re.I)
     washed = lx.clean_name(m.group(1)) if m else None
     vessel = lx.first_container(c.text)
-    by_centrifuge = _has(c, r"centrifug")
+    by_centrifuge = _has(c, r"centrifug|microfug|\bspin(?:ning)?\b")
     return [Wash(c, liquid=liquid, volume=c.volume, vessel=vessel, obj=washed,
                  times=c.times or 1, centrifuge=by_centrifuge)]
 
@@ -850,7 +850,7 @@ def op_shake(c: Clause) -> list[Op] | None:
     """Shaking, swirling, vortexing, inverting or flicking a closed vessel ("mix by inverting"). A
     "mix" that names amounts of liquids combines them (an addition), and mixing by pipetting is a
     resuspension: neither is a shake."""
-    if not _has(c, r"\b(?:shake|swirl\w*|rock|rocking|agitat\w*|mix gently|gently mix|tilt|vortex\w*|invert\w*|flick\w*)\b"):
+    if not _has(c, r"\b(?:shake|swirl\w*|rock|rocking|agitat\w*|mix gently|gently mix|tilt|vortex\w*|invert\w*|flick\w*)\b|^(?:\w+ly\s+)?rotat\w*\b"):
         if not _has(c, r"^(?:\w+\s+)?mix(?:es|ed|ing)?\b") or c.volume or _has(c, r"pipett|following|together|with\b|and\b.*\binto\b"):
             return None
     if _has(c, r"\b(?:vortex\w*|shak\w*)\s+(?:table|platform|mixer)\b|\bon\s+(?:a|the)\s+(?:vortex|shaker)\b.*\bfor\b") and not c.duration:
@@ -908,6 +908,12 @@ def merge_device_settings(ops: list[Op]) -> list[Op]:
             prev.temp = prev.temp or op.temp
             prev.time = prev.time or op.time
             prev.speed = prev.speed or op.clause.speed
+            continue
+        # "place the tubes on a rotator and rotate at 4 °C overnight": the agitation is the run of the
+        # device just loaded, with that clause's settings
+        if (isinstance(prev, DeviceRun) and isinstance(op, Shake) and op.clause.step == prev.clause.step
+                and not (prev.time or prev.temp or prev.speed) and (op.clause.duration or op.clause.temperature or op.clause.speed)):
+            prev.temp, prev.time, prev.speed = op.clause.temperature, op.clause.duration, op.clause.speed
             continue
         out.append(op)
     return out

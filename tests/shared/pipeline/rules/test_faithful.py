@@ -693,3 +693,21 @@ def test_a_sentence_with_a_part_no_operation_was_read_from_says_so():
 def test_the_sentence_own_container_is_kept_when_the_planner_names_it_longer():
     rec = record("1. Add 6 mL of medium to the dish.\n")
     assert {"action": "dispense", "place": "dish", "amount": "6mL"} in [b for _e, b in _values(rec)]
+
+
+def test_rotating_on_a_loaded_rotator_is_that_device_run_with_its_settings():
+    rec = record("1. Put the tubes on a tube rotator and rotate them at 4 °C for 2 hours.\n")
+    setting = next(b for _e, b in _values(rec) if b.get("action") == "set_device")
+    assert setting == {"action": "set_device", "device": "rotator", "temp": "4℃", "time": "2h"}
+
+
+def test_a_wash_in_the_microfuge_names_its_liquid_and_spins():
+    rec = record("1. Wash the pellet twice with 250 µL of 80% ethanol in the microfuge for 3 min at 4 °C.\n")
+    bodies = [b for _e, b in _values(rec)]
+    assert {"action": "aspirate", "object": "80% ethanol", "amount": "250μL"} in bodies
+    assert "put_into_centrifuge" in _actions(rec)
+
+
+def test_a_concentration_in_a_liquid_name_is_no_weighed_solid():
+    rec = record("1. Add 1 mL of lysis buffer holding 200 µg/mL proteinase K to the tube.\n")
+    assert "aspirate" in _actions(rec) and rec["sentences"][0]["status"] == "mapped"
