@@ -146,6 +146,7 @@ def _rules_run(text: str) -> _Run:
         for span in clause.source:
             clause_units.setdefault(span, []).append(clause.text)
         if clause.source and (faithful.is_aside(" ".join(text[a:b] for a, b in clause.source))
+                              or all(text[a:b].lstrip().startswith("#") for a, b in clause.source)  # a markdown heading
                               or all(any(a < e and s < b for s, e in lists) for a, b in clause.source)
                               or faithful.is_prohibition(clause.text)):
             continue  # a note, warning, optional branch or materials list: recorded as not_procedural, not planned

@@ -29,7 +29,8 @@ _CLAUSE_SPLIT = re.compile(
     # rule learned_clause_verbs: the verbs that open a coordinated clause in the WLP training split
     # ("... and spin for 1 min", "..., vortex"), and the capitalised ones that open an instruction whose
     # full stop is missing ("... the trypsin Centrifuge at 500 rpm"); see protoact.nlp.verbs
-    r"|(?:\s+and|,)\s+(?=(?:" + "|".join(sorted(coordinated_verbs(), key=len, reverse=True)) + r")\b(?![-/]))"
+    # (with their past participles, "... into a tube and centrifuged at 50 x g", in passive prose)
+    r"|(?:\s+and|,)\s+(?=(?:" + "|".join(sorted(coordinated_verbs(), key=len, reverse=True)) + r")(?:e?d)?\b(?![-/]))"
     r"|(?<=[a-z0-9)%])\s+(?=(?-i:(?:" + "|".join(w.capitalize() for w in sorted(run_on_verbs(), key=len, reverse=True)) + r"))\b(?![-/]))",
     re.I)
 
@@ -200,6 +201,9 @@ _SHORTHAND = (
     (re.compile(r"\b((?:aspirat|discard|remov|decant|collect|transfer|pour)\w*(?:\s+off)?(?:\s+the)?\s+)sup(?:e|t|n)?\b(?!\.)", re.I),
      r"\1supernatant"),
     (re.compile(r"\b([Rr])esusp\b\.?"), r"\1esuspend"),
+    # "+ 250 µl buffer, invert" in bench notes: a plus opening a step or clause adds what follows
+    (re.compile(r"(?:(?<=^)|(?<=[.;,:)]\s)|(?<=\n))\s*\+\s*(?=\d)"), "add "),
+    (re.compile(r"\btip\s+off\b", re.I), "pour off"),
 )
 _ABBREV_DOT = {"sup": "supernatant", "supt": "supernatant", "supn": "supernatant", "susp": "suspension",
                "calc": "calculate", "soln": "solution", "approx": "approximately", "conc": "concentration",

@@ -39,6 +39,7 @@ from protoact.action_space import validate_program
 from protoact.action_space.spec import load_action_space
 from protoact.ir import IntermediateParse, IRBlock
 from protoact.pipeline.rules import lexicon as lx
+from protoact.pipeline.rules.clauses import expand_shorthand
 from protoact.pipeline.rules.quantities import alternative_start, states_itself
 from protoact.provenance import Item, Origin, SentenceRecord, SentenceStatus, Span, ValueOrigin, trace_entry
 from protoact.quantities import Kind, Quantity, find_quantities
@@ -217,9 +218,15 @@ _WORD = re.compile(r"[A-Za-z][A-Za-z0-9-]{2,}")
 _REPEAT_WORD = re.compile(r"\b(?:repeat\w*|again|times|twice|thrice|washes|rinses)\b", re.I)
 
 
+_CODE_NAME = re.compile(r"[A-Za-z][A-Za-z0-9]{0,2}")  # a kit buffer's code ("PE", "P1"), never a quantity
+
+
 @_memo_by_spans
 def _find_words(written: str, text: str, spans: Iterable[Span]) -> Span | None:
     words = [w for w in _WORD.findall(written) if w.lower() not in _STOP]
+    if not words and _CODE_NAME.fullmatch(written.strip()):  # a short code name ("PE", "EB") is found as written
+        pattern = re.compile(rf"(?<![\w-]){re.escape(written.strip())}(?![\w-])")
+        return next(((m.start(), m.end()) for a, b in spans if (m := pattern.search(text, a, b))), None)
     for word in reversed(words):  # the head noun is usually last
         stem = re.escape(word[:-1] if word.lower().endswith("s") and len(word) > 4 else word)
         pattern = re.compile(r"\b" + stem + r"(?:s|es)?\b", re.I)
@@ -378,7 +385,10 @@ def _head_named(written: str, text: str) -> bool:
     other word of the name somewhere (a planner's "culture medium to prepare a concentration
     gradient" is not named by a text that says only "gradient")?"""
     words = [w for w in _WORD.findall(written) if w.lower() not in _STOP]
-    if not words or _find_words(words[-1], text, [(0, len(text))]) is None:
+    if not words:  # a short code name ("PE", "P1", "EB"): the text writes it as it is
+        name = written.strip()
+        return bool(_CODE_NAME.fullmatch(name)) and re.search(rf"(?<![\w-]){re.escape(name)}(?![\w-])", text) is not None
+    if _find_words(words[-1], text, [(0, len(text))]) is None:
         return False
     return _words_occur(words[:-1], text)
 
@@ -582,6 +592,9 @@ def _operates(device: str, sentence: str) -> bool:
     return bool(device) and re.search(rf"\b{re.escape(device)}", sentence, re.I) is not None
 
 
+_REMOVALS = frozenset({"discard_supernatant", "discard_medium", "transfer_liquid", "filter_cell_suspension", "cell_storage"})
+_REMOVED_STATE = re.compile(r"\bremoved\b", re.I)
+
 _GENERIC_STATE_WORDS = frozenset(["most", "all", "been", "have", "has", "the", "and", "with", "from", "into", "cells", "cell", "previous", "subtasks", "completed", "complete", "done", "ready", "state", "steps", "step"])
 
 
@@ -627,10 +640,13 @@ def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], l
         all_src = tuple(dict.fromkeys([*cond_src, *(s for src in sub_srcs for s in src)]))
         mon_items = []
         implicit_ok = "implicit_steps" in conv.SETS.get(conventions, ())
+        removed_before = b > 0 and any(it.body.get("action") in _REMOVALS for sub in blocks[-1].subtasks for it in sub.items or ())
         for m in stage["monitor"]:
             src = all_src if m.get("type") == "resource_ready" or not cond_src else tuple(cond_src)
             if not implicit_ok and m.get("type") == "visual_state" and not observed_in(str(m.get("observe") or ""), _sentence_text(text, src)):
                 continue  # the state that follows a step the text leaves implicit (e.g. "supernatant removed" after a bare spin)
+            if not implicit_ok and m.get("type") == "visual_state" and _REMOVED_STATE.search(str(m.get("observe") or "")) and not removed_before:
+                continue  # "flowthrough removed" when the removal itself was not emitted: the state would wait for nothing
             if not implicit_ok and m.get("type") == "visual_state" and not _state_names_stated(str(m.get("observe") or ""), text):
                 continue  # a state described with things the text never names ("the cell suspension in the new tube")
             item = faithful_item(m, src, text, conventions, problems)
@@ -640,7 +656,9 @@ def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], l
         for k, sub in enumerate(block.subtasks):
             src = sub_srcs[k] if k < len(sub_srcs) else ()
             bodies = [a for a, n in zip(stage["subtasks"], owners[b], strict=True) if n == sub.number]
-            sentence = _sentence_text(text, src)
+            # the sentence as the clause reader saw it: bench shorthand ("tip off sup", "+ 250 µl")
+            # states its operation in the expanded words
+            sentence = expand_shorthand(_sentence_text(text, src))
             flagged = k < len(implied) and implied[k]
             refused_before = len(problems)
             items = [it for a in bodies if ((stated := stated_by(a, sentence) and not flagged) or implicit_ok) and (it := faithful_item(
@@ -1142,7 +1160,8 @@ def audit(items: list[dict[str, list[Item]]], conventions: str, warnings: list[s
 
 # ------------------------------------------------------------------------------- sentences
 _HEADING_END = re.compile(r":\s*$")
-_NOTE = re.compile(r"^\W*(?:notes?|caution|warning|tips?|important|critical|attention|pause point|troubleshooting|hint|"
+# ("tip" only as a label, "Tip: ...": "tip off the supernatant" is a step)
+_NOTE = re.compile(r"^\W*(?:notes?|caution|warning|tips?(?=\s*[:\-–—])|important|critical|attention|pause point|troubleshooting|hint|"
                    r"safety|n\.?b\.?)\b", re.I)
 _OPTIONAL = re.compile(r"\b(?:alternative(?:ly)?|optional(?:ly)?|if (?:desired|needed|necessary|required|preferred)|"
                        r"or instead|you (?:may|can|could)|can also be|may also be|may be (?:used|substituted))\b", re.I)

@@ -395,7 +395,7 @@ def op_wash(c: Clause) -> list[Op] | None:
 
 def op_centrifuge(c: Clause) -> list[Op] | None:
     # "pellet the cells", and "pellet" opening a clause that states a run ("pellet beads at 500 g")
-    pellet_run = _has(c, r"^(?:\w+ly\s+)?pellet\b") and (c.force or c.speed)
+    pellet_run = _has(c, r"^(?:\w+ly\s+)?pellet\b") and (c.force or c.speed or c.duration)
     if not (_has(c, r"\bcentrifug(?:e|ed|ation)\b(?!\s+tubes?)|\bspin\b|\bpellet the\b") or pellet_run):
         return None
     if not (c.force or c.speed or c.duration):
@@ -461,7 +461,9 @@ def op_resuspend(c: Clause) -> list[Op] | None:
     if not _has(c, r"resuspen|re-suspen|pipet\w* up and down|triturat|blow\w* (?:gently|repeatedly)|\bmix\w*\b.*\bby (?:gentle |repeated )?pipet|pipet\w* (?:gently |repeatedly )?to mix"):
         return None
     liquid = _liquid(c) or _liquid(c, r"\bin\s+(?:fresh\s+)?")
-    if liquid and not lx.is_liquid_word(liquid):
+    # a name after a measured volume ("in 250 µL of P1") is a liquid whatever the name; a bare name
+    # must read as one ("in the tube" is none)
+    if liquid and not lx.is_liquid_word(liquid) and not (_OF.search(c.text) and re.match(r"[A-Za-z0-9]", liquid)):
         liquid = None
     ops = []
     if liquid:

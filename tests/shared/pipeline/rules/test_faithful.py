@@ -711,3 +711,38 @@ def test_a_wash_in_the_microfuge_names_its_liquid_and_spins():
 def test_a_concentration_in_a_liquid_name_is_no_weighed_solid():
     rec = record("1. Add 1 mL of lysis buffer holding 200 µg/mL proteinase K to the tube.\n")
     assert "aspirate" in _actions(rec) and rec["sentences"][0]["status"] == "mapped"
+
+
+BENCH_NOTES = """Miniprep, quick notes
+
+1) Pellet 3 ml of the overnight culture, 2 min 13k.
+2) Tip off sup. Resusp pellet in 200 ul P1, vortex till no clumps.
+3) + 200 ul P2, invert 5x.
+4) Wash w/ 700 ul PE, spin 1 min, discard FT.
+"""
+
+
+def test_bench_notes_shorthand_is_read_with_its_kit_buffers():
+    rec = record(BENCH_NOTES)
+    bodies = [b for _e, b in _values(rec)]
+    actions = [b.get("action") for b in bodies if "action" in b]
+    assert actions[0] == "put_into_centrifuge"  # "pellet ..., 2 min" is a spin (its "13k" is no unit: no setting)
+    assert "set_centrifuge" not in actions
+    assert actions.index("discard_supernatant") < actions.index("resuspension")  # "tip off sup."
+    for code, volume in (("P1", "200μL"), ("P2", "200μL"), ("PE", "700μL")):
+        assert {"action": "aspirate", "object": code, "amount": volume} in bodies
+    # no "FT removed" state for a discard that is not in the program
+    removed = [b for b in bodies if "removed" in str(b.get("observe", ""))]
+    assert not removed or "discard_supernatant" in actions
+
+
+def test_passive_prose_coordinated_participle_is_its_own_step():
+    rec = record("The digest was passed through a 70 µm strainer into a 50 ml tube and centrifuged at 60 x g for 4 minutes at 4 °C.\n")
+    actions = _actions(rec)
+    assert "filter_cell_suspension" in actions and "set_centrifuge" in actions, actions
+
+
+def test_a_markdown_heading_is_never_planned():
+    rec = record("## Seeding a 12-well plate\n\n1. Aspirate the medium from the flask.\n")
+    assert "cell_seed" not in _actions(rec)
+    assert rec["sentences"][0]["status"] == "not_procedural"
