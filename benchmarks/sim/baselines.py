@@ -70,12 +70,12 @@ def main() -> None:
     print("|---|" + "---|" * (len(tasks) + 1))
     ok_all = True
     for name in names:
-        rates = [done[(name, t)]["success_rate"] if (name, t) in done else None for t in tasks]
+        rates = [done[(name, t)]["success_rate"] if (name, t) in done and name in per_task[t] else None for t in tasks]
         given = [r for r in rates if r is not None]
         ok = all(r >= 0.95 for r in given) if name == "expert" else all(r <= 0.02 for r in given)
         ok_all &= ok
         print(f"| {name} | " + " | ".join("-" if r is None else f"{100 * r:.0f}%" for r in rates) + f" | {'yes' if ok else 'NO'} |")
-    errors = {n: sum(done[(n, t)]["error"] for t in tasks if (n, t) in done) for n in names}
+    errors = {n: sum(done[(n, t)]["error"] for t in tasks if (n, t) in done and n in per_task[t]) for n in names}
     print(f"\nerrored episodes: {errors}")
     print(f"all targets met: {ok_all}; wall time {time.perf_counter() - t0:.0f}s")
 

@@ -102,12 +102,13 @@ class OffsetExpert(ScriptedPolicy):
 # tube is 17 mm wide with its cap 60 mm up, the dish 60 mm across, the handle bar 14 mm thick)
 DEFAULT_OFFSETS = ((0.04, 0.0, 0.0), (-0.04, 0.0, 0.0), (0.0, 0.0, 0.06))
 # An offset is a miss only across the way the hand meets the object. The tube and the dish are
-# taken from above, so +-x and +z miss them. The hand meets the lid's handle bar moving along +x
-# with the bar between its pads: aiming 4 cm beyond the bar only takes it deeper between the pads,
-# which is still a grasp, so the lid tasks aim short, high and low instead.
+# taken from above, so +-x and +z miss them. On the closed lid (lid_open) the hand meets the handle
+# bar moving along +x with the bar between its pads: aiming 4 cm beyond the bar only takes it deeper
+# between the pads, which is still a grasp, so lid_open aims short, high and low instead. With the
+# lid open (lid_close) the approach is rotated with the lid: aiming 4 cm low there still grasped the
+# bar in 100 of 100 resets (not a miss), while +-x and 6 cm high miss it, so lid_close keeps those.
 TASK_OFFSETS = {
     "lid_open": ((-0.04, 0.0, 0.0), (0.0, 0.0, 0.06), (0.0, 0.0, -0.04)),
-    "lid_close": ((-0.04, 0.0, 0.0), (0.0, 0.0, 0.06), (0.0, 0.0, -0.04)),
 }
 
 

@@ -306,6 +306,31 @@ def _cells(line: str) -> list[str]:
     return [c.strip() for c in line.strip().strip("|").split("|")]
 
 
+_VOLUME_HEADER = re.compile(r"^(?:volume|vol\.?|amount|quantity)(?:\s*\(.*\))?$", re.I)
+# the verb (with its preposition) that a liquid's amount follows: "Rinse with" + "3 mL of DPBS"
+_LIQUID_VERB_HEAD = re.compile(r"^\s*((?:add|aspirate|remove|dispense|transfer|pipette|pipet|seed|plate|pour|load|layer|"
+                               r"(?:rinse|wash|neutrali[sz]e|dilute|top up|replace \w+|resuspend(?: \w+)?|cover)\s+(?:with|in))\s+)"
+                               r"(?!\d)", re.I)
+
+
+def _volume_into_action(cells: list[str], volume_col: int | None, step_col: int | None) -> list[str]:
+    """A "Volume" column's amount belongs to the row's liquid, not to the last clause of the action
+    cell: "Add TrypLE and incubate at 37 °C" | "1 mL" reads "Add 1 mL of TrypLE and incubate at 37 °C".
+    Only when the action cell states no volume itself and opens with a verb that takes a liquid."""
+    if volume_col is None or volume_col >= len(cells) or not q.find_volume(cells[volume_col]):
+        return cells
+    action_col = next((n for n, c in enumerate(cells) if n not in (step_col, volume_col) and not _EMPTY_CELL.match(c)), None)
+    if action_col is None or q.find_volume(cells[action_col]):
+        return cells
+    m = _LIQUID_VERB_HEAD.match(cells[action_col])
+    if not m:
+        return cells
+    out = list(cells)
+    out[action_col] = f"{m.group(1)}{cells[volume_col].strip()} of {cells[action_col][m.end():]}"
+    out[volume_col] = ""
+    return out
+
+
 def _table_rows(lines: list[str]) -> dict[int, tuple[str | None, str]]:
     """Line index -> (step label, step text) for the lines of markdown tables (a header row, a
     separator row, data rows). A data row reads as its non-empty cells in column order ("Add trypsin
@@ -319,10 +344,12 @@ def _table_rows(lines: list[str]) -> dict[int, tuple[str | None, str]]:
         rows[k - 1] = (None, "")
         rows[k] = (None, "")
         step_col = next((j for j, h in enumerate(header) if _STEP_HEADER.match(h)), None)
+        volume_col = next((j for j, h in enumerate(header) if _VOLUME_HEADER.match(h)), None)
         j = k + 1
         while j < len(lines) and lines[j].startswith("|") and lines[j].count("|") >= 2:
             cells = _cells(lines[j])
             label = cells[step_col] if step_col is not None and step_col < len(cells) else None
+            cells = _volume_into_action(cells, volume_col, step_col)
             body = ", ".join(c for n, c in enumerate(cells) if n != step_col and not _EMPTY_CELL.match(c))
             rows[j] = (label if label and re.fullmatch(r"\w{1,4}", label) else None, body)
             j += 1

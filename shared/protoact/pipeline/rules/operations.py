@@ -979,6 +979,20 @@ def merge_aspirate_then_transfer(ops: list[Op]) -> list[Op]:
     return out
 
 
+def merge_wash_agitation(ops: list[Op]) -> list[Op]:
+    """rule wash_agitation_is_the_wash: "rinse with 3 mL of DPBS, swirl gently" is one wash, which
+    already agitates the vessel between adding and removing the liquid; a bare shake clause right
+    after a wash of the same step (no time or speed of its own) is that agitation, not a second one."""
+    out: list[Op] = []
+    for op in ops:
+        prev = out[-1] if out else None
+        if (isinstance(prev, Wash) and isinstance(op, Shake) and not prev.centrifuge and op.clause.step == prev.clause.step
+                and not (op.clause.duration or op.clause.speed) and op.clause.source == prev.clause.source):
+            continue
+        out.append(op)
+    return out
+
+
 def merge_repeated_culture(ops: list[Op]) -> list[Op]:
     """rule one_incubation_per_return: "put the flask back and keep it growing" is one
     incubation; a culture op with no settings right after another in the same step is dropped."""

@@ -746,3 +746,22 @@ def test_a_markdown_heading_is_never_planned():
     rec = record("## Seeding a 12-well plate\n\n1. Aspirate the medium from the flask.\n")
     assert "cell_seed" not in _actions(rec)
     assert rec["sentences"][0]["status"] == "not_procedural"
+
+
+TABLE_WITH_VOLUMES = """| Step | Action | Volume | Notes |
+|---|---|---|---|
+| 1 | Rinse with HBSS | 4 mL | swirl gently |
+| 2 | Add Accutase and incubate at 37 °C | 1.5 mL | 6 min |
+| 3 | Neutralise with growth medium | 5 mL | pipette up and down |
+"""
+
+
+def test_a_volume_column_goes_to_the_row_liquid_and_a_wash_swirl_is_one_agitation():
+    rec = record(TABLE_WITH_VOLUMES)
+    bodies = [b for _e, b in _values(rec)]
+    assert {"action": "aspirate", "object": "HBSS", "amount": "4mL"} in bodies
+    assert {"action": "aspirate", "object": "Accutase", "amount": "1.5mL"} in bodies
+    assert {"action": "aspirate", "object": "growth medium", "amount": "5mL"} in bodies
+    assert [b.get("action") for b in bodies].count("shake") == 1  # the rinse's swirl, once
+    wait = next(b for b in bodies if b.get("type") == "wait_time")
+    assert wait["time"] == "6min"
