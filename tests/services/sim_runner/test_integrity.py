@@ -3,7 +3,7 @@ baselines of benchmarks/sim/baselines.py (a few seeds; 100 there)."""
 
 import numpy as np
 import pytest
-from protoact_sim.baselines import DoNothing, GripperNeverCloses, OffsetExpert, RandomWalk, UniformRandom
+from protoact_sim.baselines import DoNothing, GripperNeverCloses, OffsetExpert, RandomWalk, UniformRandom, offsets_for
 from protoact_sim.expert import ScriptedPolicy
 from protoact_sim.runner import run_episode, settle
 from protoact_sim.tasks import CONTROL_DT, JOINT_ACC_LIMIT, JOINT_VEL_LIMIT, TASKS, JointLimiter, WetLabEnv
@@ -76,3 +76,16 @@ def test_non_expert_baselines_fail(env, task):
         for seed in (31,):
             res = run_episode(env, pol, task, seed)
             assert res.status == "failure", (pol.name, seed, res)
+
+
+@pytest.mark.parametrize("task", list(TASKS))
+def test_every_offset_expert_of_a_task_misses(env, task):
+    """The per-task offsets (aimed where the object is not, across the hand's approach) all fail; the
+    benchmark runs them over 100 resets."""
+    for offset in offsets_for(task):
+        res = run_episode(env, OffsetExpert(offset, model=env.model), task, seed=32)
+        assert res.status == "failure", (task, offset, res)
+
+
+def test_lid_open_offsets_leave_out_the_approach_axis():
+    assert (0.04, 0.0, 0.0) not in offsets_for("lid_open")  # beyond the bar is still a grasp
