@@ -24,6 +24,7 @@ from protoact.pipeline.rules.operations import (
     merge_device_settings,
     merge_repeated_culture,
     merge_wash_agitation,
+    mark_wash_spun_after,
     recognise,
     split_culture_at_medium_change,
 )
@@ -160,7 +161,8 @@ def _rules_run(text: str) -> _Run:
             unrecognised.append(clause.text)
             for span in clause.source:
                 unread_units.setdefault(span, []).append(clause.text)
-    ops = split_culture_at_medium_change(merge_repeated_culture(merge_wash_agitation(merge_device_settings(merge_aspirate_then_transfer(ops)))))
+    ops = split_culture_at_medium_change(merge_repeated_culture(merge_wash_agitation(mark_wash_spun_after(
+        merge_device_settings(merge_aspirate_then_transfer(ops))))))
     if not ops:
         return _Run(IntermediateParse(), [], (len(clauses), 0), unrecognised, [], clause_units, op_units, parsed.initial_span,
                     unread_units)

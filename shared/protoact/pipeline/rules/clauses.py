@@ -513,6 +513,11 @@ def passive_to_imperative(text: str) -> str:
     if m and q.find_density(m.group("rest")):
         subj = re.sub(r"^(The|A|An|All|Both|Each)\b", lambda x: x.group(1).lower(), m.group("subj").strip())
         return f"dilute {subj} to {m.group('rest')}".replace("  ", " ")
+    # rule narrative_first_person: "We then transferred the upper phase to a fresh tube" is the step
+    # "transfer the upper phase to a fresh tube" (lab-book and methods-section prose)
+    m = _NARRATIVE.match(t)
+    if m and m.group("part").lower() in _PARTICIPLES:
+        return f"{_PARTICIPLES[m.group('part').lower()]} {m.group('rest').strip()}".strip()
     m = _PASSIVE.match(t)
     if m and m.group("subj").strip():
         pre = (m.group("pre") or "").strip()
@@ -522,6 +527,10 @@ def passive_to_imperative(text: str) -> str:
     if m and (_ELIDED_NEEDS_BE.match(t) or not re.match(r"^(?:cut|put|read|left|kept)\b", t, re.I)):
         return _imperative(m.group("part"), "", m.group("adv"), m.group("rest"))
     return text
+
+
+_NARRATIVE = re.compile(r"^(?:we|i)\s+(?:then\s+|next\s+|first\s+|finally\s+|subsequently\s+|also\s+|carefully\s+|gently\s+)*"
+                        r"(?P<part>[a-z]+(?:\s+(?:up|out|off|down))?)\b(?P<rest>.*)$", re.I)
 
 
 # rule passive_coordination: prose chains passive verbs: "... was collected into a tube and was spun at

@@ -39,6 +39,7 @@ from protoact.action_space import validate_program
 from protoact.action_space.spec import load_action_space
 from protoact.ir import IntermediateParse, IRBlock
 from protoact.pipeline.rules import lexicon as lx
+from protoact.nlp.verbs import coordinated_verbs
 from protoact.pipeline.rules.clauses import expand_shorthand
 from protoact.pipeline.rules.quantities import alternative_start, states_itself
 from protoact.provenance import Item, Origin, SentenceRecord, SentenceStatus, Span, ValueOrigin, trace_entry
@@ -529,9 +530,9 @@ _STATES = {
     "transfer": r"transfer|move|place|put|return|bring|take|remove|carry",
     "repeat": r"repeat|again|times|twice|thrice|washes|rinses|each",
     "shake": r"shak|swirl|rock|tilt|agitat|mix|invert|tap|vortex|flick|rotat",
-    "aspirate": r"aspirat|pipet|add|transfer|remov|wash|rins|resuspend|collect|withdraw|draw|take up|dilut|replac|chang|"
+    "aspirate": r"aspirat|pipet|add|transfer|remov|wash|rins|resuspend|dissolv|collect|withdraw|draw|take up|dilut|replac|chang|"
                 r"supplement|fill|dispens|load|seed|plate|neutrali|stop|cover|layer|apply|pour",
-    "dispense": r"dispens|pipet|add|transfer|wash|rins|resuspend|collect|discard|dilut|replac|chang|supplement|fill|"
+    "dispense": r"dispens|pipet|add|transfer|wash|rins|resuspend|dissolv|collect|discard|dilut|replac|chang|supplement|fill|"
                 r"load|seed|plate|neutrali|stop|cover|layer|apply|pour|remov|aspirat|into|onto",
     "transfer_liquid": r"transfer|pipet|mov|pour|collect|decant",
     "discard_supernatant": r"discard|remov|aspirat|decant|pour|supernatant",
@@ -548,7 +549,7 @@ _STATES = {
     "set_device": r"\bset\b|adjust|°C|℃|\d\s?C\b|rpm|speed|temperature|program",
     "put_into_device": r"place|put|insert|load|into the|in the|immerse|transfer",
     "take_out_device": r"remov|take|out of",
-    "resuspension": r"resusp|re-suspend|pipet\w* up and down|triturat|mix|disperse|suspend",
+    "resuspension": r"resusp|re-suspend|pipet\w* up and down|triturat|mix|disperse|suspend|dissolv",
     "microscopic_observe": r"observ|microscop|check|inspect|examin|monitor|look|view|confluen",
     "cell_dilution": r"dilut|adjust|bring",
     "cell_storage": r"stor|freez|froz|aliquot|cryo|vial",
@@ -796,17 +797,33 @@ def _spelled(q: Quantity, value_kind: str) -> str | None:
 _CLAUSE_BREAK = re.compile(r"[,;:]\s*(?:and\s+then\s+|and\s+|then\s+)?|\s+(?:and\s+then|and|then)\s+", re.I)
 
 
-def _same_clause(body: Mapping[str, Any], where: Span, text: str, sentence: Span) -> bool:
+def _anchor(item: Item) -> int | None:
+    """Where a wait's own duration is stated: the clause it holds in (None for other items)."""
+    origin = item.values.get("time") if item.body.get("type") == "wait_time" else None
+    return origin.span[0] if origin is not None and origin.origin is Origin.TEXT and origin.span else None
+
+
+def _same_clause(body: Mapping[str, Any], where: Span, text: str, sentence: Span, anchor: int | None = None) -> bool:
     """Is the quantity at `where` in the clause of the item's own verb (no clause with a verb of its
-    own between them)? An item whose verb the sentence does not spell is given the benefit."""
+    own between them)? An item whose verb the sentence does not spell is given the benefit. `anchor`:
+    where the item is stated when that is known better than by its verb (a wait: its duration)."""
     pattern = _STATES_RE.get(str(body.get("action")))
-    verbs = list(pattern.finditer(text, sentence[0], sentence[1])) if pattern else []
+    if pattern is None and body.get("type") == "wait_time" and body.get("device"):
+        pattern = _OPERATES.get(str(body["device"]).lower())  # the wait of a run: the verb of that run ("spin")
+    verbs = [anchor] if anchor is not None else [v.start() for v in pattern.finditer(text, sentence[0], sentence[1])] if pattern else []
     if not verbs:
         return True
     # the mention of the item's verb nearest to the quantity ("remove and discard 40 µL": "discard")
-    at = min((v.start() for v in verbs), key=lambda p: (p > where[0], abs(where[0] - p)))
+    at = min(verbs, key=lambda p: (p > where[0], abs(where[0] - p)))
     a, b = (at, where[0]) if at < where[0] else (where[1], at)
     between = text[a:b]
+    if at > where[0] and _CLAUSE_BREAK.search(between):
+        # the verb comes after a clause break: the quantity is in a clause before it, which is another
+        # operation's when it has a verb of its own ("precipitate ... for 10 min on ice, and spin
+        # again"), and the run's when it has none ("at 4 °C, centrifuge for 5 min")
+        starts = [m.end() for m in _CLAUSE_BREAK.finditer(text, sentence[0], where[0])]
+        own = text[max(starts, default=sentence[0]):where[0]]
+        return not any(p.search(own) for p in (_VERBISH, _ACTION_VERBS, _HOLD_VERBS))
     for m in _CLAUSE_BREAK.finditer(between):
         rest = between[m.end():]
         if _VERBISH.match(rest) or _ACTION_VERBS.match(rest) or _HOLD_VERBS.match(rest) or re.match(r"resusp", rest, re.I):
@@ -867,7 +884,7 @@ def attach_stated_values(blocks: list[Any], cond_sources: list[tuple[Span, ...]]
                 key_ = (b, where_kind, k, i)
                 item = updates.get(key_) or (blocks[b].subtasks[k].items[i] if where_kind == "sub" else blocks[b].monitor_items[i])
                 key = _free_field(item.body, value_kind)
-                if key is not None and not _same_clause(item.body, where, text, sentence):
+                if key is not None and not _same_clause(item.body, where, text, sentence, _anchor(item)):
                     continue  # "aspirate the supernatant, resuspend in 1 mL": the 1 mL is the resuspension's
                 if key is None or not _valid({**item.body, key: value}):
                     continue  # an item the validator would refuse ("centrifuge" with no force or speed) takes nothing
@@ -897,11 +914,14 @@ _HOLD_VERBS = re.compile(
     r"kept|hold\w*|soak\w*|immers\w*|submerg\w*|rins\w*|wash\w*|equilibrat\w*|dry|dried|drying|air-dry\w*|warm\w*|heat\w*|"
     r"boil\w*|rest\w*|settl\w*|stain\w*|block\w*|fix|fixed|fixing|permeabili[sz]\w*|digest\w*|react\w*|expos\w*|treat\w*|"
     r"store[ds]?|storing|freez\w*|thaw\w*|melt\w*|cultur\w*|grow\w*|grown|dehydrat\w*|denatur\w*|anneal\w*|elut\w*|"
-    r"precipitat\w*|bak\w*|dip\w*|wait\w*|pause\w*|steep\w*)\b", re.I)
+    r"precipitat\w*|bak\w*|dip\w*|wait\w*|pause\w*|steep\w*|dissolv\w*)\b", re.I)
 # words after which a duration is not a hold: a frequency, a delay before something, a deadline or a schedule
 _NOT_HOLD_BEFORE = re.compile(r"\b(?:every|each|after|before|within|until|till|per|than|up\s+to|no\s+more\s+than|over|in|by|from|since|of|"
                               r"last|first|next|later|ago)\s*[~≈]?\s*(?:about|approximately|approx\.?|roughly|around)?\s*$", re.I)
-_CLAUSE_CUT = re.compile(r"[.;:!?]|\bthen\b|,\s*and\b|\band\s+then\b", re.I)
+# (and "and" before a verb that opens a clause, learned from WLP train: "air-dry for 5 min and dissolve
+# it in water at 55 °C" holds at no 55 °C)
+_CLAUSE_CUT = re.compile(r"[.;:!?]|\bthen\b|,\s*and\b|\band\s+then\b|\band\s+(?=(?:" + "|".join(
+    sorted(coordinated_verbs(), key=len, reverse=True)) + r")\b)", re.I)
 _ACTION_VERBS = re.compile(r"\b(?:centrifug\w*|spin\w*|spun|vortex\w*|mix\w*|shak\w*|sonicat\w*|pipett?\w*|invert\w*|flick\w*|"
                            r"rotat\w*|rock\w*|agitat\w*|stir\w*|homogeni[sz]\w*|run\w*|read\w*|measur\w*|imag\w*|scan\w*|count\w*|"
                            r"electrophores\w*|electroporat\w*|pcr|cycl\w*|aspirat\w*|dispens\w*|transfer\w*|add\w*|remov\w*|discard\w*|"

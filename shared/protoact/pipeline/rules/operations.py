@@ -86,6 +86,9 @@ class RinseFilter(Op, label="rinse_filter"):
 class Wash(Op, label="wash"):
     times: int
     centrifuge: bool = False  # washed by centrifugation (add, resuspend, spin)
+    # the step spins next ("wash the pellet in ethanol, vortex and centrifuge ..."): the wash liquid
+    # is removed after that spin, by its own clauses, never before it
+    spun_after: bool = False
 
 
 @dataclass(kw_only=True)
@@ -458,7 +461,10 @@ _NAMED_PRODUCT = re.compile(r"\b(?:[A-Z0-9][\w-]*\s+)*(?:Re-?[Ss]uspension|Resus
 def op_resuspend(c: Clause) -> list[Op] | None:
     if _NAMED_PRODUCT.search(c.text) and not re.search(r"resuspen", _NAMED_PRODUCT.sub("", c.text), re.I):
         return None
-    if not _has(c, r"resuspen|re-suspen|pipet\w* up and down|triturat|blow\w* (?:gently|repeatedly)|\bmix\w*\b.*\bby (?:gentle |repeated )?pipet|pipet\w* (?:gently |repeatedly )?to mix"):
+    # ("dissolve the pellet in 30 µL of water": a pellet taken up in a measured liquid)
+    dissolve = _has(c, r"^(?:\w+ly\s+)?(?:dissolve|redissolve)\s+(?:the\s+)?(?:\w+\s+)?(?:pellets?|it|them|dna|rna)\b") and _OF.search(c.text)
+    if not (_has(c, r"resuspen|re-suspen|pipet\w* up and down|triturat|blow\w* (?:gently|repeatedly)|\bmix\w*\b.*\bby (?:gentle |repeated )?pipet|pipet\w* (?:gently |repeatedly )?to mix")
+            or dissolve):
         return None
     liquid = _liquid(c) or _liquid(c, r"\bin\s+(?:fresh\s+)?")
     # a name after a measured volume ("in 250 µL of P1") is a liquid whatever the name; a bare name
@@ -709,7 +715,7 @@ def op_place(c: Clause) -> list[Op] | None:
 def op_transfer_liquid(c: Clause) -> list[Op] | None:
     if not _has(c, r"\b(?:transfer|collect|move|pour|harvest)\b"):
         return None
-    if not _has(c, r"suspension|supernatant|liquid|mixture|filtrate|cells|digest|contents|solution|layer|particles|everything"):
+    if not _has(c, r"suspension|supernatant|liquid|mixture|filtrate|cells|digest|contents|solution|layer|particles|everything|\bphase\b"):
         # "move them into a dish" right after resuspending: the cells
         if not (_has(c, r"^(?:transfer|move)\s+(?:them|it)\b") and _target(c)):
             return None
@@ -749,7 +755,7 @@ def op_transfer_liquid(c: Clause) -> list[Op] | None:
 
 
 _ORDINAL_CONTAINER = re.compile(r"\s+(?:\d+(?:\.\d+)?\s*(?:mL|ml)\s+)?(?:[\w-]+\s+){0,2}?(?:tube|flask|dish|plate|vial|bottle|beaker)s?\b", re.I)
-_LAYER = re.compile(r"\b(?:collect|harvest|aspirate|transfer|remove|take|pipette off)\s+(?:off\s+)?(?:the\s+)?((?:[\w-]+\s+){0,4}?(?:ring|layer|band|interphase)"
+_LAYER = re.compile(r"\b(?:collect|harvest|aspirate|transfer|remove|take|pipette off)\s+(?:off\s+)?(?:the\s+)?((?:[\w-]+\s+){0,4}?(?:ring|layer|band|interphase|phase)"
                     r"(?:\s+of\s+(?:[\w-]+\s+){0,2}?cells?)?)", re.I)
 
 
@@ -979,6 +985,19 @@ def merge_aspirate_then_transfer(ops: list[Op]) -> list[Op]:
     return out
 
 
+def mark_wash_spun_after(ops: list[Op]) -> list[Op]:
+    """A wash followed in its step by a spin (after shakes at most) is a wash by centrifugation whose
+    spin the text states on its own: `Wash.spun_after`."""
+    for i, op in enumerate(ops):
+        if isinstance(op, Wash) and not op.centrifuge:
+            j = i + 1
+            while j < len(ops) and isinstance(ops[j], Shake) and ops[j].clause.step == op.clause.step:
+                j += 1
+            if j < len(ops) and isinstance(ops[j], Centrifuge) and ops[j].clause.step == op.clause.step:
+                op.spun_after = True
+    return ops
+
+
 def merge_wash_agitation(ops: list[Op]) -> list[Op]:
     """rule wash_agitation_is_the_wash: "rinse with 3 mL of DPBS, swirl gently" is one wash, which
     already agitates the vessel between adding and removing the liquid; a bare shake clause right
@@ -986,7 +1005,7 @@ def merge_wash_agitation(ops: list[Op]) -> list[Op]:
     out: list[Op] = []
     for op in ops:
         prev = out[-1] if out else None
-        if (isinstance(prev, Wash) and isinstance(op, Shake) and not prev.centrifuge and op.clause.step == prev.clause.step
+        if (isinstance(prev, Wash) and isinstance(op, Shake) and not prev.centrifuge and not prev.spun_after and op.clause.step == prev.clause.step
                 and not (op.clause.duration or op.clause.speed) and op.clause.source == prev.clause.source):
             continue
         out.append(op)

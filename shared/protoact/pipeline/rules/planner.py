@@ -273,7 +273,11 @@ class Planner:
             uses_supernatant = True
         explicit_discard = isinstance(next_op, (DiscardSupernatant, RemoveMedium))
         if not uses_supernatant and not explicit_discard:
+            # a convention: a spin is followed by discarding the supernatant unless the text says what
+            # becomes of it; not stated, so marked implied (with conventions off it is not emitted)
+            implied, self.implied = self.implied, True
             self.discard_supernatant()
+            self.implied = implied
 
     def discard_supernatant(self) -> None:
         tube = self.world.vessel
@@ -321,6 +325,10 @@ class Planner:
             self.centrifuge(Centrifuge(op.clause, force=op.clause.force, speed=op.clause.speed, time=op.clause.duration), None)
             if times > 1:
                 self.emit(ph.repeat(first, self.subtask_count, times))
+            return
+        if op.spun_after:  # the step's own shake and spin follow; the spin's discard removes the liquid
+            self.emit(ph.add_liquid(volume, liquid, vessel), liquids=(liquid,))
+            self.world.last_liquid = liquid
             return
         first = self.emit(ph.add_liquid(volume, liquid, vessel), liquids=(liquid,))
         self.emit(ph.shake(vessel))

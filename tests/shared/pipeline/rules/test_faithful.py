@@ -765,3 +765,33 @@ def test_a_volume_column_goes_to_the_row_liquid_and_a_wash_swirl_is_one_agitatio
     assert [b.get("action") for b in bodies].count("shake") == 1  # the rinse's swirl, once
     wait = next(b for b in bodies if b.get("type") == "wait_time")
     assert wait["time"] == "6min"
+
+
+def test_a_wash_before_a_stated_spin_removes_nothing_before_it():
+    rec = record("1. Pour off the supernatant, wash the pellet in 0.8 mL of 70% ethanol, vortex briefly and centrifuge at 8,000 × g for 4 min.\n")
+    actions = [b["action"] for _e, b in _values(rec) if "action" in b]
+    # the ethanol is added, mixed and spun; nothing is drawn off before the spin, and the spin's
+    # supernatant is not discarded unless the text says so
+    assert actions[actions.index("dispense"):] == ["dispense", "shake", "put_into_centrifuge", "set_centrifuge",
+                                                   "start_device", "take_out_centrifuge"], actions
+    assert "discard_medium" not in actions
+
+
+def test_a_quantity_of_another_clause_before_the_spin_is_not_the_run_s():
+    rec = record("1. Chill with 0.4 mL isopropanol for 12 min on ice, and spin again at 11,000 g.\n")
+    run = [b for _e, b in _values(rec) if b.get("action") == "set_centrifuge" or b.get("device") == "centrifuge"]
+    assert run and not any("temp" in b for b in run)
+
+
+def test_first_person_narrative_reads_as_steps():
+    rec = record("We then moved the upper aqueous phase to a fresh tube.\nWe centrifuged the tube at 400 g for 6 min.\n")
+    actions = _actions(rec)
+    assert "transfer_liquid" in actions and "set_centrifuge" in actions, actions
+
+
+def test_a_pellet_dissolved_at_a_temperature_holds_there_and_the_earlier_hold_does_not():
+    rec = record("1. Air-dry the pellet for 4 min and dissolve it in 25 µL of water at 50 °C for 8 min.\n")
+    waits = [b for _e, b in _values(rec) if b.get("type") == "wait_time"]
+    assert {"type": "wait_time", "time": "4min"} in waits
+    assert {"type": "wait_time", "time": "8min", "temp": "50℃"} in waits
+    assert {"action": "aspirate", "object": "water", "amount": "25μL"} in [b for _e, b in _values(rec)]
