@@ -21,8 +21,10 @@ from collections import Counter
 from collections.abc import Iterable
 from functools import lru_cache
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from protoact.nlp.corpus import Document, read_folder
+if TYPE_CHECKING:  # the parser loads the shipped lists only; the corpus reader is for learning them
+    from protoact.nlp.corpus import Document
 
 SHIPPED_VERBS = Path(__file__).resolve().parent / "models" / "wlp-verbs.json"
 
@@ -88,6 +90,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--train", required=True, type=Path, help="folder of NAME.txt + NAME.ann (WLP train)")
     ap.add_argument("--out", type=Path, default=SHIPPED_VERBS)
     a = ap.parse_args(argv)
+    from protoact.nlp.corpus import read_folder
+
     learned = learn(read_folder(a.train))
     a.out.write_text(json.dumps(learned, indent=1, sort_keys=True) + "\n", encoding="utf-8")
     print(f"{a.out}: {len(learned['coordinated'])} coordinated verbs, {len(learned['run_on'])} run-on verbs "

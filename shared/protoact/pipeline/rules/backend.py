@@ -20,11 +20,11 @@ from protoact.pipeline.rules.clauses import read_protocol_spans
 from protoact.pipeline.rules.mapper import ir_to_program
 from protoact.pipeline.rules.operations import (
     is_noise,
+    mark_wash_spun_after,
     merge_aspirate_then_transfer,
     merge_device_settings,
     merge_repeated_culture,
     merge_wash_agitation,
-    mark_wash_spun_after,
     recognise,
     split_culture_at_medium_change,
 )

@@ -38,8 +38,8 @@ from protoact import conventions as conv
 from protoact.action_space import validate_program
 from protoact.action_space.spec import load_action_space
 from protoact.ir import IntermediateParse, IRBlock
-from protoact.pipeline.rules import lexicon as lx
 from protoact.nlp.verbs import coordinated_verbs
+from protoact.pipeline.rules import lexicon as lx
 from protoact.pipeline.rules.clauses import expand_shorthand
 from protoact.pipeline.rules.quantities import alternative_start, states_itself
 from protoact.provenance import Item, Origin, SentenceRecord, SentenceStatus, Span, ValueOrigin, trace_entry

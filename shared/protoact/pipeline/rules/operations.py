@@ -264,7 +264,7 @@ _END_POINT = re.compile(r"\b(?:until|till|so that|such that)\b.*$", re.I)
 
 
 def _liquid(c: Clause, after: str | None = None) -> str | None:
-    # "... until the beads are in a homogenous suspension" states an end point, not a liquid to add
+    # "mix until the suspension is even" states an end point, not a liquid to add
     text = _END_POINT.sub("", c.text)
     m = _OF.search(text)
     if m:
@@ -917,7 +917,7 @@ def merge_device_settings(ops: list[Op]) -> list[Op]:
             prev.time = prev.time or op.time
             prev.speed = prev.speed or op.clause.speed
             continue
-        # "place the tubes on a rotator and rotate at 4 °C overnight": the agitation is the run of the
+        # "set the vials on the rotator; rotate them for 3 h in the cold room": the agitation is the run of the
         # device just loaded, with that clause's settings
         if (isinstance(prev, DeviceRun) and isinstance(op, Shake) and op.clause.step == prev.clause.step
                 and not (prev.time or prev.temp or prev.speed) and (op.clause.duration or op.clause.temperature or op.clause.speed)):

@@ -784,7 +784,7 @@ def test_a_quantity_of_another_clause_before_the_spin_is_not_the_run_s():
 
 
 def test_first_person_narrative_reads_as_steps():
-    rec = record("We then moved the upper aqueous phase to a fresh tube.\nWe centrifuged the tube at 400 g for 6 min.\n")
+    rec = record("We then moved the clear top phase into another tube.\nWe centrifuged the tube at 400 g for 6 min.\n")
     actions = _actions(rec)
     assert "transfer_liquid" in actions and "set_centrifuge" in actions, actions
 
