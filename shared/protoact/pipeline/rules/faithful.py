@@ -526,7 +526,7 @@ def faithful_item(body: dict[str, Any], source: tuple[Span, ...], text: str, con
 # after a spin): it is marked `added_by: convention implicit_steps`, so that a reviewer note removing
 # it does not contradict the protocol, and the record shows it was not stated.
 _STATES = {
-    "pick_and_place": r"pick|place|put|move|transfer",
+    "pick_and_place": r"pick|place|put|move|transfer|return|set\b|stand",
     "transfer": r"transfer|move|place|put|return|bring|take|remove|carry",
     "repeat": r"repeat|again|times|twice|thrice|washes|rinses|each",
     "shake": r"shak|swirl|rock|tilt|agitat|mix|invert|tap|vortex|flick|rotat",
@@ -914,7 +914,7 @@ _HOLD_VERBS = re.compile(
     r"kept|hold\w*|soak\w*|immers\w*|submerg\w*|rins\w*|wash\w*|equilibrat\w*|dry|dried|drying|air-dry\w*|warm\w*|heat\w*|"
     r"boil\w*|rest\w*|settl\w*|stain\w*|block\w*|fix|fixed|fixing|permeabili[sz]\w*|digest\w*|react\w*|expos\w*|treat\w*|"
     r"store[ds]?|storing|freez\w*|thaw\w*|melt\w*|cultur\w*|grow\w*|grown|dehydrat\w*|denatur\w*|anneal\w*|elut\w*|"
-    r"precipitat\w*|bak\w*|dip\w*|wait\w*|pause\w*|steep\w*|dissolv\w*)\b", re.I)
+    r"precipitat\w*|bak\w*|dip\w*|wait\w*|pause\w*|steep\w*|dissolv\w*|return\w*)\b", re.I)
 # words after which a duration is not a hold: a frequency, a delay before something, a deadline or a schedule
 _NOT_HOLD_BEFORE = re.compile(r"\b(?:every|each|after|before|within|until|till|per|than|up\s+to|no\s+more\s+than|over|in|by|from|since|of|"
                               r"last|first|next|later|ago)\s*[~≈]?\s*(?:about|approximately|approx\.?|roughly|around)?\s*$", re.I)

@@ -366,7 +366,7 @@ def rule_microscope(sub: Sub, state: MapperState) -> list[Action] | None:
     return out
 
 
-_SET_DOWN = re.compile(r"^Pick up (?:the )?(?P<obj>.+?) and set (?:it|them) down (?:on|onto|in|into|inside) (?:the )?(?P<place>.+?)\.$")
+_SET_DOWN = re.compile(r"^Pick up (?:the )?(?P<obj>.+?) and set (?:it|them) down (?:on|onto|in|into|inside|to) (?:the )?(?P<place>.+?)\.$")
 
 
 def rule_pick_and_place(sub: Sub, state: MapperState) -> list[Action] | None:

@@ -687,6 +687,9 @@ def op_transfer_solid(c: Clause) -> list[Op] | None:
 _PLACE = re.compile(r"^(?:\w+ly\s+)?(?:place|put|set|stand|return)\s+(?:(?P<obj>(?:the|a|an|each|all|your|both)?\s*[^,;]*?)\s+)??"
                     r"(?P<prep>on|onto|in|into|inside)\s+(?P<place>[^,;]+?)(?=\s+(?:for|at|until|till|to|and|with|while|so|before|after|"
                     r"overnight|immediately)\b|[,;.]|$)", re.I)
+# "return the tube to ice": only "return" takes its place with "to"
+_RETURN_TO = re.compile(r"^(?:\w+ly\s+)?return\s+(?:(?P<obj>(?:the|a|an|each|all|your|both)?\s*[^,;]*?)\s+)??"
+                        r"(?P<prep>to)\s+(?P<place>[^,;]+?)(?=\s+(?:for|at|until|till|and|with|while|before|after|immediately)\b|[,;.]|$)", re.I)
 _NOT_A_PLACE = re.compile(r"^(?:the\s+)?(?:dark|darkness|light|order|turn|place|position|advance|use|case|parallel|duplicate|"
                           r"triplicate|total|addition|each|every|between|half|series)\b", re.I)
 
@@ -695,7 +698,7 @@ def op_place(c: Clause) -> list[Op] | None:
     """rule place_object: "place the tube on ice", "put the column into a new tube": a container or
     other solid is picked up and set down. Nothing liquid is placed ("place 1 mL of medium in the
     dish" is an addition), and "in the dark" or "in order" is no place."""
-    m = _PLACE.match(c.text.strip())
+    m = _PLACE.match(c.text.strip()) or _RETURN_TO.match(c.text.strip())
     if not m or _NOT_A_PLACE.match(m.group("place")):
         return None
     obj = (m.group("obj") or "").strip()

@@ -795,3 +795,10 @@ def test_a_pellet_dissolved_at_a_temperature_holds_there_and_the_earlier_hold_do
     assert {"type": "wait_time", "time": "4min"} in waits
     assert {"type": "wait_time", "time": "8min", "temp": "50℃"} in waits
     assert {"action": "aspirate", "object": "water", "amount": "25μL"} in [b for _e, b in _values(rec)]
+
+
+def test_returning_a_tube_to_ice_is_a_move_and_a_hold():
+    rec = record("1. Heat the tube in a 42 °C water bath for 40 seconds, then return the tube to ice for 3 min.\n")
+    bodies = [b for _e, b in _values(rec)]
+    assert {"action": "pick_and_place", "object": "tube", "place": "ice"} in bodies
+    assert {"type": "wait_time", "time": "3min"} in bodies
