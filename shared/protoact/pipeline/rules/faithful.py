@@ -38,7 +38,7 @@ from protoact import conventions as conv
 from protoact.action_space import validate_program
 from protoact.action_space.spec import load_action_space
 from protoact.ir import IntermediateParse, IRBlock
-from protoact.nlp.verbs import coordinated_verbs
+from protoact.nlp.verbs import coordinated_verbs, run_on_verbs
 from protoact.pipeline.rules import lexicon as lx
 from protoact.pipeline.rules.clauses import expand_shorthand
 from protoact.pipeline.rules.quantities import alternative_start, states_itself
@@ -510,6 +510,8 @@ def faithful_item(body: dict[str, Any], source: tuple[Span, ...], text: str, con
             problems.append((source, f"{_primitive(body)}: the text states no {key} and conventions are off "
                                      f"(--conventions none); the item is not emitted"))
             return None
+    if body.get("action") == "set_device" and set(body) <= {"action", "device"}:
+        return None  # "incubate 15 min in the dark": no setting that the text states, nothing to program
     sentence = _sentence_text(text, source)
     for check in item_checks():
         reason = check(body, sentence)
@@ -538,7 +540,10 @@ _STATES = {
     "discard_supernatant": r"discard|remov|aspirat|decant|pour|supernatant",
     # the medium (or another named liquid) is what is removed: "remove and discard the supernatant" does not state it
     "discard_medium": r"(?:discard|remov|aspirat|decant|pour|tak|draw)\w*[^.;]*?\b(?:medium|media|liquid|solution|buffer|"
-                      r"fluid|trypsin|pbs|reagent|wash)|\b(?:replac|chang|refresh)\w*",
+                      r"fluid|trypsin|pbs|reagent|wash)|\b(?:replac|chang|refresh)\w*"
+                      # a wash or rinse removes its liquid again: adding it three times and never
+                      # drawing it off would overflow the vessel
+                      r"|\b(?:wash|rins)\w*",
     "put_into_centrifuge": r"centrifug|spin|spun|pellet",
     "take_out_centrifuge": r"(?:remove|take)\w*[^.;]*centrifuge",
     "set_centrifuge": r"centrifug|spin|spun|pellet|×\s?g|x\s?g|rpm|rcf",
@@ -794,7 +799,9 @@ def _spelled(q: Quantity, value_kind: str) -> str | None:
     return value
 
 
-_CLAUSE_BREAK = re.compile(r"[,;:]\s*(?:and\s+then\s+|and\s+|then\s+)?|\s+(?:and\s+then|and|then)\s+", re.I)
+# (and an instruction whose full stop is missing: "... on ice Centrifuge for 10 min", see protoact.nlp.verbs)
+_CLAUSE_BREAK = re.compile(r"[,;:]\s*(?:and\s+then\s+|and\s+|then\s+)?|\s+(?:and\s+then|and|then)\s+|(?<=[a-z0-9)%])\s+(?=(?-i:(?:"
+                           + "|".join(w.capitalize() for w in sorted(run_on_verbs(), key=len, reverse=True)) + r"))\b)", re.I)
 
 
 def _anchor(item: Item) -> int | None:
@@ -817,15 +824,17 @@ def _same_clause(body: Mapping[str, Any], where: Span, text: str, sentence: Span
     at = min(verbs, key=lambda p: (p > where[0], abs(where[0] - p)))
     a, b = (at, where[0]) if at < where[0] else (where[1], at)
     between = text[a:b]
-    if at > where[0] and _CLAUSE_BREAK.search(between):
+    # (breaks found in the whole sentence, so that one that looks around its match sees the text)
+    breaks = [m for m in _CLAUSE_BREAK.finditer(text, sentence[0], sentence[1]) if a <= m.start() < b]
+    if at > where[0] and breaks:
         # the verb comes after a clause break: the quantity is in a clause before it, which is another
         # operation's when it has a verb of its own ("precipitate ... for 10 min on ice, and spin
         # again"), and the run's when it has none ("at 4 °C, centrifuge for 5 min")
         starts = [m.end() for m in _CLAUSE_BREAK.finditer(text, sentence[0], where[0])]
         own = text[max(starts, default=sentence[0]):where[0]]
         return not any(p.search(own) for p in (_VERBISH, _ACTION_VERBS, _HOLD_VERBS))
-    for m in _CLAUSE_BREAK.finditer(between):
-        rest = between[m.end():]
+    for m in breaks:
+        rest = text[m.end():b]
         if _VERBISH.match(rest) or _ACTION_VERBS.match(rest) or _HOLD_VERBS.match(rest) or re.match(r"resusp", rest, re.I):
             return False
     return True

@@ -380,6 +380,11 @@ def op_wash(c: Clause) -> list[Op] | None:
     # "clean" washes only as the clause's verb ("Clean the slide with ethanol"), not as an adjective ("a clean tube")
     if not _has(c, r"\b(?:wash|rinse)\w*\b|^(?:then\s+|and\s+)?clean\b"):
         return None
+    # "blot the plate after the last wash": every wash word is a noun after a determiner or an ordinal
+    if not _has(c, r"^(?:then\s+|and\s+)?clean\b") and all(
+            re.search(r"\b(?:the|a|an|each|every|this|that|last|first|final|second|third|next|previous|between)\s+$", c.low[:m.start()])
+            for m in re.finditer(r"\b(?:wash|rinse)\w*\b", c.verb_low)):
+        return None
     if _has(c, r"has been washed|have been washed|washed and"):
         return None
     liquid = _liquid(c, r"\bwith\s+") or _liquid(c, r"\bin\s+")
@@ -435,10 +440,13 @@ def op_remove_medium(c: Clause) -> list[Op] | None:
         return None
     if _has(c, r"supernatant"):
         return None
+    if _has(c, r"\band\s+(?:\w+ly\s+)?(?:transfer|put|place|move|dispense|add|pour|load|return)\s+(?:it|them)\b"):
+        return None  # "aspirate the layer ... and transfer it into a tube": what is drawn up is kept
     if _has(c, r"\b(?:discard|remove)\s+(?:the\s+)?(?:\w+\s+){0,2}(?:tissue|aorta|organ|fragments|pieces|debris)\b"):
         m = re.search(r"\b(?:discard|remove)\s+(?:the\s+)?(.+?)(?:\s+(?:from|into)\b|[,.]|$)", c.text, re.I)
         return [DiscardSolid(c, obj=lx.clean_name(m.group(1)) if m else _conv.value("default_solid"), vessel=_source(c))]
-    m = re.search(r"\b(?:discard|remove|aspirate|decant|withdraw)\s+(?:off\s+)?(?:the\s+)?(.+?)(?:\s+(?:from|in)\b|[,.]|$)", c.text, re.I)
+    # (the liquid ends before a manner phrase: "remove the coating solution by flicking the plate")
+    m = re.search(r"\b(?:discard|remove|aspirate|decant|withdraw)\s+(?:off\s+)?(?:the\s+)?(.+?)(?:\s+(?:from|in|by|with|using|into|onto|over)\b|[,.]|$)", c.text, re.I)
     liquid = lx.clean_name(m.group(1)) if m else _conv.value("default_medium")
     if liquid.lower() in ("it", "them", "solution", "liquid"):
         liquid = "solution"
@@ -648,7 +656,7 @@ def op_culture(c: Clause) -> list[Op] | None:
         return None
     if _has(c, r"culture (?:medium|media|dish|flask|plate|vessel)") and not _has(c, r"\b(?:incubat|cultur(?:e|ed|ing)\s+(?:for|at|in|the|them|it|overnight|until))|incubator|continue"):
         return None
-    room = _has(c, r"room temperature|\bstand(?:ing)?\b|\bleave\b|\bleft\b|let .*sit|\bkeep\b") and not _has(c, r"incubator|co2|co₂|37")
+    room = _has(c, r"room temperature|\bstand(?:ing)?\b|\bleave\b|\bleft\b|let .*sit|\bkeep\b|\bon ice\b") and not _has(c, r"incubator|co2|co₂|37")
     if held:  # on ice, at room temperature or below: the bench; warmer: a device (named, or unnamed with conventions off)
         room = _has(c, r"\bon ice\b|\bice\b|room temp\w*|\brt\b") or (c.temperature is not None and _degrees(c.temperature) <= 25)
         room = room or (c.temperature is None and not _has(c, r"heat|warm|bak|oven|block|bath|denatur"))

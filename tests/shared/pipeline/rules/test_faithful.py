@@ -158,7 +158,10 @@ def test_an_item_check_refusal_removes_the_item_and_records_why(monkeypatch):
     rec = record(VARIED)
     first = next(s for s in rec["sentences"] if VARIED[s["span"][0]:].startswith("1. Aspirate"))
     assert first["status"] == "not_understood" and "refused by the test check" in first["reason"]
-    assert not any(a.get("action") == "discard_medium" for st in rec["program"]["stages"] for a in st["subtasks"])
+    # no discard of that sentence is left (the wash of step 2 still removes its PBS)
+    span = tuple(first["span"])
+    assert not any(b.get("action") == "discard_medium" and any(a < span[1] and span[0] < z for a, z in e["source"])
+                   for e, b in _values(rec))
     assert any("refused by the test check" in w for w in rec["warnings"])
 
 
@@ -802,3 +805,20 @@ def test_returning_a_tube_to_ice_is_a_move_and_a_hold():
     bodies = [b for _e, b in _values(rec)]
     assert {"action": "pick_and_place", "object": "tube", "place": "ice"} in bodies
     assert {"type": "wait_time", "time": "3min"} in bodies
+
+
+def test_plate_wash_words_removal_and_an_unset_device():
+    rec = record("1. Remove the coating liquid by tipping the plate over a sink.\n"
+                 "2. Wash each well 3 times with 250 µL of wash buffer; tap the plate dry after the final wash.\n"
+                 "3. Add 80 µL of substrate per well and incubate 12 min in the dark.\n")
+    bodies = [b for _e, b in _values(rec)]
+    actions = [b.get("action") for b in bodies]
+    assert not any("by tipping" in str(b.get("observe", "")) for b in bodies)  # the liquid's name ends at "by"
+    # a wash removes its liquid each time; "after the final wash" is no further wash
+    assert actions.count("discard_medium") == 2 and actions.count("aspirate") == 1
+    assert not any(b.get("action") == "set_device" for b in bodies)  # nothing the text states to set
+
+
+def test_an_alternative_in_brackets_is_not_read_into_the_first():
+    rec = record("1. Incubate at 4 °C overnight (or on ice for 20 minutes).\n")
+    assert "20min" not in str(rec["program"])
