@@ -598,6 +598,8 @@ def _operates(device: str, sentence: str) -> bool:
     return bool(device) and re.search(rf"\b{re.escape(device)}", sentence, re.I) is not None
 
 
+_expanded = lru_cache(maxsize=4096)(expand_shorthand)  # one sentence is read for each of its subtasks
+
 _REMOVALS = frozenset({"discard_supernatant", "discard_medium", "transfer_liquid", "filter_cell_suspension", "cell_storage"})
 _REMOVED_STATE = re.compile(r"\bremoved\b", re.I)
 
@@ -664,7 +666,7 @@ def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], l
             bodies = [a for a, n in zip(stage["subtasks"], owners[b], strict=True) if n == sub.number]
             # the sentence as the clause reader saw it: bench shorthand ("tip off sup", "+ 250 µl")
             # states its operation in the expanded words
-            sentence = expand_shorthand(_sentence_text(text, src))
+            sentence = _expanded(_sentence_text(text, src))
             flagged = k < len(implied) and implied[k]
             refused_before = len(problems)
             items = [it for a in bodies if ((stated := stated_by(a, sentence) and not flagged) or implicit_ok) and (it := faithful_item(
