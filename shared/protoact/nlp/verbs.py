@@ -85,6 +85,12 @@ def run_on_verbs(path: str | None = None) -> frozenset[str]:
     return frozenset(load(path)["run_on"])
 
 
+def alternation(words: frozenset[str], capitalised: bool = False) -> str:
+    """The words as one regex alternation, longest first (so "re-spin" is tried before "spin")."""
+    ordered = sorted(words, key=len, reverse=True)
+    return "|".join(w.capitalize() if capitalised else w for w in ordered)
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--train", required=True, type=Path, help="folder of NAME.txt + NAME.ann (WLP train)")

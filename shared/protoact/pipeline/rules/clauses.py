@@ -10,7 +10,7 @@ import unicodedata
 from dataclasses import dataclass, field
 from functools import cached_property
 
-from protoact.nlp.verbs import coordinated_verbs, run_on_verbs
+from protoact.nlp.verbs import alternation, coordinated_verbs, run_on_verbs
 from protoact.pipeline.rules import quantities as q
 
 _STEP_MARK = re.compile(
@@ -30,8 +30,8 @@ _CLAUSE_SPLIT = re.compile(
     # ("... and spin for 1 min", "..., vortex"), and the capitalised ones that open an instruction whose
     # full stop is missing ("... the trypsin Centrifuge at 500 rpm"); see protoact.nlp.verbs
     # (with their past participles, "... into a tube and centrifuged at 50 x g", in passive prose)
-    r"|(?:\s+and|,)\s+(?=(?:" + "|".join(sorted(coordinated_verbs(), key=len, reverse=True)) + r")(?:e?d)?\b(?![-/]))"
-    r"|(?<=[a-z0-9)%])\s+(?=(?-i:(?:" + "|".join(w.capitalize() for w in sorted(run_on_verbs(), key=len, reverse=True)) + r"))\b(?![-/]))",
+    r"|(?:\s+and|,)\s+(?=(?:" + alternation(coordinated_verbs()) + r")(?:e?d)?\b(?![-/]))"
+    r"|(?<=[a-z0-9)%])\s+(?=(?-i:(?:" + alternation(run_on_verbs(), capitalised=True) + r"))\b(?![-/]))",
     re.I)
 
 

@@ -38,7 +38,7 @@ from protoact import conventions as conv
 from protoact.action_space import validate_program
 from protoact.action_space.spec import load_action_space
 from protoact.ir import IntermediateParse, IRBlock
-from protoact.nlp.verbs import coordinated_verbs, run_on_verbs
+from protoact.nlp.verbs import alternation, coordinated_verbs, run_on_verbs
 from protoact.pipeline.rules import lexicon as lx
 from protoact.pipeline.rules.clauses import expand_shorthand
 from protoact.pipeline.rules.quantities import alternative_start, states_itself
@@ -803,7 +803,7 @@ def _spelled(q: Quantity, value_kind: str) -> str | None:
 
 # (and an instruction whose full stop is missing: "... on ice Centrifuge for 10 min", see protoact.nlp.verbs)
 _CLAUSE_BREAK = re.compile(r"[,;:]\s*(?:and\s+then\s+|and\s+|then\s+)?|\s+(?:and\s+then|and|then)\s+|(?<=[a-z0-9)%])\s+(?=(?-i:(?:"
-                           + "|".join(w.capitalize() for w in sorted(run_on_verbs(), key=len, reverse=True)) + r"))\b)", re.I)
+                           + alternation(run_on_verbs(), capitalised=True) + r"))\b)", re.I)
 
 
 def _anchor(item: Item) -> int | None:
@@ -825,7 +825,6 @@ def _same_clause(body: Mapping[str, Any], where: Span, text: str, sentence: Span
     # the mention of the item's verb nearest to the quantity ("remove and discard 40 µL": "discard")
     at = min(verbs, key=lambda p: (p > where[0], abs(where[0] - p)))
     a, b = (at, where[0]) if at < where[0] else (where[1], at)
-    between = text[a:b]
     # (breaks found in the whole sentence, so that one that looks around its match sees the text)
     breaks = [m for m in _CLAUSE_BREAK.finditer(text, sentence[0], sentence[1]) if a <= m.start() < b]
     if at > where[0] and breaks:
@@ -931,8 +930,7 @@ _NOT_HOLD_BEFORE = re.compile(r"\b(?:every|each|after|before|within|until|till|p
                               r"last|first|next|later|ago)\s*[~≈]?\s*(?:about|approximately|approx\.?|roughly|around)?\s*$", re.I)
 # (and "and" before a verb that opens a clause, learned from WLP train: "air-dry for 5 min and dissolve
 # it in water at 55 °C" holds at no 55 °C)
-_CLAUSE_CUT = re.compile(r"[.;:!?]|\bthen\b|,\s*and\b|\band\s+then\b|\band\s+(?=(?:" + "|".join(
-    sorted(coordinated_verbs(), key=len, reverse=True)) + r")\b)", re.I)
+_CLAUSE_CUT = re.compile(r"[.;:!?]|\bthen\b|,\s*and\b|\band\s+then\b|\band\s+(?=(?:" + alternation(coordinated_verbs()) + r")\b)", re.I)
 _ACTION_VERBS = re.compile(r"\b(?:centrifug\w*|spin\w*|spun|vortex\w*|mix\w*|shak\w*|sonicat\w*|pipett?\w*|invert\w*|flick\w*|"
                            r"rotat\w*|rock\w*|agitat\w*|stir\w*|homogeni[sz]\w*|run\w*|read\w*|measur\w*|imag\w*|scan\w*|count\w*|"
                            r"electrophores\w*|electroporat\w*|pcr|cycl\w*|aspirat\w*|dispens\w*|transfer\w*|add\w*|remov\w*|discard\w*|"
