@@ -495,6 +495,39 @@ _ELIDED_NEEDS_BE = re.compile(r"^(?:then\s+)?" + _BE + r"\s+", re.I)
 _KEEP_ADVERB = re.compile(r"\b(?:once|twice|thrice|gently|carefully|slowly|briefly|thoroughly)\b", re.I)
 
 
+# imperative verbs known to the splitter and the passive rewrite: the learned clause-opening verbs of
+# WLP train and the participle table's verbs (a gerund is rewritten only into one of these)
+_KNOWN_VERBS = frozenset(coordinated_verbs()) | frozenset(run_on_verbs()) | frozenset(v.split()[0] for v in _PARTICIPLES.values())
+
+
+def gerund_to_imperative(word: str) -> str | None:
+    """"adding" -> "add", "placing" -> "place", "spinning" -> "spin": the known imperative verb the
+    gerund is formed from, or None when none is known (no guessed verb)."""
+    low = word.lower()
+    if not low.endswith("ing") or len(low) < 6:
+        return None
+    stem = low[:-3]
+    candidates = [stem, stem + "e"] + ([stem[:-1]] if len(stem) > 2 and stem[-1] == stem[-2] else [])
+    return next((v for v in candidates if v in _KNOWN_VERBS), None)
+
+
+# rule means_is_the_operation: "<goal> ... by <gerund> ...": the words after "by" name the operation
+# done ("by adding 2 mL of ethanol", "by gently inverting the tube"); what comes before is its purpose
+_MEANS = re.compile(r"\bby\s+(?:(?:gently|carefully|slowly|briefly|repeatedly|vigorously|quickly|thoroughly|\w+ly)\s+)?"
+                    r"(?P<gerund>[A-Za-z]+ing)\b(?P<rest>.*)$", re.I)
+
+
+def means_text(text: str) -> str | None:
+    """The operation a clause states by its means ("precipitate the DNA by adding 2 mL of ethanol to the
+    lysate" -> "add 2 mL of ethanol to the lysate"), or None when it states none."""
+    m = _MEANS.search(text)
+    if not m:
+        return None
+    verb = gerund_to_imperative(m.group("gerund"))
+    rest = m.group("rest").strip()
+    return f"{verb} {rest}".strip() if verb else None
+
+
 def _imperative(part: str, subj: str, adv: str, rest: str) -> str:
     part = re.sub(r"\s+", " ", part.lower())
     verb = _PARTICIPLES[part]

@@ -17,7 +17,7 @@ from typing import ClassVar
 from protoact import conventions as _conv
 from protoact.pipeline.rules import lexicon as lx
 from protoact.pipeline.rules import quantities as q
-from protoact.pipeline.rules.clauses import Clause, is_state_condition
+from protoact.pipeline.rules.clauses import Clause, is_state_condition, make_clause, means_text
 
 
 @dataclass
@@ -1045,6 +1045,19 @@ def recognise(c: Clause) -> tuple[list[Op], str | None]:
     (an addition joined to an incubation by "and" is two clauses after splitting) is
     handled by the splitter; here the first matching rule wins, except that an incubation with a
     liquid addition in the same clause yields both."""
+    ops, name = _recognise_own(c)
+    if not ops or all(isinstance(op, Stand) for op in ops):
+        # rule means_is_the_operation: no rule read the clause's own verb, or only its duration as a
+        # bench wait ("equilibrate the column by spinning at 1000 x g for 1 min"): the operation is the
+        # one its means names (see clauses.means_text)
+        means = means_text(c.text)
+        if means and (found := _recognise_own(make_clause(c.step, means, c.condition, c.source)))[0] \
+                and not all(isinstance(op, Stand) for op in found[0]):
+            return found[0], f"means:{found[1]}"
+    return ops, name
+
+
+def _recognise_own(c: Clause) -> tuple[list[Op], str | None]:
     for name, rule in OPERATION_RULES:
         ops = rule(c)
         if ops:

@@ -822,3 +822,28 @@ def test_plate_wash_words_removal_and_an_unset_device():
 def test_an_alternative_in_brackets_is_not_read_into_the_first():
     rec = record("1. Incubate at 4 °C overnight (or on ice for 20 minutes).\n")
     assert "20min" not in str(rec["program"])
+
+
+def test_an_operation_stated_by_its_means_is_read_from_the_gerund():
+    text = ("1. Precipitate the plasmid by slowly adding 3 ml cold isopropanol, then invert gently.\n"
+            "2. Clear the column by spinning at 900 x g for 2 min.\n"
+            "3. Stabilise the lysate by sonicating it on ice.\n")
+    rec = record(text)
+    bodies = [b for _e, b in _values(rec)]
+    assert {"action": "aspirate", "object": "cold isopropanol", "amount": "3mL"} in bodies
+    assert {"action": "set_centrifuge", "force": "900g", "time": "2min"} in bodies
+    # a duration of the means is the device's run, not a bench wait of its own
+    assert {"type": "wait_time", "time": "2min"} not in bodies
+    # no known verb behind the gerund: nothing is guessed, the sentence says so
+    third = next(s for s in rec["sentences"] if text[s["span"][0]:s["span"][1]].startswith("3."))
+    assert third["status"] == "unsupported" and not third["items"]
+
+
+def test_gerunds_map_only_to_known_imperatives():
+    from protoact.pipeline.rules.clauses import gerund_to_imperative, means_text
+
+    assert [gerund_to_imperative(w) for w in ("adding", "placing", "spinning", "vortexing", "inverting")] == \
+        ["add", "place", "spin", "vortex", "invert"]
+    assert gerund_to_imperative("sonicating") is None and gerund_to_imperative("thing") is None
+    assert means_text("equilibrate the resin by gently rotating it for 5 min") == "rotate it for 5 min"
+    assert means_text("equilibrate the resin for 5 min") is None
