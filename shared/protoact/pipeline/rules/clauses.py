@@ -713,6 +713,7 @@ def split_clauses(step: str, text: str, sources: list[tuple[tuple[int, int], ...
 
 
 _TAKEN_FROM = re.compile(r"^(?:\w+ly\s+)?(?:(?:take|remove|lift|retrieve|get)\b.*\b(?:out of|from)\b|"
+                         r"(?:take|remove|withdraw|draw)\s+(?:~\s*|about\s+)?\d+(?:[.,]\d+)?\s*(?:mL|ml|μL|µL|uL|ul|µl|μl)\s+of\b|"
                          r"(?:aspirate|collect|draw|withdraw|pick up|harvest)\b)", re.I)
 _PUT_IT = re.compile(r"^(?:\w+ly\s+)?(?:put|place|transfer|move|set|dispense|add|pour|load|return)\s+(?:it|them)\b", re.I)
 

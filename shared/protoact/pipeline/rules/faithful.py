@@ -532,7 +532,7 @@ _STATES = {
     "transfer": r"transfer|move|place|put|return|bring|take|remove|carry",
     "repeat": r"repeat|again|times|twice|thrice|washes|rinses|each",
     "shake": r"shak|swirl|rock|tilt|agitat|mix|invert|tap|vortex|flick|rotat",
-    "aspirate": r"aspirat|pipet|add|transfer|remov|wash|rins|resuspend|dissolv|collect|withdraw|draw|take up|dilut|replac|chang|"
+    "aspirate": r"aspirat|pipet|add|transfer|remov|wash|rins|resuspend|dissolv|collect|withdraw|draw|take up|tak(?:e|ing)\s+\d|dilut|replac|chang|"
                 r"supplement|fill|dispens|load|seed|plate|neutrali|stop|cover|layer|apply|pour",
     "dispense": r"dispens|pipet|add|transfer|wash|rins|resuspend|dissolv|collect|discard|dilut|replac|chang|supplement|fill|"
                 r"load|seed|plate|neutrali|stop|cover|layer|apply|pour|remov|aspirat|into|onto",
@@ -674,6 +674,8 @@ def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], l
                 added_by=None if stated else ValueOrigin.by_convention("implicit_steps"))) is not None]
             if len(problems) > refused_before:
                 items = []  # one line is one operation: its dispense without the refused aspirate would run half of it
+            elif any(a.get("action") == "aspirate" for a in bodies) and not any(it.body.get("action") == "aspirate" for it in items):
+                items = [it for it in items if it.body.get("action") != "dispense"]  # nor without an aspirate left unstated
             subs.append(replace(sub, items=tuple(items)))
         mon_text = block.monitor
         if [i.body for i in mon_items] != list(stage["monitor"]):

@@ -521,6 +521,11 @@ def rule_storage(sub: Sub, state: MapperState) -> list[Action] | None:
         return None
     if not _has(sub, r"suspension|cells|aliquot|dispense|transfer|distribut|split"):
         return None
+    # rule reagent_into_vial_is_an_addition: "aspirate 10 µL of fixative and dispense it into the
+    # cryovial" adds that reagent to what the vial holds; only cells (or an aliquot) are stored
+    drawn = re.match(r"use a pipette to aspirate .+? of (?:the )?(.+?)(?: from .+?)? and dispense it into", sub.low)
+    if drawn and not re.search(r"suspension|cells?\b|cultur|aliquot|sample", drawn.group(1)):
+        return None
     # rule vial_as_source_is_no_storage: emptying a thawed cryovial into a tube is a transfer
     into = _into_container(sub.text)
     if into and not re.search(r"cryo|freez|storage|vial", into, re.I):

@@ -260,6 +260,8 @@ _OF = re.compile(r"(?:\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL|μl|ul|L)|(?:an?\s+)?(
                  r"\d+(?:\.\d+)?(?:/\d+)?\s+vol(?:ume)?s?)\s+(?:of\s+)", re.I)
 
 
+_VERB_VOLUME = re.compile(r"^(?:\w+ly\s+)?(?:add|pipette|dispense)\s+(?:~\s*|about\s+|approximately\s+)?\d+(?:[.,]\d+)?\s*"
+                          r"(?:mL|ml|μL|µL|uL|μl|ul|L)\s+(?!(?:of|to|into|onto|per|each|for|from|in|at|on|with|and|or|total|final|more|additional)\b)(?=[A-Za-z0-9])", re.I)
 _END_POINT = re.compile(r"\b(?:until|till|so that|such that)\b.*$", re.I)
 
 
@@ -267,6 +269,11 @@ def _liquid(c: Clause, after: str | None = None) -> str | None:
     # "mix until the suspension is even" states an end point, not a liquid to add
     text = _END_POINT.sub("", c.text)
     m = _OF.search(text)
+    first = _VERB_VOLUME.match(text)
+    if first and (m is None or m.start() > first.end()):
+        # rule added_volume_first: "add 5ml whole blood to a tube containing 5 ml of buffer" adds what
+        # follows the verb's volume; a later "<volume> of" is what the destination holds
+        return lx.liquid_after(text, first.end())
     if m:
         return lx.liquid_after(text, m.end())
     if after:
@@ -729,7 +736,7 @@ def op_transfer_liquid(c: Clause) -> list[Op] | None:
     if not _has(c, r"suspension|supernatant|liquid|mixture|filtrate|cells|digest|contents|solution|layer|particles|everything|\bphase\b"):
         # "move them into a dish" right after resuspending: the cells
         if not (_has(c, r"^(?:transfer|move)\s+(?:them|it)\b") and _target(c)):
-            return None
+            return _measured_transfer(c)
     what = "supernatant" if _has(c, r"supernatant") else "cell suspension"
     if _has(c, r"mixture"):
         what = "mixture"
@@ -768,6 +775,32 @@ def op_transfer_liquid(c: Clause) -> list[Op] | None:
 _ORDINAL_CONTAINER = re.compile(r"\s+(?:\d+(?:\.\d+)?\s*(?:mL|ml)\s+)?(?:[\w-]+\s+){0,2}?(?:tube|flask|dish|plate|vial|bottle|beaker)s?\b", re.I)
 _LAYER = re.compile(r"\b(?:collect|harvest|aspirate|transfer|remove|take|pipette off)\s+(?:off\s+)?(?:the\s+)?((?:[\w-]+\s+){0,4}?(?:ring|layer|band|interphase|phase)"
                     r"(?:\s+of\s+(?:[\w-]+\s+){0,2}?cells?)?)", re.I)
+
+
+# rule measured_draw_is_a_transfer: "transfer 500 µL of the culture into a tube", "take 2 mL of the
+# lysate and put it into a fresh tube": a stated amount of a named liquid drawn and given a destination
+# is one transfer of that liquid (the destination's own contents, "a tube containing 1 mL of
+# glycerol", go in first)
+_MEASURED_DRAW = re.compile(r"^(?:\w+ly\s+)?(?:transfer|move|pour|take|remove|withdraw|draw(?:\s+off|\s+up)?|pipette(?:\s+off)?)\s+"
+                            r"(?:~\s*|about\s+|approximately\s+)?(?P<volume>\d+(?:[.,]\d+)?\s*(?:mL|ml|μL|µL|uL|ul|µl|μl))\s+of\s+", re.I)
+
+
+def _measured_transfer(c: Clause) -> list[Op] | None:
+    m = _MEASURED_DRAW.match(c.text.strip())
+    target = _target(c)
+    if not m or not target:
+        return None
+    text = c.text.strip()
+    liquid = lx.liquid_after(text, m.end())
+    if not liquid or not lx.is_liquid_word(liquid) and not re.search(r"cultur|lysate|sample|extract|reaction", liquid, re.I):
+        return None  # a measured solid or an object is no liquid to draw
+    volume = q.find_volume(m.group("volume"))
+    prefilled = re.search(r"\b(?:containing|holding|pre-?filled with)\s+(\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL))\s+of\s+", text)
+    ops: list[Op] = []
+    if prefilled and (content := lx.liquid_after(text, prefilled.end())):
+        ops.append(Add(c, liquid=content, volume=q.find_volume(prefilled.group(1)), target=target, prefill=True))
+    ops.append(TransferLiquid(c, liquid=liquid, vessel=lx.container_after(text, ("from",)), target=target, volume=volume))
+    return ops
 
 
 def _amount_of_liquid(c: Clause) -> str | None:
@@ -899,6 +932,7 @@ OPERATION_RULES: tuple[tuple[str, OpRule], ...] = (
     ("add_to_wells", op_add_to_wells),
     ("to_storage", op_to_storage),
     ("transfer_first", lambda c: op_transfer_liquid(c) if _has(c, r"^(?:transfer|collect|move|pour)\b") else None),
+    ("measured_draw", lambda c: _measured_transfer(c) if _has(c, r"^(?:\w+ly\s+)?(?:take|remove|withdraw|draw)\b.*\band\s+(?:put|place|transfer|add|dispense|pipette)\s+(?:it|them)\b") else None),
     ("resuspend", op_resuspend),
     ("take_out", op_take_out),
     ("remove_medium", op_remove_medium),

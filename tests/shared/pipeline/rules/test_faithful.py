@@ -847,3 +847,23 @@ def test_gerunds_map_only_to_known_imperatives():
     assert gerund_to_imperative("sonicating") is None and gerund_to_imperative("thing") is None
     assert means_text("equilibrate the resin by gently rotating it for 5 min") == "rotate it for 5 min"
     assert means_text("equilibrate the resin for 5 min") is None
+
+
+def test_a_measured_draw_of_a_named_liquid_is_one_transfer_of_it():
+    rec = record("1. Take 400 uL of the lysate and put it into a 2 mL tube holding 600 uL of 40% glycerol.\n"
+                 "2. Transfer 250 µl of the supernatant culture into a fresh tube.\n"
+                 "3. Add 8 µL 4% paraformaldehyde and vortex.\n")
+    bodies = [b for _e, b in _values(rec)]
+    assert {"action": "aspirate", "object": "lysate", "amount": "400μL"} in bodies
+    assert {"action": "aspirate", "object": "40% glycerol", "amount": "600μL"} in bodies  # the tube's contents, first
+    assert [b.get("place") for b in bodies if b.get("action") == "dispense"][:2] == ["2 mL tube", "2 mL tube"]
+    # a reagent dispensed into a vial is added to it, never stored as cells
+    assert {"action": "aspirate", "object": "4% paraformaldehyde", "amount": "8μL"} in bodies
+    assert not any(b.get("action") == "cell_storage" for b in bodies)
+
+
+def test_the_volume_after_the_verb_names_what_is_added_not_the_destinations_contents():
+    rec = record("1. Add 3ml whole milk to a 50 ml tube containing 9 ml of lysis buffer.\n")
+    bodies = [b for _e, b in _values(rec)]
+    assert {"action": "aspirate", "object": "whole milk", "amount": "3mL"} in bodies
+    assert not any("lysis buffer" in str(b.get("object", "")) for b in bodies)
