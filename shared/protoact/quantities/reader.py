@@ -46,6 +46,7 @@ class Quantity:
     exponent: int | None = None  # written as mantissa × 10^exponent
     attributive: bool = False  # the size of a container ("a 15 mL tube"), not an amount
     ambiguous: str | None = None  # why this reading may be wrong ("1.500 rpm": decimal or thousands?)
+    additional: bool = False  # a count of repetitions after the first ("2 more times", "once more")
 
     @property
     def is_range(self) -> bool:
@@ -156,7 +157,7 @@ _CONC_DENOM = re.compile(r"\s*(?:/|per\s+|\s)(?P<den>" + "|".join(re.escape(d) f
 _NUMERATOR = re.compile("(?P<num>" + "|".join(re.escape(n) for n in sorted(CONCENTRATION_NUMERATORS, key=len,
                                                                            reverse=True)) + ")(?=\\s*(?:/|per\\s))")
 _FOLD = re.compile(r"\s?[xX×](?=\s+(?:[A-Z][A-Za-z0-9]|buffer|solution|stock|strength|concentrat)|[A-Z]{2})")
-_COUNT_AFTER = re.compile(r"\s*(?:[xX×](?![A-Za-z0-9])|times\b|washes\b|rinses\b|rounds\b|cycles\b|passes\b|"
+_COUNT_AFTER = re.compile(r"\s*(?P<more>(?:more|additional|extra|further)\s+(?=times\b|washes\b|rinses\b|rounds\b|cycles\b))?(?:[xX×](?![A-Za-z0-9])|times\b|washes\b|rinses\b|rounds\b|cycles\b|passes\b|"
                           r"repetitions\b|changes\b)")
 _CENTRIFUGE_CONTEXT = re.compile(r"centrifug|\bspin|\bspun\b|pellet|\brcf\b|rotor|microfuge|\bsediment", re.I)
 _ANGLE_CONTEXT = re.compile(r"\b(?:angle|tilt|tilted|rotate|rotated|degree angle|inclined)\b", re.I)
@@ -424,7 +425,8 @@ def _unitless(text: str, start: int, number: Number, negative: bool) -> Quantity
     count = _COUNT_AFTER.match(text, end)
     if count and number.value == int(number.value) and number.value < 100:
         # "3 x 10 mL": three times ten millilitres (the count here; the volume is read next)
-        return Quantity(Kind.COUNT, number.value, "times", (start, count.end()), text[start:count.end()])
+        return Quantity(Kind.COUNT, number.value, "times", (start, count.end()), text[start:count.end()],
+                        additional=bool(count.group("more")))
     return None
 
 
@@ -460,13 +462,13 @@ def _followed_by_container(text: str, pos: int) -> bool:
 _WORD_UNIT = re.compile(r"\b(?P<unit>seconds?|minutes?|mins?|hours?|hrs?|days?|weeks?|nights?|milliliters?|"
                         r"millilitres?|microliters?|microlitres?|times|washes|rinses|rounds|cycles|changes)\b", re.I)
 _NUMBER_WORD_BEFORE = re.compile(r"\b(?P<word>" + "|".join(sorted((re.escape(w) for w in WORD_NUMBERS), key=len,
-                                                                  reverse=True)) + r")\s+$", re.I)
+                                                                  reverse=True)) + r")\s+(?P<more>(?:more|additional|extra|further)\s+)?$", re.I)
 _WORD_UNITS = {"second": ("s", Kind.DURATION), "minute": ("min", Kind.DURATION), "min": ("min", Kind.DURATION),
                "hour": ("h", Kind.DURATION), "hr": ("h", Kind.DURATION), "day": ("d", Kind.DURATION),
                "week": ("wk", Kind.DURATION), "night": ("d", Kind.DURATION), "milliliter": ("mL", Kind.VOLUME),
                "millilitre": ("mL", Kind.VOLUME), "microliter": ("μL", Kind.VOLUME), "microlitre": ("μL", Kind.VOLUME)}
 _WORD_AFTER = re.compile(r"\s+(?!(?:and|or|to|then|before|after|at|in|on|for|until|while)\b)[A-Za-z0-9]")
-_ONCE = re.compile(r"\b(?P<word>once|twice|thrice)\b", re.I)
+_ONCE = re.compile(r"\b(?P<word>once|twice|thrice)\b(?P<more>\s+(?:more|again)\b)?", re.I)
 _X_COUNT = re.compile(r"(?<![A-Za-z0-9])[xX×]\s?(?P<n>[1-9][0-9]?)(?![0-9]|[.,]\d|\s?(?:10|[µμ]|mL|ml|g\b|rpm))")
 
 
@@ -497,7 +499,7 @@ def _qualifiers(text: str, start: int) -> tuple[bool, str | None]:
 
 def _scan_words(text: str) -> Iterable[Quantity]:
     for u in _WORD_UNIT.finditer(text):
-        w = _NUMBER_WORD_BEFORE.search(text, max(0, u.start() - 16), u.start())
+        w = _NUMBER_WORD_BEFORE.search(text, max(0, u.start() - 28), u.start())
         if w is None:
             continue
         m = _WordMatch(w.group("word"), u.group("unit"), (w.start(), u.end()), text[w.start():u.end()])
@@ -509,7 +511,7 @@ def _scan_words(text: str) -> Iterable[Quantity]:
         unit_word = m.group("unit").lower().rstrip("s") if m.group("unit").lower() not in ("times",) else "times"
         value = float(WORD_NUMBERS[word])
         if unit_word in ("time", "times", "washe", "wash", "rinse", "round", "cycle", "change"):
-            yield Quantity(Kind.COUNT, value, "times", m.span(), m.group(0))
+            yield Quantity(Kind.COUNT, value, "times", m.span(), m.group(0), additional=bool(w.group("more")))
             continue
         unit, kind = _WORD_UNITS.get(unit_word, (None, None))
         if unit is not None and kind is not None:
@@ -517,7 +519,7 @@ def _scan_words(text: str) -> Iterable[Quantity]:
             yield Quantity(kind, value, unit, m.span(), m.group(0), approx=approx, bound=bound)
     for m in _ONCE.finditer(text):
         yield Quantity(Kind.COUNT, float({"once": 1, "twice": 2, "thrice": 3}[m.group("word").lower()]), "times",
-                       m.span(), m.group(0))
+                       m.span(), m.group(0), additional=bool(m.group("more")))
     for m in _X_COUNT.finditer(text):
         yield Quantity(Kind.COUNT, float(m.group("n")), "times", m.span(), m.group(0))
 

@@ -193,3 +193,17 @@ def test_a_zero_with_a_prime_is_no_duration():
 def test_a_word_counting_on_between_number_and_unit_is_read(text, value, high, unit):
     (q,) = find_quantities(text)
     assert (q.value, q.high, q.unit) == (value, high, unit)
+
+
+@pytest.mark.parametrize(("text", "value", "additional"), [
+    ("repeat the spin 2 more times", 2, True), ("wash three additional times", 3, True),
+    ("rinse once more", 1, True), ("do it twice", 2, False), ("wash 3 times", 3, False),
+])
+def test_counts_say_whether_they_count_on_from_the_first(text, value, additional):
+    (count,) = [q for q in find_quantities(text) if q.kind is Kind.COUNT]
+    assert (count.value, count.additional) == (value, additional)
+
+
+def test_an_additional_unit_counts_as_one():
+    (q,) = find_quantities("spin for an additional minute")
+    assert (q.kind, q.value, q.unit) == (Kind.DURATION, 1.0, "min")

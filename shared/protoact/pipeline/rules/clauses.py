@@ -389,7 +389,7 @@ def split_protocol(text: str, line_spans: list[tuple[int, int]] | None = None) -
             label, body = table_rows[i]
             if body:
                 auto += 1
-                current_label, current_lines, current_spans = label or str(auto), [body], [spans[i]]
+                current_label, current_lines, current_spans = label or auto_label(auto), [body], [spans[i]]
                 flush()
             continue
         if initial is None and not steps and not current_lines and (m := _INITIAL.match(line)):
@@ -405,7 +405,7 @@ def split_protocol(text: str, line_spans: list[tuple[int, int]] | None = None) -
         if (b := _BULLET.match(line)):
             flush()
             auto += 1
-            current_label = str(auto)
+            current_label = auto_label(auto)
             current_lines = [(pending or "") + line[b.end():]]
             current_spans = [spans[i]]
             pending = None
@@ -429,7 +429,7 @@ def split_protocol(text: str, line_spans: list[tuple[int, int]] | None = None) -
             else:
                 flush()
                 auto += 1
-                current_label = current_label if current_lines else str(auto)
+                current_label = current_label if current_lines else auto_label(auto)
                 current_lines = [line]
                 current_spans = [spans[i]]
     flush()
@@ -745,6 +745,13 @@ def _line_spans(text: str) -> list[tuple[int, int]]:
             spans.append((pos + lead, pos + len(body.rstrip())))
         pos += len(line)
     return spans
+
+
+def auto_label(n: int) -> str:
+    """The label of a step the text does not number itself (an unmarked line, a bullet, a table row):
+    never equal to a number the text writes, so that "repeat steps 3-4" is resolved only against the
+    text's own numbering."""
+    return f"#{n}"
 
 
 def read_protocol_spans(text: str) -> tuple[ProtocolText, list[Clause]]:

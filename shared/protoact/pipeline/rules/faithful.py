@@ -528,7 +528,7 @@ def faithful_item(body: dict[str, Any], source: tuple[Span, ...], text: str, con
 # after a spin): it is marked `added_by: convention implicit_steps`, so that a reviewer note removing
 # it does not contradict the protocol, and the record shows it was not stated.
 _STATES = {
-    "pick_and_place": r"pick|place|put|move|transfer|return|set\b|stand",
+    "pick_and_place": r"pick|plac|put|move|transfer|return|set\b|stand",
     "transfer": r"transfer|move|place|put|return|bring|take|remove|carry",
     "repeat": r"repeat|again|times|twice|thrice|washes|rinses|each",
     "shake": r"shak|swirl|rock|tilt|agitat|mix|invert|tap|vortex|flick|rotat",

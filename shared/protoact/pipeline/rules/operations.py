@@ -256,7 +256,7 @@ OpRule = Callable[[Clause], list[Op] | None]
 _DEFAULT_REPEAT_TOTAL = 1 + int(_conv.value("default_repeat"))
 SOLID_PIECES = f"{_conv.value('default_solid')} pieces"  # convention default_solid, for pieces moved
 
-_OF = re.compile(r"(?:\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL|μl|ul|L)|(?:an?\s+)?(?:equal|appropriate|same|sufficient)\s+(?:volume|amount)|"
+_OF = re.compile(r"(?:\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL|μl|ul|L)(?:\s*(?:/|per\s+)(?:well|tube|sample|plate|dish))?|(?:an?\s+)?(?:equal|appropriate|same|sufficient)\s+(?:volume|amount)|"
                  r"\d+(?:\.\d+)?(?:/\d+)?\s+vol(?:ume)?s?)\s+(?:of\s+)", re.I)
 
 
@@ -699,7 +699,8 @@ def op_transfer_solid(c: Clause) -> list[Op] | None:
                target=_target(c))]
 
 
-_PLACE = re.compile(r"^(?:\w+ly\s+)?(?:place|put|set|stand|return)\s+(?:(?P<obj>(?:the|a|an|each|all|your|both)?\s*[^,;]*?)\s+)??"
+# "set up a reaction", "put together the mix" prepare something: no object is moved
+_PLACE = re.compile(r"^(?:\w+ly\s+)?(?:place|put|set|stand|return)\s+(?!(?:up|together|aside\s+time|out)\b)(?:(?P<obj>(?:the|a|an|each|all|your|both)?\s*[^,;]*?)\s+)??"
                     r"(?P<prep>on|onto|in|into|inside)\s+(?P<place>[^,;]+?)(?=\s+(?:for|at|until|till|to|and|with|while|so|before|after|"
                     r"overnight|immediately)\b|[,;.]|$)", re.I)
 # "return the tube to ice": only "return" takes its place with "to"

@@ -801,6 +801,11 @@ def _replace_medium(p: Planner, op: ReplaceMedium, s: Step) -> None:
 def _repeat(p: Planner, op: Repeat, s: Step) -> None:
     if not op.cycle:
         n = p.subtask_count
+        if _STEP_REFERENCE.search(op.clause.text):
+            referred = _referred_steps(p, op.clause, n)
+            if referred is not None:  # steps it names that cannot be found: nothing is guessed
+                p.emit(ph.repeat(*referred, op.times))
+            return
         if n:
             start = max(1, n - len(p.block.subtasks) + 1)
             p.emit(ph.repeat(start, n, op.times))
@@ -825,6 +830,26 @@ def _repeat(p: Planner, op: Repeat, s: Step) -> None:
         p.emit(ph.repeat(first, n, times))
         if pending is not None:
             p.blocks.append(pending)
+
+
+# rule repeat_named_steps: "repeat steps 3-4", "repeat step 5": the subtasks planned from those steps
+# of the text's own numbering (unnumbered lines have no number a reference could mean)
+_STEP_REFERENCE = re.compile(r"\bsteps?\s+#?(?P<a>\d{1,2})(?:\s*(?:-|–|—|to|through|and|&)\s*#?(?P<b>\d{1,2}))?\b", re.I)
+
+
+def _referred_steps(p: Planner, clause: Clause, n: int) -> tuple[int, int] | None:
+    """(first, last) subtask numbers of the steps the repeat names, or None when they were not planned
+    or the text does not number its steps."""
+    m = _STEP_REFERENCE.search(clause.text)
+    if not m:
+        return None
+    a, b = m.group("a"), m.group("b") or m.group("a")
+    first = p.world.step_first.get(a)
+    if first is None or int(b) < int(a) or first > n:
+        return None
+    after = p.world.step_first.get(str(int(b) + 1))
+    last = n if after is None or after > n + 1 else after - 1
+    return (first, last) if first <= last else None
 
 
 def plan(initial: str | None, ops: list[Op], full_text: str = "", initial_span: Span | None = None,

@@ -195,8 +195,9 @@ def after_volume_of(text: str) -> int | None:
 
 
 def repeat_total(text: str) -> int | None:
-    """Total number of times something is done ("twice", "three times", "3 times", "x3")."""
+    """Total number of times something is done ("twice", "three times", "3 times", "x3"; "2 more times"
+    is three in all)."""
     for q in find_quantities(text):
         if q.kind is Kind.COUNT and q.value is not None and q.value == int(q.value) and q.value >= 1:
-            return int(q.value)
+            return int(q.value) + (1 if q.additional else 0)
     return None

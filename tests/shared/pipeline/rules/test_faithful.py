@@ -867,3 +867,26 @@ def test_the_volume_after_the_verb_names_what_is_added_not_the_destinations_cont
     bodies = [b for _e, b in _values(rec)]
     assert {"action": "aspirate", "object": "whole milk", "amount": "3mL"} in bodies
     assert not any("lysis buffer" in str(b.get("object", "")) for b in bodies)
+
+
+def test_repeat_names_the_steps_of_the_texts_own_numbering():
+    text = ("1. Add 600 µL of wash solution to the column.\n2. Spin at 11000 x g for 1 min.\n"
+            "3. Vortex the collection tube.\n4. Repeat steps 1-2 two more times.\n")
+    rec = record(text)
+    bodies = [b for _e, b in _values(rec)]
+    repeats = [b for b in bodies if b.get("action") == "repeat"]
+    # back to the addition of step 1, not to the vortex of step 3; "two more times" is two repetitions
+    assert repeats == [{"action": "repeat", "back": "aspirate", "count": "2"}]
+    # unnumbered lines give a reference nothing to mean: no repeat is guessed, the sentence says so
+    unnumbered = record("Add 600 µL of wash solution to the column.\nSpin at 11000 x g for 1 min.\n"
+                        "Vortex the collection tube.\nRepeat steps 1-2 two more times.\n")
+    assert not any(b.get("action") == "repeat" for _e, b in _values(unnumbered))
+    assert unnumbered["sentences"][-1]["status"] == "not_understood"
+
+
+def test_a_per_well_amount_names_its_reagent_and_set_up_moves_nothing():
+    rec = record("1. Set up the digestion in a PCR tube on ice.\n2. Add 150μL/well of blocking buffer.\n"
+                 "3. Halt the reaction by placing the tube on ice.\n")
+    bodies = [b for _e, b in _values(rec)]
+    assert {"action": "add_reagent_to_plate", "reagent": "blocking buffer", "plate": "unnamed container", "volume": "150μL"} in bodies
+    assert [b for b in bodies if b.get("action") == "pick_and_place"] == [{"action": "pick_and_place", "object": "tube", "place": "ice"}]
