@@ -62,7 +62,7 @@ class RulesBackend:
             y0, renamed = exemplars.apply_names(y0, lexicon, _program)
             info.extra["exemplar_renames"] = len(renamed)
             warnings = [*warnings, *renamed]
-        problems: list[tuple[tuple[tuple[int, int], ...], str]] = []
+        problems: list[tuple[tuple[tuple[int, int], ...], str]] = list(run.branches)
         if y0.blocks:
             y0 = faithful.itemise(y0, run.block_sources, text, self.conventions, problems)
         else:
@@ -133,6 +133,7 @@ class _Run:
     op_units: dict = field(default_factory=dict)  # source span -> labels of the operations read from it
     initial_span: tuple[int, int] | None = None
     unread_units: dict = field(default_factory=dict)  # source span -> clause texts no operation was read from
+    branches: list = field(default_factory=list)  # (source spans, reason) of conditional clauses not run
 
 
 def _rules_run(text: str) -> _Run:
@@ -144,6 +145,7 @@ def _rules_run(text: str) -> _Run:
     op_units: dict = {}
     unread_units: dict = {}
     lists = faithful.list_units(text)
+    branches: list = []
     for clause in clauses:
         for span in clause.source:
             clause_units.setdefault(span, []).append(clause.text)
@@ -152,6 +154,10 @@ def _rules_run(text: str) -> _Run:
                               or all(any(a < e and s < b for s, e in lists) for a, b in clause.source)
                               or faithful.is_prohibition(clause.text)):
             continue  # a note, warning, optional branch or materials list: recorded as not_procedural, not planned
+        if clause.branch is not None:
+            branches.append((clause.source, f"a conditional step (if {clause.branch[:80]!r}): an action program has no "
+                                            "branches, so it is not run unconditionally"))
+            continue
         found, _rule = recognise(clause)
         if found:
             ops.extend(found)
@@ -165,11 +171,11 @@ def _rules_run(text: str) -> _Run:
         merge_device_settings(merge_aspirate_then_transfer(ops))))))
     if not ops:
         return _Run(IntermediateParse(), [], (len(clauses), 0), unrecognised, [], clause_units, op_units, parsed.initial_span,
-                    unread_units)
+                    unread_units, branches)
     block_sources: list = []
     y0, warnings = plan(parsed.initial_state, ops, text, parsed.initial_span, block_sources)
     return _Run(y0, warnings, (len(clauses), len(ops)), unrecognised, block_sources, clause_units, op_units, parsed.initial_span,
-                unread_units)
+                unread_units, branches)
 
 
 def _rules_y0(text: str) -> tuple[IntermediateParse, list[str], tuple[int, int], list[str]]:

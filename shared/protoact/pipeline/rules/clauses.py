@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import re
 import unicodedata
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 
 from protoact.nlp.verbs import alternation, coordinated_verbs, run_on_verbs
@@ -64,6 +64,9 @@ class Clause:
     mesh: str | None = None
     size: str | None = None
     times: int | None = None
+    # "if the pellet is loose, spin again": the condition of a branch (not a state to wait for); an
+    # action program has no branches, so such a clause is recorded, never run unconditionally
+    branch: str | None = None
     # Where in the protocol text (as given) the sentence this clause was read from lies: the clause
     # text itself is rewritten (normalised, passive -> imperative), its source span is not.
     source: tuple[tuple[int, int], ...] = ()
@@ -439,7 +442,7 @@ def split_protocol(text: str, line_spans: list[tuple[int, int]] | None = None) -
                         initial_span=initial_span)
 
 
-_WHEN = re.compile(r"^(?:when|once|after|until|as soon as|if)\s+(.+?),\s*(.+)$", re.I)
+_WHEN = re.compile(r"^(?:when|once|after|until|as soon as|if|unless)\s+(.+?),\s*(.+)$", re.I)
 # rule observable_state_condition: only a condition about the state of the cells or tissue ("when the
 # cells become rounded") is a checkpoint; "after washing", "after the final rinse", "after filtration"
 # merely sequence the steps and must not become a microscope check.
@@ -685,9 +688,12 @@ def split_clauses(step: str, text: str, sources: list[tuple[tuple[int, int], ...
             out.append(make_clause(step, sentence[:m.start(2)]))
             sentence = m.group(2)
             m = _WHEN.match(sentence)
+        branch = None
         if m and not q.find_duration(m.group(1)):
             condition, sentence = m.group(1), m.group(2)
             if not is_state_condition(condition):
+                if _IF.match(m.group(0)):
+                    branch = condition
                 condition = None
         # rule cycle_header: "Wash the cells: add 10 mL of PBS, resuspend, centrifuge ..." -- the words
         # before the colon name the cycle the following clauses spell out; they are no step of their own
@@ -708,8 +714,21 @@ def split_clauses(step: str, text: str, sources: list[tuple[tuple[int, int], ...
                 parts, condition = ["observe the cells"] + parts[i + 1:], pm.group(1)
                 break
         for i, part in enumerate(parts):
-            out.append(make_clause(step, part, condition if i == 0 else None))
+            clause = make_clause(step, part, condition if i == 0 else None)
+            trailing = _TRAILING_IF.search(part)
+            if trailing and (part[:trailing.start()].count("(") > part[:trailing.start()].count(")")
+                             or _IF_IS_WHETHER.search(part[:trailing.start() + 1])):
+                trailing = None  # an aside in brackets ("(in the cold room if possible)"), or "see if" = whether
+            if branch or (trailing and not is_state_condition(trailing.group(1))):
+                clause = replace(clause, branch=branch or trailing.group(1))
+            out.append(clause)
     return out
+
+
+_IF = re.compile(r"^(?:if|unless)\b", re.I)
+_IF_IS_WHETHER = re.compile(r"\b(?:see|check\w*|determine|test|observe|examine|confirm|verify|assess|know|tell|monitor|ask)\s*$", re.I)
+# "..., spin again if the pellet is loose", "repeat if necessary": a branch after the instruction
+_TRAILING_IF = re.compile(r"(?:,\s*|\s+)(?:only\s+)?(?:if|unless)\s+(?!so\b)(.+)$", re.I)
 
 
 _TAKEN_FROM = re.compile(r"^(?:\w+ly\s+)?(?:(?:take|remove|lift|retrieve|get)\b.*\b(?:out of|from)\b|"

@@ -533,8 +533,9 @@ _STATES = {
     "repeat": r"repeat|again|times|twice|thrice|washes|rinses|each",
     "shake": r"shak|swirl|rock|tilt|agitat|mix|invert|tap|vortex|flick|rotat",
     "aspirate": r"aspirat|pipet|add|transfer|remov|wash|rins|resuspend|dissolv|collect|withdraw|draw|take up|tak(?:e|ing)\s+\d|dilut|replac|chang|"
+                r"combin|pool|mix\w*\s+\d|"
                 r"supplement|fill|dispens|load|seed|plate|neutrali|stop|cover|layer|apply|pour",
-    "dispense": r"dispens|pipet|add|transfer|wash|rins|resuspend|dissolv|collect|discard|dilut|replac|chang|supplement|fill|"
+    "dispense": r"dispens|pipet|add|transfer|wash|rins|resuspend|dissolv|collect|discard|dilut|replac|chang|supplement|fill|combin|pool|mix\w*\s+\d|"
                 r"load|seed|plate|neutrali|stop|cover|layer|apply|pour|remov|aspirat|into|onto",
     "transfer_liquid": r"transfer|pipet|mov|pour|collect|decant",
     "discard_supernatant": r"discard|remov|aspirat|decant|pour|supernatant",
@@ -674,8 +675,10 @@ def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], l
                 added_by=None if stated else ValueOrigin.by_convention("implicit_steps"))) is not None]
             if len(problems) > refused_before:
                 items = []  # one line is one operation: its dispense without the refused aspirate would run half of it
-            elif any(a.get("action") == "aspirate" for a in bodies) and not any(it.body.get("action") == "aspirate" for it in items):
-                items = [it for it in items if it.body.get("action") != "dispense"]  # nor without an aspirate left unstated
+            elif {"aspirate", "dispense"} <= {a.get("action") for a in bodies} and \
+                    len({it.body.get("action") for it in items} & {"aspirate", "dispense"}) == 1:
+                # nor when the sentence states only one half of it: a dispense of nothing, or liquid left in the tip
+                items = [it for it in items if it.body.get("action") not in ("aspirate", "dispense")]
             subs.append(replace(sub, items=tuple(items)))
         mon_text = block.monitor
         if [i.body for i in mon_items] != list(stage["monitor"]):

@@ -659,11 +659,11 @@ def op_culture(c: Clause) -> list[Op] | None:
     # "culture" as a verb ("culture the cells", "were cultured", "culturing"), not the noun ("1 mL of culture")
     if not held and not _has(c, r"\b(?:incubat\w*|(?:^|\b(?:and|then|to|were|was|are|be|is)\s+)cultur(?:e|ed|ing)\b|"
                                 r"cultured\b|culturing\b|return\w* .*incubator|place\w* .*incubator|digest\w*|"
-                                r"stand\b|allow\w* .*to stand|leave\b|left\b|let .*sit|keep\b)"):
+                                r"stand\b|allow\w* .*to stand|leave\b|left\b|let .*sit|keep\b|^(?:\w+ly\s+|then\s+)?wait\b)"):
         return None
     if _has(c, r"culture (?:medium|media|dish|flask|plate|vessel)") and not _has(c, r"\b(?:incubat|cultur(?:e|ed|ing)\s+(?:for|at|in|the|them|it|overnight|until))|incubator|continue"):
         return None
-    room = _has(c, r"room temperature|\bstand(?:ing)?\b|\bleave\b|\bleft\b|let .*sit|\bkeep\b|\bon ice\b") and not _has(c, r"incubator|co2|co₂|37")
+    room = _has(c, r"room temperature|\bstand(?:ing)?\b|\bleave\b|\bleft\b|let .*sit|\bkeep\b|\bon ice\b|^(?:\w+ly\s+|then\s+)?wait\b") and not _has(c, r"incubator|co2|co₂|37")
     if held:  # on ice, at room temperature or below: the bench; warmer: a device (named, or unnamed with conventions off)
         room = _has(c, r"\bon ice\b|\bice\b|room temp\w*|\brt\b") or (c.temperature is not None and _degrees(c.temperature) <= 25)
         room = room or (c.temperature is None and not _has(c, r"heat|warm|bak|oven|block|bath|denatur"))
@@ -814,7 +814,7 @@ def _amount_of_liquid(c: Clause) -> str | None:
 def op_add(c: Clause) -> list[Op] | None:
     if not _has(c, r"\b(?:add|added|supplement|cover|fill|pipette|dispense|pour|immerse)\b"):
         # rule measured_liquid_put: "Put / place 5 mL of Ficoll-Paque into a tube" adds that liquid
-        if not (_has(c, r"^(?:put|place|load)\b") and _OF.search(c.text)):
+        if not (_has(c, r"^(?:put|place|load|apply)\b") and _OF.search(c.text)):
             return None
     liquid = _liquid(c) or _liquid(c, r"\badd\s+(?:fresh\s+|another\s+|an?\s+)?")
     if liquid is None:
@@ -831,7 +831,7 @@ _TARGET_WORD = re.compile(r"\s(?:to|into|onto|in)\s", re.I)
 _LIST_JOIN = re.compile(r"^\s*(?:,\s*(?:and\s+|then\s+)?|and\s+(?:then\s+)?|\+\s*|&\s*|plus\s+)$", re.I)
 
 
-def _listed_amounts(text: str) -> list[tuple[str, str]] | None:
+def _listed_amounts(text: str, joins: re.Pattern[str] = _LIST_JOIN) -> list[tuple[str, str]] | None:
     """The (volume, liquid) pairs of an addition that lists two or more measured liquids before its
     destination, joined by "and", a comma or "+"; None for one liquid. A volume after "to"/"into"
     is what the destination holds ("add 25 µL of beads to 200 µL of extract"), not an addition."""
@@ -849,16 +849,35 @@ def _listed_amounts(text: str) -> list[tuple[str, str]] | None:
         of = re.match(r"\s*(?:of\s+)?", text[start:])
         end = volumes[k + 1][0].span[0] if k + 1 < len(volumes) else (dest.start() if dest else len(text))
         name = lx.liquid_after(text[:end], start + (of.end() if of else 0))
+        if name and joins is _MIX_JOIN:
+            name = re.sub(r"\s+with$", "", name)
         if not name:
             return None
         if k + 1 < len(volumes):  # the words between this liquid and the next volume must only join them
             tail = text[start + (of.end() if of else 0) + len(name):end]
-            if not _LIST_JOIN.match(tail):
+            if not joins.match(tail):
                 name_end = text.find(name, start) + len(name)
-                if not _LIST_JOIN.match(text[name_end:end]):
+                if not joins.match(text[name_end:end]):
                     return None
         pairs.append((spelled, re.sub(r"\s*(?:,|and|\+|&|plus)\s*$", "", name).strip()))
     return pairs
+
+
+# "combine 8 µL of buffer with 10 µL of enzyme": in a mix, "with" joins the measured liquids too
+_MIX_JOIN = re.compile(r"^\s*(?:,\s*(?:and\s+|then\s+)?|and\s+(?:then\s+)?|with\s+|\+\s*|&\s*|plus\s+)$", re.I)
+
+
+def op_combine(c: Clause) -> list[Op] | None:
+    """rule combine_listed_amounts: "combine 8 µL of buffer with 10 µL of enzyme and 62 µL of water",
+    "mix 5 µL of A and 5 µL of B in a tube": one addition per measured liquid, into the container the
+    clause names (else the current one)."""
+    if not _has(c, r"^(?:\w+ly\s+)?(?:combine|mix|pool)\b"):
+        return None
+    listed = _listed_amounts(c.text, _MIX_JOIN)
+    if not listed:
+        return None
+    target = lx.container_after(c.text, ("in", "into", "to"))
+    return [Add(c, liquid=name, volume=volume, target=target) for volume, name in listed]
 
 
 _BARE_VOLUME = re.compile(r"^(?:then\s+|and\s+|another\s+|finally\s+)?\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL|L)\s+of\s+", re.I)
@@ -942,6 +961,7 @@ OPERATION_RULES: tuple[tuple[str, OpRule], ...] = (
     ("transfer_solid", op_transfer_solid),
     ("place", op_place),
     ("transfer_liquid", op_transfer_liquid),
+    ("combine", op_combine),
     ("add", op_add),
     ("stop_digestion", op_stop_digestion),
     ("after_time", op_after_time),

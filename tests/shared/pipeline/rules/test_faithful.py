@@ -890,3 +890,30 @@ def test_a_per_well_amount_names_its_reagent_and_set_up_moves_nothing():
     bodies = [b for _e, b in _values(rec)]
     assert {"action": "add_reagent_to_plate", "reagent": "blocking buffer", "plate": "unnamed container", "volume": "150μL"} in bodies
     assert [b for b in bodies if b.get("action") == "pick_and_place"] == [{"action": "pick_and_place", "object": "tube", "place": "ice"}]
+
+
+def test_a_conditional_step_is_recorded_not_run_unconditionally():
+    text = ("1. If the column clogs, spin it again at 8000 x g for 2 min.\n"
+            "2. Add 40 µL of elution buffer if the membrane looks dry.\n"
+            "3. Spin at 8000 x g for 1 min (in the cold room if possible).\n")
+    rec = record(text)
+    bodies = [b for _e, b in _values(rec)]
+    assert [b for b in bodies if b.get("action") == "set_centrifuge"] == [{"action": "set_centrifuge", "force": "8000g", "time": "1min"}]
+    assert not any(b.get("action") == "aspirate" for b in bodies)
+    first, second = rec["sentences"][0], rec["sentences"][1]
+    assert first["status"] == second["status"] == "not_understood"
+    assert "conditional" in first["reason"] and "the column clogs" in first["reason"]
+    assert any("conditional step" in w for w in rec["warnings"])
+
+
+def test_a_bare_wait_and_a_combination_of_measured_liquids_are_read():
+    rec = record("1. Wait 3 minutes.\n2. Combine 4 uL of 5X buffer with 2 uL of ligase and 14 uL water.\n"
+                 "3. Mix 6 µL of oligo A and 6 µL of oligo B in a PCR tube.\n4. Apply 80 µL of blocking solution to the slide.\n")
+    bodies = [b for _e, b in _values(rec)]
+    assert {"type": "wait_time", "time": "3min"} in bodies
+    drawn = [(b["object"], b["amount"]) for b in bodies if b.get("action") == "aspirate"]
+    assert drawn == [("5X buffer", "4μL"), ("ligase", "2μL"), ("water", "14μL"), ("oligo A", "6μL"), ("oligo B", "6μL"),
+                     ("blocking solution", "80μL")]
+    # every aspirate has its dispense: no liquid is left in the tip, no dispense of nothing
+    assert [b.get("action") for b in bodies].count("dispense") == len(drawn)
+    assert {"action": "dispense", "place": "PCR tube", "amount": "6μL"} in bodies
