@@ -257,7 +257,7 @@ _DEFAULT_REPEAT_TOTAL = 1 + int(_conv.value("default_repeat"))
 SOLID_PIECES = f"{_conv.value('default_solid')} pieces"  # convention default_solid, for pieces moved
 
 _OF = re.compile(r"(?:\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL|μl|ul|L)(?:\s*(?:/|per\s+)(?:well|tube|sample|plate|dish))?|(?:an?\s+)?(?:equal|appropriate|same|sufficient)\s+(?:volume|amount)|"
-                 r"\d+(?:\.\d+)?(?:/\d+)?\s+vol(?:ume)?s?)\s+(?:of\s+)", re.I)
+                 r"\d+(?:\.\d+)?(?:/\d+)?\s+vol(?:ume)?s?)(?:\s*\([^()]{1,30}\))?\s+(?:of\s+)", re.I)  # "an equal volume (84 µL) of"
 
 
 _VERB_VOLUME = re.compile(r"^(?:\w+ly\s+)?(?:add|pipette|dispense)\s+(?:~\s*|about\s+|approximately\s+)?\d+(?:[.,]\d+)?\s*"

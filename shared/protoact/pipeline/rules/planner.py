@@ -162,6 +162,8 @@ class Planner:
         """A generic "culture medium" means the medium named in the initial state."""
         if not liquid:
             return self.world.last_liquid or self.world.medium or DEFAULT_MEDIUM
+        # "500µl filtered buffer" read as a name: the amount is no part of it (the op carries the volume)
+        liquid = _LEADING_VOLUME.sub("", liquid) or liquid
         low = liquid.lower()
         if self.world.medium and re.fullmatch(r"(?:fresh |complete |the )?(?:culture )?medium|media", low):
             return self.world.medium
@@ -830,6 +832,9 @@ def _repeat(p: Planner, op: Repeat, s: Step) -> None:
         p.emit(ph.repeat(first, n, times))
         if pending is not None:
             p.blocks.append(pending)
+
+
+_LEADING_VOLUME = re.compile(r"^(?:~\s*)?\d+(?:[.,]\d+)?\s*(?:mL|ml|μL|µL|uL|μl|ul|µl|L)\s+(?:of\s+)?(?=[A-Za-z0-9])", re.I)
 
 
 # rule repeat_named_steps: "repeat steps 3-4", "repeat step 5": the subtasks planned from those steps

@@ -917,3 +917,9 @@ def test_a_bare_wait_and_a_combination_of_measured_liquids_are_read():
     # every aspirate has its dispense: no liquid is left in the tip, no dispense of nothing
     assert [b.get("action") for b in bodies].count("dispense") == len(drawn)
     assert {"action": "dispense", "place": "PCR tube", "amount": "6μL"} in bodies
+
+
+def test_an_amount_is_never_part_of_a_liquids_name():
+    rec = record("1. Add an equal volume (70 µL) of 10% SDS and mix.\n2. Wash the pellet with 400µl cold 80% ethanol.\n")
+    objects = [b["object"] for _e, b in _values(rec) if b.get("action") == "aspirate"]
+    assert objects == ["10% SDS", "cold 80% ethanol"]
