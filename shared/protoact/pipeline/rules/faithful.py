@@ -530,7 +530,7 @@ def faithful_item(body: dict[str, Any], source: tuple[Span, ...], text: str, con
 _STATES = {
     "pick_and_place": r"pick|plac|put|move|transfer|return|set\b|stand",
     "transfer": r"transfer|move|place|put|return|bring|take|remove|carry",
-    "repeat": r"repeat|again|times|twice|thrice|washes|rinses|each",
+    "repeat": r"repeat|again|times|twice|thrice|washes|rinses|each|\d\s?[x×](?![\w])|(?<![\w])[x×]\s?\d",
     "shake": r"shak|swirl|rock|tilt|agitat|mix|invert|tap|vortex|flick|rotat",
     "aspirate": r"aspirat|pipet|add|transfer|remov|wash|rins|resuspend|dissolv|collect|withdraw|draw|take up|tak(?:e|ing)\s+\d|dilut|replac|chang|"
                 r"combin|pool|mix\w*\s+\d|"

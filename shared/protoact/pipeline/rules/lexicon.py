@@ -10,6 +10,8 @@ import re
 from collections.abc import Callable
 from functools import lru_cache, wraps
 
+from protoact.quantities import Kind, find_quantities
+
 # Head nouns of containers (things a pipette dispenses into / a robot moves).
 CONTAINER_HEADS = ("dish", "dishes", "flask", "flasks", "tube", "tubes", "plate", "plates", "beaker", "beakers",
                    "vial", "vials", "bottle", "bottles", "cryovial", "cryovials", "cryotube", "cryotubes", "bag", "jar", "cup", "well plate",
@@ -195,8 +197,22 @@ def liquid_after(text: str, start: int) -> str | None:
         name = rest[: m2.start()] if m2 else rest
         m = m2
     # "F12 culture medium containing 20% FBS and add it" -> keep up to "and"
-    name = _clean_phrase(name)
+    name = _clean_phrase(_without_trailing_setting(name))
     return name or None
+
+
+_SETTING_KINDS = frozenset({Kind.DURATION, Kind.TEMPERATURE, Kind.SPEED, Kind.FORCE})
+_SETTING_LEAD = re.compile(r"\s+(?:over|at|for|in|on|during|within|every|each|@)\s*$", re.I)
+
+
+def _without_trailing_setting(name: str) -> str:
+    """"70% ethanol overnight", "TBST over 1 h": a duration or temperature that ends the phrase is the
+    operation's setting, not part of the liquid's name (one before a noun, "70 °C buffer", is)."""
+    for found in find_quantities(name):
+        if found.kind in _SETTING_KINDS and found.span[0] > 0 and not name[found.span[1]:].strip(" .,;)"):
+            head = _SETTING_LEAD.sub("", name[:found.span[0]].rstrip())
+            return head if head.strip() else name
+    return name
 
 
 @lru_cache(maxsize=8192)

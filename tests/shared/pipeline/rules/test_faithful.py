@@ -923,3 +923,15 @@ def test_an_amount_is_never_part_of_a_liquids_name():
     rec = record("1. Add an equal volume (70 µL) of 10% SDS and mix.\n2. Wash the pellet with 400µl cold 80% ethanol.\n")
     objects = [b["object"] for _e, b in _values(rec) if b.get("action") == "aspirate"]
     assert objects == ["10% SDS", "cold 80% ethanol"]
+
+
+def test_a_trailing_setting_is_no_part_of_a_name_and_a_times_sign_counts():
+    from protoact.pipeline.rules.lexicon import liquid_after
+
+    rec = record("1. Add 2 mL of blocking buffer overnight at 4 °C.\n2. Rinse 4x with wash buffer.\n")
+    bodies = [b for _e, b in _values(rec)]
+    assert [b["object"] for b in bodies if b.get("action") == "aspirate"] == ["blocking buffer", "wash buffer"]
+    assert {"type": "wait_time", "time": "overnight", "temp": "4℃"} in bodies
+    assert {"action": "repeat", "back": "aspirate", "count": "3"} in bodies
+    assert liquid_after("10 mL of medium every 2 days", 9) == "medium"
+    assert liquid_after("50 μl of warm 65°C buffer EB", 9).endswith("65°C buffer EB")  # before the noun: kept
