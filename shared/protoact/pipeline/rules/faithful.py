@@ -226,11 +226,11 @@ _CODE_NAME = re.compile(r"[A-Za-z][A-Za-z0-9]{0,2}")  # a kit buffer's code ("PE
 def _find_words(written: str, text: str, spans: Iterable[Span]) -> Span | None:
     words = [w for w in _WORD.findall(written) if w.lower() not in _STOP]
     if not words and _CODE_NAME.fullmatch(written.strip()):  # a short code name ("PE", "EB") is found as written
-        pattern = re.compile(rf"(?<![\w-]){re.escape(written.strip())}(?![\w-])")
+        pattern = lx.compiled(rf"(?<![\w-]){re.escape(written.strip())}(?![\w-])")
         return next(((m.start(), m.end()) for a, b in spans if (m := pattern.search(text, a, b))), None)
     for word in reversed(words):  # the head noun is usually last
         stem = re.escape(word[:-1] if word.lower().endswith("s") and len(word) > 4 else word)
-        pattern = re.compile(r"\b" + stem + r"(?:s|es)?\b", re.I)
+        pattern = lx.compiled(r"\b" + stem + r"(?:s|es)?\b", re.I)
         for a, b in spans:
             m = pattern.search(text, a, b)
             if m:
@@ -378,7 +378,7 @@ def _state_names_stated(observe: str, text: str) -> bool:
 
 def _words_occur(words: Iterable[str], text: str) -> bool:
     """Does each word occur in the text (by its first five letters, so plurals and inflections count)?"""
-    return all(re.search(rf"\b{re.escape(w[:5])}", text, re.I) for w in words)
+    return all(lx.compiled(rf"\b{re.escape(w[:5])}", re.I).search(text) for w in words)
 
 
 def _head_named(written: str, text: str) -> bool:
@@ -596,7 +596,7 @@ def _operates(device: str, sentence: str) -> bool:
     pattern = _OPERATES.get(device.lower())
     if pattern is not None:
         return bool(pattern.search(sentence))
-    return bool(device) and re.search(rf"\b{re.escape(device)}", sentence, re.I) is not None
+    return bool(device) and lx.compiled(rf"\b{re.escape(device)}", re.I).search(sentence) is not None
 
 
 _expanded = lru_cache(maxsize=4096)(expand_shorthand)  # one sentence is read for each of its subtasks

@@ -41,6 +41,12 @@ WASTE_WORDS = ("waste", "discard", "bin")
 TISSUE_WORDS = ("tissue", "pieces", "fragments", "fragment", "organ", "aorta", "pancreas", "liver", "lung", "bone",
                 "cartilage", "biopsy", "explant", "explants", "particles", "chunks", "specimen", "sample",
                 "artery", "vessel", "skin", "kidney", "heart", "brain", "muscle", "fat", "adipose", "pellet")
+# one pattern per word list: a search for any of the words (the words are plain letters)
+TISSUE_RE = re.compile(r"\b(?:" + "|".join(TISSUE_WORDS) + r")\b")
+LIQUID_RE = re.compile(r"\b(?:" + "|".join(re.escape(w) for w in LIQUID_WORDS) + r")\b")
+# patterns built from words at run time (a device's name, a name's head noun): compiled once each,
+# since they outnumber re's own cache of compiled patterns and were recompiled on every call
+compiled = lru_cache(maxsize=8192)(re.compile)
 
 _STOP = frozenset(["a", "an", "the", "this", "that", "these", "those", "its", "their", "it", "them", "his", "her", "our", "your", "my", "into", "to", "from", "of", "in", "on", "onto", "at", "by", "for", "as", "with", "without", "containing", "contain", "contains", "and", "or", "but", "then", "is", "are", "was", "were", "be", "been", "being", "has", "have", "had", "each", "all", "every", "any", "some", "both", "either", "until", "till", "after", "before", "while", "when", "where", "which", "who", "whom", "whose", "than", "so", "such", "also", "transfer", "transferred", "place", "placed", "move", "moved", "remove", "removed", "put", "seed", "seeded", "add", "added", "dispense", "dispensed", "aspirate", "aspirated", "shake", "swirl", "observe", "install", "installed", "use", "using", "used", "take", "taken", "return", "returned", "set", "start", "collect", "collected", "resuspend", "resuspended", "wash", "washed", "rinse", "rinsed", "fill", "filled", "pour", "poured", "mix", "mixed", "keep", "culture", "cultured", "incubate", "incubated", "inside", "under", "over", "above", "below", "back", "steadily", "securely", "gently", "slowly", "same", "original", "existing", "current", "remaining", "empty", "clean"])
 _KEEP_BEFORE_HEAD = frozenset({"culture", "empty", "new", "clean"})
@@ -122,7 +128,7 @@ def container_after(text: str, words: tuple[str, ...]) -> str | None:
 
 @lru_cache(maxsize=8192)
 def _container_after(text: str, words: tuple[str, ...]) -> str | None:
-    pattern = re.compile(r"\b(?:" + "|".join(re.escape(w) for w in words) + r")\b", re.I)
+    pattern = compiled(r"\b(?:" + "|".join(re.escape(w) for w in words) + r")\b", re.I)
     found = containers(text)
     for m in pattern.finditer(text):
         for start, phrase in found:
@@ -218,4 +224,4 @@ def _without_trailing_setting(name: str) -> str:
 @lru_cache(maxsize=8192)
 def is_liquid_word(text: str) -> bool:
     low = text.lower()
-    return any(re.search(rf"\b{re.escape(w)}\b", low) for w in LIQUID_WORDS)
+    return LIQUID_RE.search(low) is not None

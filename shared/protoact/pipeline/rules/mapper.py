@@ -405,7 +405,7 @@ def rule_transfer_solid(sub: Sub, state: MapperState) -> list[Action] | None:
     low = sub.low
     if not re.search(r"\b(?:transfer|move|place|put|discard)\b", low):
         return None
-    if not any(re.search(rf"\b{w}\b", low) for w in lx.TISSUE_WORDS) or _has(sub, r"pipette to|suspension|supernatant"):
+    if not lx.TISSUE_RE.search(low) or _has(sub, r"pipette to|suspension|supernatant"):
         return None
     if "pellet" in low:
         return None

@@ -277,7 +277,7 @@ def _liquid(c: Clause, after: str | None = None) -> str | None:
     if m:
         return lx.liquid_after(text, m.end())
     if after:
-        m = re.search(after, text, re.I)
+        m = _rx(after, re.I).search(text)
         if m:
             return lx.liquid_after(text, m.end())
     return None
@@ -690,7 +690,7 @@ def op_culture(c: Clause) -> list[Op] | None:
 def op_transfer_solid(c: Clause) -> list[Op] | None:
     if not _has(c, r"\b(?:transfer|move|place|put)\b") or _has(c, r"suspension|supernatant|liquid|mixture|medium"):
         return None
-    if not any(re.search(rf"\b{w}\b", c.low) for w in lx.TISSUE_WORDS):
+    if not lx.TISSUE_RE.search(c.low):
         return None
     m = re.search(r"\b(?:transfer|move|place|put)\s+(?:the\s+)?(.+?)(?:\s+(?:from|into|to|onto|on|in|with|using|by|at|for)\b|[,.]|$)", c.text, re.I)
     if m and lx.first_container(m.group(1)):

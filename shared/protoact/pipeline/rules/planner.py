@@ -394,7 +394,7 @@ class Planner:
             self.emit(ph.take_out(vessel, device))
             return
         # rule preheated_device: "place it in a preheated thawing device" -> a device-state checkpoint
-        if re.search(r"\b(?:pre-?heated|pre-?warmed)\s+(?:[\w-]+\s+){0,2}?" + re.escape(device), op.clause.low):
+        if lx.compiled(r"\b(?:pre-?heated|pre-?warmed)\s+(?:[\w-]+\s+){0,2}?" + re.escape(device)).search(op.clause.low):
             self.new_block(f"The {device} has been preheated.")
         storage = bool(_STORAGE.search(device))
         time = op.time
