@@ -501,7 +501,7 @@ def rule_dilution(sub: Sub, state: MapperState) -> list[Action] | None:
 
 def rule_seed(sub: Sub, state: MapperState) -> list[Action] | None:
     low = sub.low
-    if not (re.search(r"\bseed(?:ed|s)?\s+(?:it|them|the|\d|an?|all|v|into|onto|in)\b|\bseeding (?:the|of|into)\b", low) or (re.search(r"\b(?:each|every) well\b", low) and re.search(r"suspension|cells", low))):
+    if not (re.search(r"\bseed(?:ed|s)?\s+(?:it|them|the|\d+(?:\.\d+)?|an?|all|v|into|onto|in)\b|\bseeding (?:the|of|into)\b", low) or (re.search(r"\b(?:each|every) well\b", low) and re.search(r"suspension|cells", low))):
         return None
     plate = None
     for _, name in lx.containers(sub.text):

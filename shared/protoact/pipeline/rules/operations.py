@@ -657,7 +657,9 @@ def op_culture(c: Clause) -> list[Op] | None:
                                         r"|^(?:place|put|set|keep|hold|leave|store)\b(?:(?!\b(?:in|into|onto)\s+(?:a|an|the)\b).)*"
                                         r"\b(?:on ice\b|at\s+-?\d|at room temp|at rt\b)")
     # "culture" as a verb ("culture the cells", "were cultured", "culturing"), not the noun ("1 mL of culture")
-    if not held and not _has(c, r"\b(?:incubat\w*|(?:^|\b(?:and|then|to|were|was|are|be|is)\s+)cultur(?:e|ed|ing)\b|"
+    # "grow overnight at 30 °C with shaking": growing for a stated time or at a stated temperature is a culture
+    grown = bool(c.duration or c.temperature) and _has(c, r"^(?:\w+ly\s+|then\s+)?grow(?:n|s|ing)?\b")
+    if not held and not grown and not _has(c, r"\b(?:incubat\w*|(?:^|\b(?:and|then|to|were|was|are|be|is)\s+)cultur(?:e|ed|ing)\b|"
                                 r"cultured\b|culturing\b|return\w* .*incubator|place\w* .*incubator|digest\w*|"
                                 r"stand\b|allow\w* .*to stand|leave\b|left\b|let .*sit|keep\b|^(?:\w+ly\s+|then\s+)?wait\b)"):
         return None

@@ -935,3 +935,13 @@ def test_a_trailing_setting_is_no_part_of_a_name_and_a_times_sign_counts():
     assert {"action": "repeat", "back": "aspirate", "count": "3"} in bodies
     assert liquid_after("10 mL of medium every 2 days", 9) == "medium"
     assert liquid_after("50 μl of warm 65°C buffer EB", 9).endswith("65°C buffer EB")  # before the noun: kept
+
+
+def test_plating_a_measured_amount_and_growing_for_a_time_are_read():
+    rec = record("1. Grow the transformed strain for 16 h at 37 °C with shaking at 220 rpm.\n"
+                 "2. Plate 150 µl onto two selection plates.\n")
+    bodies = [b for _e, b in _values(rec)]
+    # the text names no device: the run is kept on an unnamed one, with the settings it states
+    assert {"action": "set_device", "device": "unnamed device", "temp": "37℃", "speed": "220r/min"} in bodies
+    assert {"type": "wait_time", "time": "16h", "device": "unnamed device"} in bodies
+    assert any(b.get("action") == "cell_seed" and b.get("volume") == "150μL" for b in bodies)
