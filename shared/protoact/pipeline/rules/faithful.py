@@ -541,7 +541,7 @@ _STATES = {
     "discard_supernatant": r"discard|remov|aspirat|decant|pour|supernatant",
     # the medium (or another named liquid) is what is removed: "remove and discard the supernatant" does not state it
     "discard_medium": r"(?:discard|remov|aspirat|decant|pour|tak|draw)\w*[^.;]*?\b(?:medium|media|liquid|solution|buffer|"
-                      r"fluid|trypsin|pbs|reagent|wash)|\b(?:replac|chang|refresh)\w*"
+                      r"fluid|trypsin|pbs|reagent|wash|flow[-–]?through)|\b(?:replac|chang|refresh)\w*"
                       # a wash or rinse removes its liquid again: adding it three times and never
                       # drawing it off would overflow the vessel
                       r"|\b(?:wash|rins)\w*",

@@ -704,7 +704,7 @@ def op_transfer_solid(c: Clause) -> list[Op] | None:
 # "set up a reaction", "put together the mix" prepare something: no object is moved
 _PLACE = re.compile(r"^(?:\w+ly\s+)?(?:place|put|set|stand|return)\s+(?!(?:up|together|aside\s+time|out)\b)(?:(?P<obj>(?:the|a|an|each|all|your|both)?\s*[^,;]*?)\s+)??"
                     r"(?P<prep>on|onto|in|into|inside)\s+(?P<place>[^,;]+?)(?=\s+(?:for|at|until|till|to|and|with|while|so|before|after|"
-                    r"overnight|immediately)\b|[,;.]|$)", re.I)
+                    r"overnight|immediately)\b|[,;]|\.(?!\d)|$)", re.I)
 # "return the tube to ice": only "return" takes its place with "to"
 _RETURN_TO = re.compile(r"^(?:\w+ly\s+)?return\s+(?:(?P<obj>(?:the|a|an|each|all|your|both)?\s*[^,;]*?)\s+)??"
                         r"(?P<prep>to)\s+(?P<place>[^,;]+?)(?=\s+(?:for|at|until|till|and|with|while|before|after|immediately)\b|[,;.]|$)", re.I)

@@ -945,3 +945,11 @@ def test_plating_a_measured_amount_and_growing_for_a_time_are_read():
     assert {"action": "set_device", "device": "unnamed device", "temp": "37℃", "speed": "220r/min"} in bodies
     assert {"type": "wait_time", "time": "16h", "device": "unnamed device"} in bodies
     assert any(b.get("action") == "cell_seed" and b.get("volume") == "150μL" for b in bodies)
+
+
+def test_a_spin_column_flow_through_is_discarded_and_the_column_placed_whole():
+    rec = record("1. Spin the column at 12000 x g for 1 min and discard the flow-through.\n"
+                 "2. Set the column into a fresh 1.5 ml tube.\n")
+    bodies = [b for _e, b in _values(rec)]
+    assert [b.get("action") for b in bodies].count("discard_medium") == 1
+    assert {"action": "pick_and_place", "object": "column", "place": "1.5 ml tube"} in bodies  # a decimal point ends no name
