@@ -31,6 +31,8 @@ _CLAUSE_SPLIT = re.compile(
     # full stop is missing ("... the trypsin Centrifuge at 500 rpm"); see protoact.nlp.verbs
     # (with their past participles, "... into a tube and centrifuged at 50 x g", in passive prose)
     r"|(?:\s+and|,)\s+(?=(?:" + alternation(coordinated_verbs()) + r")(?:e?d)?\b(?![-/]))"
+    # compound drying and freezing verbs, too rare in the training split to be learned
+    r"|(?:\s+and|,)\s+(?=(?:air|spin|blot|vacuum)[- ]?dr(?:y|ied)\b|(?:snap|flash)[- ]freez\w*|heat[- ]inactivat\w*)"
     r"|(?<=[a-z0-9)%])\s+(?=(?-i:(?:" + alternation(run_on_verbs(), capitalised=True) + r"))\b(?![-/]))",
     re.I)
 
@@ -484,6 +486,11 @@ _PARTICIPLES = {
     "layered": "layer", "overlaid": "overlay", "replaced": "replace", "changed": "change", "refreshed": "refresh",
     "stained": "stain", "loaded": "load", "filled": "fill", "covered": "cover", "kept": "keep", "left": "leave",
     "maintained": "culture", "grown": "culture", "put": "put", "agitated": "agitate",
+    "air-dried": "air-dry", "air dried": "air-dry", "dried": "dry", "dissolved": "dissolve", "precipitated": "precipitate",
+    "heated": "heat", "cooled": "cool", "chilled": "chill", "vortexed": "vortex", "inverted": "invert",
+    "eluted": "elute", "sonicated": "sonicate", "homogenised": "homogenise", "homogenized": "homogenize",
+    "inoculated": "inoculate", "boiled": "boil", "lysed": "lyse", "extracted": "extract", "treated": "treat",
+    "fixed": "fix", "blocked": "block",
 }
 _PART_ALT = "|".join(sorted((re.escape(k).replace(r"\ ", r"\s+") for k in _PARTICIPLES), key=len, reverse=True))
 _BE = r"(?:was|were|is|are|got|gets|get)"
@@ -577,7 +584,7 @@ _UNAMB_ALT = "|".join(sorted((re.escape(k).replace(r"\ ", r"\s+") for k in _UNAM
 _PASSIVE_SPLIT = re.compile(
     # "... and was spun at", "..., and cultured at", "..., seeded into"
     r",?\s+and\s+(?=" + _BE + r"\s+" + _ADV + r"(?:" + _PART_ALT + r")\b)|,\s*after which\s+|,\s*whereupon\s+|"
-    r",\s+(?:and\s+)?(?=(?:then\s+)?" + _ADV + r"(?:" + _UNAMB_ALT + r")\s+(?:into|in|at|to|with|for|onto|on|through|from|off|under|by|overnight|again|twice|once|down)\b)|"
+    r"(?:,\s+(?:and\s+)?|\s+and\s+)(?=(?:then\s+)?" + _ADV + r"(?:" + _UNAMB_ALT + r")\s+(?:into|in|at|to|with|for|onto|on|through|from|off|under|by|overnight|again|twice|once|down)\b)|"
     # "..., and the supernatant is poured off", "... and 8 mL of the diluted suspension was seeded"
     r"(?:,\s+and\s+|\s+and\s+|,\s+)(?=(?:(?!that\b|which\b|who\b|and\b)[^\s,;]+\s+){1,9}?" + _BE + r"\s+" + _ADV + r"(?:" + _PART_ALT + r")\b)", re.I)
 # rule purpose_clause_dropped: "... so that cells caught in the mesh are not lost" gives a reason, no step

@@ -477,7 +477,8 @@ def op_resuspend(c: Clause) -> list[Op] | None:
     if _NAMED_PRODUCT.search(c.text) and not re.search(r"resuspen", _NAMED_PRODUCT.sub("", c.text), re.I):
         return None
     # ("dissolve the pellet in 30 µL of water": a pellet taken up in a measured liquid)
-    dissolve = _has(c, r"^(?:\w+ly\s+)?(?:dissolve|redissolve)\s+(?:the\s+)?(?:\w+\s+)?(?:pellets?|it|them|dna|rna)\b") and _OF.search(c.text)
+    # (an elided object, "... and dissolved in 50 µL of TE", is the pellet of the clause before)
+    dissolve = _has(c, r"^(?:\w+ly\s+)?(?:dissolve|redissolve)\s+(?:(?:the\s+)?(?:\w+\s+)?(?:pellets?|it|them|dna|rna)\s+)?in\b") and _OF.search(c.text)
     if not (_has(c, r"resuspen|re-suspen|pipet\w* up and down|triturat|blow\w* (?:gently|repeatedly)|\bmix\w*\b.*\bby (?:gentle |repeated )?pipet|pipet\w* (?:gently |repeatedly )?to mix")
             or dissolve):
         return None
@@ -1111,7 +1112,15 @@ def recognise(c: Clause) -> tuple[list[Op], str | None]:
         if means and (found := _recognise_own(make_clause(c.step, means, c.condition, c.source)))[0] \
                 and not all(isinstance(op, Stand) for op in found[0]):
             return found[0], f"means:{found[1]}"
+    if not ops and (given := _WITH_MEASURED.search(c.text)) and (liquid := lx.liquid_after(c.text, given.end())) \
+            and (lx.is_liquid_word(liquid) or given.group("unit").lower().startswith("vol")):
+        # rule treated_with_measured_liquid: "precipitate the DNA with 0.7 volumes of isopropanol", "treat
+        # the cells with 20 µL of inhibitor": the verb no rule reads applies a stated amount of a liquid
+        return [Add(c, liquid=liquid, volume=q.find_volume(given.group("amount")))], "with_measured_liquid"
     return ops, name
+
+
+_WITH_MEASURED = re.compile(r"\bwith\s+(?P<amount>(?:~\s*)?\d+(?:[.,]\d+)?\s*(?P<unit>mL|ml|μL|µL|uL|ul|µl|μl|volumes?|vols?))\s+(?:of\s+)?", re.I)
 
 
 def _recognise_own(c: Clause) -> tuple[list[Op], str | None]:

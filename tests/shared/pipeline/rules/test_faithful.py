@@ -953,3 +953,16 @@ def test_a_spin_column_flow_through_is_discarded_and_the_column_placed_whole():
     bodies = [b for _e, b in _values(rec)]
     assert [b.get("action") for b in bodies].count("discard_medium") == 1
     assert {"action": "pick_and_place", "object": "column", "place": "1.5 ml tube"} in bodies  # a decimal point ends no name
+
+
+def test_passive_prose_chains_and_a_verb_applied_with_a_measured_liquid():
+    rec = record("The lysate was extracted with 1 volume of chloroform and spun at 9000 × g for 8 min.\n"
+                 "The pellet was rinsed with 80% ethanol, air-dried for 6 min and dissolved in 40 µL TE buffer.\n")
+    bodies = [b for _e, b in _values(rec)]
+    actions = [b.get("action") or b.get("type") for b in bodies]
+    assert {"action": "aspirate", "object": "chloroform", "amount": "1 volume"} in bodies
+    assert {"action": "set_centrifuge", "force": "9000g", "time": "8min"} in bodies
+    assert {"action": "aspirate", "object": "TE buffer", "amount": "40μL"} in bodies
+    # the drying comes between the rinse and the dissolving, as the sentence orders them
+    dry = bodies.index({"type": "wait_time", "time": "6min"})
+    assert actions.index("discard_medium") < dry < bodies.index({"action": "aspirate", "object": "TE buffer", "amount": "40μL"})
