@@ -844,7 +844,7 @@ def test_gerunds_map_only_to_known_imperatives():
 
     assert [gerund_to_imperative(w) for w in ("adding", "placing", "spinning", "vortexing", "inverting")] == \
         ["add", "place", "spin", "vortex", "invert"]
-    assert gerund_to_imperative("sonicating") is None and gerund_to_imperative("thing") is None
+    assert gerund_to_imperative("electroeluting") is None and gerund_to_imperative("thing") is None
     assert means_text("equilibrate the resin by gently rotating it for 5 min") == "rotate it for 5 min"
     assert means_text("equilibrate the resin for 5 min") is None
 
