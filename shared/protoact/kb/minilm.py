@@ -14,6 +14,7 @@ load in a fraction of that.
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 import threading
@@ -98,6 +99,22 @@ class MiniLMEncoder:
                 "down": linear(p + "output.dense"),
                 "ln2": (w(p + "output.LayerNorm.weight"), w(p + "output.LayerNorm.bias")),
             })
+
+    def with_blocks(self, replacements: dict[int, dict[str, tuple[Any, Any]]]) -> MiniLMEncoder:
+        """A second encoder that shares every weight of this one except the blocks in `replacements`
+        (block index -> some of the keys of `self.blocks[i]`: "q", "k", "v", "out", "up", "down" as
+        (weight (in, out), bias), "ln1", "ln2" as (scale, shift)). This encoder is left as it is: the
+        entity tagger reads fine-tuned top layers this way while retrieval keeps the published model."""
+        clone = copy.copy(self)
+        clone.blocks = list(self.blocks)
+        for i, params in replacements.items():
+            if not 0 <= i < self.layers:
+                raise ValueError(f"block {i}: the model has blocks 0-{self.layers - 1}")
+            unknown = set(params) - set(self.blocks[i])
+            if unknown:
+                raise ValueError(f"block {i}: unknown parameters {sorted(unknown)}")
+            clone.blocks[i] = {**self.blocks[i], **params}
+        return clone
 
     # -- model ---------------------------------------------------------------------------------
 

@@ -10,7 +10,8 @@ looked up per token. The result is what crfsuite's own tagger returns, in a frac
 A model folder may also hold `head.npz` (`protoact.nlp.head`): a small neural head on frozen MiniLM
 contextual token vectors; its log-probabilities, times its weight, are added to the CRF's state
 scores before Viterbi. The encoder then loads on the first text tagged, and reading each segment
-with it costs most of the tagging time.
+with it costs most of the tagging time. With `encoder_top.npz` (`protoact.nlp.finetune`) the head
+reads vectors whose top encoder blocks were fine-tuned with it.
 """
 
 from __future__ import annotations
@@ -145,8 +146,11 @@ class CRFTagger:
         """(tokens, labels) log-probabilities of the head, in the CRF's label order."""
         if self._contextual is None:
             from protoact.nlp.contextual import ContextualVectors
+            from protoact.nlp.finetune import BLOCKS_FILE
 
-            self._contextual = ContextualVectors(self.head.layers)
+            # fine-tuned top encoder blocks, if this model has them (for the tagger's vectors only)
+            blocks = self.model_dir / BLOCKS_FILE
+            self._contextual = ContextualVectors(self.head.layers, top_blocks=blocks if blocks.exists() else None)
         from protoact.kb.minilm import _one_blas_thread
 
         vectors = self._contextual.segments_vectors(text, pieces)

@@ -182,12 +182,7 @@ def _train_member(vectors, labels, index, *, kind, hidden, epochs, lr, dropout, 
                 out, _ = torch.nn.utils.rnn.pad_packed_sequence(out, batch_first=True, total_length=xb.shape[1])
                 logits = outl(drop(torch.cat([h, out], dim=2))).reshape(-1, n_labels)
                 target = target.reshape(-1)
-            loss = torch.nn.functional.cross_entropy(logits, target, ignore_index=-100)
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            sched.step()
-            loss_sum += float(loss.detach())
+            loss_sum += train_step(opt, sched, logits, target)
         if verbose:
             print(f"head (seed {seed}) epoch {epoch + 1}: loss {loss_sum / steps:.4f}", flush=True)
 
@@ -200,10 +195,30 @@ def _train_member(vectors, labels, index, *, kind, hidden, epochs, lr, dropout, 
         arrays["w_conv"] = np.ascontiguousarray(mix.weight.detach().numpy().transpose(2, 1, 0)).astype(np.float16)
         arrays["b_conv"] = half(mix.bias)
     else:
-        for suffix, name in (("", "f"), ("_reverse", "b")):
-            arrays[f"w_ih_{name}"] = half(getattr(mix, f"weight_ih_l0{suffix}").T)
-            arrays[f"w_hh_{name}"] = half(getattr(mix, f"weight_hh_l0{suffix}").T)
-            arrays[f"b_{name}"] = half(getattr(mix, f"bias_ih_l0{suffix}") + getattr(mix, f"bias_hh_l0{suffix}"))
+        arrays.update(lstm_arrays(mix))
+    return arrays
+
+
+def train_step(opt, sched, logits, target) -> float:
+    """One optimiser step on the cross-entropy of `logits` (rows, labels) against `target` (-100: no label)."""
+    import torch
+
+    loss = torch.nn.functional.cross_entropy(logits, target, ignore_index=-100)
+    opt.zero_grad()
+    loss.backward()
+    opt.step()
+    sched.step()
+    return float(loss.detach())
+
+
+def lstm_arrays(mix) -> dict[str, np.ndarray]:
+    """The float16 arrays of a trained torch BiLSTM (one layer) as `_Member` reads them."""
+    arrays = {}
+    for suffix, name in (("", "f"), ("_reverse", "b")):
+        arrays[f"w_ih_{name}"] = getattr(mix, f"weight_ih_l0{suffix}").detach().numpy().T.astype(np.float16)
+        arrays[f"w_hh_{name}"] = getattr(mix, f"weight_hh_l0{suffix}").detach().numpy().T.astype(np.float16)
+        bias = getattr(mix, f"bias_ih_l0{suffix}") + getattr(mix, f"bias_hh_l0{suffix}")
+        arrays[f"b_{name}"] = bias.detach().numpy().astype(np.float16)
     return arrays
 
 

@@ -39,6 +39,8 @@ HEAD_TUNED_ON = ("the head (kind, layers, size, epochs, learning rate, weight) o
                  "(every 5th protocol by name; CRF and head trained on the rest), never on wlp/dev")
 TUNED_ON = ("the CRF: its feature set chosen, and word clusters and gazetteer left out, by scores on wlp/dev "
             "(c1, c2 and iterations set once, not searched)")
+FINETUNE_TUNED_ON = ("the fine-tuning (blocks, epochs, learning rates, weight) on the held-out fifth of wlp/train "
+                     "(every 5th protocol by name; CRF, head and blocks trained on the rest), never on wlp/dev")
 # the types the team's target is stated over (issue 9); the model learns all WLP types
 MAIN_TYPES = ("Action", "Reagent", "Amount", "Concentration", "Time", "Temperature", "Speed", "Device",
               "Location", "Method", "Modifier")
@@ -92,6 +94,44 @@ def train_head_on(docs: list[Document], out_dir: Path, *, weight: float, epochs:
     meta_path.write_text(json.dumps(info, indent=2) + "\n", encoding="utf-8")
 
 
+def finetune_on(docs: list[Document], out_dir: Path, *, k: int, epochs: int, lr_blocks: float, lr_head: float,
+                weight: float, seed: int = 0, cache: Path | None = None) -> None:
+    """Fine-tune the top `k` MiniLM blocks with the lstm head already in `out_dir` (head.npz, trained by
+    `--head`); write head.npz and encoder_top.npz there (`protoact.nlp.finetune`)."""
+    from protoact.nlp.corpus import sentences
+    from protoact.nlp.finetune import BLOCKS_FILE, EncoderInputs, FineTuner, encoder_inputs
+    from protoact.nlp.head import HEAD_FILE
+
+    started = time.perf_counter()
+    segs = [(doc, s) for doc in docs for s in sentences(doc)]
+    if cache is not None and (cache / "index.json").is_file():
+        inputs = EncoderInputs.load(cache)
+        if len(inputs.segment_windows) != len(segs):
+            raise SystemExit(f"error: {cache}: cached encoder inputs of other protocols ({len(inputs.segment_windows)} "
+                             f"segments, not {len(segs)}); remove the folder")
+    else:
+        inputs = encoder_inputs([(doc.text, s.tokens) for doc, s in segs], 6 - k, verbose=True)
+        if cache is not None:
+            inputs.save(cache)
+    print(f"encoder inputs of {len(segs)} segments in {time.perf_counter() - started:.0f} s", flush=True)
+    init = Path(out_dir) / HEAD_FILE
+    if not init.is_file():
+        raise SystemExit(f"error: {init}: fine-tuning starts from a trained head (run with --head)")
+    names = sorted({label for _, s in segs for label in s.labels})
+    tuner = FineTuner(inputs, k, names, init_head=init, seed=seed)
+    tuner.train(list(range(len(segs))), [s.labels for _, s in segs], epochs=epochs, lr_blocks=lr_blocks,
+                lr_head=lr_head, verbose=True)
+    info = {"epochs": epochs, "lr_blocks": lr_blocks, "lr_head": lr_head, "seed": seed,
+            "trained_on": f"{len(docs)} protocols"}
+    tuner.save(out_dir, weight=weight, info=info)
+    meta_path = Path(out_dir) / "meta.json"
+    meta = json.loads(meta_path.read_text(encoding="utf-8"))
+    meta.setdefault("head", {})["weight"] = weight
+    meta["fine_tuned"] = {"blocks": list(range(6 - k, 6)), "file": BLOCKS_FILE, **info, "tuned_on": FINETUNE_TUNED_ON}
+    meta_path.write_text(json.dumps(meta, indent=2) + "\n", encoding="utf-8")
+    print(f"top {k} encoder blocks fine-tuned with the head in {time.perf_counter() - started:.0f} s", flush=True)
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--train", type=Path, required=True, help="Folder of NAME.txt + NAME.ann (wlp/train)")
@@ -118,6 +158,15 @@ def main(argv: list[str] | None = None) -> None:
                              "tokens) or 'lstm' (BiLSTM); trained from successive seeds, log-probabilities averaged")
     parser.add_argument("--head-seed", type=int, default=0)
     parser.add_argument("--head-lr", type=float, default=3e-3, help="Peak learning rate of the head (one-cycle)")
+    parser.add_argument("--finetune-top", type=int, default=0,
+                        help="Then fine-tune the top K MiniLM blocks (1-3) together with the head (from --out's head)")
+    parser.add_argument("--finetune-only", action="store_true",
+                        help="Keep the CRF and head in --out and run the fine-tuning (--finetune-top) only")
+    parser.add_argument("--finetune-epochs", type=int, default=4)
+    parser.add_argument("--finetune-lr", type=float, default=1e-4, help="Peak learning rate of the encoder blocks")
+    parser.add_argument("--finetune-head-lr", type=float, default=5e-4, help="Peak learning rate of the head then")
+    parser.add_argument("--finetune-cache", type=Path,
+                        help="Folder for the frozen encoder's outputs (reused when it holds those of the same data)")
     parser.add_argument("--relations-only", action="store_true",
                         help="Keep the tagger in --out and train (or retrain) its relation linker only")
     args = parser.parse_args(argv)
@@ -133,7 +182,12 @@ def main(argv: list[str] | None = None) -> None:
         docs = [d for i, d in enumerate(docs) if (i + 1) % args.holdout_every]
     if args.limit:
         docs = docs[:args.limit]
-    if not args.relations_only and not args.head_only:
+    if args.finetune_only and not args.finetune_top:
+        parser.error("--finetune-only needs --finetune-top K")
+    if args.finetune_top and not 1 <= args.finetune_top <= 3:
+        parser.error("--finetune-top: 1, 2 or 3 blocks")
+    skip_crf = args.relations_only or args.head_only or args.finetune_only
+    if not skip_crf:
         content = None
         if args.clusters:
             content = args.clusters.read_text(encoding="utf-8")
@@ -155,11 +209,16 @@ def main(argv: list[str] | None = None) -> None:
                   max_iterations=args.iterations, gazetteer_folds=args.gazetteer_folds, meta=meta)
         print(f"tagger trained on {len(docs)} protocols in {time.perf_counter() - started:.0f} s -> {args.out}",
               flush=True)
-    if args.head or args.head_only:
+    if (args.head or args.head_only) and not args.finetune_only:
         train_head_on(docs, args.out, weight=args.head_weight, epochs=args.head_epochs, hidden=args.head_hidden,
                       kinds=tuple(args.head_kinds.split(",")), seed=args.head_seed, lr=args.head_lr)
         print(f"head trained ({time.perf_counter() - started:.0f} s in all)", flush=True)
-    if not args.no_relations and not args.head_only:
+    if args.finetune_top:
+        finetune_on(docs, args.out, k=args.finetune_top, epochs=args.finetune_epochs, lr_blocks=args.finetune_lr,
+                    lr_head=args.finetune_head_lr, weight=args.head_weight, seed=args.head_seed,
+                    cache=args.finetune_cache)
+        print(f"fine-tuning done ({time.perf_counter() - started:.0f} s in all)", flush=True)
+    if not args.no_relations and not skip_crf:
         from protoact.nlp.corpus import relation_examples
         from protoact.nlp.relations import RELATIONS_FILE, train_linker
 
