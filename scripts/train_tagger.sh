@@ -14,7 +14,11 @@
 # earlier convolution, `--head-kinds lstm,conv` for two averaged members) on frozen MiniLM token
 # vectors: about 5 minutes for the vectors of wlp/train and 7-8 for the head (torch, CPU, one
 # thread), measured on this busy machine; `--head-only` keeps the CRF already in OUT_DIR and trains
-# the head alone.
+# the head alone. `--finetune-top K` (not used by the shipped model: it did not beat the frozen
+# vectors on the held-out fifth, see protoact/nlp/train.py) then fine-tunes the top K MiniLM blocks
+# with that head (`--finetune-epochs`, `--finetune-lr`, `--finetune-head-lr`; `--finetune-only` keeps
+# the CRF and head in OUT_DIR; `--finetune-cache DIR` keeps the frozen blocks' outputs, about 1.5 GB
+# for wlp/train): 2-3 minutes an epoch on wlp/train's four fifths for K = 1-2, one thread.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 DATA_ROOT="${PROTOACT_DATA_ROOT:-../shared}"

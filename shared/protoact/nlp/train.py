@@ -22,6 +22,23 @@ weight of 1, 1.5, 2, 2.5): convolution at 3e-3, 8 epochs 0.769 / 0.812; BiLSTM a
 0.733 / 0.814; BiLSTM at 3e-3, 8 epochs 0.772 / 0.817; BiLSTM at 3e-3, 12 epochs 0.786 / 0.818
 (weight 2; the shipped default); that BiLSTM with the 3e-3 convolution as a second member
 0.790 / 0.819 (weight 1.5), not worth twice the training time.
+
+`--finetune-top K` then fine-tunes the top K MiniLM blocks together with the lstm head
+(`protoact.nlp.finetune`: the frozen blocks' outputs computed once, each epoch runs only the top K
+blocks and the head; blocks stored as float16 differences in `encoder_top.npz`, read by NumPy at
+annotate time). Tried on the same held-out fifth, against the frozen-vector BiLSTM above (head alone
+0.786, CRF + head 0.818 at weight 2); exact F1 of the head alone, then of CRF + head at the best
+weight of 1, 1.5, 2, 2.5, 3 (peak learning rates: blocks / head; "from the head": starting from
+that trained head): K=1, 3 epochs, 1e-4 / 5e-4, from the head: 0.786 / 0.818 (weight 2); K=2,
+3 epochs, 5e-4 / 1e-3, from the head: 0.789 / 0.818 (2); K=2, 4 epochs, 1e-3 / 1e-3, from the
+head: 0.788 / 0.818 (1; training loss down from 0.31 to 0.25, so it fits the four fifths better
+but not the fifth left out); the last averaged with the frozen-vector head: 0.819 (2); K=1,
+6 epochs, 3e-4 / 3e-3, a new head trained with the block: 0.780 / 0.8195 (1.5). On wlp/dev (all
+trained on the four fifths, CRF the same): frozen-vector head 0.799 (weight 2 and 1.5), K=1 new
+head 0.798 (1.5), K=2 3 epochs 0.799 (2). No setting beat the frozen vectors by more than a
+tenth of a point on the held-out fifth, none on wlp/dev: the shipped model does not use it.
+Cost, one thread on this busy 2-core machine: the frozen blocks' outputs of wlp/train 200 s once,
+then 120-190 s an epoch for K=1 and about 165 s for K=2 on the four fifths.
 """
 
 from __future__ import annotations
@@ -100,7 +117,7 @@ def finetune_on(docs: list[Document], out_dir: Path, *, k: int, epochs: int, lr_
     `--head`); write head.npz and encoder_top.npz there (`protoact.nlp.finetune`)."""
     from protoact.nlp.corpus import sentences
     from protoact.nlp.finetune import BLOCKS_FILE, EncoderInputs, FineTuner, encoder_inputs
-    from protoact.nlp.head import HEAD_FILE
+    from protoact.nlp.head import HEAD_FILE, TokenHead
 
     started = time.perf_counter()
     segs = [(doc, s) for doc in docs for s in sentences(doc)]
@@ -117,7 +134,10 @@ def finetune_on(docs: list[Document], out_dir: Path, *, k: int, epochs: int, lr_
     init = Path(out_dir) / HEAD_FILE
     if not init.is_file():
         raise SystemExit(f"error: {init}: fine-tuning starts from a trained head (run with --head)")
-    names = sorted({label for _, s in segs for label in s.labels})
+    names = TokenHead(init).labels
+    unknown = {label for _, s in segs for label in s.labels} - set(names)
+    if unknown:
+        raise SystemExit(f"error: {init}: the head has no labels {sorted(unknown)}")
     tuner = FineTuner(inputs, k, names, init_head=init, seed=seed)
     tuner.train(list(range(len(segs))), [s.labels for _, s in segs], epochs=epochs, lr_blocks=lr_blocks,
                 lr_head=lr_head, verbose=True)
