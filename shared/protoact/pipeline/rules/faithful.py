@@ -533,16 +533,16 @@ _STATES = {
     "repeat": r"repeat|again|times|twice|thrice|washes|rinses|each|\d\s?[x×](?![\w])|(?<![\w])[x×]\s?\d",
     "shake": r"shak|swirl|rock|tilt|agitat|mix|invert|tap|vortex|flick|rotat",
     "aspirate": r"aspirat|pipet|add|transfer|remov|wash|rins|resuspend|dissolv|collect|withdraw|draw|take up|tak(?:e|ing)\s+\d|dilut|replac|chang|"
-                r"combin|pool|mix\w*\s+\d|with\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul|vol)|"
+                r"combin|pool|mix\w*\s+\d|with\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul|vol)|(?:put|plac|load)\w*\s+~?\d|"
                 r"supplement|fill|dispens|load|seed|plate|neutrali|stop|cover|layer|apply|pour",
     "dispense": r"dispens|pipet|add|transfer|wash|rins|resuspend|dissolv|collect|discard|dilut|replac|chang|supplement|fill|combin|pool|mix\w*\s+\d|"
-                r"with\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul|vol)|"
+                r"with\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul|vol)|(?:put|plac)\w*\s+~?\d|"
                 r"load|seed|plate|neutrali|stop|cover|layer|apply|pour|remov|aspirat|into|onto",
     "transfer_liquid": r"transfer|pipet|mov|pour|collect|decant",
     "discard_supernatant": r"discard|remov|aspirat|decant|pour|supernatant",
     # the medium (or another named liquid) is what is removed: "remove and discard the supernatant" does not state it
     "discard_medium": r"(?:discard|remov|aspirat|decant|pour|tak|draw)\w*[^.;]*?\b(?:medium|media|liquid|solution|buffer|"
-                      r"fluid|trypsin|pbs|reagent|wash|flow[-–]?through)|\b(?:replac|chang|refresh)\w*"
+                      r"fluid|trypsin|pbs|reagent|wash|flow[-–]?through|ethanol|etoh|isopropanol|alcohol)|\b(?:replac|chang|refresh)\w*"
                       # a wash or rinse removes its liquid again: adding it three times and never
                       # drawing it off would overflow the vessel
                       r"|\b(?:wash|rins)\w*",

@@ -566,7 +566,12 @@ def rule_transfer_liquid(sub: Sub, state: MapperState) -> list[Action] | None:
         return None
     # rule measured_suspension_is_pipetting: "aspirate 4 mL of the cell suspension and add it to the
     # flask" pipettes a measured amount (aspirate + dispense); transfer_liquid moves all (or V mL) of it
-    if re.search(r"\baspirate\s+\d+(?:\.\d+)?\s*(?:ml|μl|µl|ul)\s+of\s+(?:the\s+)?(?:\w+\s+)?(?:cell suspension|suspension|cell fluid)", low) and not re.search(r"\ball\b|\bentire\b", low):
+    # (so is a measured reagent whose name only looks like a layer or mixture: "aspirate 3.5 mL of the
+    # agar mixture", "2 mL of bottom layer solution"; a measured supernatant is moved by transfer_liquid)
+    measured = re.search(r"\baspirate\s+\d+(?:\.\d+)?\s*(?:ml|μl|µl|ul)\s+of\s+(?:the\s+)?(.+?)(?:\s+(?:from|and)\b|$)", low)
+    if measured and not re.search(r"\ball\b|\bentire\b", low) and (
+            re.search(r"^(?:\w+\s+)?(?:cell suspension|suspension|cell fluid)", measured.group(1))
+            or not re.search(r"suspension|supernatant|cells|filtrate|contents|digest|particles|liquid|phase", measured.group(1))):
         return None
     if source is None:
         others = [n for _, n in found if n != target]

@@ -966,3 +966,12 @@ def test_passive_prose_chains_and_a_verb_applied_with_a_measured_liquid():
     # the drying comes between the rinse and the dissolving, as the sentence orders them
     dry = bodies.index({"type": "wait_time", "time": "6min"})
     assert actions.index("discard_medium") < dry < bodies.index({"action": "aspirate", "object": "TE buffer", "amount": "40μL"})
+
+
+def test_measured_liquids_named_like_mixtures_or_layers_are_pipetted_and_waste_alcohol_poured_off():
+    rec = record("1. Add 1.5 ml of the top layer buffer to a 15 ml tube.\n2. Put 300 µl of lysis mixture into the tube.\n"
+                 "3. Pour off the isopropanol.\n")
+    bodies = [b for _e, b in _values(rec)]
+    assert [(b["object"], b["amount"]) for b in bodies if b.get("action") == "aspirate"] == \
+        [("top layer buffer", "1.5mL"), ("lysis mixture", "300μL")]
+    assert [b.get("action") for b in bodies].count("discard_medium") == 1
