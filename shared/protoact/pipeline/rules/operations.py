@@ -257,7 +257,7 @@ _DEFAULT_REPEAT_TOTAL = 1 + int(_conv.value("default_repeat"))
 SOLID_PIECES = f"{_conv.value('default_solid')} pieces"  # convention default_solid, for pieces moved
 
 _OF = re.compile(r"(?:\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL|μl|ul|L)(?:\s*(?:/|per\s+)(?:well|tube|sample|plate|dish))?|(?:an?\s+)?(?:equal|appropriate|same|sufficient)\s+(?:volume|amount)|"
-                 r"\d+(?:\.\d+)?(?:/\d+)?\s+vol(?:ume)?s?)(?:\s*\([^()]{1,30}\))?\s+(?:of\s+)", re.I)  # "an equal volume (84 µL) of"
+                 r"\d+(?:\.\d+)?(?:/\d+)?\s+vol(?:ume)?s?)(?:\s*\([^()]{1,30}\))?\s+(?:of\s+)", re.I)  # "an equal volume (60 µL) of"
 
 
 _VERB_VOLUME = re.compile(r"^(?:\w+ly\s+)?(?:add|pipette|dispense)\s+(?:~\s*|about\s+|approximately\s+)?\d+(?:[.,]\d+)?\s*"
@@ -796,7 +796,7 @@ def _measured_transfer(c: Clause) -> list[Op] | None:
         return None
     text = c.text.strip()
     liquid = lx.liquid_after(text, m.end())
-    if not liquid or not lx.is_liquid_word(liquid) and not re.search(r"cultur|lysate|sample|extract|reaction", liquid, re.I):
+    if not liquid or (not lx.is_liquid_word(liquid) and not re.search(r"cultur|lysate|sample|extract|reaction", liquid, re.I)):
         return None  # a measured solid or an object is no liquid to draw
     volume = q.find_volume(m.group("volume"))
     prefilled = re.search(r"\b(?:containing|holding|pre-?filled with)\s+(\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL))\s+of\s+", text)
