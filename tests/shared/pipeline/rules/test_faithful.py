@@ -47,6 +47,11 @@ def _values(rec):
         yield entry, body
 
 
+def _bodies(rec):
+    """The program items of a record, in program order."""
+    return [b for _e, b in _values(rec)]
+
+
 @pytest.mark.parametrize("text", [VARIED, ONE_LINE, RECIPE, CYCLING])
 def test_record_shape_and_every_line_has_a_sentence_record(text):
     rec = record(text)
@@ -87,7 +92,7 @@ def test_headings_lists_tables_notes_and_alternatives_are_not_procedural():
     # with conventions off it is not emitted, so no transfer runs the wrong way)
     prose = next(s for t, s in by_text.items() if t.startswith("The detached cells"))
     assert prose["status"] == "mapped" and prose["items"]
-    bodies = [b for _e, b in _values(rec)]
+    bodies = _bodies(rec)
     assert {"action": "put_into_centrifuge", "object": "15 mL tube"} in bodies
     assert [b for b in bodies if b.get("action") == "transfer_liquid"] == [
         {"action": "transfer_liquid", "source": "T75 flask", "target": "15 mL tube"}]
@@ -584,7 +589,7 @@ def test_each_row_of_a_table_of_steps_is_its_own_step_with_its_own_values():
 def test_bench_shorthand_is_read_and_values_stay_in_their_own_clause():
     text = "- spin 5' @ 1200rpm\n- aspirate sup, resusp in 1ml media\n"
     rec = record(text)
-    bodies = [b for _e, b in _values(rec)]
+    bodies = _bodies(rec)
     spin = next(b for b in bodies if b.get("action") == "set_centrifuge")
     assert spin["time"] == "5min" and spin["speed"] == "1200r/min"
     discard = next(b for b in bodies if b.get("action") in ("discard_supernatant", "discard_medium"))
@@ -706,7 +711,7 @@ def test_rotating_on_a_loaded_rotator_is_that_device_run_with_its_settings():
 
 def test_a_wash_in_the_microfuge_names_its_liquid_and_spins():
     rec = record("1. Wash the pellet twice with 250 µL of 80% ethanol in the microfuge for 3 min at 4 °C.\n")
-    bodies = [b for _e, b in _values(rec)]
+    bodies = _bodies(rec)
     assert {"action": "aspirate", "object": "80% ethanol", "amount": "250μL"} in bodies
     assert "put_into_centrifuge" in _actions(rec)
 
@@ -727,7 +732,7 @@ BENCH_NOTES = """Miniprep, quick notes
 
 def test_bench_notes_shorthand_is_read_with_its_kit_buffers():
     rec = record(BENCH_NOTES)
-    bodies = [b for _e, b in _values(rec)]
+    bodies = _bodies(rec)
     actions = [b.get("action") for b in bodies if "action" in b]
     assert actions[0] == "put_into_centrifuge"  # "pellet ..., 2 min" is a spin (its "13k" is no unit: no setting)
     assert "set_centrifuge" not in actions
@@ -761,7 +766,7 @@ TABLE_WITH_VOLUMES = """| Step | Action | Volume | Notes |
 
 def test_a_volume_column_goes_to_the_row_liquid_and_a_wash_swirl_is_one_agitation():
     rec = record(TABLE_WITH_VOLUMES)
-    bodies = [b for _e, b in _values(rec)]
+    bodies = _bodies(rec)
     assert {"action": "aspirate", "object": "HBSS", "amount": "4mL"} in bodies
     assert {"action": "aspirate", "object": "Accutase", "amount": "1.5mL"} in bodies
     assert {"action": "aspirate", "object": "growth medium", "amount": "5mL"} in bodies
@@ -802,7 +807,7 @@ def test_a_pellet_dissolved_at_a_temperature_holds_there_and_the_earlier_hold_do
 
 def test_returning_a_tube_to_ice_is_a_move_and_a_hold():
     rec = record("1. Heat the tube in a 42 °C water bath for 40 seconds, then return the tube to ice for 3 min.\n")
-    bodies = [b for _e, b in _values(rec)]
+    bodies = _bodies(rec)
     assert {"action": "pick_and_place", "object": "tube", "place": "ice"} in bodies
     assert {"type": "wait_time", "time": "3min"} in bodies
 
@@ -811,7 +816,7 @@ def test_plate_wash_words_removal_and_an_unset_device():
     rec = record("1. Remove the coating liquid by tipping the plate over a sink.\n"
                  "2. Wash each well 3 times with 250 µL of wash buffer; tap the plate dry after the final wash.\n"
                  "3. Add 80 µL of substrate per well and incubate 12 min in the dark.\n")
-    bodies = [b for _e, b in _values(rec)]
+    bodies = _bodies(rec)
     actions = [b.get("action") for b in bodies]
     assert not any("by tipping" in str(b.get("observe", "")) for b in bodies)  # the liquid's name ends at "by"
     # a wash removes its liquid each time; "after the final wash" is no further wash
@@ -829,7 +834,7 @@ def test_an_operation_stated_by_its_means_is_read_from_the_gerund():
             "2. Clear the column by spinning at 900 x g for 2 min.\n"
             "3. Stabilise the lysate by sonicating it on ice.\n")
     rec = record(text)
-    bodies = [b for _e, b in _values(rec)]
+    bodies = _bodies(rec)
     assert {"action": "aspirate", "object": "cold isopropanol", "amount": "3mL"} in bodies
     assert {"action": "set_centrifuge", "force": "900g", "time": "2min"} in bodies
     # a duration of the means is the device's run, not a bench wait of its own
@@ -853,7 +858,7 @@ def test_a_measured_draw_of_a_named_liquid_is_one_transfer_of_it():
     rec = record("1. Take 400 uL of the lysate and put it into a 2 mL tube holding 600 uL of 40% glycerol.\n"
                  "2. Transfer 250 µl of the supernatant culture into a fresh tube.\n"
                  "3. Add 8 µL 4% paraformaldehyde and vortex.\n")
-    bodies = [b for _e, b in _values(rec)]
+    bodies = _bodies(rec)
     assert {"action": "aspirate", "object": "lysate", "amount": "400μL"} in bodies
     assert {"action": "aspirate", "object": "40% glycerol", "amount": "600μL"} in bodies  # the tube's contents, first
     assert [b.get("place") for b in bodies if b.get("action") == "dispense"][:2] == ["2 mL tube", "2 mL tube"]
@@ -864,7 +869,7 @@ def test_a_measured_draw_of_a_named_liquid_is_one_transfer_of_it():
 
 def test_the_volume_after_the_verb_names_what_is_added_not_the_destinations_contents():
     rec = record("1. Add 3ml whole milk to a 50 ml tube containing 9 ml of lysis buffer.\n")
-    bodies = [b for _e, b in _values(rec)]
+    bodies = _bodies(rec)
     assert {"action": "aspirate", "object": "whole milk", "amount": "3mL"} in bodies
     assert not any("lysis buffer" in str(b.get("object", "")) for b in bodies)
 
@@ -873,7 +878,7 @@ def test_repeat_names_the_steps_of_the_texts_own_numbering():
     text = ("1. Add 600 µL of wash solution to the column.\n2. Spin at 11000 x g for 1 min.\n"
             "3. Vortex the collection tube.\n4. Repeat steps 1-2 two more times.\n")
     rec = record(text)
-    bodies = [b for _e, b in _values(rec)]
+    bodies = _bodies(rec)
     repeats = [b for b in bodies if b.get("action") == "repeat"]
     # back to the addition of step 1, not to the vortex of step 3; "two more times" is two repetitions
     assert repeats == [{"action": "repeat", "back": "aspirate", "count": "2"}]
@@ -887,7 +892,7 @@ def test_repeat_names_the_steps_of_the_texts_own_numbering():
 def test_a_per_well_amount_names_its_reagent_and_set_up_moves_nothing():
     rec = record("1. Set up the digestion in a PCR tube on ice.\n2. Add 150μL/well of blocking buffer.\n"
                  "3. Halt the reaction by placing the tube on ice.\n")
-    bodies = [b for _e, b in _values(rec)]
+    bodies = _bodies(rec)
     assert {"action": "add_reagent_to_plate", "reagent": "blocking buffer", "plate": "unnamed container", "volume": "150μL"} in bodies
     assert [b for b in bodies if b.get("action") == "pick_and_place"] == [{"action": "pick_and_place", "object": "tube", "place": "ice"}]
 
@@ -897,7 +902,7 @@ def test_a_conditional_step_is_recorded_not_run_unconditionally():
             "2. Add 40 µL of elution buffer if the membrane looks dry.\n"
             "3. Spin at 8000 x g for 1 min (in the cold room if possible).\n")
     rec = record(text)
-    bodies = [b for _e, b in _values(rec)]
+    bodies = _bodies(rec)
     assert [b for b in bodies if b.get("action") == "set_centrifuge"] == [{"action": "set_centrifuge", "force": "8000g", "time": "1min"}]
     assert not any(b.get("action") == "aspirate" for b in bodies)
     first, second = rec["sentences"][0], rec["sentences"][1]
@@ -909,7 +914,7 @@ def test_a_conditional_step_is_recorded_not_run_unconditionally():
 def test_a_bare_wait_and_a_combination_of_measured_liquids_are_read():
     rec = record("1. Wait 3 minutes.\n2. Combine 4 uL of 5X buffer with 2 uL of ligase and 14 uL water.\n"
                  "3. Mix 6 µL of oligo A and 6 µL of oligo B in a PCR tube.\n4. Apply 80 µL of blocking solution to the slide.\n")
-    bodies = [b for _e, b in _values(rec)]
+    bodies = _bodies(rec)
     assert {"type": "wait_time", "time": "3min"} in bodies
     drawn = [(b["object"], b["amount"]) for b in bodies if b.get("action") == "aspirate"]
     assert drawn == [("5X buffer", "4μL"), ("ligase", "2μL"), ("water", "14μL"), ("oligo A", "6μL"), ("oligo B", "6μL"),
@@ -929,7 +934,7 @@ def test_a_trailing_setting_is_no_part_of_a_name_and_a_times_sign_counts():
     from protoact.pipeline.rules.lexicon import liquid_after
 
     rec = record("1. Add 2 mL of blocking buffer overnight at 4 °C.\n2. Rinse 4x with wash buffer.\n")
-    bodies = [b for _e, b in _values(rec)]
+    bodies = _bodies(rec)
     assert [b["object"] for b in bodies if b.get("action") == "aspirate"] == ["blocking buffer", "wash buffer"]
     assert {"type": "wait_time", "time": "overnight", "temp": "4℃"} in bodies
     assert {"action": "repeat", "back": "aspirate", "count": "3"} in bodies
@@ -940,7 +945,7 @@ def test_a_trailing_setting_is_no_part_of_a_name_and_a_times_sign_counts():
 def test_plating_a_measured_amount_and_growing_for_a_time_are_read():
     rec = record("1. Grow the transformed strain for 16 h at 37 °C with shaking at 220 rpm.\n"
                  "2. Plate 150 µl onto two selection plates.\n")
-    bodies = [b for _e, b in _values(rec)]
+    bodies = _bodies(rec)
     # the text names no device: the run is kept on an unnamed one, with the settings it states
     assert {"action": "set_device", "device": "unnamed device", "temp": "37℃", "speed": "220r/min"} in bodies
     assert {"type": "wait_time", "time": "16h", "device": "unnamed device"} in bodies
@@ -950,7 +955,7 @@ def test_plating_a_measured_amount_and_growing_for_a_time_are_read():
 def test_a_spin_column_flow_through_is_discarded_and_the_column_placed_whole():
     rec = record("1. Spin the column at 12000 x g for 1 min and discard the flow-through.\n"
                  "2. Set the column into a fresh 1.5 ml tube.\n")
-    bodies = [b for _e, b in _values(rec)]
+    bodies = _bodies(rec)
     assert [b.get("action") for b in bodies].count("discard_medium") == 1
     assert {"action": "pick_and_place", "object": "column", "place": "1.5 ml tube"} in bodies  # a decimal point ends no name
 
@@ -958,7 +963,7 @@ def test_a_spin_column_flow_through_is_discarded_and_the_column_placed_whole():
 def test_passive_prose_chains_and_a_verb_applied_with_a_measured_liquid():
     rec = record("The lysate was extracted with 1 volume of chloroform and spun at 9000 × g for 8 min.\n"
                  "The pellet was rinsed with 80% ethanol, air-dried for 6 min and dissolved in 40 µL TE buffer.\n")
-    bodies = [b for _e, b in _values(rec)]
+    bodies = _bodies(rec)
     actions = [b.get("action") or b.get("type") for b in bodies]
     assert {"action": "aspirate", "object": "chloroform", "amount": "1 volume"} in bodies
     assert {"action": "set_centrifuge", "force": "9000g", "time": "8min"} in bodies
@@ -971,7 +976,7 @@ def test_passive_prose_chains_and_a_verb_applied_with_a_measured_liquid():
 def test_measured_liquids_named_like_mixtures_or_layers_are_pipetted_and_waste_alcohol_poured_off():
     rec = record("1. Add 1.5 ml of the top layer buffer to a 15 ml tube.\n2. Put 300 µl of lysis mixture into the tube.\n"
                  "3. Pour off the isopropanol.\n")
-    bodies = [b for _e, b in _values(rec)]
+    bodies = _bodies(rec)
     assert [(b["object"], b["amount"]) for b in bodies if b.get("action") == "aspirate"] == \
         [("top layer buffer", "1.5mL"), ("lysis mixture", "300μL")]
     assert [b.get("action") for b in bodies].count("discard_medium") == 1
