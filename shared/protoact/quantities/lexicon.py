@@ -75,7 +75,7 @@ UNITS: tuple[UnitSpelling, ...] = (
     UnitSpelling("℃", Kind.TEMPERATURE, "degree_Celsius", ("°C", "° C", "℃", "ºC", "º C", "˚C", "˚ C", "˚c", "oC", "⁰C", "° c", "°c",
                                                          "degrees C", "degree C", "degrees Celsius", "degree Celsius",
                                                          "degrees celsius", "deg C", "deg. C", "degC", "degrees centigrade",
-                                                         "C", "°", "degrees", "deg")),
+                                                         "C", "°", "º", "˚", "degrees", "degree", "deg")),
     UnitSpelling("°F", Kind.TEMPERATURE, "degree_Fahrenheit", ("°F", "° F", "ºF", "degrees F", "degrees Fahrenheit",
                                                              "degree F")),
     UnitSpelling("%", Kind.PERCENT, "percent", ("%", "percent", "per cent", "％")),

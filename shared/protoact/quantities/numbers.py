@@ -19,7 +19,7 @@ MINUS = "-−–‐‑"  # hyphen-minus, minus sign, en dash, hyphen, non-breaki
 # integer, and a decimal comma only takes one or two digits (three digits after a comma are a
 # thousands group: "1,500").
 _PLAIN = re.compile(
-    r"""(?P<int>\d{1,3}(?:,\d{3})+(?![\d,]))          # 14,000  1,000,000
+    r"""(?P<int>\d{1,3}(?:,\d{3})+(?:\.\d+)?(?![\d,]))  # 14,000  1,000,000  184,678.5
       | (?P<thin>\d{1,3}(?:[\u2009\u202f]\d{3})+(?!\d)) # 14 000 with a thin or narrow no-break space
       | (?P<space>\d{1,3}(?:[ \u00a0]\d{3})+(?![\d,.]))  # 12 000, 12 500 (a space as thousands separator)
       | (?P<frac>\d{1,2}/\d{1,3}(?=\s?[A-Za-zµμ]))       # 1/10 volume

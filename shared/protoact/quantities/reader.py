@@ -160,7 +160,7 @@ _FOLD = re.compile(r"\s?[xX×](?=\s+(?:[A-Z][A-Za-z0-9]|buffer|solution|stock|st
 _COUNT_AFTER = re.compile(r"\s*(?P<more>(?:more|additional|extra|further)\s+(?=times\b|washes\b|rinses\b|rounds\b|cycles\b))?(?:[xX×](?![A-Za-z0-9])|times\b|washes\b|rinses\b|rounds\b|cycles\b|passes\b|"
                           r"repetitions\b|changes\b)")
 _CENTRIFUGE_CONTEXT = re.compile(r"centrifug|\bspin|\bspun\b|pellet|\brcf\b|rotor|microfuge|\bsediment", re.I)
-_ANGLE_CONTEXT = re.compile(r"\b(?:angle|tilt|tilted|rotate|rotated|degree angle|inclined)\b", re.I)
+_ANGLE_CONTEXT = re.compile(r"\b(?:angle|tilt|tilted|rotate|rotated|rotation|turn|turned|flip|flipped|degree angle|inclined)\b", re.I)
 _PRIME_CONTEXT = re.compile(r"\s?(?:end|ends|UTR|overhang|primer|cap|flank|phosph|hydroxyl|terminus|-)", re.I)
 
 
@@ -176,6 +176,8 @@ def _quantities_of(text: str) -> tuple[Quantity, ...]:
 
 
 def _read_quantities(text: str) -> list[Quantity]:
+    # a soft hyphen ("40\xad°C", left by a word processor) is invisible: read it as a space, so offsets hold
+    text = text.replace("\xad", " ")
     found: list[Quantity] = []
     for q in _scan_numbers(text):
         found.append(q)
@@ -325,7 +327,10 @@ def _read_at(text: str, start: int) -> Quantity | None:
     if kind is Kind.MASS and written == "g":
         kind, ambiguous = _mass_or_force(text, start, span_end, number.value)
     if kind is Kind.TEMPERATURE:
-        if written in ("°", "degrees", "deg") and _ANGLE_CONTEXT.search(_sentence_of(text, start)):
+        angle = _ANGLE_CONTEXT.search(_sentence_of(text, start))
+        # "rotate at 4 degrees overnight": a rotator held at a temperature ("tilt at 45°" stays an angle)
+        held = angle and angle.group(0).lower().startswith(("rotat", "turn")) and re.search(r"(?:\bat|@)\s*$", text[max(0, start - 4):start], re.I)
+        if written in ("°", "º", "˚", "degrees", "degree", "deg") and angle and not held:
             return None
         if written == "C" and unit_at[0] > number.end + 1:
             return None  # "37 C" with more than one space is no unit

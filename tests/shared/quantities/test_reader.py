@@ -207,3 +207,21 @@ def test_counts_say_whether_they_count_on_from_the_first(text, value, additional
 def test_an_additional_unit_counts_as_one():
     (q,) = find_quantities("spin for an additional minute")
     assert (q.kind, q.value, q.unit) == (Kind.DURATION, 1.0, "min")
+
+
+@pytest.mark.parametrize(("text", "kind", "value", "written"), [
+    ("heat to 72º for 2 min", Kind.TEMPERATURE, 72.0, "72º"),        # an ordinal sign typed for the degree sign
+    ("rock at 4 degree overnight", Kind.TEMPERATURE, 4.0, "4 degree"),
+    ("rotate @4 degrees overnight", Kind.TEMPERATURE, 4.0, "4 degrees"),  # a rotator held at a temperature
+    ("spin at 44,000 rpm (=184,678.5 g)", Kind.FORCE, 184678.5, "184,678.5 g"),  # thousands and a decimal point
+    ("seal and incubate at 40\xad°C", Kind.TEMPERATURE, 40.0, "40 °C"),   # a soft hyphen is no character
+])
+def test_degree_spellings_soft_hyphens_and_thousands_with_decimals(text, kind, value, written):
+    found = [q for q in find_quantities(text) if q.kind is kind]
+    assert [(q.value, q.text) for q in found] == [(value, written)]
+    assert text[found[0].span[0]:found[0].span[1]].replace("\xad", " ") == written
+
+
+@pytest.mark.parametrize("text", ["tilt the dish at 45°", "rotate the plate 90 degrees", "turn it 180 degree"])
+def test_an_angle_is_no_temperature(text):
+    assert not [q for q in find_quantities(text) if q.kind is Kind.TEMPERATURE]

@@ -510,6 +510,10 @@ _KEEP_ADVERB = re.compile(r"\b(?:once|twice|thrice|gently|carefully|slowly|brief
 _KNOWN_VERBS = frozenset(coordinated_verbs()) | frozenset(run_on_verbs()) | frozenset(v.split()[0] for v in _PARTICIPLES.values())
 
 
+def is_known_verb(word: str) -> bool:
+    return word in _KNOWN_VERBS
+
+
 def gerund_to_imperative(word: str) -> str | None:
     """"adding" -> "add", "placing" -> "place", "spinning" -> "spin": the known imperative verb the
     gerund is formed from, or None when none is known (no guessed verb)."""
@@ -536,6 +540,26 @@ def means_text(text: str) -> str | None:
     verb = gerund_to_imperative(m.group("gerund"))
     rest = m.group("rest").strip()
     return f"{verb} {rest}".strip() if verb else None
+
+
+# "... by adding 0.5 mL of buffer and centrifuging for 1 min": each coordinated gerund of a means is an operation
+_MEANS_AND = re.compile(r"\s+and\s+(?:then\s+)?(?:(?:gently|carefully|slowly|briefly|\w+ly)\s+)?(?P<gerund>[A-Za-z]+ing)\b", re.I)
+
+
+def _coordinated_means(sentence: str) -> str:
+    """"wash the column by adding 0.5 mL of buffer and centrifuging for 1 min" -> "wash the column by adding
+    0.5 mL of buffer, then centrifuge for 1 min": the gerunds after the first become clauses of their own."""
+    m = _MEANS.search(sentence)
+    if not m:
+        return sentence
+    out, last = [sentence[:m.end("gerund")]], m.end("gerund")
+    for more in _MEANS_AND.finditer(sentence, m.end("gerund")):
+        verb = gerund_to_imperative(more.group("gerund"))
+        if verb is None:
+            continue
+        out += [sentence[last:more.start()], f", then {verb}"]
+        last = more.end()
+    return "".join(out) + sentence[last:]
 
 
 def _imperative(part: str, subj: str, adv: str, rest: str) -> str:
@@ -709,6 +733,7 @@ def split_clauses(step: str, text: str, sources: list[tuple[tuple[int, int], ...
         if hm and _CLAUSE_SPLIT.search(sentence[hm.end():]):
             header, sentence = sentence[:hm.end()].strip(" :"), sentence[hm.end():]
             out.append(make_clause(step, "cycle start: " + header))
+        sentence = _coordinated_means(sentence)
         parts = [passive_to_imperative(x) for p in _passive_split(sentence) for x in _rejoin_moves(_CLAUSE_SPLIT.split(p)) if x and x.strip(" ,.;")]
         # rule proceed_if_state: "..., go on only when the cells look
         # rounded" makes the stated cell state the checkpoint of an observation

@@ -182,7 +182,7 @@ def clean_name(phrase: str) -> str:
 
 _LIQUID_END = re.compile(
     r"\s+(?:and|to|into|in|onto|from|using|with a|with the|by|for|so|until|dropwise|slowly|then|before|after|per|each|"
-    r"which|that|at)\b|[,;:()]|\.(?!\d)|$", re.I)  # "0.125% collagenase": a decimal point is no end
+    r"which|that|at|up\s+to)\b|[,;:()]|\.(?!\d)|$", re.I)  # "0.125% collagenase": a decimal point is no end
 
 
 _VERBS = frozenset(["add", "centrifuge", "discard", "remove", "resuspend", "transfer", "wash", "rinse", "incubate", "culture", "seed", "filter", "aspirate", "collect", "place", "shake", "swirl", "digest", "count", "dilute", "observe", "measure", "return", "replace", "mix", "pipette", "stand", "leave", "allow", "let", "incubated", "then", "gently", "slowly", "carefully", "immediately"])
@@ -204,7 +204,13 @@ def liquid_after(text: str, start: int) -> str | None:
         m = m2
     # "F12 culture medium containing 20% FBS and add it" -> keep up to "and"
     name = _clean_phrase(_without_trailing_setting(name))
+    # "100-200 µL aliquots of peroxide", "an aliquot of lysis buffer": a portion of the liquid is that liquid
+    name = _PORTION_OF.sub("", name)
     return name or None
+
+
+_PORTION_OF = re.compile(r"^(?:(?:~\s*)?\d+(?:[.,]\d+)?(?:\s*[-–]\s*\d+(?:[.,]\d+)?)?\s*(?:mL|ml|μL|µL|uL|μl|ul|µl)\s+)?"
+                         r"(?:aliquots?|portions?)\s+of\s+(?=\S)", re.I)
 
 
 _SETTING_KINDS = frozenset({Kind.DURATION, Kind.TEMPERATURE, Kind.SPEED, Kind.FORCE})

@@ -8,6 +8,7 @@ one `culture`). Operations are plain data for the planner, which applies the con
 
 from __future__ import annotations
 
+import dataclasses
 import re
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -17,7 +18,7 @@ from typing import ClassVar
 from protoact import conventions as _conv
 from protoact.pipeline.rules import lexicon as lx
 from protoact.pipeline.rules import quantities as q
-from protoact.pipeline.rules.clauses import Clause, is_state_condition, make_clause, means_text
+from protoact.pipeline.rules.clauses import Clause, is_known_verb, is_state_condition, make_clause, means_text
 
 
 @dataclass
@@ -547,11 +548,17 @@ def op_seed(c: Clause) -> list[Op] | None:
     return [Seed(c, target=plate, volume=c.volume, density=c.density)]
 
 
+# aliquoting as the operation ("aliquot the lysate", "divide into 50 µL aliquots", "pipette 100 µL aliquots of
+# the cells into tubes"), not aliquots that already exist ("rock the aliquots for 20 min", "thaw one aliquot")
+_ALIQUOTING = (r"^(?:\w+ly\s+)?aliquot\b|\baliquot(?:ed|ing|ted|ting)\b|\b(?:into|in)\s+(?:\S+\s+){0,3}?aliquots?\b|\b(?:make|prepare|divide|split)\b.*\baliquots\b|"
+               r"^(?:\w+ly\s+)?(?:pipet\w*|dispens\w*|distribut\w*|transfer\w*)\b.*\baliquots\b")
+
+
 def op_store(c: Clause) -> list[Op] | None:
-    if not _has(c, r"aliquot|cryovial|cryopreservation (?:tube|vial)|freezing (?:tube|vial)|cryotube"):
+    if not _has(c, _ALIQUOTING + r"|cryovial|cryopreservation (?:tube|vial)|freezing (?:tube|vial)|cryotube"):
         return None
     # rule store_needs_aliquoting: taking a cryovial out of storage or moving vials is no aliquoting
-    if not _has(c, r"aliquot|dispens|distribut|divid|split|\b(?:into|to)\s+(?:each|every|\d+|several|the)?\s*(?:cryo|freezing|cryopreservation)"):
+    if not _has(c, _ALIQUOTING + r"|dispens|distribut|divid|split|\b(?:into|to)\s+(?:each|every|\d+|several|the)?\s*(?:cryo|freezing|cryopreservation)"):
         return None
     if _has(c, r"\b(?:remove|take)\b.*\bfrom\b"):
         return None
@@ -827,7 +834,59 @@ def op_add(c: Clause) -> list[Op] | None:
     listed = _listed_amounts(c.text)
     if listed:  # "add 10 mL of buffer A and 3 mL of buffer B to the tube": one addition each
         return [Add(c, liquid=name, volume=volume, target=target) for volume, name in listed]
-    return [Add(c, liquid=liquid, volume=c.volume, target=target)]
+    contents = _measured_contents(c, liquid)
+    if not contents and _volume_of_another(c.text, liquid):
+        return None
+    return [*contents, Add(c, liquid=liquid, volume=c.volume, target=target)]
+
+
+def _volume_of_another(text: str, liquid: str) -> bool:
+    """rule volume_beside_its_liquid: "add 1/10 volume of buffer R (~10 µL) and 2 µL of enzyme" that the pairing
+    rules do not read must not become "10 µL of enzyme": where several amounts come before the destination and
+    the first one read is not written beside the liquid named, which amount is that liquid's is not known."""
+    volumes = q.volume_quantities(text)
+    dest = _TARGET_WORD.search(text, volumes[0][0].span[1]) if volumes else None
+    before = [v for v, _ in volumes if dest is None or v.span[0] < dest.start()]
+    if len(before) < 2:
+        return False
+    first = before[0].span
+    after = text[first[1]:]
+    if text[:first[0]].count("(") > text[:first[0]].count(")") and ")" in after:
+        after = after[after.index(")") + 1:]  # "0.1 volumes (10 µL) of sodium acetate": the amount restates its volume
+    after = re.sub(r"^\s*(?:\([^()]*\)\s*\**\s*)?(?:of\s+)?(?:the\s+)?", "", after).lower()
+    ahead = re.sub(r"\s*\(\s*(?:~\s*)?$", "", text[:first[0]]).lower()
+    word = liquid.lower().split()[0]
+    return not (after.startswith(word) or ahead.rstrip(" ,(~").endswith(liquid.lower()))
+
+
+# rule measured_destination_contents: "add 2 µL of probe to 200 µL of hybridisation buffer", "pipette 5 µL of the
+# ligation into 25 µL of competent cells": the liquid is added to a stated amount of another one, which the text
+# thereby asks to be measured out first. A portion named as one already there ("to 50 µL of the lysate", "of each
+# sample") is not measured again: nothing is added for it.
+_INTO_MEASURED = re.compile(r"\s(?:to|into|in)\s+(?:~\s*)?(?P<volume>\d+(?:[.,]\d+)?\s*(?:mL|ml|μL|µL|uL|ul|µl|μl))\s+(?:of\s+)?"
+                            r"(?!(?:of|the|each|this|these|that|those|your|its|their|every|all|total|final)\b)(?=[A-Za-z])", re.I)
+
+
+def _measured_contents(c: Clause, liquid: str) -> list[Op]:
+    added = _VERB_AMOUNT.search(c.text)
+    if not c.volume or added is None:
+        return []
+    into = _INTO_MEASURED.search(c.text, added.end())
+    if into is None or (volume := q.find_volume(into.group("volume"))) is None:
+        return []
+    content = re.sub(r"\s+(?:containing|with|of|in)$", "", lx.liquid_after(c.text, into.end()) or "", flags=re.I)
+    if re.fullmatch(r"rt|room temperature", content, re.I):
+        return []  # "to 10 µL RT": an abbreviation the reader takes for a setting names no liquid here
+    # a measured volume of it makes it a liquid ("200 µL of crude extract", "25 µL competent cells"); a container
+    # ("into 1.5 mL tubes") holds one
+    if not content or content.lower() == liquid.lower() or lx.first_container(content) or not re.search(r"[a-z]{2,}", content, re.I):
+        return []
+    return [Add(c, liquid=content, volume=volume, target=_target(c))]
+
+
+# the clause's verb adds a stated amount: "add 2 µL of probe", "in a tube, pipette ~5 µL of the reaction"
+_VERB_AMOUNT = re.compile(r"(?:^|\b)(?:\w+ly\s+)?(?:add|pipette|dispense)\s+(?:~\s*|about\s+|approximately\s+)?\d+(?:[.,]\d+)?\s*"
+                          r"(?:mL|ml|μL|µL|uL|μl|ul|L)\s", re.I)
 
 
 _TARGET_WORD = re.compile(r"\s(?:to|into|onto|in)\s", re.I)
@@ -837,7 +896,8 @@ _LIST_JOIN = re.compile(r"^\s*(?:,\s*(?:and\s+|then\s+)?|and\s+(?:then\s+)?|\+\s
 def _listed_amounts(text: str, joins: re.Pattern[str] = _LIST_JOIN) -> list[tuple[str, str]] | None:
     """The (volume, liquid) pairs of an addition that lists two or more measured liquids before its
     destination, joined by "and", a comma or "+"; None for one liquid. A volume after "to"/"into"
-    is what the destination holds ("add 25 µL of beads to 200 µL of extract"), not an addition."""
+    is what the destination holds ("add 25 µL of beads to 200 µL of extract"), not one of the listed
+    additions (`_measured_contents` reads it)."""
     volumes = q.volume_quantities(text)
     if len(volumes) < 2:
         return None
@@ -1103,21 +1163,93 @@ def recognise(c: Clause) -> tuple[list[Op], str | None]:
     (an addition joined to an incubation by "and" is two clauses after splitting) is
     handled by the splitter; here the first matching rule wins, except that an incubation with a
     liquid addition in the same clause yields both."""
+    ops, name = _recognise_stated(c)
+    head = _without_purpose(c)
+    if not ops or head is None:
+        return ops, name
+    # rule purpose_is_not_run: "dry the pellet in the desiccator to remove the ethanol", "add 1 mL of buffer
+    # to wash the beads": the infinitive after the operation says why it is done. Where the words before it
+    # read as other operations than the whole clause, those are what is done; where they read as nothing
+    # and the whole clause would move or discard material only because of the purpose, the clause is not
+    # read at all (a guessed removal destroys a sample). The same operations read either way keep the
+    # whole clause's reading ("transfer the cells to culture flasks": "to" is a preposition there).
+    head_ops, head_name = _recognise_stated(head)
+    if [type(op) for op in head_ops] == [type(op) for op in ops]:
+        return ops, name
+    if head_ops:
+        return head_ops, head_name
+    if any(isinstance(op, _MOVES_MATERIAL) for op in ops) and not _INFINITIVE_TAKER.search(head.text):
+        return [], None
+    return ops, name
+
+
+# operations that take material away or move it elsewhere: never run for a purpose alone
+_MOVES_MATERIAL = (RemoveMedium, DiscardSupernatant, DiscardSolid, TransferLiquid, TransferSolid, ReplaceMedium, Store)
+# "to" before a verb of the lexicon, after the operation's own words: "..., to remove the ethanol", "... to pellet
+# the cells" (a fronted purpose, "To remove the medium, aspirate it", has the operation after it and is left alone)
+_PURPOSE_INFINITIVE = re.compile(r"(?:,\s*|\s+)(?:in\s+order\s+|so\s+as\s+)?to\s+(?:\w+ly\s+)?(?P<verb>[a-z]+)\b", re.I)
+# words after which "to" is a preposition ("up to", "prior to", "back to") or an infinitive is the object of the
+# verb before it ("use a pipette to remove", "allow the cells to settle", "make sure to", "continue to")
+_NOT_PURPOSE_BEFORE = re.compile(r"\b(?:up|prior|next|due|equal|similar|according|back|down|close|compared|relative|"
+                                 r"adjacent|attached|belongs?|ratio|added|applied|transferred|moved|returned|brought|"
+                                 r"adjusted|diluted|heated|cooled|warmed|chilled|set|raised|lowered|increased|decreased)\s*$", re.I)
+_INFINITIVE_TAKER = re.compile(r"\b(?:use|used|using|employ|allow|allowing|let|leave|continue|proceed|begin|start|need|needs|"
+                               r"have|has|want|try|remember|sure|careful|able|enough|going|required|necessary|help|serve|"
+                               r"tend|care|wish|choose|decide|important|recommended|possible)\b", re.I)
+
+
+def _without_purpose(c: Clause) -> Clause | None:
+    """The clause without a trailing purpose infinitive (its settings kept: they were read from the whole
+    clause), or None when it has none."""
+    for m in _PURPOSE_INFINITIVE.finditer(c.text):
+        head = c.text[:m.start()].strip(" ,;")
+        verb = m.group("verb").lower()
+        if not head or not is_known_verb(verb) or _NOT_PURPOSE_BEFORE.search(head):
+            continue
+        if _BARE_VERB.match(head) or verb in _FATE_VERBS:
+            return None  # "pipette to remove the supernatant", "pour it off to discard": the infinitive is the operation
+        return dataclasses.replace(c, text=head)
+    return None
+
+
+# a verb with no object of its own ("carefully pipette", "vortex briefly", "tap three times") is done in the manner
+# the infinitive names; "discard" after a removal says where the material goes
+_BARE_VERB = re.compile(r"^(?:\w+ly\s+)?[a-z-]+(?:\s+(?:\w+ly|again|well|once|twice|off|out|up|down))?$", re.I)
+_FATE_VERBS = frozenset({"discard", "dispose", "waste", "decant"})
+
+
+def _recognise_stated(c: Clause) -> tuple[list[Op], str | None]:
     ops, name = _recognise_own(c)
     if not ops or all(isinstance(op, Stand) for op in ops):
         # rule means_is_the_operation: no rule read the clause's own verb, or only its duration as a
         # bench wait ("equilibrate the column by spinning at 1000 x g for 1 min"): the operation is the
         # one its means names (see clauses.means_text)
         means = means_text(c.text)
-        if means and (found := _recognise_own(make_clause(c.step, means, c.condition, c.source)))[0] \
+        if means and (found := _recognise_own(make_clause(c.step, _means_into_goal(c.text, means), c.condition, c.source)))[0] \
                 and not all(isinstance(op, Stand) for op in found[0]):
             return found[0], f"means:{found[1]}"
+    elif len(ops) == 1 and isinstance(ops[0], Wash) and (means := means_text(c.text)):
+        # rule wash_by_its_parts: "wash the column by adding 0.5 mL of buffer (and centrifuging)": the means names
+        # the part of the wash the clause states; the rest (the spin, the removal) is stated on its own or not at all
+        found = _recognise_own(make_clause(c.step, _means_into_goal(c.text, means), c.condition, c.source))[0]
+        if found and all(isinstance(op, (Add, Resuspend)) and op.liquid for op in found):
+            return found, "means:wash_part"
     if not ops and (given := _WITH_MEASURED.search(c.text)) and (liquid := lx.liquid_after(c.text, given.end())) \
             and (lx.is_liquid_word(liquid) or given.group("unit").lower().startswith("vol")):
         # rule treated_with_measured_liquid: "precipitate the DNA with 0.7 volumes of isopropanol", "treat
         # the cells with 20 µL of inhibitor": the verb no rule reads applies a stated amount of a liquid
         return [Add(c, liquid=liquid, volume=q.find_volume(given.group("amount")))], "with_measured_liquid"
     return ops, name
+
+
+def _means_into_goal(text: str, means: str) -> str:
+    """"wash the Nanosep tubes by adding 500 µL of buffer": what the means adds goes into the container the goal
+    acts on, where the means names no destination of its own."""
+    goal = re.match(r"^(?:\w+ly\s+)?[a-z-]+\s+(?P<obj>.+?)\s+by\s+", text, re.I)
+    if goal is None or re.search(r"\b(?:to|into|onto|in)\s+(?:the\s+|a\s+|each\s+)?\S", means, re.I):
+        return means
+    vessel = lx.first_container(goal.group("obj"))
+    return f"{means} to the {vessel}" if vessel else means
 
 
 _WITH_MEASURED = re.compile(r"\bwith\s+(?P<amount>(?:~\s*)?\d+(?:[.,]\d+)?\s*(?P<unit>mL|ml|μL|µL|uL|ul|µl|μl|volumes?|vols?))\s+(?:of\s+)?", re.I)

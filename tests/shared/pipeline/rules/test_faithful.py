@@ -52,6 +52,11 @@ def _bodies(rec):
     return [b for _e, b in _values(rec)]
 
 
+def _kinds(bodies):
+    """The action of each subtask and the type of each monitor, in order."""
+    return [b.get("action") or b.get("type") for b in bodies]
+
+
 @pytest.mark.parametrize("text", [VARIED, ONE_LINE, RECIPE, CYCLING])
 def test_record_shape_and_every_line_has_a_sentence_record(text):
     rec = record(text)
@@ -964,7 +969,7 @@ def test_passive_prose_chains_and_a_verb_applied_with_a_measured_liquid():
     rec = record("The lysate was extracted with 1 volume of chloroform and spun at 9000 × g for 8 min.\n"
                  "The pellet was rinsed with 80% ethanol, air-dried for 6 min and dissolved in 40 µL TE buffer.\n")
     bodies = _bodies(rec)
-    actions = [b.get("action") or b.get("type") for b in bodies]
+    actions = _kinds(bodies)
     assert {"action": "aspirate", "object": "chloroform", "amount": "1 volume"} in bodies
     assert {"action": "set_centrifuge", "force": "9000g", "time": "8min"} in bodies
     assert {"action": "aspirate", "object": "TE buffer", "amount": "40μL"} in bodies
@@ -980,3 +985,58 @@ def test_measured_liquids_named_like_mixtures_or_layers_are_pipetted_and_waste_a
     assert [(b["object"], b["amount"]) for b in bodies if b.get("action") == "aspirate"] == \
         [("top layer buffer", "1.5mL"), ("lysis mixture", "300μL")]
     assert [b.get("action") for b in bodies].count("discard_medium") == 1
+
+
+def test_a_purpose_infinitive_is_not_run_as_an_operation():
+    rec = record("1. Air the pellet in a desiccator to remove the ethanol.\n"
+                 "2. Add 600 µl of 70% ethanol to wash the pellet.\n"
+                 "3. Spin at 800 x g for 3 min to pellet the nuclei.\n"
+                 "4. Carefully pipette to remove the supernatant.\n")
+    bodies = _bodies(rec)
+    actions = _kinds(bodies)
+    status = [s["status"] for s in rec["sentences"]]
+    # 1: drying is no removal (a guessed aspiration would take the pellet): not read, with a reason
+    assert status[0] != "mapped" and "discard_medium" not in actions[:actions.index("aspirate")]
+    # 2: the purpose "to wash" adds no removal of its own; the ethanol is added
+    assert {"action": "aspirate", "object": "70% ethanol", "amount": "600μL"} in bodies
+    # 3: the spin is run, nothing is "pelleted" twice
+    assert {"action": "set_centrifuge", "force": "800g", "time": "3min"} in bodies
+    # 4: a verb with no object of its own is done the way the infinitive says
+    assert actions[-1] == "discard_supernatant"
+    # "to discard" says what becomes of what is poured: nothing is kept
+    poured = _kinds(_bodies(record("Pour out the supernatant to discard.")))
+    assert "discard_supernatant" in poured and "transfer_liquid" not in poured
+
+
+def test_existing_aliquots_are_not_aliquoted_again_and_a_portion_is_its_liquid():
+    rec = record("1. Rock the aliquots gently for 20 min.\n2. Add 50-80 µL aliquots of peroxide to the vial.\n"
+                 "3. Pipette 100 µl aliquots of the cells into chilled tubes.\n")
+    bodies = _bodies(rec)
+    assert {"action": "shake", "object": "unnamed container", "time": "20min"} in bodies
+    assert {"action": "aspirate", "object": "peroxide", "amount": "50-80μL"} in bodies
+    assert [b["action"] for b in bodies if b.get("action") in ("cell_storage", "transfer_liquid")] == ["transfer_liquid"]
+    assert not any(b.get("action") == "cell_storage" for b in bodies)
+
+
+def test_a_liquid_added_to_a_measured_amount_of_another_measures_that_first():
+    rec = record("1. Add 3 µL of the probe stock to 150 µL of hybridisation buffer and vortex.\n"
+                 "2. Add 4 µl of the ligation into 30 µl competent cells.\n"
+                 "3. Add 8 µL of loading dye to 40 µL of each sample.\n")
+    draws = [(b["object"], b["amount"]) for b in _bodies(rec) if b.get("action") == "aspirate"]
+    # the destination's stated amount goes in first; a portion of something already there ("of each sample")
+    # is not measured out again
+    assert draws == [("hybridisation buffer", "150μL"), ("probe stock", "3μL"), ("competent cells", "30μL"),
+                     ("ligation", "4μL"), ("loading dye", "8μL")]
+
+
+def test_a_wash_stated_by_its_means_runs_each_coordinated_part():
+    rec = record("1. Wash the concentrator tubes by adding 400 µl of buffer W and centrifuging for 45 s.\n"
+                 "2. Wash the cells by adding cold buffer up to 5 mL; spin at 300 x g for 4 minutes.\n")
+    bodies = _bodies(rec)
+    # step 1: the buffer goes into the tubes the wash acts on, then the stated spin runs once (and step 2's once)
+    first_dispense = next(b for b in bodies if b.get("action") == "dispense")
+    assert first_dispense == {"action": "dispense", "place": "concentrator tubes", "amount": "400μL"}
+    spins = [b.get("time") for b in bodies if b.get("type") == "wait_time" or b.get("action") == "set_centrifuge"]
+    assert spins == ["45s", "4min", "4min"] and "discard_medium" not in _kinds(bodies)
+    # step 2: "up to 5 mL" ends the liquid's name
+    assert [b["object"] for b in bodies if b.get("action") == "aspirate"] == ["buffer W", "cold buffer"]
