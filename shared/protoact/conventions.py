@@ -110,11 +110,11 @@ def get(name: str) -> Convention:
     return _BY_NAME[name]
 
 
-def explaining(primitive: str, parameter: str, written: str, chosen: str, same: callable | None = None) -> Convention | None:  # type: ignore[valid-type]
-    """The convention of the chosen set that supplies `written` for this parameter, or None.
-    `same(kind, a, b)` compares two values (default: equal after removing spaces)."""
+def explaining(primitive: str, parameter: str, written: str, chosen: str | None, same: callable | None = None) -> Convention | None:  # type: ignore[valid-type]
+    """The convention of the chosen set (None: of any set) that supplies `written` for this parameter, or
+    None. `same(kind, a, b)` compares two values (default: equal after removing spaces)."""
     for c in CONVENTIONS:
-        if c.name not in SETS.get(chosen, ()) or not c.kind:
+        if (chosen is not None and c.name not in SETS.get(chosen, ())) or not c.kind:
             continue
         if f"{primitive}.{parameter}" not in c.targets and f"*.{parameter}" not in c.targets:
             continue

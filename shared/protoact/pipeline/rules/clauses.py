@@ -29,8 +29,9 @@ _CLAUSE_SPLIT = re.compile(
     # rule learned_clause_verbs: the verbs that open a coordinated clause in the WLP training split
     # ("... and spin for 1 min", "..., vortex"), and the capitalised ones that open an instruction whose
     # full stop is missing ("... the trypsin Centrifuge at 500 rpm"); see protoact.nlp.verbs
-    # (with their past participles, "... into a tube and centrifuged at 50 x g", in passive prose)
-    r"|(?:\s+and|,)\s+(?=(?:" + alternation(coordinated_verbs()) + r")(?:e?d)?\b(?![-/]))"
+    # (with their past participles, "... into a tube and centrifuged at 50 x g", in passive prose; "&" in
+    # bench shorthand: "add 1 mL SOC & shake 1 h")
+    r"|(?:\s+(?:and|&)|,)\s+(?=(?:" + alternation(coordinated_verbs()) + r")(?:e?d)?\b(?![-/]))"
     # compound drying and freezing verbs, too rare in the training split to be learned
     r"|(?:\s+and|,)\s+(?=(?:air|spin|blot|vacuum)[- ]?dr(?:y|ied)\b|(?:snap|flash)[- ]freez\w*|heat[- ]inactivat\w*)"
     r"|(?<=[a-z0-9)%])\s+(?=(?-i:(?:" + alternation(run_on_verbs(), capitalised=True) + r"))\b(?![-/]))",

@@ -40,7 +40,7 @@ from protoact.action_space.spec import load_action_space
 from protoact.ir import IntermediateParse, IRBlock
 from protoact.nlp.verbs import alternation, coordinated_verbs, run_on_verbs
 from protoact.pipeline.rules import lexicon as lx
-from protoact.pipeline.rules.clauses import expand_shorthand
+from protoact.pipeline.rules.clauses import expand_shorthand, is_known_verb
 from protoact.pipeline.rules.quantities import alternative_start, states_itself
 from protoact.provenance import Item, Origin, SentenceRecord, SentenceStatus, Span, ValueOrigin, trace_entry
 from protoact.quantities import Kind, Quantity, find_quantities
@@ -253,6 +253,10 @@ def origin_of(body: Mapping[str, Any], key: str, text: str, source: tuple[Span, 
             where = _find_quantity(written, text, earlier)
             if where is not None and not _carried(body, key, text, source, where):
                 where = None  # the same number elsewhere in the text is no origin: the sentence does not refer to it
+        own = next((s for s in source if s[0] <= where[0] < s[1]), None) if where else None
+        if own and conv.explaining(_primitive(body), key, written, None) is not None \
+                and not _same_clause(body, where, text, own):
+            where = None  # a planner default equal to a number of another clause ("centrifuge, then incubate 5 min")
         if where:
             return ValueOrigin.text(*where)
         c = conv.explaining(_primitive(body), key, written, conventions, same_value)
@@ -564,7 +568,7 @@ _STATES = {
     "gradient_dilution": r"dilut|gradient|serial|series|concentration",
     "add_reagent_to_plate": r"add|dispens|pipet|well",
     "measure_cell_viability": r"measur|read|absorbance|OD|viabilit|detect|record",
-    "count_cells_trypan_blue": r"count|trypan|hemocytometer|haemocytometer|chamber",
+    "count_cells_trypan_blue": r"count|trypan|hemocytometer|haemocytometer|neubauer",  # ("a humid chamber" counts nothing)
     "filter_cell_suspension": r"filter|strain|mesh|sieve|pass\w* through|through",
     "cut_in_piece": r"cut|minc|chop|dice|slice|piece",
 }
@@ -844,6 +848,10 @@ def _same_clause(body: Mapping[str, Any], where: Span, text: str, sentence: Span
         rest = text[m.end():b]
         if _VERBISH.match(rest) or _ACTION_VERBS.match(rest) or _HOLD_VERBS.match(rest) or re.match(r"resusp", rest, re.I):
             return False
+        if (first := re.match(r"(?:\w+ly\s+)?([a-z]+)\b", rest, re.I)) and is_known_verb(first.group(1).lower()):
+            return False  # a clause opened by any verb of the lexicon ("..., mix, and apply 150 µL for 1 h")
+        if at < where[0] and re.search(r"\bthen\b", m.group(0), re.I):
+            return False  # "heat shock at 42 °C for 45 s, then back on ice 2 min": "then" starts the next step
     return True
 
 

@@ -1040,3 +1040,26 @@ def test_a_wash_stated_by_its_means_runs_each_coordinated_part():
     assert spins == ["45s", "4min", "4min"] and "discard_medium" not in _kinds(bodies)
     # step 2: "up to 5 mL" ends the liquid's name
     assert [b["object"] for b in bodies if b.get("action") == "aspirate"] == ["buffer W", "cold buffer"]
+
+
+def test_a_value_after_then_or_another_verb_is_not_given_to_the_operation_before_it():
+    rec = record("1. Heat shock at 42 °C, 40 s, then straight back on ice 3 min.\n"
+                 "2. Add 2 µl of antibody to 300 µl of buffer, mix, and apply 100 µl per slide for 1 h.\n"
+                 "3. Centrifuge, then incubate 5 min.\n")
+    bodies = _bodies(rec)
+    # the heated run lasts 40 s; the 3 min on ice are no setting of it
+    assert {"action": "set_device", "device": "unnamed device", "temp": "42℃"} in bodies
+    assert {"type": "wait_time", "time": "40s", "device": "unnamed device"} in bodies
+    assert not any(b.get("time") == "3min" for b in bodies)
+    # the mixing is not timed by the application's hour
+    assert [b for b in bodies if b.get("action") == "shake"] == [{"action": "shake", "object": "unnamed container"}]
+    # the planner's 5 min default for an untimed spin is no reading of the incubation's 5 min
+    assert {"type": "wait_time", "time": "5min", "device": "centrifuge"} not in bodies
+
+
+def test_an_ampersand_joins_clauses_and_a_humid_chamber_counts_nothing():
+    rec = record("1. Add 900 ul SOC & shake 1 h at 220 rpm.\n"
+                 "2. Dilute the antibody 1:500 in buffer; incubate overnight at 4 °C in a humid chamber.\n")
+    kinds = _kinds(_bodies(rec))
+    assert {"action": "shake", "object": "unnamed container", "time": "1h", "speed": "220r/min"} in _bodies(rec)
+    assert "count_cells_trypan_blue" not in kinds
