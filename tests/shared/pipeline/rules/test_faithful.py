@@ -1048,8 +1048,9 @@ def test_a_value_after_then_or_another_verb_is_not_given_to_the_operation_before
                  "3. Centrifuge, then incubate 5 min.\n")
     bodies = _bodies(rec)
     # the heated run lasts 40 s; the 3 min on ice are no setting of it
-    assert {"action": "set_device", "device": "unnamed device", "temp": "42℃"} in bodies
-    assert {"type": "wait_time", "time": "40s", "device": "unnamed device"} in bodies
+    heated = [b for b in bodies if b.get("device") == "unnamed device" and ("temp" in b or "time" in b)]
+    assert heated[:2] == [{"action": "set_device", "device": "unnamed device", "temp": "42℃"},
+                          {"type": "wait_time", "time": "40s", "device": "unnamed device"}]
     assert not any(b.get("time") == "3min" for b in bodies)
     # the mixing is not timed by the application's hour
     assert [b for b in bodies if b.get("action") == "shake"] == [{"action": "shake", "object": "unnamed container"}]
