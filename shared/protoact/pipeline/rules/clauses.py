@@ -337,6 +337,18 @@ def _volume_into_action(cells: list[str], volume_col: int | None, step_col: int 
     return out
 
 
+# a header row: three or more short cells naming columns, no number among them ("Step | Action | Volume | Notes")
+_HEADER_CELL = re.compile(r"^[A-Za-z][A-Za-z /().#-]{0,30}$")
+
+
+def _is_header_row(line: str) -> bool:
+    cells = _cells(line)
+    return line.count("|") >= 2 and len(cells) >= 3 and all(_HEADER_CELL.match(c) for c in cells) and \
+        any(_STEP_HEADER.match(c) or _VOLUME_HEADER.match(c) or re.match(r"^(?:action|operation|instruction|procedure|"
+                                                                            r"description|reagent|time|temperature)s?$", c, re.I)
+            for c in cells)
+
+
 def _table_rows(lines: list[str]) -> dict[int, tuple[str | None, str]]:
     """Line index -> (step label, step text) for the lines of markdown tables (a header row, a
     separator row, data rows). A data row reads as its non-empty cells in column order ("Add trypsin
@@ -344,15 +356,27 @@ def _table_rows(lines: list[str]) -> dict[int, tuple[str | None, str]]:
     separator rows give no step (empty text)."""
     rows: dict[int, tuple[str | None, str]] = {}
     for k, line in enumerate(lines):
-        if not _TABLE_SEPARATOR.match(line) or k == 0 or "|" not in lines[k - 1]:
+        if k in rows:
             continue
-        header = _cells(lines[k - 1])
-        rows[k - 1] = (None, "")
+        if _TABLE_SEPARATOR.match(line) and k > 0 and "|" in lines[k - 1]:
+            header, first = _cells(lines[k - 1]), k + 1
+            rows[k - 1] = (None, "")
+
+            def is_row(row: str) -> bool:
+                return row.startswith("|") and row.count("|") >= 2
+        elif _is_header_row(line) and k + 1 < len(lines) and 2 <= len(_cells(lines[k + 1])) <= len(_cells(line)):
+            # a table typed without its separator row ("Step | Action | Volume" and "1 | Add ... | 90 µL" below)
+            header, first = _cells(line), k + 1
+
+            def is_row(row: str, width: int = len(_cells(line))) -> bool:
+                return "|" in row and 2 <= len(_cells(row)) <= width
+        else:
+            continue
         rows[k] = (None, "")
         step_col = next((j for j, h in enumerate(header) if _STEP_HEADER.match(h)), None)
         volume_col = next((j for j, h in enumerate(header) if _VOLUME_HEADER.match(h)), None)
-        j = k + 1
-        while j < len(lines) and lines[j].startswith("|") and lines[j].count("|") >= 2:
+        j = first
+        while j < len(lines) and is_row(lines[j]):
             cells = _cells(lines[j])
             label = cells[step_col] if step_col is not None and step_col < len(cells) else None
             cells = _volume_into_action(cells, volume_col, step_col)

@@ -180,6 +180,7 @@ def clean_name(phrase: str) -> str:
     return _clean_phrase(phrase)
 
 
+_MODIFIER_ONLY = re.compile(r"^\s*(?:[\w-]+ed|cold|ice-cold|hot|warm|fresh|sterile)\s*$", re.I)
 _LIQUID_END = re.compile(
     r"\s+(?:and|to|into|in|onto|from|using|with a|with the|by|for|so|until|dropwise|slowly|then|before|after|per|each|"
     r"which|that|at|up\s+to)\b|[,;:()]|\.(?!\d)|$", re.I)  # "0.125% collagenase": a decimal point is no end
@@ -193,6 +194,11 @@ def liquid_after(text: str, start: int) -> str | None:
     rest = text[start:]
     # allow "containing"/"supplemented with" inside a liquid's name
     m = _LIQUID_END.search(rest)
+    if m and rest[m.start():m.start() + 1] == "(" and _MODIFIER_ONLY.match(rest[:m.start()]) and (close := rest.find(")", m.start())) != -1 \
+            and close - m.start() <= 30:
+        # "pre-warmed (65 °C) CTAB buffer": the aside qualifies the word before it; the name goes on after it
+        rest = rest[:m.start()].rstrip() + " " + rest[close + 1:].lstrip()
+        m = _LIQUID_END.search(rest)
     name = rest[: m.start()] if m else rest
     # rule paired_ingredients: "PBS without calcium and magnesium", "medium with penicillin and
     # streptomycin" -- a name ending in "with(out) X" continues over "and Y" (Y no verb)

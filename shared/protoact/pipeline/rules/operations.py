@@ -458,10 +458,18 @@ def op_remove_medium(c: Clause) -> list[Op] | None:
     liquid = lx.clean_name(m.group(1)) if m else _conv.value("default_medium")
     if liquid.lower() in ("it", "them", "solution", "liquid"):
         liquid = "solution"
+    # rule removed_to_a_vessel: "remove the upper phase to a fresh tube" keeps what it removes: it is moved there
+    moved = _REMOVED_TO.search(c.text)
+    if moved and (target := lx.container_after(c.text[moved.start("to"):], ("to", "into"))) and not re.search(r"\bwaste\b", target, re.I):
+        return [TransferLiquid(c, liquid=lx.clean_name(moved.group("what")), vessel=_source(c), target=target)]
     # rule removed_thing_is_a_container: "remove the cryovial from the tank" moves a container
     if m and lx.first_container(liquid) and not lx.is_liquid_word(liquid):
         return None
     return [RemoveMedium(c, liquid=liquid, vessel=_source(c))]
+
+
+_REMOVED_TO = re.compile(r"\b(?:remove|withdraw)\s+(?:off\s+)?(?:the\s+)?(?P<what>[^,;]+?)\s+(?:\w+ly\s+)?(?P<to>to|into)\s+"
+                         r"(?:an?|the|each)\s+", re.I)
 
 
 def op_replace_medium(c: Clause) -> list[Op] | None:
@@ -1246,7 +1254,7 @@ def _means_into_goal(text: str, means: str) -> str:
     """"wash the Nanosep tubes by adding 500 µL of buffer": what the means adds goes into the container the goal
     acts on, where the means names no destination of its own."""
     goal = re.match(r"^(?:\w+ly\s+)?[a-z-]+\s+(?P<obj>.+?)\s+by\s+", text, re.I)
-    if goal is None or re.search(r"\b(?:to|into|onto|in)\s+(?:the\s+|a\s+|each\s+)?\S", means, re.I):
+    if goal is None or not re.match(r"(?:add|pipett?e?|dispense|pour|apply|load|fill)\b", means, re.I) or re.search(r"\b(?:to|into|onto|in)\s+(?:the\s+|a\s+|each\s+)?\S", means, re.I):
         return means
     vessel = lx.first_container(goal.group("obj"))
     return f"{means} to the {vessel}" if vessel else means

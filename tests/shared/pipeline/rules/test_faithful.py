@@ -1064,3 +1064,25 @@ def test_an_ampersand_joins_clauses_and_a_humid_chamber_counts_nothing():
     kinds = _kinds(_bodies(rec))
     assert {"action": "shake", "object": "unnamed container", "time": "1h", "speed": "220r/min"} in _bodies(rec)
     assert "count_cells_trypan_blue" not in kinds
+
+
+def test_a_table_typed_without_its_separator_row_reads_one_step_per_row():
+    rec = record("Step | Action | Volume | Notes\n1 | Dispense wash buffer into all wells | 80 µL | multichannel\n"
+                 "2 | Add the test compounds to columns 1-6 | 15 µL | the rest are controls\n3 | Shake plate | - | 20 s, 500 rpm\n")
+    rows = {s["span"][0]: s for s in rec["sentences"]}
+    assert len(rows) == 4 and [s["status"] for s in rows.values()][0] == "not_procedural"
+    bodies = _bodies(rec)
+    # each row's volume is its own liquid's ("wash buffer" was given 15 µL when the rows ran together)
+    assert {"action": "add_reagent_to_plate", "reagent": "wash buffer", "plate": "unnamed container", "volume": "80μL"} in bodies
+    assert {"action": "aspirate", "object": "test compounds", "amount": "15μL"} in bodies
+    assert {"action": "shake", "object": "plate", "time": "20s", "speed": "500r/min"} in bodies
+    # every item is traced to its own row only
+    assert all(len(s["items"]) <= 3 for s in rec["sentences"])
+
+
+def test_a_phase_removed_to_a_fresh_tube_is_kept_and_an_aside_inside_a_name_is_skipped():
+    bodies = _bodies(record("1. 400 µl of pre-warmed (60 °C) lysis buffer was added to the tube.\n"
+                            "2. The upper phase was carefully removed to a fresh tube.\n"))
+    assert {"action": "aspirate", "object": "lysis buffer", "amount": "400μL"} in bodies
+    kinds = _kinds(bodies)
+    assert "transfer_liquid" in kinds and "discard_medium" not in kinds
