@@ -898,6 +898,10 @@ _VERB_AMOUNT = re.compile(r"(?:^|\b)(?:\w+ly\s+)?(?:add|pipette|dispense)\s+(?:~
 
 
 _TARGET_WORD = re.compile(r"\s(?:to|into|onto|in)\s", re.I)
+# an amount given in brackets after a relative one: "0.7 volumes (70 µL) of isopropanol"
+_RESTATED_OPEN = re.compile(r"\d+(?:\.\d+)?(?:/\d+)?\s*(?:th\s+)?vol(?:ume)?s?\.?\s*\(\s*(?:~\s*)?$", re.I)
+_RESTATED_CLOSE = re.compile(r"\s*\)\s*", re.I)
+_NAME_THEN_AMOUNT = re.compile(r"(?:\bof|^(?:\w+ly\s+)?(?:add|pipett?e|dispense))\s+(?:the\s+)?(?P<name>[^,;()\d][^,;()]*?)\s*\(\s*(?:~\s*)?$", re.I)
 _LIST_JOIN = re.compile(r"^\s*(?:,\s*(?:and\s+|then\s+)?|and\s+(?:then\s+)?|\+\s*|&\s*|plus\s+)$", re.I)
 
 
@@ -917,15 +921,24 @@ def _listed_amounts(text: str, joins: re.Pattern[str] = _LIST_JOIN) -> list[tupl
     pairs: list[tuple[str, str]] = []
     for k, (quantity, spelled) in enumerate(volumes):
         start = quantity.span[1]
-        of = re.match(r"\s*(?:of\s+)?", text[start:])
         end = volumes[k + 1][0].span[0] if k + 1 < len(volumes) else (dest.start() if dest else len(text))
+        restated = _RESTATED_CLOSE.match(text, start)
+        if restated and (named := _NAME_THEN_AMOUNT.search(text[:quantity.span[0]])):
+            # "1/10 volume of buffer R (~10 µL) and 2 µL of enzyme": the bracket gives the amount of the name before it
+            if k + 1 < len(volumes) and not joins.match(text[restated.end():end]):
+                return None
+            pairs.append((spelled, lx.clean_name(named.group("name"))))
+            continue
+        if restated and _RESTATED_OPEN.search(text[:quantity.span[0]]):
+            start = restated.end()  # "0.1 volumes (10 µL) of sodium acetate": the name follows the bracket
+        of = re.match(r"\s*(?:of\s+)?", text[start:])
         name = lx.liquid_after(text[:end], start + (of.end() if of else 0))
         if name and joins is _MIX_JOIN:
             name = re.sub(r"\s+with$", "", name)
         if not name:
             return None
         if k + 1 < len(volumes):  # the words between this liquid and the next volume must only join them
-            tail = text[start + (of.end() if of else 0) + len(name):end]
+            tail = _RESTATED_OPEN.sub("", text[start + (of.end() if of else 0) + len(name):end])
             if not joins.match(tail):
                 name_end = text.find(name, start) + len(name)
                 if not joins.match(text[name_end:end]):

@@ -1086,3 +1086,10 @@ def test_a_phase_removed_to_a_fresh_tube_is_kept_and_an_aside_inside_a_name_is_s
     assert {"action": "aspirate", "object": "lysis buffer", "amount": "400μL"} in bodies
     kinds = _kinds(bodies)
     assert "transfer_liquid" in kinds and "discard_medium" not in kinds
+
+
+def test_amounts_restated_in_brackets_pair_with_their_own_liquids():
+    bodies = _bodies(record("1. Add 0.1 volumes (12 uL) of 3 M sodium acetate and 0.8 volumes (96 uL) of isopropanol.\n"
+                            "2. Add 1/10 volume of buffer R (~6 µl) and 3 µl of nuclease, mix gently.\n"))
+    draws = [(b["object"], b["amount"]) for b in bodies if b.get("action") == "aspirate"]
+    assert draws == [("3 M sodium acetate", "12μL"), ("isopropanol", "96μL"), ("buffer R", "6μL"), ("nuclease", "3μL")]
