@@ -31,7 +31,9 @@ features (form, shape, affixes, neighbours, the glued chunk a token is part of, 
 with python-crfsuite, run with numpy: no torch), combined with a small neural head on frozen
 contextual token vectors of the offline MiniLM encoder (NumPy; `protoact.nlp.head`), and a linear
 relation classifier, trained on
-`wlp/train` by `scripts/train_tagger.sh`. The model folder is chosen by the setting
+`wlp/train` + `wlp/dev` by `scripts/train_tagger.sh`. `models/wlp-crf-train` (`TRAIN_ONLY_MODEL_DIR`)
+is the same recipe trained on `wlp/train` alone, whose `wlp/dev` score is a held-out figure
+(`benchmarks/bench_annotate.py` scores it by default). The model folder is chosen by the setting
 `PROTOACT_TAGGER_MODEL_DIR` (default: the shipped `models/wlp-crf`). The model is trained on the
 WLP corpus (MIT), whose texts come from protocols.io (CC BY 4.0); see `models/wlp-crf/NOTICE.md`.
 """
@@ -49,8 +51,10 @@ if TYPE_CHECKING:
     from protoact.nlp.crf import Analysis, CRFTagger
 
 SHIPPED_MODEL_DIR = Path(__file__).resolve().parent / "models" / "wlp-crf"
+# the same recipe trained on wlp/train alone: the model whose wlp/dev score is a held-out figure
+TRAIN_ONLY_MODEL_DIR = Path(__file__).resolve().parent / "models" / "wlp-crf-train"
 
-__all__ = ["SHIPPED_MODEL_DIR", "Analysis", "CRFTagger", "Entity", "Relation", "Token", "get_tagger", "load_tagger"]
+__all__ = ["SHIPPED_MODEL_DIR", "TRAIN_ONLY_MODEL_DIR", "Analysis", "CRFTagger", "Entity", "Relation", "Token", "get_tagger", "load_tagger"]
 
 
 def __getattr__(name: str) -> Any:

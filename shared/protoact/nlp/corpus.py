@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,6 +28,18 @@ class Sentence:
     document: str
     tokens: list[Token]
     labels: list[str]
+
+
+def text_digest(text: str) -> str:
+    """The first 16 hex digits of the SHA-256 of a protocol's text (UTF-8): how a model's meta.json
+    records which texts it was trained on, so that a benchmark can tell a scored protocol it has seen."""
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+
+
+def folder_label(folder: Path) -> str:
+    """`wlp/train` for `.../wlp/train`: the data folder as meta.json names it."""
+    folder = Path(folder).resolve()
+    return f"{folder.parent.name}/{folder.name}"
 
 
 def read_folder(folder: Path, names: Iterable[str] | None = None) -> list[Document]:

@@ -48,7 +48,7 @@ import json
 import time
 from pathlib import Path
 
-from protoact.nlp.corpus import Document, read_folder
+from protoact.nlp.corpus import Document, folder_label, read_folder, text_digest
 from protoact.nlp.scoring import EntityScores, format_table, score_entities, score_relations
 
 # what the feature set, the word clusters and the CRF's settings were chosen on
@@ -82,10 +82,34 @@ def evaluate(model_dir: Path, docs: list[Document], types=MAIN_TYPES) -> dict[st
     return out
 
 
+def describe_training_data(labelled: list[tuple[str, Document]]) -> dict:
+    """meta.json's record of the protocols a model is trained on: the folders with their counts, and
+    the digest of every text (`corpus.text_digest`), by which bench_annotate.py refuses to score a
+    model on protocols it has seen."""
+    counts: dict[str, int] = {}
+    for folder, _ in labelled:
+        counts[folder] = counts.get(folder, 0) + 1
+    return {"description": " + ".join(f"{folder} ({n} protocols)" for folder, n in counts.items()),
+            "folders": [{"folder": folder, "protocols": n} for folder, n in counts.items()],
+            "protocols": len(labelled),
+            "text_sha256_16": sorted({text_digest(d.text) for _, d in labelled})}
+
+
+def training_overlap(meta: dict, folder: Path, docs: list[Document]) -> tuple[bool, list[str]]:
+    """Whether `folder` is one of the folders a model (its meta.json) was trained on, and the names of
+    the protocols of `docs` whose text it was trained on (by `text_digest`; a model whose meta.json
+    records no digests is judged by its folders alone)."""
+    data = meta.get("training_data") or {}
+    folders = {f["folder"] for f in data.get("folders", [])}
+    is_training_folder = folder_label(folder) in folders
+    seen = set(data.get("text_sha256_16", []))
+    return is_training_folder, [d.name for d in docs if text_digest(d.text) in seen]
+
+
 HEAD_LAYERS = tuple(range(7))
 
 
-def train_head_on(docs: list[Document], out_dir: Path, *, weight: float, epochs: int, hidden: int,
+def train_head_on(docs: list[Document], out_dir: Path, *, trained_on: str = "", weight: float, epochs: int, hidden: int,
                   kinds: tuple[str, ...] = ("conv",), seed: int = 0, lr: float = 1e-3) -> None:
     """Token vectors of every training segment (NumPy MiniLM), then the head (torch, CPU)."""
     from protoact.nlp.contextual import ContextualVectors
@@ -107,7 +131,7 @@ def train_head_on(docs: list[Document], out_dir: Path, *, weight: float, epochs:
     info = json.loads(meta_path.read_text(encoding="utf-8"))
     info["head"] = {"kinds": list(kinds), "layers": list(HEAD_LAYERS), "hidden": hidden, "epochs": epochs,
                     "lr": lr, "seed": seed, "weight": weight,
-                    "trained_on": f"{len(docs)} protocols", "tuned_on": HEAD_TUNED_ON}
+                    "trained_on": trained_on or f"{len(docs)} protocols", "tuned_on": HEAD_TUNED_ON}
     meta_path.write_text(json.dumps(info, indent=2) + "\n", encoding="utf-8")
 
 
@@ -154,7 +178,9 @@ def finetune_on(docs: list[Document], out_dir: Path, *, k: int, epochs: int, lr_
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--train", type=Path, required=True, help="Folder of NAME.txt + NAME.ann (wlp/train)")
+    parser.add_argument("--train", type=Path, action="append", required=True,
+                        help="Folder of NAME.txt + NAME.ann (wlp/train); repeat it to train on several folders "
+                             "(their protocols in the order given, each folder sorted by name)")
     parser.add_argument("--out", type=Path, required=True, help="Model folder to write")
     parser.add_argument("--clusters", type=Path, help="Word-cluster features from this table (clusters.tsv)")
     parser.add_argument("--build-clusters", action="store_true",
@@ -167,6 +193,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--gazetteer-folds", type=int, default=0,
                         help="Jackknife folds of the gazetteer features (0: no gazetteer)")
     parser.add_argument("--limit", type=int, default=0, help="Train on the first N protocols only (smoke runs)")
+    parser.add_argument("--subset-every", type=int, default=0,
+                        help="Train on every N-th protocol only (the 1st, N+1-th...; after --holdout-every): "
+                             "learning curves")
     parser.add_argument("--no-relations", action="store_true", help="Train the entity tagger only")
     parser.add_argument("--head", action="store_true", help="Also train the neural head on MiniLM token vectors")
     parser.add_argument("--head-only", action="store_true", help="Keep the CRF in --out and train the head only")
@@ -195,13 +224,21 @@ def main(argv: list[str] | None = None) -> None:
     from protoact.nlp.features import WordClusters
 
     started = time.perf_counter()
-    docs = read_folder(args.train)
+    labelled = [(folder_label(folder), doc) for folder in args.train for doc in read_folder(folder)]
+    if not labelled:
+        parser.error(f"--train: no annotated protocols (NAME.txt + NAME.ann) in {', '.join(map(str, args.train))}")
     held_out: list[Document] = []
     if args.holdout_every:
-        held_out = docs[args.holdout_every - 1::args.holdout_every]
-        docs = [d for i, d in enumerate(docs) if (i + 1) % args.holdout_every]
+        held_out = [d for _, d in labelled[args.holdout_every - 1::args.holdout_every]]
+        labelled = [item for i, item in enumerate(labelled) if (i + 1) % args.holdout_every]
+    if args.subset_every:
+        labelled = labelled[::args.subset_every]
     if args.limit:
-        docs = docs[:args.limit]
+        labelled = labelled[:args.limit]
+    docs = [d for _, d in labelled]
+    training_data = describe_training_data(labelled)
+    trained_on = training_data.pop("description") + (
+        f", every {args.holdout_every}th left out" if args.holdout_every else "")
     if args.finetune_only and not args.finetune_top:
         parser.error("--finetune-only needs --finetune-top K")
     if args.finetune_top and not 1 <= args.finetune_top <= 3:
@@ -222,15 +259,14 @@ def main(argv: list[str] | None = None) -> None:
             clusters_path.write_text(content, encoding="utf-8")
         elif clusters_path.exists():
             clusters_path.unlink()
-        meta = {"trained_on": f"{args.train.name} ({len(docs)} protocols)"
-                + (f", every {args.holdout_every}th left out" if args.holdout_every else ""),
+        meta = {"trained_on": trained_on, "training_data": training_data,
                 "tuned_on": TUNED_ON + ("; " + HEAD_TUNED_ON if args.head else "")}
         train_crf(docs, args.out, clusters=WordClusters.read(content) if content else None, c1=args.c1, c2=args.c2,
                   max_iterations=args.iterations, gazetteer_folds=args.gazetteer_folds, meta=meta)
         print(f"tagger trained on {len(docs)} protocols in {time.perf_counter() - started:.0f} s -> {args.out}",
               flush=True)
     if (args.head or args.head_only) and not args.finetune_only:
-        train_head_on(docs, args.out, weight=args.head_weight, epochs=args.head_epochs, hidden=args.head_hidden,
+        train_head_on(docs, args.out, trained_on=trained_on, weight=args.head_weight, epochs=args.head_epochs, hidden=args.head_hidden,
                       kinds=tuple(args.head_kinds.split(",")), seed=args.head_seed, lr=args.head_lr)
         print(f"head trained ({time.perf_counter() - started:.0f} s in all)", flush=True)
     if args.finetune_top:
@@ -245,8 +281,21 @@ def main(argv: list[str] | None = None) -> None:
         train_linker([x for d in docs for x in relation_examples(d)], args.out / RELATIONS_FILE)
         print(f"relation linker trained ({time.perf_counter() - started:.0f} s in all)", flush=True)
     results = {}
-    sets = [(f"held-out part of {args.train.name} ({len(held_out)} protocols)", held_out)] if held_out else []
-    sets += [(f"{folder.name} ({folder})", read_folder(folder)) for folder in args.eval]
+    train_names = " + ".join(folder_label(f) for f in args.train)
+    sets = [(f"held-out part of {train_names} ({len(held_out)} protocols)", held_out)] if held_out else []
+    seen = set(training_data["text_sha256_16"])
+    for folder in args.eval:
+        eval_docs = read_folder(folder)
+        overlap = sum(text_digest(d.text) in seen for d in eval_docs)
+        label = f"{folder.name} ({folder})"
+        if overlap == len(eval_docs) or folder_label(folder) in {f["folder"] for f in training_data["folders"]}:
+            label += f" [NOT HELD OUT: trained on {overlap} of its {len(eval_docs)} protocols]"
+        elif overlap:
+            label += f" [{overlap} of its {len(eval_docs)} protocols have a trained text]"
+        if overlap:
+            print(f"warning: --eval {folder}: {overlap} of its {len(eval_docs)} protocols have the text of a training "
+                  "protocol", flush=True)
+        sets.append((label, eval_docs))
     for label, eval_docs in sets:
         scores = evaluate(args.out, eval_docs)
         print(format_table(scores["exact"], f"\n{label}: exact span match, {len(MAIN_TYPES)} types"))
