@@ -32,8 +32,8 @@ from pathlib import Path
 
 from protoact.config import get_settings
 from protoact.errors import InputError
-from protoact.nlp.brat import read_ann
 from protoact.nlp import SHIPPED_MODEL_DIR, TRAIN_ONLY_MODEL_DIR
+from protoact.nlp.brat import read_ann
 from protoact.nlp.corpus import read_folder
 from protoact.nlp.scoring import EntityScores, format_table, score_entities, score_relations
 from protoact.nlp.train import MAIN_TYPES, training_overlap

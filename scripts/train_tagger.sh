@@ -15,7 +15,7 @@
 # thread, nice 10; see train.py for the figures of each run): on wlp/train's 370 protocols the CRF
 # needs about 6-7 minutes of one core's time (15-60 minutes of wall time when the machine was busy),
 # the MiniLM token vectors about 5, the head 7-8, the relation linker about one more; train + dev
-# takes about a third longer. Reads the team's data folder (../shared or PROTOACT_DATA_ROOT).
+# (492 protocols) took 17 minutes of wall time in all (CRF 4, vectors 6, head 6.5). Reads the team's data folder (../shared or PROTOACT_DATA_ROOT).
 # Options: `--holdout-every 5` leaves every 5th training protocol out and scores on it (a figure on
 # data that played no part in any choice); `--subset-every N` trains on every N-th protocol only;
 # `--train DIR` (repeatable) adds a training folder; `--build-clusters` / `--clusters TABLE` and
