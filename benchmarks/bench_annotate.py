@@ -95,7 +95,8 @@ def main() -> None:
                  f"{TRAIN_ONLY_MODEL_DIR} (the default) instead, or pass --allow-trained-on to print it labelled")
     banner = ""
     if not_held_out:
-        banner = f" [NOT HELD OUT: the model was trained on {len(seen)} of these {len(docs)} protocols]"
+        what = f"{len(seen)} of these {len(docs)} protocols" if seen else "this folder"
+        banner = f" [NOT HELD OUT: the model was trained on {what}]"
         print(f"WARNING:{banner}")
     elif seen:
         print(f"note: {len(seen)} of the {len(docs)} protocols here have the same text as a protocol the model was "

@@ -8,14 +8,18 @@
 # and wlp/dev (492 protocols); it is not scored on wlp/dev (it has seen it). With --train-only:
 # shared/protoact/nlp/models/wlp-crf-train, trained on wlp/train alone (370) and scored on wlp/dev at
 # the end: the held-out figure of the recipe (benchmarks/bench_annotate.py scores this one by
-# default). The learning curve in protoact/nlp/train.py was made with
-# `bash scripts/train_tagger.sh --train-only /tmp/half --subset-every 2` (and `--subset-every 4`).
+# default). Retraining it replaces the stored files, which today's code does not reproduce bit for
+# bit (retrained on 2026-12-21: 0.804 / 0.872 exact / partial on wlp/dev, against 0.806 / 0.874
+# for the stored model; pass an OUT_DIR to keep them). The learning curve in protoact/nlp/train.py
+# was made with `bash scripts/train_tagger.sh --train-only /tmp/half --subset-every 2` (and
+# `--subset-every 4`).
 #
-# Deterministic (L-BFGS CRF, fixed seeds). CPU only. Measured on this shared 2-core machine (one
-# thread, nice 10; see train.py for the figures of each run): on wlp/train's 370 protocols the CRF
-# needs about 6-7 minutes of one core's time (15-60 minutes of wall time when the machine was busy),
-# the MiniLM token vectors about 5, the head 7-8, the relation linker about one more; train + dev
-# (492 protocols) took 17 minutes of wall time in all (CRF 4, vectors 6, head 6.5). Reads the team's data folder (../shared or PROTOACT_DATA_ROOT).
+# L-BFGS CRF and fixed seeds (two runs of today's code were not compared; see above for the stored
+# model). CPU only, one thread, nice 10. Wall time on this shared 2-core machine on 2026-12-21:
+# wlp/train (370 protocols) 765 s (CRF 123 s, MiniLM token vectors 218 s, head 323 s, relation
+# linker 27 s, then scoring wlp/dev); train + dev (492) 1026 s (CRF 244 s, vectors 354 s, head
+# 382 s, linker 44 s); earlier, busier runs took up to 60 minutes for the CRF alone. Reads the
+# team's data folder (../shared or PROTOACT_DATA_ROOT).
 # Options: `--holdout-every 5` leaves every 5th training protocol out and scores on it (a figure on
 # data that played no part in any choice); `--subset-every N` trains on every N-th protocol only;
 # `--train DIR` (repeatable) adds a training folder; `--build-clusters` / `--clusters TABLE` and

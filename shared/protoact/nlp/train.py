@@ -43,24 +43,28 @@ then 120-190 s an epoch for K=1 and about 165 s for K=2 on the four fifths.
 Learning curve (does more data help?), the shipped recipe unchanged (CRF + lstm head, weight 2),
 trained on every 4th / every 2nd protocol of wlp/train by name (`--subset-every 4` / `2`) and on all
 of it, scored on wlp/dev (exact / partial micro F1, 11 types): 93 protocols 0.771 / 0.847;
-185: 0.796 / 0.866; 370: 0.806 / 0.874 (the model in `models/wlp-crf-train`). Two dev protocols
-have the same text as a wlp/train protocol (WLP repeats a few); without them (120 protocols, seen
-by none of the three): 0.770 / 0.847, 0.795 / 0.865, 0.804 / 0.873 (`benchmarks/bench_annotate.py`
-prints that line too). The gain per doubling of the data falls from 0.025 exact (93 -> 185) to
-0.010 (185 -> 370). Train + dev is 492 protocols, 0.41 of a doubling more than train: log-linear
-from the last step, about +0.004 exact (to about 0.81); if the gain per doubling keeps shrinking as
-it did, about +0.002; the straight line through all three points (an upper bound: the curve bends
-down) +0.007. These are single runs of one seed, and settings that differed by 0.001-0.003 on the
-held-out fifth above were within that noise, so the expected gain is a few tenths of a point, which
-no data left here can measure, and data alone does not reach the 0.82 target. As a gain at no cost
-at tagging time, it was taken (a decision made on this curve, that is on wlp/dev scores; no setting
-changed): the shipped model (`models/wlp-crf`, `bash scripts/train_tagger.sh`) is the same recipe
-trained on wlp/train + wlp/dev (`--train` twice). It has seen wlp/dev, so its score there is not a
-held-out figure: the recipe's held-out figure stays that of `models/wlp-crf-train` (`bash
-scripts/train_tagger.sh --train-only`), which `benchmarks/bench_annotate.py` scores by default; it
-refuses a model on protocols it was trained on (by the text digests in meta.json). Wall time (one
-thread, nice 10, this busy 2-core machine): 93 protocols 265 s, 185 protocols 612 s, 492 protocols
-1026 s (CRF 244 s, MiniLM token vectors 354 s, head 382 s, relation linker 44 s).
+185: 0.796 / 0.866; 370: 0.806 / 0.874 (the model in `models/wlp-crf-train`, trained on
+2026-12-16 and 2026-12-20), and 0.804 / 0.872 for the same 370 retrained with today's code
+(`bash scripts/train_tagger.sh --train-only`: its CRF weights are not those of the stored model,
+about 6% of the kept features differ, so retraining moves the score by about 0.002). Two dev
+protocols have the same text as a wlp/train protocol (WLP repeats a few); without them (120
+protocols, seen by none of these models): 0.770 / 0.847, 0.795 / 0.865, 0.804 / 0.873, and
+0.803 / 0.872 retrained (`benchmarks/bench_annotate.py` prints that line too). The gain per
+doubling of the data falls from 0.025 exact (93 -> 185) to 0.008-0.010 (185 -> 370). Train + dev
+is 492 protocols, 0.41 of a doubling more than train: log-linear from the last step, about +0.004
+exact (to about 0.81); if the gain per doubling keeps shrinking as it did, about +0.002; the
+straight line through all three points (an upper bound: the curve bends down) +0.007. These are
+single runs of one seed, and retraining alone moved the score by 0.002, so the expected gain is a
+few tenths of a point, of the size of that noise, which no data left here can measure; data alone
+does not reach the 0.82 target. As a likely gain at no cost at tagging time, it was taken (a
+decision made on this curve, that is on wlp/dev scores; no setting changed): the shipped model
+(`models/wlp-crf`, `bash scripts/train_tagger.sh`) is the same recipe trained on wlp/train +
+wlp/dev (`--train` twice). It has seen wlp/dev, so its score there is not a held-out figure: the
+recipe's held-out figure stays that of `models/wlp-crf-train`, which `benchmarks/bench_annotate.py`
+scores by default; it refuses a model on protocols it was trained on (by the text digests in
+meta.json). Wall time (one thread, nice 10, this busy 2-core machine; the first three include
+scoring wlp/dev, about 75 s): 93 protocols 265 s, 185 protocols 612 s, 370 protocols 765 s,
+492 protocols 1026 s (CRF 244 s, MiniLM token vectors 354 s, head 382 s, relation linker 44 s).
 """
 
 from __future__ import annotations
@@ -259,8 +263,9 @@ def main(argv: list[str] | None = None) -> None:
         labelled = labelled[:args.limit]
     docs = [d for _, d in labelled]
     training_data = describe_training_data(labelled)
-    trained_on = training_data.pop("description") + (
-        f", every {args.holdout_every}th left out" if args.holdout_every else "")
+    trained_on = (training_data.pop("description")
+                  + (f", every {args.holdout_every}th left out" if args.holdout_every else "")
+                  + (f", one protocol in {args.subset_every} kept" if args.subset_every else ""))
     if args.finetune_only and not args.finetune_top:
         parser.error("--finetune-only needs --finetune-top K")
     if args.finetune_top and not 1 <= args.finetune_top <= 3:

@@ -73,7 +73,7 @@ def test_training_on_two_folders_records_both_with_counts_and_text_digests(folde
 def test_subset_every_keeps_every_nth_protocol_by_name(folders, tmp_path):
     first, _ = folders
     meta = train("--train", first, "--subset-every", 2, "--out", tmp_path / "half")
-    assert meta["trained_on"] == f"{folder_label(first)} (2 protocols)"
+    assert meta["trained_on"] == f"{folder_label(first)} (2 protocols), one protocol in 2 kept"
     kept = [d for d in read_folder(first) if d.name in ("p1", "p3")]
     assert meta["training_data"]["text_sha256_16"] == sorted(text_digest(d.text) for d in kept)
 
