@@ -39,6 +39,32 @@ head 0.798 (1.5), K=2 3 epochs 0.799 (2). No setting beat the frozen vectors by 
 tenth of a point on the held-out fifth, none on wlp/dev: the shipped model does not use it.
 Cost, one thread on this busy 2-core machine: the frozen blocks' outputs of wlp/train 200 s once,
 then 120-190 s an epoch for K=1 and about 165 s for K=2 on the four fifths.
+
+Learning curve (does more data help?), the shipped recipe unchanged (CRF + lstm head, weight 2),
+trained on every 4th / every 2nd protocol of wlp/train by name (`--subset-every 4` / `2`) and on all
+of it, scored on wlp/dev (exact / partial micro F1, 11 types): 93 protocols 0.771 / 0.847;
+185: 0.796 / 0.866; 370: 0.806 / 0.874 (the model in `models/wlp-crf-train`, trained on
+2026-12-16 and 2026-12-20), and 0.804 / 0.872 for the same 370 retrained with today's code
+(`bash scripts/train_tagger.sh --train-only`: its CRF weights are not those of the stored model,
+about 6% of the kept features differ, so retraining moves the score by about 0.002). Two dev
+protocols have the same text as a wlp/train protocol (WLP repeats a few); without them (120
+protocols, seen by none of these models): 0.770 / 0.847, 0.795 / 0.865, 0.804 / 0.873, and
+0.803 / 0.872 retrained (`benchmarks/bench_annotate.py` prints that line too). The gain per
+doubling of the data falls from 0.025 exact (93 -> 185) to 0.008-0.010 (185 -> 370). Train + dev
+is 492 protocols, 0.41 of a doubling more than train: log-linear from the last step, about +0.004
+exact (to about 0.81); if the gain per doubling keeps shrinking as it did, about +0.002; the
+straight line through all three points (an upper bound: the curve bends down) +0.007. These are
+single runs of one seed, and retraining alone moved the score by 0.002, so the expected gain is a
+few tenths of a point, of the size of that noise, which no data left here can measure; data alone
+does not reach the 0.82 target. As a likely gain at no cost at tagging time, it was taken (a
+decision made on this curve, that is on wlp/dev scores; no setting changed): the shipped model
+(`models/wlp-crf`, `bash scripts/train_tagger.sh`) is the same recipe trained on wlp/train +
+wlp/dev (`--train` twice). It has seen wlp/dev, so its score there is not a held-out figure: the
+recipe's held-out figure stays that of `models/wlp-crf-train`, which `benchmarks/bench_annotate.py`
+scores by default; it refuses a model on protocols it was trained on (by the text digests in
+meta.json). Wall time (one thread, nice 10, this busy 2-core machine; the first three include
+scoring wlp/dev, about 75 s): 93 protocols 265 s, 185 protocols 612 s, 370 protocols 765 s,
+492 protocols 1026 s (CRF 244 s, MiniLM token vectors 354 s, head 382 s, relation linker 44 s).
 """
 
 from __future__ import annotations
@@ -48,7 +74,7 @@ import json
 import time
 from pathlib import Path
 
-from protoact.nlp.corpus import Document, read_folder
+from protoact.nlp.corpus import Document, folder_label, read_folder, text_digest
 from protoact.nlp.scoring import EntityScores, format_table, score_entities, score_relations
 
 # what the feature set, the word clusters and the CRF's settings were chosen on
@@ -82,10 +108,34 @@ def evaluate(model_dir: Path, docs: list[Document], types=MAIN_TYPES) -> dict[st
     return out
 
 
+def describe_training_data(labelled: list[tuple[str, Document]]) -> dict:
+    """meta.json's record of the protocols a model is trained on: the folders with their counts, and
+    the digest of every text (`corpus.text_digest`), by which bench_annotate.py refuses to score a
+    model on protocols it has seen."""
+    counts: dict[str, int] = {}
+    for folder, _ in labelled:
+        counts[folder] = counts.get(folder, 0) + 1
+    return {"description": " + ".join(f"{folder} ({n} protocols)" for folder, n in counts.items()),
+            "folders": [{"folder": folder, "protocols": n} for folder, n in counts.items()],
+            "protocols": len(labelled),
+            "text_sha256_16": sorted({text_digest(d.text) for _, d in labelled})}
+
+
+def training_overlap(meta: dict, folder: Path, docs: list[Document]) -> tuple[bool, list[str]]:
+    """Whether `folder` is one of the folders a model (its meta.json) was trained on, and the names of
+    the protocols of `docs` whose text it was trained on (by `text_digest`; a model whose meta.json
+    records no digests is judged by its folders alone)."""
+    data = meta.get("training_data") or {}
+    folders = {f["folder"] for f in data.get("folders", [])}
+    is_training_folder = folder_label(folder) in folders
+    seen = set(data.get("text_sha256_16", []))
+    return is_training_folder, [d.name for d in docs if text_digest(d.text) in seen]
+
+
 HEAD_LAYERS = tuple(range(7))
 
 
-def train_head_on(docs: list[Document], out_dir: Path, *, weight: float, epochs: int, hidden: int,
+def train_head_on(docs: list[Document], out_dir: Path, *, trained_on: str = "", weight: float, epochs: int, hidden: int,
                   kinds: tuple[str, ...] = ("conv",), seed: int = 0, lr: float = 1e-3) -> None:
     """Token vectors of every training segment (NumPy MiniLM), then the head (torch, CPU)."""
     from protoact.nlp.contextual import ContextualVectors
@@ -107,7 +157,7 @@ def train_head_on(docs: list[Document], out_dir: Path, *, weight: float, epochs:
     info = json.loads(meta_path.read_text(encoding="utf-8"))
     info["head"] = {"kinds": list(kinds), "layers": list(HEAD_LAYERS), "hidden": hidden, "epochs": epochs,
                     "lr": lr, "seed": seed, "weight": weight,
-                    "trained_on": f"{len(docs)} protocols", "tuned_on": HEAD_TUNED_ON}
+                    "trained_on": trained_on or f"{len(docs)} protocols", "tuned_on": HEAD_TUNED_ON}
     meta_path.write_text(json.dumps(info, indent=2) + "\n", encoding="utf-8")
 
 
@@ -154,7 +204,9 @@ def finetune_on(docs: list[Document], out_dir: Path, *, k: int, epochs: int, lr_
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--train", type=Path, required=True, help="Folder of NAME.txt + NAME.ann (wlp/train)")
+    parser.add_argument("--train", type=Path, action="append", required=True,
+                        help="Folder of NAME.txt + NAME.ann (wlp/train); repeat it to train on several folders "
+                             "(their protocols in the order given, each folder sorted by name)")
     parser.add_argument("--out", type=Path, required=True, help="Model folder to write")
     parser.add_argument("--clusters", type=Path, help="Word-cluster features from this table (clusters.tsv)")
     parser.add_argument("--build-clusters", action="store_true",
@@ -167,6 +219,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--gazetteer-folds", type=int, default=0,
                         help="Jackknife folds of the gazetteer features (0: no gazetteer)")
     parser.add_argument("--limit", type=int, default=0, help="Train on the first N protocols only (smoke runs)")
+    parser.add_argument("--subset-every", type=int, default=0,
+                        help="Train on every N-th protocol only (the 1st, N+1-th...; after --holdout-every): "
+                             "learning curves")
     parser.add_argument("--no-relations", action="store_true", help="Train the entity tagger only")
     parser.add_argument("--head", action="store_true", help="Also train the neural head on MiniLM token vectors")
     parser.add_argument("--head-only", action="store_true", help="Keep the CRF in --out and train the head only")
@@ -195,13 +250,22 @@ def main(argv: list[str] | None = None) -> None:
     from protoact.nlp.features import WordClusters
 
     started = time.perf_counter()
-    docs = read_folder(args.train)
+    labelled = [(folder_label(folder), doc) for folder in args.train for doc in read_folder(folder)]
+    if not labelled:
+        parser.error(f"--train: no annotated protocols (NAME.txt + NAME.ann) in {', '.join(map(str, args.train))}")
     held_out: list[Document] = []
     if args.holdout_every:
-        held_out = docs[args.holdout_every - 1::args.holdout_every]
-        docs = [d for i, d in enumerate(docs) if (i + 1) % args.holdout_every]
+        held_out = [d for _, d in labelled[args.holdout_every - 1::args.holdout_every]]
+        labelled = [item for i, item in enumerate(labelled) if (i + 1) % args.holdout_every]
+    if args.subset_every:
+        labelled = labelled[::args.subset_every]
     if args.limit:
-        docs = docs[:args.limit]
+        labelled = labelled[:args.limit]
+    docs = [d for _, d in labelled]
+    training_data = describe_training_data(labelled)
+    trained_on = (training_data.pop("description")
+                  + (f", every {args.holdout_every}th left out" if args.holdout_every else "")
+                  + (f", one protocol in {args.subset_every} kept" if args.subset_every else ""))
     if args.finetune_only and not args.finetune_top:
         parser.error("--finetune-only needs --finetune-top K")
     if args.finetune_top and not 1 <= args.finetune_top <= 3:
@@ -222,15 +286,14 @@ def main(argv: list[str] | None = None) -> None:
             clusters_path.write_text(content, encoding="utf-8")
         elif clusters_path.exists():
             clusters_path.unlink()
-        meta = {"trained_on": f"{args.train.name} ({len(docs)} protocols)"
-                + (f", every {args.holdout_every}th left out" if args.holdout_every else ""),
+        meta = {"trained_on": trained_on, "training_data": training_data,
                 "tuned_on": TUNED_ON + ("; " + HEAD_TUNED_ON if args.head else "")}
         train_crf(docs, args.out, clusters=WordClusters.read(content) if content else None, c1=args.c1, c2=args.c2,
                   max_iterations=args.iterations, gazetteer_folds=args.gazetteer_folds, meta=meta)
         print(f"tagger trained on {len(docs)} protocols in {time.perf_counter() - started:.0f} s -> {args.out}",
               flush=True)
     if (args.head or args.head_only) and not args.finetune_only:
-        train_head_on(docs, args.out, weight=args.head_weight, epochs=args.head_epochs, hidden=args.head_hidden,
+        train_head_on(docs, args.out, trained_on=trained_on, weight=args.head_weight, epochs=args.head_epochs, hidden=args.head_hidden,
                       kinds=tuple(args.head_kinds.split(",")), seed=args.head_seed, lr=args.head_lr)
         print(f"head trained ({time.perf_counter() - started:.0f} s in all)", flush=True)
     if args.finetune_top:
@@ -245,8 +308,21 @@ def main(argv: list[str] | None = None) -> None:
         train_linker([x for d in docs for x in relation_examples(d)], args.out / RELATIONS_FILE)
         print(f"relation linker trained ({time.perf_counter() - started:.0f} s in all)", flush=True)
     results = {}
-    sets = [(f"held-out part of {args.train.name} ({len(held_out)} protocols)", held_out)] if held_out else []
-    sets += [(f"{folder.name} ({folder})", read_folder(folder)) for folder in args.eval]
+    train_names = " + ".join(folder_label(f) for f in args.train)
+    sets = [(f"held-out part of {train_names} ({len(held_out)} protocols)", held_out)] if held_out else []
+    seen = set(training_data["text_sha256_16"])
+    for folder in args.eval:
+        eval_docs = read_folder(folder)
+        overlap = sum(text_digest(d.text) in seen for d in eval_docs)
+        label = f"{folder.name} ({folder})"
+        if overlap == len(eval_docs) or folder_label(folder) in {f["folder"] for f in training_data["folders"]}:
+            label += f" [NOT HELD OUT: trained on {overlap} of its {len(eval_docs)} protocols]"
+        elif overlap:
+            label += f" [{overlap} of its {len(eval_docs)} protocols have a trained text]"
+        if overlap:
+            print(f"warning: --eval {folder}: {overlap} of its {len(eval_docs)} protocols have the text of a training "
+                  "protocol", flush=True)
+        sets.append((label, eval_docs))
     for label, eval_docs in sets:
         scores = evaluate(args.out, eval_docs)
         print(format_table(scores["exact"], f"\n{label}: exact span match, {len(MAIN_TYPES)} types"))
