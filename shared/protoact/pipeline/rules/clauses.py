@@ -26,6 +26,8 @@ _CLAUSE_SPLIT = re.compile(
     r"digest|count|dilute|observe|measure|read|return|replace|calculate|continue|cut|mince|allow|leave|perform|layer|put\s+(?:the|it|them)\s+[^,;]*?\bback)\b)"
     # rule adverb_then_verb: "... and slowly layer the blood on top" is a new clause
     r"|\s+and\s+(?=(?:slowly|carefully|gently)\s+(?:layer|overlay|add|transfer|pipette|dispense|pour|collect)\b)"
+    # "..., pipette up and down to break the clumps": mixing by pipetting is a clause of its own
+    r"|(?:,|\s+and)\s+(?=(?:gently\s+)?pipett?e?\s+(?:\w+\s+)?up\s+and\s+down\b)"
     # rule learned_clause_verbs: the verbs that open a coordinated clause in the WLP training split
     # ("... and spin for 1 min", "..., vortex"), and the capitalised ones that open an instruction whose
     # full stop is missing ("... the trypsin Centrifuge at 500 rpm"); see protoact.nlp.verbs
@@ -210,6 +212,7 @@ _SHORTHAND = (
     # "+ 250 µl buffer, invert" in bench notes: a plus opening a step or clause adds what follows
     (re.compile(r"(?:(?<=^)|(?<=[.;,:)]\s)|(?<=\n))\s*\+\s*(?=\d)"), "add "),
     (re.compile(r"\btip\s+off\b", re.I), "pour off"),
+    (re.compile(r"\bup\s*&\s*down\b", re.I), "up and down"),
 )
 _ABBREV_DOT = {"sup": "supernatant", "supt": "supernatant", "supn": "supernatant", "susp": "suspension",
                "calc": "calculate", "soln": "solution", "approx": "approximately", "conc": "concentration",

@@ -210,11 +210,13 @@ def liquid_after(text: str, start: int) -> str | None:
         m = m2
     # "F12 culture medium containing 20% FBS and add it" -> keep up to "and"
     name = _clean_phrase(_without_trailing_setting(name))
-    # "100-200 µL aliquots of peroxide", "an aliquot of lysis buffer": a portion of the liquid is that liquid
-    name = _PORTION_OF.sub("", name)
+    # "100-200 µL aliquots of peroxide", "an aliquot of lysis buffer": a portion of the liquid is that liquid;
+    # "2 ml trypsin on" (bench notes): the particle of the verb left out is no part of the name
+    name = _TRAILING_PARTICLE.sub("", _PORTION_OF.sub("", name))
     return name or None
 
 
+_TRAILING_PARTICLE = re.compile(r"\s+(?:on|off|in|out|over|directly|immediately|carefully|gently|slowly|quickly)$", re.I)
 _PORTION_OF = re.compile(r"^(?:(?:~\s*)?\d+(?:[.,]\d+)?(?:\s*[-–]\s*\d+(?:[.,]\d+)?)?\s*(?:mL|ml|μL|µL|uL|μl|ul|µl)\s+)?"
                          r"(?:aliquots?|portions?)\s+of\s+(?=\S)", re.I)
 

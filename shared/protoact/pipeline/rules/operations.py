@@ -553,6 +553,12 @@ def op_seed(c: Clause) -> list[Op] | None:
     plate = None
     for _, name in lx.containers(c.text):
         plate = name
+    # rule seed_into_medium: "seed 2 x 10^6 cells into a new flask with 15 mL of medium": the medium is what the
+    # vessel holds (it goes in first), not the amount of suspension seeded
+    medium = _WITH_MEASURED.search(c.text)
+    if medium and c.volume == q.find_volume(medium.group("amount")) and (liquid := lx.liquid_after(c.text, medium.end())) \
+            and lx.is_liquid_word(liquid):
+        return [Add(c, liquid=liquid, volume=c.volume, target=plate, prefill=True), Seed(c, target=plate, density=c.density)]
     return [Seed(c, target=plate, volume=c.volume, density=c.density)]
 
 

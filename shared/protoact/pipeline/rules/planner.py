@@ -834,7 +834,7 @@ def _repeat(p: Planner, op: Repeat, s: Step) -> None:
             p.blocks.append(pending)
 
 
-_LEADING_VOLUME = re.compile(r"^(?:~\s*)?\d+(?:[.,]\d+)?\s*(?:mL|ml|μL|µL|uL|μl|ul|µl|L)\s+(?:of\s+)?(?=[A-Za-z0-9])", re.I)
+_LEADING_VOLUME = re.compile(r"^(?:~\s*)?\d+(?:[.,]\d+)?\s*(?:mL|ml|μL|µL|uL|μl|ul|µl|L)s?\s+(?:of\s+)?(?=[A-Za-z0-9])", re.I)
 
 
 # rule repeat_named_steps: "repeat steps 3-4", "repeat step 5": the subtasks planned from those steps

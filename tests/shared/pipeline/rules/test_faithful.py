@@ -1093,3 +1093,15 @@ def test_amounts_restated_in_brackets_pair_with_their_own_liquids():
                             "2. Add 1/10 volume of buffer R (~6 µl) and 3 µl of nuclease, mix gently.\n"))
     draws = [(b["object"], b["amount"]) for b in bodies if b.get("action") == "aspirate"]
     assert draws == [("3 M sodium acetate", "12μL"), ("isopropanol", "96μL"), ("buffer R", "6μL"), ("nuclease", "3μL")]
+
+
+def test_lab_book_shorthand_names_liquids_and_seeding_into_medium_measures_the_medium():
+    rec = record("• Rinse once w/ 4 mls DPBS.\n• 3 ml trypsin on, rock to cover.\n"
+                 "• Add 7 ml media, pipette up & down to break clumps.\n• Seed 1 x 10^6 cells into a new flask with 12 ml media.\n")
+    bodies = _bodies(rec)
+    draws = [(b["object"], b["amount"]) for b in bodies if b.get("action") == "aspirate"]
+    assert draws == [("DPBS", "4mL"), ("trypsin", "3mL"), ("media", "7mL"), ("media", "12mL")]
+    assert "resuspension" in _kinds(bodies)
+    # the 12 mL is the flask's medium; how much suspension is seeded the text does not say
+    seeded = next(b for b in bodies if b.get("action") == "cell_seed")
+    assert seeded["volume"] == "appropriate volume"
