@@ -212,7 +212,7 @@ def liquid_after(text: str, start: int) -> str | None:
     name = _clean_phrase(_without_trailing_setting(name))
     # "100-200 µL aliquots of peroxide", "an aliquot of lysis buffer": a portion of the liquid is that liquid;
     # "2 ml trypsin on" (bench notes): the particle of the verb left out is no part of the name
-    name = _TRAILING_PARTICLE.sub("", _PORTION_OF.sub("", name))
+    name = _TRAILING_PARTICLE.sub("", _PORTION_OF.sub("", re.sub(r"^(?:each|every)\s+(?=\S)", "", name, flags=re.I)))
     return name or None
 
 

@@ -812,7 +812,7 @@ _MEASURED_DRAW = re.compile(r"^(?:\w+ly\s+)?(?:transfer|move|pour|take|remove|wi
 
 def _measured_transfer(c: Clause) -> list[Op] | None:
     m = _MEASURED_DRAW.match(c.text.strip())
-    target = _target(c)
+    target = _target(c) or _well_of(c.text)
     if not m or not target:
         return None
     text = c.text.strip()
@@ -826,6 +826,13 @@ def _measured_transfer(c: Clause) -> list[Op] | None:
         ops.append(Add(c, liquid=content, volume=q.find_volume(prefilled.group(1)), target=target, prefill=True))
     ops.append(TransferLiquid(c, liquid=liquid, vessel=lx.container_after(text, ("from",)), target=target, volume=volume))
     return ops
+
+
+def _well_of(text: str) -> str | None:
+    """"... to wells A1-H1 of the destination plate", "into the matching well of plate 2": the plate holding the
+    wells named as the destination."""
+    m = re.search(r"\b(?:to|into)\s+(?:the\s+|each\s+|every\s+)?(?:[\w-]+\s+)?wells?\b[^,;]*?\bof\s+(?P<rest>[^,;]+)", text, re.I)
+    return lx.first_container(m.group("rest")) if m else None
 
 
 def _amount_of_liquid(c: Clause) -> str | None:

@@ -1105,3 +1105,12 @@ def test_lab_book_shorthand_names_liquids_and_seeding_into_medium_measures_the_m
     # the 12 mL is the flask's medium; how much suspension is seeded the text does not say
     seeded = next(b for b in bodies if b.get("action") == "cell_seed")
     assert seeded["volume"] == "appropriate volume"
+
+
+def test_a_measured_transfer_into_wells_of_a_plate_is_pipetted_there():
+    bodies = _bodies(record("1. Transfer 35 µL of nuclease-free water from the trough to wells A1-H1 of the assay plate.\n"
+                            "2. Transfer 5 µL of each RNA sample from the source plate to the matching well of the assay plate.\n"))
+    assert [(b["action"], b.get("object") or b.get("place"), b["amount"]) for b in bodies if "amount" in b] == [
+        ("aspirate", "nuclease-free water", "35μL"), ("dispense", "assay plate", "35μL"),
+        ("aspirate", "RNA sample", "5μL"), ("dispense", "assay plate", "5μL")]
+    assert "transfer" not in _kinds(bodies)  # a measured sample is a liquid, not an object moved whole
