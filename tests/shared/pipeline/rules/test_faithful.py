@@ -619,7 +619,7 @@ def test_culture_and_dilution_as_nouns_are_liquids_not_operations():
     actions = _actions(rec)
     assert not {"put_into_incubator", "set_incubator", "put_into_device", "cell_dilution"} & set(actions), actions
     drawn = [b for _e, b in _values(rec) if b.get("action") == "aspirate"]
-    assert drawn == [{"action": "aspirate", "object": "each prepared sample dilution", "amount": "150μL"}]
+    assert drawn == [{"action": "aspirate", "object": "prepared sample dilution", "amount": "150μL"}]
 
 
 @pytest.mark.parametrize("step", [
