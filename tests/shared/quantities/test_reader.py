@@ -213,7 +213,7 @@ def test_an_additional_unit_counts_as_one():
     ("heat to 72º for 2 min", Kind.TEMPERATURE, 72.0, "72º"),        # an ordinal sign typed for the degree sign
     ("rock at 4 degree overnight", Kind.TEMPERATURE, 4.0, "4 degree"),
     ("rotate @4 degrees overnight", Kind.TEMPERATURE, 4.0, "4 degrees"),  # a rotator held at a temperature
-    ("spin at 44,000 rpm (=184,678.5 g)", Kind.FORCE, 184678.5, "184,678.5 g"),  # thousands and a decimal point
+    ("spin at 38,000 rpm (=151,430.5 g)", Kind.FORCE, 151430.5, "151,430.5 g"),  # thousands and a decimal point
     ("seal and incubate at 40\xad°C", Kind.TEMPERATURE, 40.0, "40 °C"),   # a soft hyphen is no character
 ])
 def test_degree_spellings_soft_hyphens_and_thousands_with_decimals(text, kind, value, written):
