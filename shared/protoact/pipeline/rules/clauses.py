@@ -354,7 +354,7 @@ def _is_header_row(line: str) -> bool:
 
 def _table_rows(lines: list[str]) -> dict[int, tuple[str | None, str]]:
     """Line index -> (step label, step text) for the lines of markdown tables (a header row, a
-    separator row, data rows). A data row reads as its non-empty cells in column order ("Add trypsin
+    separator row, data rows; or a header row that names its columns and data rows, no separator). A data row reads as its non-empty cells in column order ("Add trypsin
     to each well, 0.5 mL, 4 min at 37 °C"); a column headed "Step" gives the label. The header and
     separator rows give no step (empty text)."""
     rows: dict[int, tuple[str | None, str]] = {}
