@@ -14,7 +14,10 @@ from protoact.nlp.verbs import alternation, coordinated_verbs, run_on_verbs
 from protoact.pipeline.rules import quantities as q
 
 _STEP_MARK = re.compile(
-    r"^\s*(?:step\s*)?(?:\(\s*(\d{1,2}|[a-zA-Z])\s*\)|(\d{1,2}|[a-zA-Z])\s*[.)](?=\s)|(\d{1,2})\s*[:：])\s*", re.I)
+    r"^\s*(?:step\s*)?(?:\(\s*(\d{1,2}|[a-zA-Z])\s*\)|(\d{1,2}|[a-zA-Z])\s*[.)](?=\s)|(\d{1,2})\s*[:：]|"
+    # a section number "3.1", "3.1.2." before a word that is no unit ("2.5 mL of PBS ..." is an amount)
+    r"(\d{1,2}(?:\.\d{1,2}){1,3})\.?(?=\s+(?!(?:mL|ml|µl|μl|ul|uL|L|l|g|mg|µg|μg|ng|kg|h|hr|hrs|min|mins|sec|secs|s|x|M|mM|"
+    r"µM|μM|nM|U|units?|volumes?|vol|%|°C|ºC|℃|cm|mm|nm|µm|μm|OD|x\s*g)\b)[A-Za-z(]))\s*", re.I)
 _INITIAL = re.compile(r"^\s*(?:initial (?:state|condition)s?|starting (?:material|state)|materials?|prerequisites?)\s*[:：]\s*", re.I)
 _SENTENCE_END = re.compile(r"(?<=[.;!?])\s+(?=[A-Z(]|\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL)\s+of\b)")
 # Clause boundaries inside a sentence: ", and", ", then", "and then", "; ", ", followed by".
@@ -449,7 +452,7 @@ def split_protocol(text: str, line_spans: list[tuple[int, int]] | None = None) -
             body = line[m.end():]
             if _is_heading(body, lines[i + 1] if i + 1 < len(lines) else None):
                 continue
-            current_label = m.group(1) or m.group(2) or m.group(3)
+            current_label = m.group(1) or m.group(2) or m.group(3) or m.group(4)
             if pending:
                 body = pending + body[:1].lower() + body[1:]
                 pending = None

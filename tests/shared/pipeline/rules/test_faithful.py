@@ -1114,3 +1114,15 @@ def test_a_measured_transfer_into_wells_of_a_plate_is_pipetted_there():
         ("aspirate", "nuclease-free water", "35μL"), ("dispense", "assay plate", "35μL"),
         ("aspirate", "RNA sample", "5μL"), ("dispense", "assay plate", "5μL")]
     assert "transfer" not in _kinds(bodies)  # a measured sample is a liquid, not an object moved whole
+
+
+def test_section_numbered_steps_are_steps_and_an_amount_opening_a_line_is_no_number():
+    rec = record("Column clean-up\n4.1 Add 300 µl of binding buffer to the sample and mix by pipetting.\n"
+                 "4.2 Spin 45 sec at 9,000 x g. Discard the flow-through.\n4.2.1 Wash with 400 µl wash buffer.\n"
+                 "2.5 mL of elution buffer was added to the column.\n")
+    status = [s["status"] for s in rec["sentences"]]
+    assert status[0] == "not_procedural" and status[1:] == ["mapped"] * (len(status) - 1)
+    bodies = _bodies(rec)
+    assert [(b["object"], b["amount"]) for b in bodies if b.get("action") == "aspirate"] == [
+        ("binding buffer", "300μL"), ("wash buffer", "400μL"), ("elution buffer", "2.5mL")]
+    assert {"action": "set_centrifuge", "force": "9000g", "time": "45s"} in bodies
