@@ -34,6 +34,8 @@ from collections.abc import Mapping
 from functools import lru_cache
 from typing import Any
 
+from protoact.quantities.lexicon import Kind
+from protoact.quantities.reader import find_quantities
 from protoact.safety import lexicon as lx
 from protoact.safety.reading import Reading, accompanying, content_lemmas, coordinated, device_terms_in, read
 
@@ -77,12 +79,18 @@ def _container_as_liquid(action: str, body: Mapping[str, Any]) -> str | None:
     # the name's head noun is a vessel ("clean 1.5 mL tube"), not a liquid in one ("medium in the tube")
     if words and words[-1].rstrip("s") in lx.SOLIDS and not set(words) & {"in", "from", "of", "inside"}:
         return f"the liquid {_name(action)} would draw is a container or a solid ({body.get(role)!r}); not a liquid to pipette"
-    if words and _MASS.search(" ".join(words)):
+    if words and _weighed(str(body.get(role))):
         return f"the liquid {_name(action)} would draw is weighed out ({body.get(role)!r}); a solid, not a liquid to pipette"
     return None
 
 
-# a mass, not a concentration ("100 µg/mL proteinase K" is a liquid)
+def _weighed(name: str) -> bool:
+    """The name states a mass ("0.5 grams NaCl", "7.5 g of agar"), not a concentration ("100 µg/mL proteinase K"
+    is a liquid). The reader may take a bare "g" after a number for g-force ("144.2g"), which no liquid's name
+    states either, so a number with "g" counts too."""
+    return _MASS.search(name.lower()) is not None or any(q.kind is Kind.MASS and q.per is None for q in find_quantities(name))
+
+
 _MASS = re.compile(r"(?<![\w./-])\d+(?:\.\d+)?\s?(?:g|mg|µg|μg|ug|ng|kg)\b(?!\s?/)")
 
 

@@ -26,7 +26,7 @@ _CLAUSE_SPLIT = re.compile(
     r"resuspend|transfer|wash|rinse|incubate|culture|seed|filter|aspirate|collect|place|shake|swirl|digest|count|"
     r"dilute|observe|measure|return|replace|cut|mince|allow|leave|let|stand|adjust|layer|stop|rock)\b)|\s+and\s+(?=(?:add|centrifuge|discard|adjust|"
     r"remove|resuspend|transfer|wash|rinse|incubate|culture|seed|filter|aspirate|collect|place|shake|gently|swirl|"
-    r"digest|count|dilute|observe|measure|read|return|replace|calculate|continue|cut|mince|allow|leave|perform|layer|put\s+(?:the|it|them)\s+[^,;]*?\bback)\b)"
+    r"digest|count|dilute|observe|measure|read|return|replace|calculate|continue|cut|mince|allow|leave|let\s+(?:(?:it|them)\s+)?(?:stand|sit|rest|settle|cool|dry|drain)|perform|layer|put\s+(?:the|it|them)\s+[^,;]*?\bback)\b)"
     # rule adverb_then_verb: "... and slowly layer the blood on top" is a new clause
     r"|\s+and\s+(?=(?:slowly|carefully|gently)\s+(?:layer|overlay|add|transfer|pipette|dispense|pour|collect)\b)"
     # "..., pipette up and down to break the clumps": mixing by pipetting is a clause of its own
@@ -489,6 +489,15 @@ def is_state_condition(text: str) -> bool:
     return bool(_STATE_SUBJECT.search(text) or _STATE_VERB.search(text)) and not re.search(r"\b(?:cultured|incubat\w*|frozen|freezing|thaw\w*)\b.*\bfor\b", text, re.I)
 
 
+# rule numbered_label: "Wash #2: Incubate for 30 s", "Day 3: Replace the medium", "Treatment B: ...": a label that
+# numbers a repeated part names it; the instruction after the colon is what is done (the label is no wash of its own)
+_NUMBERED_LABEL = re.compile(r"^(?!(?:Repeat|See|Go|Return|Proceed|Continue|Refer|Perform|Follow)\b)(?:[A-Z][A-Za-z-]*\s*){1,2}(?:#\s*\d+[a-z]?|\d+[a-z]?|[A-Z])\s*[:：]\s*(?=[A-Z])")
+
+
+def strip_numbered_label(text: str) -> str:
+    return _NUMBERED_LABEL.sub("", text)
+
+
 _CYCLE_HEADER = re.compile(r"^(?:wash|rinse)\w*(?:\s+(?:the|them|it|cells?|pellet|cell pellet|[\w-]+\s+cells))*\s*[:：]\s*", re.I)
 
 
@@ -734,6 +743,7 @@ def split_clauses(step: str, text: str, sources: list[tuple[tuple[int, int], ...
             return _make_clause(step, text, condition, _src)
 
         sentence = _PURPOSE.sub("", sentence.strip().rstrip(".")).strip()
+        sentence = _NUMBERED_LABEL.sub("", sentence)
         if not sentence:
             continue
         fm = _FINDING.match(sentence.strip(" ."))

@@ -40,7 +40,7 @@ from protoact.action_space.spec import load_action_space
 from protoact.ir import IntermediateParse, IRBlock
 from protoact.nlp.verbs import alternation, coordinated_verbs, run_on_verbs
 from protoact.pipeline.rules import lexicon as lx
-from protoact.pipeline.rules.clauses import expand_shorthand, is_known_verb
+from protoact.pipeline.rules.clauses import expand_shorthand, is_known_verb, strip_numbered_label
 from protoact.pipeline.rules.quantities import alternative_start, states_itself
 from protoact.provenance import Item, Origin, SentenceRecord, SentenceStatus, Span, ValueOrigin, trace_entry
 from protoact.quantities import Kind, Quantity, find_quantities
@@ -418,6 +418,11 @@ def _unnamed(body: Mapping[str, Any], key: str, text: str, sentence: str = "") -
     same_head = [name for _at, name in lx.containers(sentence) if name.lower().split()[-1].rstrip("s") == head]
     if head and len(same_head) == 1:
         return same_head[0]
+    return _unnamed_role(body, key)
+
+
+def _unnamed_role(body: Mapping[str, Any], key: str) -> str | None:
+    """The unnamed role for a name the text does not give (None: the field is optional and left out)."""
     _kind, required = _kind_of(body, key)
     if not required:
         return None
@@ -458,9 +463,11 @@ _GENERAL_FORM: dict[str, Callable[[dict[str, Any], str], dict[str, Any]]] = {
 
 
 def faithful_item(body: dict[str, Any], source: tuple[Span, ...], text: str, conventions: str,
-                  problems: list[tuple[tuple[Span, ...], str]], added_by: ValueOrigin | None = None) -> Item | None:
+                  problems: list[tuple[tuple[Span, ...], str]], added_by: ValueOrigin | None = None,
+                  assumed: frozenset[str] = frozenset()) -> Item | None:
     """The item for one program entry, its values given origins; None (and a problem recorded) when
-    it cannot be emitted faithfully or a check refuses it."""
+    it cannot be emitted faithfully or a check refuses it. `assumed`: names the planner chose for what
+    the sentence leaves unnamed; with conventions off they are written as unnamed roles."""
     body = dict(body)
     values: dict[str, ValueOrigin] = {}
     if (unstated := _incubator_unstated(body, text, source, conventions)) is not None:
@@ -477,13 +484,16 @@ def faithful_item(body: dict[str, Any], source: tuple[Span, ...], text: str, con
         return Item(body=body, source=source, values={"observe": ValueOrigin.by_convention("default_checkpoint")},
                     added_by=ValueOrigin.by_convention("default_checkpoint"))
     if conventions == "none" and body.get("type") == "resource_ready" and body.get("prepare"):
-        body["prepare"] = _unnamed(body, "prepare", text)
+        if assumed:
+            body["prepare"] = ", ".join(e for e in (x.strip() for x in str(body["prepare"]).split(",")) if e not in assumed)
+        body["prepare"] = _unnamed(body, "prepare", text) if body["prepare"] else None
         if body["prepare"] is None:
             return None  # every resource it lists is one the text leaves unnamed
     for key in [k for k in body if k not in ("action", "type")]:
         kind, required = _kind_of(body, key)
         if conventions == "none" and kind == "text" and key != "prepare":
-            if (named := _unnamed(body, key, text, _sentence_text(text, source))) is None:
+            named = _unnamed_role(body, key) if body[key] in assumed else _unnamed(body, key, text, _sentence_text(text, source))
+            if named is None:
                 del body[key]
                 continue
             if named != body[key]:
@@ -604,7 +614,11 @@ def _operates(device: str, sentence: str) -> bool:
     return bool(device) and lx.compiled(rf"\b{re.escape(device)}", re.I).search(sentence) is not None
 
 
-_expanded = lru_cache(maxsize=4096)(expand_shorthand)  # one sentence is read for each of its subtasks
+@lru_cache(maxsize=4096)  # one sentence is read for each of its subtasks
+def _expanded(sentence: str) -> str:
+    """The sentence as the clause reader saw it: bench shorthand expanded, and without its numbered label
+    ("Wash #2: incubate for 30 s" states no wash)."""
+    return expand_shorthand(strip_numbered_label(_MARK.sub("", sentence, count=1)))
 
 _REMOVALS = frozenset({"discard_supernatant", "discard_medium", "transfer_liquid", "filter_cell_suspension", "cell_storage"})
 _REMOVED_STATE = re.compile(r"\bremoved\b", re.I)
@@ -650,11 +664,19 @@ def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], l
         return y0  # shapes differ: leave the text to be read
     blocks = []
     for b, (block, stage) in enumerate(zip(y0.blocks, program["stages"], strict=True)):
-        cond_src, sub_srcs, implied = block_sources[b]
+        cond_src, sub_srcs, implied, assumed = block_sources[b]
         all_src = tuple(dict.fromkeys([*cond_src, *(s for src in sub_srcs for s in src)]))
         mon_items = []
         implicit_ok = "implicit_steps" in conv.SETS.get(conventions, ())
         removed_before = b > 0 and any(it.body.get("action") in _REMOVALS for sub in blocks[-1].subtasks for it in sub.items or ())
+        # a name guessed for one line and stated by none of the block's lines is no resource the text asks for
+        index_of = {sub.number: k for k, sub in enumerate(block.subtasks)}
+
+        def guessed_at(number: int) -> frozenset[str]:
+            k = index_of.get(number, len(assumed))
+            return assumed[k] if k < len(assumed) else frozenset()
+        guessed_in_block = frozenset().union(*assumed) - {
+            str(v) for a, n in zip(stage["subtasks"], owners[b], strict=True) for v in a.values() if str(v) not in guessed_at(n)}
         for m in stage["monitor"]:
             src = all_src if m.get("type") == "resource_ready" or not cond_src else tuple(cond_src)
             if not implicit_ok and m.get("type") == "visual_state" and not observed_in(str(m.get("observe") or ""), _sentence_text(text, src)):
@@ -663,7 +685,7 @@ def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], l
                 continue  # "flowthrough removed" when the removal itself was not emitted: the state would wait for nothing
             if not implicit_ok and m.get("type") == "visual_state" and not _state_names_stated(str(m.get("observe") or ""), text):
                 continue  # a state described with things the text never names ("the cell suspension in the new tube")
-            item = faithful_item(m, src, text, conventions, problems)
+            item = faithful_item(m, src, text, conventions, problems, assumed=guessed_in_block)
             if item is not None:
                 mon_items.append(item)
         subs = []
@@ -675,9 +697,10 @@ def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], l
             sentence = _expanded(_sentence_text(text, src))
             flagged = k < len(implied) and implied[k]
             refused_before = len(problems)
+            guessed = assumed[k] if k < len(assumed) else frozenset()
             items = [it for a in bodies if ((stated := stated_by(a, sentence) and not flagged) or implicit_ok) and (it := faithful_item(
                 a, src, text, conventions, problems,
-                added_by=None if stated else ValueOrigin.by_convention("implicit_steps"))) is not None]
+                added_by=None if stated else ValueOrigin.by_convention("implicit_steps"), assumed=guessed)) is not None]
             if len(problems) > refused_before:
                 items = []  # one line is one operation: its dispense without the refused aspirate would run half of it
             elif {"aspirate", "dispense"} <= {a.get("action") for a in bodies} and \
@@ -690,7 +713,7 @@ def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], l
             mon_text = monitor_sentence([i.body for i in mon_items]) or block.monitor
         blocks.append(replace(block, monitor=mon_text, subtasks=tuple(subs), monitor_items=tuple(mon_items)))
     if "paper_parameters_only" not in conv.SETS.get(conventions, ()):
-        blocks = attach_stated_values(blocks, [tuple(cond) for cond, _subs, _implied in block_sources], text)
+        blocks = attach_stated_values(blocks, [tuple(cond) for cond, *_rest in block_sources], text)
         return add_stated_holds(settle_text(replace(y0, blocks=tuple(blocks)), program, owners), text)
     return settle_text(replace(y0, blocks=tuple(blocks)), program, owners)
 
@@ -869,6 +892,9 @@ def _claimed_spans(blocks: Iterable[Any]) -> list[Span]:
             and _kind_of(it.body, key)[0] in MEASURED and not str(it.body.get(key, "")).startswith("appropriate ")]
 
 
+_REPLACED_WITH = re.compile(r"\b(?:replac|chang|refresh|renew|exchang)\w*\s+(?:\S+\s+){0,4}?(?:with|by|for)\s+(?:\S+\s+){0,3}?$", re.I)
+
+
 def attach_stated_values(blocks: list[Any], cond_sources: list[tuple[Span, ...]], text: str) -> list[Any]:
     """A volume, duration, temperature, force or speed that the text states in an item's own sentence
     but that no value of the program carries ("incubate at room temperature for 10 min": the wait
@@ -908,6 +934,8 @@ def attach_stated_values(blocks: list[Any], cond_sources: list[tuple[Span, ...]]
                 key_ = (b, where_kind, k, i)
                 item = updates.get(key_) or (blocks[b].subtasks[k].items[i] if where_kind == "sub" else blocks[b].monitor_items[i])
                 key = _free_field(item.body, value_kind)
+                if key is not None and item.body.get("action") in _REMOVALS and _REPLACED_WITH.search(text, sentence[0], where[0]):
+                    continue  # "remove the ethanol and replace with 500 µL of fresh ethanol": the new liquid's amount
                 if key is not None and not _same_clause(item.body, where, text, sentence, _anchor(item)):
                     continue  # "aspirate the supernatant, resuspend in 1 mL": the 1 mL is the resuspension's
                 if key is None or not _valid({**item.body, key: value}):
@@ -1327,6 +1355,9 @@ def sentence_records(text: str, clause_units: Mapping[Span, list[str]], op_units
 _MARK = re.compile(r"^\s*(?:step\s*)?(?:\(?\d{1,2}\)|\d{1,2}[.):]|\(?[a-z]\)|[-*•–])\s*", re.I)
 
 
+_SEQUENCE_LEAD = re.compile(r"^(?:(?:then|next|now|finally|afterwards|subsequently|(?!\w*ply\b)\w+ly),?\s+)+(?=[a-z])", re.I)
+
+
 def _unmapped(unit: Span, body: str) -> SentenceRecord:
     """A sentence no operation was read from: a known operation word means it was not understood;
     an instruction-shaped sentence with another verb is an operation no primitive covers (named);
@@ -1337,12 +1368,14 @@ def _unmapped(unit: Span, body: str) -> SentenceRecord:
         return SentenceRecord(unit, SentenceStatus.NOT_PROCEDURAL if not known else SentenceStatus.NOT_UNDERSTOOD,
                               reason="table row with no laboratory operation" if not known
                               else f"table row naming {known.group(0).lower()!r}, not read into a primitive")
+    capitalised = t[:1].isupper()
+    t = _SEQUENCE_LEAD.sub("", t) or t  # "Then pour ...", "Carefully decant ...": the operation is the word after
     words = t.split()
     known = _VERBISH.match(t)
     if known:
         return SentenceRecord(unit, SentenceStatus.NOT_UNDERSTOOD,
                               reason=f"the operation {known.group(0).lower()!r} was not read into a primitive (unclear object or form)")
-    if len(words) >= 3 and words[0][:1].isupper() and words[0].isalpha() and words[0].lower() not in _STOP \
+    if len(words) >= 3 and capitalised and words[0].isalpha() and words[0].lower() not in _STOP \
             and not find_quantities(words[0]) and (t.endswith((".", "!", ";")) or len(words) >= 6):
         return SentenceRecord(unit, SentenceStatus.UNSUPPORTED,
                               reason=f"no action primitive covers this operation ({words[0].lower()!r})")

@@ -72,9 +72,18 @@ def _phrase_ending(text: str, head_start: int, head_end: int) -> tuple[int, str]
             continue
         if text[ws + len(word): start].strip(" ") not in ("",):
             break
+        if not text[:ws].strip() and w in _opening_verbs():
+            break  # "Rotate vial for 15 min": the verb that opens the clause is no part of the name
         start = ws
     phrase = text[start:head_end].strip(" ,.;:")
     return start, phrase
+
+
+@lru_cache(maxsize=1)
+def _opening_verbs() -> frozenset[str]:
+    from protoact.nlp.verbs import coordinated_verbs, run_on_verbs
+
+    return coordinated_verbs() | run_on_verbs()
 
 
 def _memo_list(fn: Callable[[str], list[tuple[int, str]]]) -> Callable[[str], list[tuple[int, str]]]:

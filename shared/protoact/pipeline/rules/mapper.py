@@ -223,7 +223,7 @@ def rule_rinse_filter(sub: Sub, state: MapperState) -> list[Action] | None:
 
 def rule_centrifuge(sub: Sub, state: MapperState) -> list[Action] | None:
     low = sub.low
-    if not re.search(r"\bcentrifuge\b(?!\s+tubes?\b)", low):
+    if not re.search(r"^(?:then\s+)?centrifuge\b|\bcentrifuge\b(?!\s+(?:tubes?|bottles?|vials?|flasks?|cups?|buckets?|containers?|conicals?|rotors?)\b)", low):
         return None
     if re.search(r"\b(?:set|program|adjust)\b", low) and (q.find_force(sub.text) or q.find_speed(sub.text) or q.find_duration(sub.text)):
         action: Action = {"action": "set_centrifuge"}

@@ -412,7 +412,7 @@ def op_wash(c: Clause) -> list[Op] | None:
 def op_centrifuge(c: Clause) -> list[Op] | None:
     # "pellet the cells", and "pellet" opening a clause that states a run ("pellet beads at 500 g")
     pellet_run = _has(c, r"^(?:\w+ly\s+)?pellet\b") and (c.force or c.speed or c.duration)
-    if not (_has(c, r"\bcentrifug(?:e|ed|ation)\b(?!\s+tubes?)|\bspin\b|\bpellet the\b") or pellet_run):
+    if not (_has(c, r"^(?:then\s+)?(?:\w+ly\s+)?centrifuge\b|\bcentrifug(?:e|ed|ation)\b(?!\s+(?:tubes?|bottles?|vials?|flasks?|cups?|buckets?|containers?|conicals?|plates?|rotors?)\b)|\bspin\b|\bpellet the\b") or pellet_run):
         return None
     if not (c.force or c.speed or c.duration):
         # "centrifuge the tube", "spin briefly at maximum speed", "give it a quick spin": a run whose
@@ -473,7 +473,8 @@ _REMOVED_TO = re.compile(r"\b(?:remove|withdraw)\s+(?:off\s+)?(?:the\s+)?(?P<wha
 
 
 def op_replace_medium(c: Clause) -> list[Op] | None:
-    if not _has(c, r"\b(?:replace|change|refresh|renew)\b.*\b(?:medium|media)\b|\bmedium (?:change|replacement)\b"):
+    if not _has(c, r"\b(?:replace|change|refresh|renew)\b.*\b(?:medium|media)\b|\bmedium (?:change|replacement)\b"
+                   r"|^(?:\w+ly\s+)?replace\s+(?:it\s+|them\s+)?with\s+(?:\S+\s+){0,3}?(?:new|fresh)\b"):
         return None
     return [ReplaceMedium(c, liquid=_liquid(c, r"\bwith\s+"), volume=c.volume)]
 
@@ -1132,6 +1133,19 @@ def split_culture_at_medium_change(ops: list[Op]) -> list[Op]:
     return out
 
 
+def merge_removal_into_replacement(ops: list[Op]) -> list[Op]:
+    """rule removal_then_replacement: "remove the medium and replace it with 2 mL of fresh medium": the
+    replacement's removal is the one just stated, so what remains of it is the addition (one removal, not two)."""
+    out: list[Op] = []
+    for op in ops:
+        prev = out[-1] if out else None
+        if isinstance(op, ReplaceMedium) and isinstance(prev, (RemoveMedium, DiscardSupernatant)) and op.clause.step == prev.clause.step:
+            out.append(Add(op.clause, liquid=op.liquid, volume=op.volume))
+            continue
+        out.append(op)
+    return out
+
+
 def merge_aspirate_then_transfer(ops: list[Op]) -> list[Op]:
     """rule aspirate_then_transfer: "Aspirate the buffy coat layer and transfer it into a new tube" is
     one transfer of what was aspirated (the removal clause names it, the next clause the target)."""
@@ -1289,9 +1303,51 @@ def _means_into_goal(text: str, means: str) -> str:
 _WITH_MEASURED = re.compile(r"\bwith\s+(?P<amount>(?:~\s*)?\d+(?:[.,]\d+)?\s*(?P<unit>mL|ml|μL|µL|uL|ul|µl|μl|volumes?|vols?))\s+(?:of\s+)?", re.I)
 
 
+# rule head_verb_governs: the rules below are started by a noun anywhere in the clause (a microscope, a count,
+# a plate reader, a device). Where the clause opens with a verb that handles material, that verb is the
+# operation and the noun only names a thing: "add 20 µL of count beads", "pipette 10 µL onto a microscope
+# slide", "transfer the lysate to a tube for the plate reader" count, observe and read nothing.
+_HANDLING_VERBS = frozenset({"add", "pipette", "pipet", "dispense", "pour", "transfer", "aspirate", "load", "apply",
+                             "fill", "combine", "dilute", "resuspend", "rinse", "discard", "decant", "stir",
+                             "prepare", "make", "label", "aliquot", "spread", "inoculate", "overlay", "layer",
+                             "mount", "dissolve", "weigh", "cover", "wipe", "coat", "seed", "plate", "mix", "vortex",
+                             "invert", "shake", "swirl", "rock", "heat", "boil", "freeze", "thaw", "store"})
+_LIQUID_VERBS = frozenset({"add", "pipette", "pipet", "dispense", "pour", "aspirate", "fill", "dilute", "resuspend",
+                           "rinse", "discard", "decant", "aliquot", "dissolve", "weigh", "coat", "label"})
+_NOUN_STARTED_RULES = {"count": _HANDLING_VERBS, "measure": _HANDLING_VERBS, "observe": _HANDLING_VERBS,
+                       "device_run": _LIQUID_VERBS}
+# the rules a noun in brackets does not start, each with the verbs that make the noun its instrument
+_ASIDE_NOUN_RULES = {
+    "observe": frozenset({"check", "observe", "examine", "inspect", "look", "view", "monitor", "verify", "confirm", "assess",
+                          "image", "visualise", "visualize", "score", "evaluate", "inspect"}),
+    "count": frozenset({"count", "determine", "calculate", "estimate", "quantify", "enumerate", "assess"}),
+    "measure": frozenset({"read", "measure", "record", "determine", "quantify", "scan", "detect", "assess", "monitor"}),
+}
+_HEAD_VERB = re.compile(r"^(?:(?:then|and|next|now|also|first|finally|(?!\w*ply\b)\w+ly)\s+)*([a-z]+)\b")
+
+
+_ASIDE = re.compile(r"\([^()]*\)")
+
+
+def _without_asides(c: Clause) -> Clause:
+    """The clause with its bracketed asides blanked (same length, so spans hold)."""
+    return dataclasses.replace(c, text=_ASIDE.sub(lambda m: " " * len(m.group(0)), c.text))
+
+
+def head_verb(c: Clause) -> str | None:
+    """The word that opens the clause (after "then", "next" and adverbs), lower case."""
+    m = _HEAD_VERB.match(c.verb_low.strip())
+    return m.group(1) if m else None
+
+
 def _recognise_own(c: Clause) -> tuple[list[Op], str | None]:
+    head = head_verb(c)
     for name, rule in OPERATION_RULES:
+        if head in _NOUN_STARTED_RULES.get(name, ()):
+            continue
         ops = rule(c)
+        if ops and name in _ASIDE_NOUN_RULES and head not in _ASIDE_NOUN_RULES[name] and "(" in c.text and not rule(_without_asides(c)):
+            continue  # the noun is in an aside: "stir for 20 min (Acme Microscopy Supplies)"; "check attachment (microscope)" checks
         if ops:
             if name == "add" and (more := _culture_outside_liquid(c, ops[0].liquid)):
                 ops = ops + more

@@ -73,6 +73,9 @@ DEFAULT_VOLUME = _conv.value("default_volume")
 DEFAULT_VESSEL = _conv.value("default_vessel")
 DEFAULT_MEDIUM = _conv.value("default_medium")
 DEFAULT_WASH_LIQUID = _conv.value("default_wash_liquid")
+# a sentence that points back at an earlier liquid: "wash again", "wash twice more", "with the same buffer"
+_REFERS_BACK = re.compile(r"\b(?:again|same|as (?:before|above|previously)|once more|another|repeat\w*|additional|"
+                          r"further|(?:two|three|\d+) more times|more times|twice more|second|third)\b", re.I)
 DEFAULT_SOLID = _conv.value("default_solid")
 _STATED_TAKE_OUT = True
 
@@ -89,6 +92,10 @@ class Block:
     sources: list[tuple[Span, ...]] = field(default_factory=list)
     condition_sources: list[Span] = field(default_factory=list)
     implied: list[bool] = field(default_factory=list)  # parallel to `subtasks`: added by a convention, not stated
+    # parallel to `subtasks`: the names the planner chose for what the text leaves unnamed there (a wash
+    # that names no liquid gets the last liquid used); with conventions off the faithful pass writes them
+    # as unnamed instead of as the text's name of another thing
+    assumed: list[frozenset[str]] = field(default_factory=list)
 
     def replace_last(self, text: str, source: tuple[Span, ...]) -> None:
         """Rewrite the last subtask (two operations merged into one): it keeps both sources."""
@@ -130,6 +137,7 @@ class Planner:
         self.warnings: list[str] = []
         self.current: tuple[Span, ...] = ()  # source spans of the operation being planned
         self.implied = False  # True while a convention adds steps the text does not state
+        self.assumed: frozenset[str] = frozenset()  # names chosen for what the operation being planned leaves unnamed
 
     # ---------------------------------------------------------------- output helpers
     @property
@@ -148,6 +156,7 @@ class Planner:
         self.block.subtasks.append(text)
         self.block.sources.append(self.current)
         self.block.implied.append(self.implied)
+        self.block.assumed.append(self.assumed)
         self.subtask_count += 1
         return self.subtask_count
 
@@ -311,6 +320,17 @@ class Planner:
         self.set_vessel(target)
 
     def wash(self, op: Wash) -> None:
+        if not op.liquid and not _REFERS_BACK.search(op.clause.text):
+            # "wash the pellet": which liquid is not said; the last one used (or the conventional PBS) is a guess
+            assumed, self.assumed = self.assumed, frozenset({self.world.last_liquid or DEFAULT_WASH_LIQUID})
+            try:
+                self._wash(op)
+            finally:
+                self.assumed = assumed
+            return
+        self._wash(op)
+
+    def _wash(self, op: Wash) -> None:
         if self.world.filter_tool and re.search(r"strainer|screen|mesh|filter", op.clause.low):
             self.rinse_filter(op.liquid, op.volume)
             return
@@ -891,7 +911,7 @@ def _assemble(p: Planner, sources_out: list | None = None) -> IntermediateParse:
         if not b.subtasks and not (b is p.blocks[-1] and any(ph.is_wait(c) for c in b.conditions)):
             continue
         if sources_out is not None:
-            sources_out.append((tuple(dict.fromkeys(b.condition_sources)), list(b.sources), list(b.implied)))
+            sources_out.append((tuple(dict.fromkeys(b.condition_sources)), list(b.sources), list(b.implied), list(b.assumed)))
         parts = list(b.conditions)
         avail = ph.available(b.resources)
         if avail:

@@ -1126,3 +1126,71 @@ def test_section_numbered_steps_are_steps_and_an_amount_opening_a_line_is_no_num
     assert [(b["object"], b["amount"]) for b in bodies if b.get("action") == "aspirate"] == [
         ("binding buffer", "300μL"), ("wash buffer", "400μL"), ("elution buffer", "2.5mL")]
     assert {"action": "set_centrifuge", "force": "9000g", "time": "45s"} in bodies
+
+
+@pytest.mark.parametrize("text, kind", [
+    ("1. Add 20 µl of Cell Count Beads to each tube.", "count_cells_trypan_blue"),
+    ("1. Pipette 10 µl mounting medium onto a microscope slide.", "microscopic_observe"),
+    ("1. Add 100 µl of substrate to each well of the microplate.", "measure_cell_viability"),
+    ("1. Pipette 50 µl of buffer onto the shaker platform tray.", "put_into_device"),
+])
+def test_a_noun_does_not_start_an_operation_where_a_handling_verb_opens_the_clause(text, kind):
+    kinds = _kinds(_bodies(record(text)))
+    assert kind not in kinds
+    assert {"aspirate", "add_reagent_to_plate"} & set(kinds)  # the verb's own operation is what is done
+
+
+def test_a_noun_in_an_aside_starts_nothing_and_a_centrifuge_bottle_is_a_container():
+    kinds = _kinds(_bodies(record("1. Mix the resin by stirring for 10 min (Acme Microscopy Supplies).")))
+    assert "microscopic_observe" not in kinds and "shake" in kinds
+    bodies = _bodies(record("1. Transfer the supernatant to a 250 mL centrifuge bottle."))
+    assert _kinds(bodies) == ["resource_ready", "transfer_liquid"]
+    assert bodies[1]["target"] == "250 mL centrifuge bottle"
+    # a clause opened by the verb still spins the bottles
+    spun = _bodies(record("1. Centrifuge bottles at 1500 x g for 15 min."))
+    assert {"action": "set_centrifuge", "force": "1500g", "time": "15min"} in spun
+
+
+def test_a_stand_after_and_let_is_a_clause_of_its_own():
+    kinds = _kinds(_bodies(record("1. Vortex the tube briefly and let it stand 2 min.")))
+    assert kinds == ["shake", "wait_time"]
+
+
+def test_a_wash_that_names_no_liquid_gets_no_liquid_of_another_step():
+    text = "1. Add 1 ml PBS to the tube.\n2. Spin down and wash the pellet.\n3. Wash the pellet again.\n"
+    draws = [b["object"] for b in _bodies(record(text)) if b.get("action") == "aspirate"]
+    # step 2 names no liquid (not PBS); step 3 refers back to the wash before it
+    assert draws == ["PBS", "unnamed liquid", "PBS"]
+    # BioP2E's conventions keep their reading: the last liquid used
+    draws = [b["object"] for b in _bodies(record(text, "biop2e")) if b.get("action") == "aspirate"]
+    assert draws == ["PBS", "PBS", "PBS"]
+
+
+def test_a_numbered_label_before_the_instruction_is_no_wash():
+    text = ("1. Wash #1: Add 200 µl of 70% ethanol to the beads.\n2. Wash #1: Incubate at room temperature for 30 seconds.\n"
+            "3. Wash #1: Remove and discard the supernatant.\n")
+    kinds = _kinds(_bodies(record(text)))
+    assert kinds.count("aspirate") == 1 and kinds.count("discard_medium") + kinds.count("discard_supernatant") == 1
+
+
+def test_a_removal_then_replacement_removes_once_and_the_new_amount_is_the_addition():
+    bodies = _bodies(record("1. Remove the ethanol and replace with new 500ul ethanol."))
+    assert [(b["action"], b.get("amount") or b.get("volume")) for b in bodies if "action" in b] == [
+        ("discard_medium", None), ("aspirate", "500μL"), ("dispense", "500μL")]
+    kinds = _kinds(_bodies(record("1. Remove the medium and replace with 2 ml fresh medium.")))
+    assert kinds.count("discard_medium") == 1
+
+
+def test_a_weighed_solid_in_words_is_not_pipetted_and_a_clause_verb_is_not_part_of_a_name():
+    rec = record("1. Add 0.5 grams NaCl and stir for 10 minutes.")
+    assert "aspirate" not in _kinds(_bodies(rec))
+    assert "weighed out" in " ".join(s.get("reason", "") for s in rec["sentences"])
+    bodies = _bodies(record("1. Rotate vial for 15 minutes on a wheel."))
+    assert bodies == [{"action": "shake", "object": "vial", "time": "15min"}]
+
+
+def test_an_unsupported_operation_is_named_by_its_verb_not_by_a_sequence_word():
+    rec = record("1. Then pour the crystals into a weigh boat.")
+    assert [s["status"] for s in rec["sentences"]] == ["unsupported"]
+    assert "'pour'" in rec["sentences"][0]["reason"]
+    assert "'apply'" in record("1. Apply a filter over the support.")["sentences"][0]["reason"]
