@@ -19,7 +19,7 @@ _STEP_MARK = re.compile(
     r"(\d{1,2}(?:\.\d{1,2}){1,3})\.?(?=\s+(?!(?:mL|ml|µl|μl|ul|uL|L|l|g|mg|µg|μg|ng|kg|h|hr|hrs|min|mins|sec|secs|s|x|M|mM|"
     r"µM|μM|nM|U|units?|volumes?|vol|%|°C|ºC|℃|cm|mm|nm|µm|μm|OD|x\s*g)\b)[A-Za-z(]))\s*", re.I)
 _INITIAL = re.compile(r"^\s*(?:initial (?:state|condition)s?|starting (?:material|state)|materials?|prerequisites?)\s*[:：]\s*", re.I)
-_SENTENCE_END = re.compile(r"(?<=[.;!?])\s+(?=[A-Z(]|\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL)\s+of\b)")
+_SENTENCE_END = re.compile(r"(?<=[.;!?])\s+(?=[A-Z(]|\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL)\s+(?:of\b|[a-z]))")
 # Clause boundaries inside a sentence: ", and", ", then", "and then", "; ", ", followed by".
 _CLAUSE_SPLIT = re.compile(
     r",?\s+and then\s+|,\s*then\s+|;\s+|,\s*followed by\s+|\s+then\s+|,\s+and\s+(?=[a-z]+\b)|,\s+(?=(?:add|centrifuge|discard|remove|"
@@ -214,6 +214,10 @@ _SHORTHAND = (
     (re.compile(r"\b([Rr])esusp\b\.?"), r"\1esuspend"),
     # "+ 250 µl buffer, invert" in bench notes: a plus opening a step or clause adds what follows
     (re.compile(r"(?:(?<=^)|(?<=[.;,:)]\s)|(?<=\n))\s*\+\s*(?=\d)"), "add "),
+    (re.compile(r"(?m)^(\s*[-*•–]\s+)\+\s*(?=\d)"), r"\1add "),  # "- + 250 µl SOC" in a bullet list
+    # "ice 30 min", "back on ice 2 min": a bench note's hold on ice (its verb left out)
+    (re.compile(r"(?im)^(\s*(?:[-*•–]\s+|\d{1,2}[.)]\s+)?)(?:back\s+)?(?:on\s+)?ice(?:,)?\s+(?:for\s+)?(?=\d+(?:\.\d+)?\s*(?:min|mins|minutes|h|hr|hrs|hours|s|sec|secs|seconds)\b)"),
+     r"\1place on ice for "),
     (re.compile(r"\btip\s+off\b", re.I), "pour off"),
     (re.compile(r"\bup\s*&\s*down\b", re.I), "up and down"),
 )
@@ -727,14 +731,41 @@ def sentence_spans(original: str, line: tuple[int, int]) -> list[tuple[int, int]
     return spans or [line]
 
 
-def split_clauses(step: str, text: str, sources: list[tuple[tuple[int, int], ...]] | None = None) -> list[Clause]:
-    """`sources`: one span tuple per sentence of `text` (or one for the whole step), for provenance."""
+_ALIGN_WORD = re.compile(r"[a-z]{3,}")
+
+
+def _aligned_sources(pieces: list[str], sources: list[tuple[tuple[int, int], ...]], text: str | None) -> list[tuple[tuple[int, int], ...]]:
+    """The source spans of each sentence where the step's sentences as read (normalised: "One millilitre
+    aliquots" is "1 mL aliquots", which may end no sentence) and the sentences of the original text do not
+    pair one to one: each piece takes, in order, the original sentences whose words it shares (a piece that
+    joins two sentences takes both). Without words to go by, every piece takes the whole step."""
+    whole = tuple(sp for src in sources for sp in src)
+    if text is None or len(sources) < 2:
+        return [whole] * len(pieces)
+    words = [set(_ALIGN_WORD.findall(" ".join(text[a:b] for a, b in src).lower())) for src in sources]
+    out: list[tuple[tuple[int, int], ...]] = []
+    j = 0
+    for piece in pieces:
+        own = set(_ALIGN_WORD.findall(piece.lower()))
+        taken: list[tuple[int, int]] = []
+        while j < len(sources) and own and len(own & words[j]) >= max(1, len(words[j]) // 2):
+            taken.extend(sources[j])
+            own -= words[j]
+            j += 1
+        out.append(tuple(taken) or whole)
+    return out if j == len(sources) else [whole] * len(pieces)
+
+
+def split_clauses(step: str, text: str, sources: list[tuple[tuple[int, int], ...]] | None = None,
+                  original: str | None = None) -> list[Clause]:
+    """`sources`: one span tuple per sentence of `text` (or one for the whole step), for provenance, as
+    spans of `original` (the protocol text as given)."""
     out: list[Clause] = []
     sentences = []
     pieces = _SENTENCE_END.split(text)
     if sources is None:
         sources = [()]
-    per = sources if len(sources) == len(pieces) else [tuple(sp for src in sources for sp in src)] * len(pieces)
+    per = sources if len(sources) == len(pieces) else _aligned_sources(pieces, sources, original)
     for sentence, src in zip(pieces, per, strict=True):
         ew = _each_wash(sentence.strip())
         sentences.extend((x, src) for x in (_SENTENCE_END.split(ew + ".") if ew else [sentence]))
@@ -861,7 +892,7 @@ def read_protocol_spans(text: str) -> tuple[ProtocolText, list[Clause]]:
     clauses: list[Clause] = []
     for (label, body), lines in zip(parsed.steps, parsed.step_lines or [()] * len(parsed.steps), strict=True):
         units = tuple(tuple([u]) for ln in lines for u in sentence_spans(text, ln) if ln != (0, 0))
-        clauses.extend(split_clauses(label, body, list(units) if units else [tuple(lines)]))
+        clauses.extend(split_clauses(label, body, list(units) if units else [tuple(lines)], text))
     return parsed, clauses
 
 

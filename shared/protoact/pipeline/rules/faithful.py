@@ -238,6 +238,10 @@ def _find_words(written: str, text: str, spans: Iterable[Span]) -> Span | None:
     return None
 
 
+# a repetition asked for with no count and no condition: once more ("repeat if necessary" is a branch)
+_REPEAT_ONCE = re.compile(r"\brepeat(?:s|ed)?\b(?![^.;]*\b(?:if|until|unless|as (?:needed|necessary|required))\b)", re.I)
+
+
 def origin_of(body: Mapping[str, Any], key: str, text: str, source: tuple[Span, ...],
               conventions: str) -> ValueOrigin | None:
     """Where the value `body[key]` comes from, or None (see the module docstring)."""
@@ -269,6 +273,11 @@ def origin_of(body: Mapping[str, Any], key: str, text: str, source: tuple[Span, 
         m = next((_REPEAT_WORD.search(text, a, b) for a, b in source), None)
         if m and kind == "action_name":
             return ValueOrigin.text(m.start(), m.end())
+        once = next((r for a, b in source if (r := _REPEAT_ONCE.search(text, a, b))), None)
+        if kind == "count" and count == "1" and once is not None \
+                and not any(q.kind is Kind.COUNT for span in source for q, _w in _quantities(text, span)):
+            # "repeat step 2", "repeat the wash": the text asks for the step once more (a count it states)
+            return ValueOrigin.text(once.start(), once.end())
         c = conv.explaining(_primitive(body), "count", count, conventions, same_value)
         return ValueOrigin.by_convention(c.name) if c else None
     # a name: its words in the source sentence, else where the text named it before
@@ -845,6 +854,9 @@ def _anchor(item: Item) -> int | None:
     return origin.span[0] if origin is not None and origin.origin is Origin.TEXT and origin.span else None
 
 
+_PASSIVE_CLAUSE = re.compile(r"(?:the|its|their|this|these|those|each|all)\s+(?:[\w-]+\s+){0,3}?(?:was|were|is|are)\s+(?:then\s+)?[a-z]+(?:ed|en|wn|t)\b", re.I)
+
+
 def _same_clause(body: Mapping[str, Any], where: Span, text: str, sentence: Span, anchor: int | None = None) -> bool:
     """Is the quantity at `where` in the clause of the item's own verb (no clause with a verb of its
     own between them)? An item whose verb the sentence does not spell is given the benefit. `anchor`:
@@ -873,6 +885,8 @@ def _same_clause(body: Mapping[str, Any], where: Span, text: str, sentence: Span
             return False
         if (first := re.match(r"(?:\w+ly\s+)?([a-z]+)\b", rest, re.I)) and is_known_verb(first.group(1).lower()):
             return False  # a clause opened by any verb of the lexicon ("..., mix, and apply 150 µL for 1 h")
+        if _PASSIVE_CLAUSE.match(rest):
+            return False  # "... was discarded and the pellet was taken up in 3 mL": a clause with a subject of its own
         if at < where[0] and re.search(r"\bthen\b", m.group(0), re.I):
             return False  # "heat shock at 42 °C for 45 s, then back on ice 2 min": "then" starts the next step
     return True
@@ -966,7 +980,7 @@ _HOLD_VERBS = re.compile(
     r"kept|hold\w*|soak\w*|immers\w*|submerg\w*|rins\w*|wash\w*|equilibrat\w*|dry|dried|drying|air-dry\w*|warm\w*|heat\w*|"
     r"boil\w*|rest\w*|settl\w*|stain\w*|block\w*|fix|fixed|fixing|permeabili[sz]\w*|digest\w*|react\w*|expos\w*|treat\w*|"
     r"store[ds]?|storing|freez\w*|thaw\w*|melt\w*|cultur\w*|grow\w*|grown|dehydrat\w*|denatur\w*|anneal\w*|elut\w*|"
-    r"precipitat\w*|bak\w*|dip\w*|wait\w*|pause\w*|steep\w*|dissolv\w*|return\w*)\b", re.I)
+    r"precipitat\w*|bak\w*|dip\w*|wait\w*|pause\w*|steep\w*|dissolv\w*|return\w*|ice(?!-))\b", re.I)
 # words after which a duration is not a hold: a frequency, a delay before something, a deadline or a schedule
 _NOT_HOLD_BEFORE = re.compile(r"\b(?:every|each|after|before|within|until|till|per|than|up\s+to|no\s+more\s+than|over|in|by|from|since|of|"
                               r"last|first|next|later|ago)\s*[~≈]?\s*(?:about|approximately|approx\.?|roughly|around)?\s*$", re.I)
@@ -1272,6 +1286,10 @@ _LIST_HEADING = re.compile(r"^\W*(?:materials?|reagents?|equipment|ingredients|s
                            r"instruments?|you will need|required materials|materials and reagents|recipes?)\b[^.]{0,40}:?\s*$", re.I)
 
 
+_LIST_LINE = re.compile(r"^\W*(?:materials?|reagents?|equipment|ingredients|supplies|consumables|instruments?|you will need|"
+                        r"required materials|materials and reagents)\s*[:：]\s*\S", re.I)
+
+
 def list_units(text: str) -> list[Span]:
     """The lines of a materials / reagents / equipment list: the lines after such a heading up to the
     next blank line (they name what is needed; they are no instructions)."""
@@ -1284,6 +1302,8 @@ def list_units(text: str) -> list[Span]:
             inside = False
         elif _LIST_HEADING.match(body):
             inside = True
+        elif _LIST_LINE.match(body):  # "Materials: buffer A, buffer B, wash buffer" on one line
+            out.append((pos, pos + len(line.rstrip("\r\n"))))
         elif inside:
             out.append((pos, pos + len(line.rstrip("\r\n"))))
         pos += len(line)

@@ -15,7 +15,8 @@ from protoact.quantities import Kind, find_quantities
 # Head nouns of containers (things a pipette dispenses into / a robot moves).
 CONTAINER_HEADS = ("dish", "dishes", "flask", "flasks", "tube", "tubes", "plate", "plates", "beaker", "beakers",
                    "vial", "vials", "bottle", "bottles", "cryovial", "cryovials", "cryotube", "cryotubes", "bag", "jar", "cup", "well plate",
-                   "chamber slide", "coverslip", "cassette", "reservoir", "trough")
+                   "chamber slide", "coverslip", "cassette", "reservoir", "trough", "column", "columns", "spin column",
+                   "cuvette", "cuvettes", "microplate", "microplates", "microscope slide", "glass slide")
 # Devices with their own primitives.
 CENTRIFUGE = "centrifuge"
 INCUBATOR = "incubator"
@@ -192,7 +193,7 @@ def clean_name(phrase: str) -> str:
 _MODIFIER_ONLY = re.compile(r"^\s*(?:[\w-]+ed|cold|ice-cold|hot|warm|fresh|sterile)\s*$", re.I)
 _LIQUID_END = re.compile(
     r"\s+(?:and|to|into|in|onto|from|using|with a|with the|by|for|so|until|dropwise|slowly|then|before|after|per|each|"
-    r"which|that|at|up\s+to)\b|[,;:()]|\.(?!\d)|$", re.I)  # "0.125% collagenase": a decimal point is no end
+    r"which|that|at|up\s+to|on(?=\s+(?:a|an|the|each|every|top|ice)\b))\b|[,;:()]|\.(?!\d)|$", re.I)  # "0.125% collagenase": a decimal point is no end
 
 
 _VERBS = frozenset(["add", "centrifuge", "discard", "remove", "resuspend", "transfer", "wash", "rinse", "incubate", "culture", "seed", "filter", "aspirate", "collect", "place", "shake", "swirl", "digest", "count", "dilute", "observe", "measure", "return", "replace", "mix", "pipette", "stand", "leave", "allow", "let", "incubated", "then", "gently", "slowly", "carefully", "immediately"])
@@ -222,7 +223,12 @@ def liquid_after(text: str, start: int) -> str | None:
     # "100-200 µL aliquots of peroxide", "an aliquot of lysis buffer": a portion of the liquid is that liquid;
     # "2 ml trypsin on" (bench notes): the particle of the verb left out is no part of the name
     name = _TRAILING_PARTICLE.sub("", _PORTION_OF.sub("", re.sub(r"^(?:each|every)\s+(?=\S)", "", name, flags=re.I)))
+    # "1-5 µL containing 10 ng of plasmid DNA": what the volume contains is the liquid drawn
+    name = _CONTAINING.sub("", name)
     return name or None
+
+
+_CONTAINING = re.compile(r"^containing\s+(?:(?:~\s*)?[\d.,]+\s*(?:[A-Za-zµμ]{1,3}\s*)?(?:[-–]\s*[\d.,]+\s*)?[A-Za-zµμ]{1,3}\s+of\s+)?(?=\S)", re.I)
 
 
 _TRAILING_PARTICLE = re.compile(r"\s+(?:on|off|in|out|over|directly|immediately|carefully|gently|slowly|quickly)$", re.I)

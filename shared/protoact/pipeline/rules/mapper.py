@@ -346,7 +346,7 @@ def rule_measure(sub: Sub, state: MapperState) -> list[Action] | None:
 
 def rule_microscope(sub: Sub, state: MapperState) -> list[Action] | None:
     low = sub.low
-    if not re.search(r"microscop", low):
+    if not re.search(r"microscop(?!e\s+slides?\b)", low):
         return None
     obj = lx.first_container(sub.text) or state.vessel or "culture dish"
     out: list[Action] = []

@@ -261,8 +261,9 @@ _OF = re.compile(r"(?:\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL|μl|ul|L)(?:\s*(?:/|pe
                  r"\d+(?:\.\d+)?(?:/\d+)?\s+vol(?:ume)?s?)(?:\s*\([^()]{1,30}\))?\s+(?:of\s+)", re.I)  # "an equal volume (60 µL) of"
 
 
-_VERB_VOLUME = re.compile(r"^(?:\w+ly\s+)?(?:add|pipette|dispense)\s+(?:~\s*|about\s+|approximately\s+)?\d+(?:[.,]\d+)?\s*"
-                          r"(?:mL|ml|μL|µL|uL|μl|ul|L)\s+(?!(?:of|to|into|onto|per|each|for|from|in|at|on|with|and|or|total|final|more|additional)\b)(?=[A-Za-z0-9])", re.I)
+_VERB_VOLUME = re.compile(r"^(?:\w+ly\s+)?(?:add|pipette|dispense)\s+(?:~\s*|about\s+|approximately\s+)?\d+(?:[.,]\d+)?(?:\s*[-–]\s*\d+(?:[.,]\d+)?)?\s*"
+                          r"(?:mL|ml|μL|µL|uL|μl|ul|L)(?:\s*(?:/|per\s+)(?:well|tube|sample|plate|dish))?"  # "200 µL/well blocking buffer"
+                          r"\s+(?!(?:of|to|into|onto|per|each|for|from|in|at|on|with|and|or|total|final|more|additional)\b)(?=[A-Za-z0-9])", re.I)
 _END_POINT = re.compile(r"\b(?:until|till|so that|such that)\b.*$", re.I)
 
 
@@ -285,7 +286,7 @@ def _liquid(c: Clause, after: str | None = None) -> str | None:
 
 
 def _target(c: Clause) -> str | None:
-    return lx.container_after(c.text, ("into", "to", "onto", "in", "inside"))
+    return lx.container_after(c.text, ("into", "to", "onto", "on", "in", "inside"))
 
 
 def _source(c: Clause) -> str | None:
@@ -306,7 +307,7 @@ def op_repeat_previous(c: Clause) -> list[Op] | None:
     """ "Repeat the wash twice" / "repeat steps 2-3 three times"."""
     if not _has(c, r"^(?:repeat|perform .* again)\b"):
         return None
-    return [Repeat(c, times=c.times or _DEFAULT_REPEAT_TOTAL)]
+    return [Repeat(c, times=_repeat_times(c) or _DEFAULT_REPEAT_TOTAL)]
 
 
 def op_cycle_start(c: Clause) -> list[Op] | None:
@@ -328,7 +329,14 @@ def op_count_modifier(c: Clause) -> list[Op] | None:
     "The wash is performed three times") sets the total of the cycle before it; it names no liquid."""
     if not _COUNT_MODIFIER.match(c.text.strip(" .")) or not c.times:
         return None
-    return [Repeat(c, times=c.times, cycle=True)]
+    return [Repeat(c, times=_repeat_times(c), cycle=True)]
+
+
+def _repeat_times(c: Clause) -> int | None:
+    """The total a repetition states: "repeat once" is the step once more, two times in all."""
+    if c.times == 1 and re.search(r"\brepeat\w*\b.*\b(?:once|one more time)\b", c.text, re.I):
+        return 2
+    return c.times
 
 
 def op_cut(c: Clause) -> list[Op] | None:
@@ -610,7 +618,7 @@ def op_add_to_wells(c: Clause) -> list[Op] | None:
 
 
 def op_observe(c: Clause) -> list[Op] | None:
-    if not _has(c, r"microscop|\bobserve|\bexamine|\bcheck (?:the )?cells"):
+    if not _has(c, r"microscop(?!e\s+slides?\b)|\bobserve|\bexamine|\bcheck (?:the )?cells"):
         return None
     return [Observe(c, vessel=lx.first_container(c.text))]
 

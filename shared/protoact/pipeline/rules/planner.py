@@ -73,6 +73,8 @@ DEFAULT_VOLUME = _conv.value("default_volume")
 DEFAULT_VESSEL = _conv.value("default_vessel")
 DEFAULT_MEDIUM = _conv.value("default_medium")
 DEFAULT_WASH_LIQUID = _conv.value("default_wash_liquid")
+# containers a centrifuge takes as they are: a run of one needs no move into a centrifuge tube first
+_SPUN_AS_IT_IS = re.compile(r"\b(?:(?:micro)?centrifuge\s+tubes?|(?:micro)?tubes?|columns?|conicals?|eppendorfs?|falcons?)\b", re.I)
 # a sentence that points back at an earlier liquid: "wash again", "wash twice more", "with the same buffer"
 _REFERS_BACK = re.compile(r"\b(?:again|same|as (?:before|above|previously)|once more|another|repeat\w*|additional|"
                           r"further|(?:two|three|\d+) more times|more times|twice more|second|third)\b", re.I)
@@ -199,7 +201,7 @@ class Planner:
         if container:
             self.world.vessel = container
             self.world.vessel_named = True
-            self.world.in_tube = "centrifuge tube" in container.lower() or bool(re.search(r"\btube\b", container.lower()) and "centrifuge" in container.lower())
+            self.world.in_tube = bool(_SPUN_AS_IT_IS.search(container))
 
     # ---------------------------------------------------------------- conventions
     def start_from_initial_state(self, initial: str | None, first_vessel: str | None) -> None:

@@ -498,10 +498,10 @@ def test_alternative_settings_are_never_mixed_the_first_choice_is_read(text, tim
 
 
 def test_a_step_of_which_only_its_materials_reached_the_program_is_not_mapped():
-    # the second step's liquid transfer names no container the program can use (conventions off): its
-    # resource check alone is no step, so the sentence says it was not understood, and no stage of
-    # resource checks with nothing to do is left behind
-    text = "1. Spin the tube at 500 x g for 5 min.\n2. Put 1 mL of resin on the column.\n"
+    # the second step's addition is refused (a weighed solid is no liquid to pipette): its resource check
+    # alone is no step, so the sentence says it was not understood, and no stage of resource checks with
+    # nothing to do is left behind
+    text = "1. Spin the tube at 500 x g for 5 min.\n2. Add 0.5 g of agarose to the buffer.\n"
     rec = record(text)
     second = rec["sentences"][-1]
     assert text[second["span"][0]:second["span"][1]].startswith("2.")
@@ -1051,7 +1051,8 @@ def test_a_value_after_then_or_another_verb_is_not_given_to_the_operation_before
     heated = [b for b in bodies if b.get("device") == "unnamed device" and ("temp" in b or "time" in b)]
     assert heated[:2] == [{"action": "set_device", "device": "unnamed device", "temp": "42℃"},
                           {"type": "wait_time", "time": "40s", "device": "unnamed device"}]
-    assert not any(b.get("time") == "3min" for b in bodies)
+    assert not any(b.get("time") == "3min" for b in bodies if b.get("device"))
+    assert {"type": "wait_time", "time": "3min", "temp": "on ice"} in bodies  # the hold on ice after it
     # the mixing is not timed by the application's hour
     assert [b for b in bodies if b.get("action") == "shake"] == [{"action": "shake", "object": "unnamed container"}]
     # the planner's 5 min default for an untimed spin is no reading of the incubation's 5 min
@@ -1194,3 +1195,66 @@ def test_an_unsupported_operation_is_named_by_its_verb_not_by_a_sequence_word():
     assert [s["status"] for s in rec["sentences"]] == ["unsupported"]
     assert "'pour'" in rec["sentences"][0]["reason"]
     assert "'apply'" in record("1. Apply a filter over the support.")["sentences"][0]["reason"]
+
+
+def test_a_spin_column_is_a_container_spun_as_it_is_and_liquids_go_onto_it():
+    text = ("1. Apply 700 µl of the lysate to the spin column. Centrifuge 1 min and discard the flow-through.\n"
+            "2. Wash the column with 500 µl wash buffer and centrifuge for 1 min.\n"
+            "3. Place the column in a clean 1.5 ml tube and add 30 µl of water to the column.\n")
+    bodies = _bodies(record(text))
+    places = {b.get("place") or b.get("target") for b in bodies if b.get("action") in ("dispense", "transfer_liquid")}
+    assert places == {"spin column"}  # "the column" is the spin column; never the tube the lysate came from
+    spun = [b["object"] for b in bodies if b.get("action") == "put_into_centrifuge"]
+    assert spun == ["spin column", "spin column"]  # no move into a centrifuge tube the text never names
+
+
+def test_a_materials_line_is_a_list_and_a_drop_on_a_microscope_slide_is_no_observation():
+    rec = record("Materials: lysis buffer, wash buffer, elution buffer\n1. Add 200 µl lysis buffer to the cells.\n")
+    assert rec["sentences"][0]["status"] == "not_procedural"
+    assert _kinds(_bodies(rec)) == ["resource_ready", "aspirate", "dispense"]
+    bodies = _bodies(record("1. Place 10 µl of the suspension on a microscope slide."))
+    assert "microscopic_observe" not in _kinds(bodies)
+    assert {"action": "dispense", "place": "microscope slide", "amount": "10μL"} in bodies
+
+
+def test_prose_whose_number_words_end_no_sentence_keeps_each_value_in_its_own_sentence():
+    # normalised, "Two millilitres ... One millilitre aliquots" reads as fewer sentences than the text has;
+    # each sentence's values must still stay with that sentence's items
+    text = ("The medium was removed and the cells were rinsed with 4 ml of PBS. Two millilitres of trypsin were added. "
+            "The cells were spun at 300 x g for 4 minutes. The supernatant was removed and the pellet was taken up in "
+            "6 ml of freezing medium. One millilitre aliquots were dispensed into cryovials and frozen at -80 °C.\n")
+    rec = _rec(text)
+    bodies = _bodies(rec)
+    spin = next(b for b in bodies if b.get("action") == "set_centrifuge")
+    assert spin == {"action": "set_centrifuge", "force": "300g", "time": "4min"}  # no -80 °C from a later sentence
+    removals = [b for b in bodies if b.get("action") in ("discard_medium", "discard_supernatant")]
+    assert removals and all("volume" not in b for b in removals)  # 2 mL and 6 mL are additions, not removals
+    assert len([s for s in rec["sentences"] if s["status"] == "mapped"]) == 5
+
+
+def test_bench_bullets_hold_on_ice_add_by_plus_and_a_range_volume_is_no_part_of_the_name():
+    text = ("- add 2-4 ul of the ligation to the cells, flick 3x\n- ice 20 min\n- heat 42C, 45 sec\n"
+            "- back on ice 5 min\n- + 300 ul SOC\n")
+    rec = record(text)
+    assert [s["status"] for s in rec["sentences"]] == ["mapped"] * 5
+    bodies = _bodies(rec)
+    assert {"action": "aspirate", "object": "ligation", "amount": "2-4μL"} in bodies
+    assert {"action": "aspirate", "object": "SOC", "amount": "300μL"} in bodies
+    waits = [b["time"] for b in bodies if b.get("type") == "wait_time"]
+    assert "20min" in waits and "5min" in waits
+
+
+def test_repeat_step_and_repeat_once_ask_for_one_more_pass_and_a_per_well_volume_keeps_its_liquid():
+    rec = _rec("1. Wash the plate with 300 µl wash buffer.\n2. Repeat step 1.\n3. Add 200 µl/well blocking buffer.\n"
+               "4. Rinse with PBS.\n5. Repeat once.\n")
+    bodies = _bodies(rec)
+    assert [b["count"] for b in bodies if b.get("action") == "repeat"] == ["1", "1"]
+    assert {"action": "add_reagent_to_plate", "reagent": "blocking buffer", "plate": "plate", "volume": "200μL"} in bodies
+    # "repeat if necessary" is a branch, not a pass
+    kinds = _kinds(_bodies(record("1. Rinse with PBS.\n2. Repeat if necessary.\n")))
+    assert "repeat" not in kinds
+
+
+def test_a_volume_containing_an_amount_draws_the_liquid_named_after_it():
+    bodies = _bodies(record("1. Add 2-4 µl containing 5-50 ng of the plasmid to the thawed cells."))
+    assert {"action": "aspirate", "object": "plasmid", "amount": "2-4μL"} in bodies
