@@ -108,6 +108,7 @@ def normalise(text: str) -> str:
     text = text.replace("\\times", "×").replace("\\", "")
     text = re.sub(r"\((\d[\d.\s]*[×x*]\s*10\^?\d+)\)", r"\1", text)  # "(5 × 10^5) cells/mL"
     text = re.sub(r"(?<=\d),(?=\d{3}\b)", "", text)  # "1,000 rpm" -> "1000 rpm"
+    text = re.sub(r"(?<=\d) +%", "%", text)  # "75 % ethanol" names the liquid as "75% ethanol" does
     # rule number_word_duration: "for three days" is "for 3 days"
     text = _NUMBER_WORD_TIME.sub(lambda m: str(_NUMBER_WORDS[m.group(1).lower()]) + " ", text)
     text = expand_shorthand(text)

@@ -394,17 +394,31 @@ def _words_occur(words: Iterable[str], text: str) -> bool:
     return all(lx.compiled(rf"\b{re.escape(w[:5])}", re.I).search(text) for w in words)
 
 
+_CONTENT_IN = re.compile(r"^(supernatant|flow-?through|filtrate|eluate|lysate|suspension|cell suspension)\s+in\s+(.+)$", re.I)
+_NEAR = 48  # characters: a few words before a noun (and fewer after it) qualify it
+
+
 def _head_named(written: str, text: str) -> bool:
     """Does the text name this thing: its head noun (the last word, singular or plural), and every
     other word of the name somewhere (a planner's "culture medium to prepare a concentration
     gradient" is not named by a text that says only "gradient")?"""
+    if (inside := _CONTENT_IN.match(written)) is not None:
+        # "supernatant in 1.5 mL tube": the content and its container, each named where the text names it
+        return _head_named(inside.group(1), text) and _head_named(inside.group(2), text)
     words = [w for w in _WORD.findall(written) if w.lower() not in _STOP]
     if not words:  # a short code name ("PE", "P1", "EB"): the text writes it as it is
         name = written.strip()
         return bool(_CODE_NAME.fullmatch(name)) and re.search(rf"(?<![\w-]){re.escape(name)}(?![\w-])", text) is not None
-    if _find_words(words[-1], text, [(0, len(text))]) is None:
+    head = words[-1]
+    stem = re.escape(head[:-1] if head.lower().endswith("s") and len(head) > 4 else head)
+    heads = list(lx.compiled(r"\b" + stem + r"(?:s|es)?\b", re.I).finditer(text))
+    if not heads:
         return False
-    return _words_occur(words[:-1], text)
+    if not words[:-1]:
+        return True
+    # the other words qualify that noun where the text names it ("centrifuge tube" is not named by a text
+    # that says "centrifuge for 5 min" and, elsewhere, "the tube"): they stand near one mention of it
+    return any(_words_occur(words[:-1], text[max(0, m.start() - _NEAR):m.end() + _NEAR // 2]) for m in heads)
 
 
 def _unnamed(body: Mapping[str, Any], key: str, text: str, sentence: str = "") -> str | None:
@@ -425,8 +439,8 @@ def _unnamed(body: Mapping[str, Any], key: str, text: str, sentence: str = "") -
         return written
     head = written.lower().split()[-1].rstrip("s") if written.split() else ""
     same_head = [name for _at, name in lx.containers(sentence) if name.lower().split()[-1].rstrip("s") == head]
-    if head and len(same_head) == 1:
-        return same_head[0]
+    if head and len(same_head) == 1 and same_head[0] not in {str(v) for k, v in body.items() if k != key}:
+        return same_head[0]  # (never the item's other container: a transfer from a tube into itself)
     return _unnamed_role(body, key)
 
 

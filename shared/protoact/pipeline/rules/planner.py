@@ -263,6 +263,9 @@ class Planner:
         return tube
 
     def centrifuge(self, op: Centrifuge, next_op: Op | None) -> None:
+        spun = lx.first_container(op.clause.text)
+        if spun and _SPUN_AS_IT_IS.search(spun):
+            self.set_vessel(spun)  # "spin the 1.5 mL tube": the run takes the tube it names
         tube = self.ensure_in_centrifuge_tube()
         force, speed, time = op.force, op.speed, op.time
         if not (force or speed) and self.world.last_spin and lx.REFERS_BACK.search(op.clause.low):

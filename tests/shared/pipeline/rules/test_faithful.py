@@ -1258,3 +1258,14 @@ def test_repeat_step_and_repeat_once_ask_for_one_more_pass_and_a_per_well_volume
 def test_a_volume_containing_an_amount_draws_the_liquid_named_after_it():
     bodies = _bodies(record("1. Add 2-4 µl containing 5-50 ng of the plasmid to the thawed cells."))
     assert {"action": "aspirate", "object": "plasmid", "amount": "2-4μL"} in bodies
+
+
+def test_a_name_is_the_texts_only_where_its_words_qualify_that_noun_there():
+    # "centrifuge" (the verb) and, elsewhere, "tube" do not name a "centrifuge tube"
+    bodies = _bodies(record("1. Centrifuge the cells for 5 min at 300 x g.\n2. Transfer the supernatant to a new tube.\n"))
+    assert [b["object"] for b in bodies if b.get("action") == "put_into_centrifuge"] == ["unnamed container"]
+    assert [b["target"] for b in bodies if b.get("action") == "transfer_liquid"] == ["new tube"]
+    # the supernatant of a named tube keeps both names
+    bodies = _bodies(record("1. Spin the 1.5 ml tube for 1 min at 10,000 x g.\n2. Transfer the supernatant to a clean tube.\n"))
+    moved = next(b for b in bodies if b.get("action") == "transfer_liquid")
+    assert (moved["source"], moved["target"]) == ("supernatant in 1.5 ml tube", "clean tube")
