@@ -8,7 +8,8 @@ for `--conventions none` and `biop2e`, with and without retrieval from the bundl
     PROTOACT_DATA_ROOT=../shared .venv/bin/python benchmarks/snapshot_records.py write /tmp/before
     PROTOACT_DATA_ROOT=../shared .venv/bin/python benchmarks/snapshot_records.py compare /tmp/before /tmp/after
 
-`write --jobs N` parses with N worker processes (`protoact parse --batch --jobs N`).
+`write --with-train` also writes the wlp/train protocols (the rules are tuned there, so it covers the
+most rules). `write --jobs N` parses with N worker processes (`protoact parse --batch --jobs N`).
 """
 
 from __future__ import annotations
@@ -22,18 +23,21 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 
 
-def folders(data_root: Path) -> list[tuple[str, Path]]:
-    return [("biop2e-dev", data_root / "biop2e" / "dev"), ("biop2e-kb", data_root / "biop2e" / "kb"),
-            ("wlp-dev", data_root / "wlp" / "dev")]
+def folders(data_root: Path, with_train: bool = False) -> list[tuple[str, Path]]:
+    found = [("biop2e-dev", data_root / "biop2e" / "dev"), ("biop2e-kb", data_root / "biop2e" / "kb"),
+             ("wlp-dev", data_root / "wlp" / "dev")]
+    if with_train:
+        found.append(("wlp-train", data_root / "wlp" / "train"))
+    return found
 
 
-def write(out: Path, data_root: Path, jobs: int = 1) -> None:
+def write(out: Path, data_root: Path, jobs: int = 1, with_train: bool = False) -> None:
     from protoact.cli.batch import run_batch
 
     started = time.perf_counter()
     for conventions in ("none", "biop2e"):
         for no_rag in (True, False):
-            for label, folder in folders(data_root):
+            for label, folder in folders(data_root, with_train):
                 if not folder.is_dir():
                     sys.exit(f"{folder}: not found (set PROTOACT_DATA_ROOT)")
                 dest = out / f"{conventions}-{'norag' if no_rag else 'rag'}" / label
@@ -62,13 +66,15 @@ def main() -> None:
     w = sub.add_parser("write")
     w.add_argument("out", type=Path)
     w.add_argument("--jobs", type=int, default=1, help="worker processes per batch (the outputs must not change)")
+    w.add_argument("--with-train", action="store_true",
+                   help="also the wlp/train protocols (the rules are tuned there; the widest coverage)")
     w.add_argument("--data-root", type=Path, default=Path(os.environ.get("PROTOACT_DATA_ROOT", REPO.parent / "shared")))
     c = sub.add_parser("compare")
     c.add_argument("a", type=Path)
     c.add_argument("b", type=Path)
     args = ap.parse_args()
     if args.cmd == "write":
-        write(args.out, args.data_root, args.jobs)
+        write(args.out, args.data_root, args.jobs, args.with_train)
     else:
         sys.exit(compare(args.a, args.b))
 
