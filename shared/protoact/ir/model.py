@@ -51,8 +51,8 @@ class IntermediateParse:
             subs = []
             for sub in block.subtasks:
                 n += 1
-                subs.append(replace(sub, number=n))
-            blocks.append(replace(block, subtasks=tuple(subs)))
+                subs.append(sub if sub.number == n else replace(sub, number=n))  # frozen: an unchanged one is kept
+            blocks.append(block if all(a is b for a, b in zip(subs, block.subtasks)) else replace(block, subtasks=tuple(subs)))
         return replace(self, blocks=tuple(blocks))
 
     @property

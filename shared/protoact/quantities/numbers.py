@@ -47,22 +47,27 @@ class Number:
     thousands_ambiguous: bool = False  # "1.500": a decimal point or a thousands dot?
 
 
+_SPACE_SEP = re.compile(r"[ \u00a0]")
+_THIN_SPACE = re.compile(r"[\u2009\u202f]")
+_THOUSANDS_DOT = re.compile(r"\d{1,3}\.\d{3}")
+
+
 def _to_float(m: re.Match[str]) -> tuple[float, bool]:
     if m.group("int"):
         return float(m.group("int").replace(",", "")), False
     if m.group("space"):
-        groups = re.split(r"[ \u00a0]", m.group("space"))
+        groups = _SPACE_SEP.split(m.group("space"))
         # "12 000" cannot be two numbers; "12 500" could be ("2 100 µL aliquots"): say so
         return float("".join(groups)), not all(g.startswith("0") for g in groups[1:])
     if m.group("thin"):
-        return float(re.sub(r"[\u2009\u202f]", "", m.group("thin"))), False
+        return float(_THIN_SPACE.sub("", m.group("thin"))), False
     if m.group("frac"):
         top, bottom = m.group("frac").split("/")
         return (float(top) / float(bottom) if float(bottom) else float(top)), False
     if m.group("dcomma"):
         return float(m.group("dcomma").replace(",", ".")), False
     text = m.group("dec")
-    return float(text), bool(re.fullmatch(r"\d{1,3}\.\d{3}", text))
+    return float(text), bool(_THOUSANDS_DOT.fullmatch(text))
 
 
 def read_number(text: str, pos: int) -> Number | None:

@@ -214,7 +214,15 @@ _NUMBER_START = re.compile(r"(?<![A-Za-z0-9_.,/^])(?:\d|\.\d|[½¼¾⅓⅔])")
 _GLUED_START = re.compile(r"(?:[A-Za-z]{3}[a-z]|[°℃%]|°C|[a-z]C)(?=\d)")
 
 
+# every start of a number (and every ratio, day and pH) needs a digit or a fraction sign: a text with none
+# has none, and its whole-text scans are skipped (a sentence with no number is a third of those read)
+_DIGIT_OR_FRACTION = re.compile(r"[\d½¼¾⅓⅔]")
+_DIGIT = re.compile(r"\d")
+
+
 def _scan_numbers(text: str) -> Iterable[Quantity]:
+    if _DIGIT_OR_FRACTION.search(text) is None:
+        return
     pos = 0
     glued = {m.end() for m in _GLUED_START.finditer(text)}
     after_comma = {m.end() for m in _COMMA_AFTER_WORD.finditer(text)}  # "10,000 rpm,20 min"
@@ -329,7 +337,7 @@ def _read_at(text: str, start: int) -> Quantity | None:
     if kind is Kind.TEMPERATURE:
         angle = _ANGLE_CONTEXT.search(_sentence_of(text, start))
         # "rotate at 4 degrees overnight": a rotator held at a temperature ("tilt at 45°" stays an angle)
-        held = angle and angle.group(0).lower().startswith(("rotat", "turn")) and re.search(r"(?:\bat|@)\s*$", text[max(0, start - 4):start], re.I)
+        held = angle and angle.group(0).lower().startswith(("rotat", "turn")) and _AT_BEFORE.search(text[max(0, start - 4):start])
         if written in ("°", "º", "˚", "degrees", "degree", "deg") and angle and not held:
             return None
         if written == "C" and unit_at[0] > number.end + 1:
@@ -358,6 +366,9 @@ def _read_at(text: str, start: int) -> Quantity | None:
                     per=per, exponent=exponent, attributive=attributive, ambiguous=ambiguous)
 
 
+_AT_BEFORE = re.compile(r"(?:\bat|@)\s*$", re.I)
+_TIMED_BEFORE = re.compile(r"centrifug|spin|incubat|\bfor\b|wait", re.I)
+_OF_AFTER = re.compile(r"\s+of\b")
 # the number of a product name ("RPMI 1640", "DMEM F12"): never the low end of a range
 _NAME_BEFORE = re.compile(r"\b[A-Z][A-Z0-9]+[ \u00a0-]$")
 CANONICAL_DENOMINATORS = {"ml": "mL", "µL": "μL", "µl": "μL", "μl": "μL", "uL": "μL", "ul": "μL", "l": "L"}
@@ -420,7 +431,7 @@ def _match_unit(text: str, pos: int) -> tuple[Span, tuple[UnitSpelling, str] | N
 def _unitless(text: str, start: int, number: Number, negative: bool) -> Quantity | None:
     end = number.end
     # minutes written with a prime: "spin 5'" (but not "the 5' end" of a strand)
-    timed = re.search(r"centrifug|spin|incubat|\bfor\b|wait", text[max(0, start - 40):start], re.I)
+    timed = _TIMED_BEFORE.search(text[max(0, start - 40):start])
     if (end < len(text) and text[end] in "'′" and not _PRIME_CONTEXT.match(text, end + 1)
             and (number.value not in (3.0, 5.0) or timed) and number.value > 0):
         return Quantity(Kind.DURATION, number.value, "min", (start, end + 1), text[start:end + 1])
@@ -438,7 +449,7 @@ def _unitless(text: str, start: int, number: Number, negative: bool) -> Quantity
 def _mass_or_force(text: str, start: int, end: int, value: float) -> tuple[Kind, str | None]:
     """A bare "g" after a number: grams of something, or a centrifugal force?"""
     after = text[end:end + 5]
-    if re.match(r"\s+of\b", after):
+    if _OF_AFTER.match(after):
         return Kind.MASS, None
     if _CENTRIFUGE_CONTEXT.search(_sentence_of(text, start)):
         return Kind.FORCE, None
@@ -554,6 +565,8 @@ _PH = re.compile(r"\bpH\s?(?:=|of|at)?\s?(?P<v>\d{1,2}(?:\.\d{1,2})?)(?![\d])")
 
 
 def _scan_prefixed(text: str) -> Iterable[Quantity]:
+    if _DIGIT.search(text) is None:
+        return
     for m in _RATIO.finditer(text):
         a, b = float(m.group("a")), float(m.group("b").replace(",", ""))
         if a <= 0 or b < a:

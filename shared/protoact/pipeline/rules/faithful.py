@@ -121,6 +121,7 @@ _FAMILY = {Kind.VOLUME: "volume", Kind.SIZE: "volume", Kind.MASS: "g", Kind.FORC
 _RANGED = frozenset({Kind.VOLUME, Kind.TEMPERATURE, Kind.FORCE, Kind.SPEED, Kind.DURATION})
 
 
+@lru_cache(maxsize=32768)  # pure; asked for every quantity of a sentence against every value of its items
 def same_quantity(q: Quantity, written: str) -> bool:
     """Does quantity `q` (read off the text) state the value `written` (a program value)?"""
     w = _one(written)

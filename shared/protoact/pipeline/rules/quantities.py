@@ -64,7 +64,7 @@ def alternative_start(text: str) -> int | None:
     setting of the same kind is stated. Values on both sides are never combined into one operation;
     the first alternative is the one read. None when the text offers no such choice ("15 or 50 mL":
     the first number borrows its unit and states nothing alone)."""
-    if not re.search(r"\bor\b", text, re.I):  # (also "(or on ice for 30 min)")
+    if not _OR.search(text):  # (also "(or on ice for 30 min)")
         return None
     for m in _OR.finditer(text):
         if _stated_kinds(text[:m.start()]) & _stated_kinds(text[m.end():]):
