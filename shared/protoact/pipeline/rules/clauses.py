@@ -10,6 +10,7 @@ import unicodedata
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 
+from protoact.nlp.guarded import guarded
 from protoact.nlp.verbs import alternation, coordinated_verbs, run_on_verbs
 from protoact.pipeline.rules import quantities as q
 
@@ -271,6 +272,16 @@ def expand_shorthand(text: str) -> str:
 
 _NUMBER_WORDS = {w: i for i, w in enumerate(["zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten", "eleven", "twelve"])}
 _NUMBER_WORD_TIME = re.compile(r"\b(" + "|".join(list(_NUMBER_WORDS)[1:]) + r")\s+(?=(?:h|hours?|days?|min|minutes?|weeks?|seconds?)\b)", re.I)
+
+# Speed only: the whole-text rewrites above scan just the texts that hold a literal each match must
+# contain (worked out from the pattern itself by protoact.nlp.guarded); every result is the pattern's own.
+_SHORTHAND = tuple((guarded(p), r) for p, r in _SHORTHAND)
+(_ABBREV_RE, _ABSORBANCE, _PER_WELL, _PLUS_SUPPLEMENT, _NUMBER_WORD_VOLUME, _VOLUME_NO_OF, _NUMBER_WORD_TIME,
+ _SLASH_SETTINGS, _ARROW, _NEXT_DAY, _TIMES_SUFFIX, _EACH_AMOUNT, _GLOSS, _PLATE_VERB, _PER_VESSELS, _DROPWISE,
+ _BACK_INTO, _ALIAS) = map(guarded, (
+    _ABBREV_RE, _ABSORBANCE, _PER_WELL, _PLUS_SUPPLEMENT, _NUMBER_WORD_VOLUME, _VOLUME_NO_OF, _NUMBER_WORD_TIME,
+    _SLASH_SETTINGS, _ARROW, _NEXT_DAY, _TIMES_SUFFIX, _EACH_AMOUNT, _GLOSS, _PLATE_VERB, _PER_VESSELS, _DROPWISE,
+    _BACK_INTO, _ALIAS))
 
 
 # ----------------------------------------------------------------- round 7: layout of bench notes

@@ -16,6 +16,7 @@ from functools import lru_cache
 from typing import ClassVar
 
 from protoact import conventions as _conv
+from protoact.nlp.guarded import guarded
 from protoact.pipeline.rules import lexicon as lx
 from protoact.pipeline.rules import quantities as q
 from protoact.pipeline.rules.clauses import Clause, is_known_verb, is_state_condition, make_clause, means_text
@@ -292,7 +293,9 @@ def _source(c: Clause) -> str | None:
     return lx.container_after(c.text, ("from", "in", "of"))
 
 
-_rx = lru_cache(maxsize=None)(re.compile)  # cheaper per call than re.search's own cache lookup
+_rx = lru_cache(maxsize=None)(lambda pattern, flags=0: guarded(re.compile(pattern, flags)))
+# cheaper per call than re.search's own cache lookup; guarded: a clause without the literals a match needs
+# is not scanned (protoact.nlp.guarded; the same answers)
 
 
 def _has(c: Clause, pattern: str) -> bool:
