@@ -6,8 +6,9 @@ match of a pattern contains certain literal characters (the "/" of "w/o", the "-
 without any of them has no match, and `str.__contains__` says so far faster than the regex engine.
 
 `guarded(pattern)` works those literals out from the pattern itself (its parse tree, so they follow any
-change to the pattern) and wraps it: `sub`, `subn`, `search`, `match`, `fullmatch`, `finditer` and
-`findall` answer "no match" at once for a text lacking them, and ask the pattern otherwise. Under
+change to the pattern) and wraps it: `sub`, `subn`, and `search`, `finditer`, `findall` over a whole
+text answer "no match" at once for a text lacking them, and ask the pattern otherwise (`match`,
+`fullmatch` and scans of a window always ask it). Under
 IGNORECASE a literal is looked up in `text.lower()` and never holds "i" or "s" (Python's `re` also
 matches them to the dotless i and the long s, which `str.lower` leaves alone); a pattern with no usable
 literal is asked every time. The guard is a necessary condition only, so every answer is the pattern's.
@@ -119,20 +120,23 @@ class Guarded:
     def subn(self, repl: str | Callable[[re.Match[str]], str], text: str, count: int = 0) -> tuple[str, int]:
         return self.pattern.subn(repl, text, count) if self.may_match(text) else (text, 0)
 
+    # A scan of a window (pos, endpos) of a long text, and an anchored match, cost less than the test of
+    # the whole text for the literals: those are asked of the pattern directly.
+
     def search(self, text: str, *args: int) -> re.Match[str] | None:
-        return self.pattern.search(text, *args) if self.may_match(text) else None
+        return self.pattern.search(text, *args) if args or self.may_match(text) else None
 
     def match(self, text: str, *args: int) -> re.Match[str] | None:
-        return self.pattern.match(text, *args) if self.may_match(text) else None
+        return self.pattern.match(text, *args)
 
     def fullmatch(self, text: str, *args: int) -> re.Match[str] | None:
-        return self.pattern.fullmatch(text, *args) if self.may_match(text) else None
+        return self.pattern.fullmatch(text, *args)
 
     def finditer(self, text: str, *args: int) -> Iterator[re.Match[str]]:
-        return self.pattern.finditer(text, *args) if self.may_match(text) else iter(())
+        return self.pattern.finditer(text, *args) if args or self.may_match(text) else iter(())
 
     def findall(self, text: str, *args: int) -> list[Any]:
-        return self.pattern.findall(text, *args) if self.may_match(text) else []
+        return self.pattern.findall(text, *args) if args or self.may_match(text) else []
 
     def __getattr__(self, name: str) -> Any:  # split, groupindex, flags, ...: the pattern's own
         return getattr(self.pattern, name)

@@ -5,7 +5,7 @@ Linear in the length of the text: every pass is a regular-expression scan or a s
 
 from __future__ import annotations
 
-import re
+from protoact.nlp import fastre as re  # re, with its module-level calls cached and guarded (same answers)
 import unicodedata
 from dataclasses import dataclass, field, replace
 from functools import cached_property

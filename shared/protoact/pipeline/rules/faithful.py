@@ -27,7 +27,7 @@ records, the final audit and the safety hook.
 
 from __future__ import annotations
 
-import re
+from protoact.nlp import fastre as re  # re, with its module-level calls cached and guarded (same answers)
 from bisect import bisect_left
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import replace

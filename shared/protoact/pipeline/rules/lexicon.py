@@ -6,7 +6,8 @@ nothing is specific to a BioP2E protocol.
 
 from __future__ import annotations
 
-import re
+from protoact.nlp import fastre as re  # re, with its module-level calls cached and guarded (same answers)
+from protoact.nlp.guarded import guarded
 from collections.abc import Callable
 from functools import lru_cache, wraps
 
@@ -46,7 +47,7 @@ TISSUE_RE = re.compile(r"\b(?:" + "|".join(TISSUE_WORDS) + r")\b")
 LIQUID_RE = re.compile(r"\b(?:" + "|".join(re.escape(w) for w in LIQUID_WORDS) + r")\b")
 # patterns built from words at run time (a device's name, a name's head noun): compiled once each,
 # since they outnumber re's own cache of compiled patterns and were recompiled on every call
-compiled = lru_cache(maxsize=8192)(re.compile)
+compiled = lru_cache(maxsize=8192)(lambda pattern, flags=0: guarded(re.compile(pattern, flags)))
 
 _STOP = frozenset(["a", "an", "the", "this", "that", "these", "those", "its", "their", "it", "them", "his", "her", "our", "your", "my", "into", "to", "from", "of", "in", "on", "onto", "at", "by", "for", "as", "with", "without", "containing", "contain", "contains", "and", "or", "but", "then", "is", "are", "was", "were", "be", "been", "being", "has", "have", "had", "each", "all", "every", "any", "some", "both", "either", "until", "till", "after", "before", "while", "when", "where", "which", "who", "whom", "whose", "than", "so", "such", "also", "transfer", "transferred", "place", "placed", "move", "moved", "remove", "removed", "put", "seed", "seeded", "add", "added", "dispense", "dispensed", "aspirate", "aspirated", "shake", "swirl", "observe", "install", "installed", "use", "using", "used", "take", "taken", "return", "returned", "set", "start", "collect", "collected", "resuspend", "resuspended", "wash", "washed", "rinse", "rinsed", "fill", "filled", "pour", "poured", "mix", "mixed", "keep", "culture", "cultured", "incubate", "incubated", "inside", "under", "over", "above", "below", "back", "steadily", "securely", "gently", "slowly", "same", "original", "existing", "current", "remaining", "empty", "clean"])
 _KEEP_BEFORE_HEAD = frozenset({"culture", "empty", "new", "clean"})

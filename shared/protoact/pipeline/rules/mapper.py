@@ -10,7 +10,8 @@ across subtasks (trypan-blue counting and mesh filtration collapse into one coar
 
 from __future__ import annotations
 
-import re
+from protoact.nlp import fastre as re  # re, with its module-level calls cached and guarded (same answers)
+from protoact.nlp.guarded import guarded
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -104,7 +105,7 @@ def _amount(sub: Sub) -> str:
     return q.find_volume(sub.text) or DEFAULT_VOLUME
 
 
-_rx = lru_cache(maxsize=None)(re.compile)  # cheaper per call than re.search's own cache lookup
+_rx = lru_cache(maxsize=None)(lambda pattern, flags=0: guarded(re.compile(pattern, flags)))  # cheaper per call than re.search's own cache lookup
 
 
 def _has(sub: Sub, *patterns: str) -> bool:

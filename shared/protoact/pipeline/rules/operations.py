@@ -9,7 +9,7 @@ one `culture`). Operations are plain data for the planner, which applies the con
 from __future__ import annotations
 
 import dataclasses
-import re
+from protoact.nlp import fastre as re  # re, with its module-level calls cached and guarded (same answers)
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache

@@ -6,7 +6,7 @@ to the intended primitive. Templates are plain functions: one per minimal physic
 
 from __future__ import annotations
 
-import re
+from protoact.nlp import fastre as re  # re, with its module-level calls cached and guarded (same answers)
 
 
 def _the(name: str) -> str:

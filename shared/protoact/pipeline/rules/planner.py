@@ -20,7 +20,7 @@ introduced) and applies the BioP2E annotation conventions. Each operation class 
 
 from __future__ import annotations
 
-import re
+from protoact.nlp import fastre as re  # re, with its module-level calls cached and guarded (same answers)
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal, TypeVar
