@@ -15,7 +15,7 @@ from functools import lru_cache
 from re import *  # noqa: F403 - the rest of `re`, unchanged
 from typing import Any
 
-from protoact.nlp.guarded import Guarded
+from protoact.nlp.guarded import Guarded, guarded
 
 __all__ = list(_re.__all__)
 
@@ -23,7 +23,9 @@ __all__ = list(_re.__all__)
 @lru_cache(maxsize=4096)
 def _pattern(pattern: str, flags: int) -> Guarded | _re.Pattern[str]:
     compiled = _re.compile(pattern, flags)
-    return Guarded(compiled) if isinstance(pattern, str) else compiled
+    if not isinstance(pattern, str):
+        return compiled
+    return guarded(compiled)
 
 
 def _get(pattern: Any, flags: int) -> Any:

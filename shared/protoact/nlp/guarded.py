@@ -8,10 +8,10 @@ without any of them has no match, and `str.__contains__` says so far faster than
 `guarded(pattern)` works those literals out from the pattern itself (its parse tree, so they follow any
 change to the pattern) and wraps it: `sub`, `subn`, and `search`, `finditer`, `findall` over a whole
 text answer "no match" at once for a text lacking them, and ask the pattern otherwise (`match`,
-`fullmatch` and scans of a window always ask it). Under
-IGNORECASE a literal is looked up in `text.lower()` and never holds "i" or "s" (Python's `re` also
-matches them to the dotless i and the long s, which `str.lower` leaves alone); a pattern with no usable
-literal is asked every time. The guard is a necessary condition only, so every answer is the pattern's.
+`fullmatch` and scans of a window always ask it). Under IGNORECASE a literal is looked up in
+`text.lower()` and never holds "i" or "s" (Python's `re` also matches them to the dotless i and the long
+s, which `str.lower` leaves alone). A pattern with no usable literal, or needing one of more than
+MAX_LITERALS, is asked every time. The guard is a necessary condition only: every answer is the pattern's.
 """
 
 from __future__ import annotations
@@ -91,27 +91,35 @@ def needed_literals(pattern: re.Pattern[str]) -> _Need | None:
     return _needs(parsed, bool(pattern.flags & re.IGNORECASE))
 
 
+# more literals than this and the test costs about what the scan it would spare costs: no guard
+MAX_LITERALS = 3
+
+
 class Guarded:
     """A compiled pattern behind a test for its literals (see the module docstring)."""
 
-    __slots__ = ("pattern", "_plain", "_folded")
+    __slots__ = ("pattern", "_plain", "_folded", "guards")
 
     def __init__(self, pattern: re.Pattern[str]) -> None:
         self.pattern = pattern
-        need = needed_literals(pattern) or ()
-        self._plain = tuple(lit for lit, folded in need if not folded)
-        self._folded = tuple(lit for lit, folded in need if folded)
-        if not need:
-            self._plain = self._folded = None  # type: ignore[assignment]
+        need = needed_literals(pattern)
+        if need is None or len(need) > MAX_LITERALS:
+            need = ()
+        self._plain = tuple(lit for lit, folded in need if not folded)  # looked up in the text
+        self._folded = tuple(lit for lit, folded in need if folded)  # looked up in text.lower()
+        self.guards = bool(need)
 
     def may_match(self, text: str) -> bool:
-        if self._plain is None:
+        if not (self._plain or self._folded):
             return True
-        if any(lit in text for lit in self._plain):
-            return True
+        for lit in self._plain:
+            if lit in text:
+                return True
         if self._folded:
             low = text.lower()
-            return any(lit in low for lit in self._folded)
+            for lit in self._folded:
+                if lit in low:
+                    return True
         return False
 
     def sub(self, repl: str | Callable[[re.Match[str]], str], text: str, count: int = 0) -> str:
@@ -145,5 +153,7 @@ class Guarded:
         return f"guarded({self.pattern!r})"
 
 
-def guarded(pattern: re.Pattern[str]) -> Guarded:
-    return Guarded(pattern)
+def guarded(pattern: re.Pattern[str]) -> Guarded | re.Pattern[str]:
+    """`pattern` behind the test for its literals; `pattern` itself when it has none to test for."""
+    wrapped = Guarded(pattern)
+    return wrapped if wrapped.guards else pattern

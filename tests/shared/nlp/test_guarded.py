@@ -36,7 +36,7 @@ PATTERNS = [
 
 @pytest.mark.parametrize("pattern", PATTERNS, ids=lambda p: p.pattern)
 def test_guarded_pattern_answers_as_the_pattern(pattern: re.Pattern[str]) -> None:
-    g = guarded(pattern)
+    g = guarded(pattern)  # the pattern itself where it has no literal to test for
     for text in SENTENCES:
         assert g.sub("#", text) == pattern.sub("#", text)
         assert [m.span() for m in g.finditer(text)] == [m.span() for m in pattern.finditer(text)]
