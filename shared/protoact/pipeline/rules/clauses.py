@@ -505,7 +505,7 @@ def is_state_condition(text: str) -> bool:
     return bool(_STATE_SUBJECT.search(text) or _STATE_VERB.search(text)) and not re.search(r"\b(?:cultured|incubat\w*|frozen|freezing|thaw\w*)\b.*\bfor\b", text, re.I)
 
 
-# rule numbered_label: "Wash #2: Incubate for 30 s", "Day 3: Replace the medium", "Treatment B: ...": a label that
+# rule numbered_label: "Wash #2: leave 1 min on the bench", "Day 3: Replace the medium", "Treatment B: ...": a label that
 # numbers a repeated part names it; the instruction after the colon is what is done (the label is no wash of its own)
 _NUMBERED_LABEL = re.compile(r"^(?!(?:Repeat|See|Go|Return|Proceed|Continue|Refer|Perform|Follow)\b)(?:[A-Z][A-Za-z-]*\s*){1,2}(?:#\s*\d+[a-z]?|\d+[a-z]?|[A-Z])\s*[:：]\s*(?=[A-Z])")
 

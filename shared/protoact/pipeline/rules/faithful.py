@@ -396,6 +396,7 @@ def _words_occur(words: Iterable[str], text: str) -> bool:
 
 
 _CONTENT_IN = re.compile(r"^(supernatant|flow-?through|filtrate|eluate|lysate|suspension|cell suspension)\s+in\s+(.+)$", re.I)
+_CONTAINER_WORDS = frozenset(w for h in lx.CONTAINER_HEADS for w in [h.split()[-1]])
 _NEAR = 48  # characters: a few words before a noun (and fewer after it) qualify it
 
 
@@ -411,6 +412,11 @@ def _head_named(written: str, text: str) -> bool:
         name = written.strip()
         return bool(_CODE_NAME.fullmatch(name)) and re.search(rf"(?<![\w-]){re.escape(name)}(?![\w-])", text) is not None
     head = words[-1]
+    if len(words) > 1 and head.lower() in _CONTAINER_WORDS:
+        # a container is named by a container phrase of the text that has all its words ("centrifuge the
+        # tube" names a tube, not a "centrifuge tube")
+        wanted = {w.lower()[:5] for w in words}
+        return any(wanted <= {w.lower()[:5] for w in _WORD.findall(phrase)} for _at, phrase in lx.containers(text))
     stem = re.escape(head[:-1] if head.lower().endswith("s") and len(head) > 4 else head)
     heads = list(lx.compiled(r"\b" + stem + r"(?:s|es)?\b", re.I).finditer(text))
     if not heads:
@@ -641,7 +647,7 @@ def _operates(device: str, sentence: str) -> bool:
 @lru_cache(maxsize=4096)  # one sentence is read for each of its subtasks
 def _expanded(sentence: str) -> str:
     """The sentence as the clause reader saw it: bench shorthand expanded, and without its numbered label
-    ("Wash #2: incubate for 30 s" states no wash)."""
+    ("Wash #2: leave 1 min on the bench" states no wash)."""
     return expand_shorthand(strip_numbered_label(_MARK.sub("", sentence, count=1)))
 
 _REMOVALS = frozenset({"discard_supernatant", "discard_medium", "transfer_liquid", "filter_cell_suspension", "cell_storage"})

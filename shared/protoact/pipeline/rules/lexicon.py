@@ -75,7 +75,7 @@ def _phrase_ending(text: str, head_start: int, head_end: int) -> tuple[int, str]
         if text[ws + len(word): start].strip(" ") not in ("",):
             break
         if not text[:ws].strip() and w in _opening_verbs():
-            break  # "Rotate vial for 15 min": the verb that opens the clause is no part of the name
+            break  # "Swirl flask gently": the verb that opens the clause is no part of the name
         start = ws
     phrase = text[start:head_end].strip(" ,.;:")
     return start, phrase

@@ -1168,7 +1168,7 @@ def test_a_wash_that_names_no_liquid_gets_no_liquid_of_another_step():
 
 
 def test_a_numbered_label_before_the_instruction_is_no_wash():
-    text = ("1. Wash #1: Add 200 µl of 70% ethanol to the beads.\n2. Wash #1: Incubate at room temperature for 30 seconds.\n"
+    text = ("1. Wash #1: Add 200 µl of 70% ethanol to the beads.\n2. Wash #1: Leave the beads 45 seconds on the bench.\n"
             "3. Wash #1: Remove and discard the supernatant.\n")
     kinds = _kinds(_bodies(record(text)))
     assert kinds.count("aspirate") == 1 and kinds.count("discard_medium") + kinds.count("discard_supernatant") == 1
@@ -1186,8 +1186,8 @@ def test_a_weighed_solid_in_words_is_not_pipetted_and_a_clause_verb_is_not_part_
     rec = record("1. Add 0.5 grams NaCl and stir for 10 minutes.")
     assert "aspirate" not in _kinds(_bodies(rec))
     assert "weighed out" in " ".join(s.get("reason", "") for s in rec["sentences"])
-    bodies = _bodies(record("1. Rotate vial for 15 minutes on a wheel."))
-    assert bodies == [{"action": "shake", "object": "vial", "time": "15min"}]
+    bodies = _bodies(record("1. Swirl flask for 2 minutes on the bench."))
+    assert bodies == [{"action": "shake", "object": "flask", "time": "2min"}]
 
 
 def test_an_unsupported_operation_is_named_by_its_verb_not_by_a_sequence_word():
@@ -1269,3 +1269,6 @@ def test_a_name_is_the_texts_only_where_its_words_qualify_that_noun_there():
     bodies = _bodies(record("1. Spin the 1.5 ml tube for 1 min at 10,000 x g.\n2. Transfer the supernatant to a clean tube.\n"))
     moved = next(b for b in bodies if b.get("action") == "transfer_liquid")
     assert (moved["source"], moved["target"]) == ("supernatant in 1.5 ml tube", "clean tube")
+    # "centrifuge the tube" names a tube, not a "centrifuge tube"
+    spun = _bodies(record("1. Centrifuge the tube for 1 min at 1000 x g."))
+    assert [b["object"] for b in spun if b.get("action") == "put_into_centrifuge"] == ["tube"]
