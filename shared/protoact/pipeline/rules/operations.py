@@ -1330,7 +1330,7 @@ _NOUN_STARTED_RULES = {"count": _HANDLING_VERBS, "measure": _HANDLING_VERBS, "ob
 # the rules a noun in brackets does not start, each with the verbs that make the noun its instrument
 _ASIDE_NOUN_RULES = {
     "observe": frozenset({"check", "observe", "examine", "inspect", "look", "view", "monitor", "verify", "confirm", "assess",
-                          "image", "visualise", "visualize", "score", "evaluate", "inspect"}),
+                          "image", "visualise", "visualize", "score", "evaluate"}),
     "count": frozenset({"count", "determine", "calculate", "estimate", "quantify", "enumerate", "assess"}),
     "measure": frozenset({"read", "measure", "record", "determine", "quantify", "scan", "detect", "assess", "monitor"}),
 }

@@ -75,9 +75,9 @@ DEFAULT_MEDIUM = _conv.value("default_medium")
 DEFAULT_WASH_LIQUID = _conv.value("default_wash_liquid")
 # containers a centrifuge takes as they are: a run of one needs no move into a centrifuge tube first
 _SPUN_AS_IT_IS = re.compile(r"\b(?:(?:micro)?centrifuge\s+tubes?|(?:micro)?tubes?|columns?|conicals?|eppendorfs?|falcons?)\b", re.I)
-# a sentence that points back at an earlier liquid: "wash again", "wash twice more", "with the same buffer"
-_REFERS_BACK = re.compile(r"\b(?:again|same|as (?:before|above|previously)|once more|another|repeat\w*|additional|"
-                          r"further|(?:two|three|\d+) more times|more times|twice more|second|third)\b", re.I)
+# besides lx.REFERS_BACK ("wash again", "as before"), words that make a wash one more of those before it:
+# "wash twice more", "another wash", "a second wash", "with the same buffer"
+_ANOTHER_PASS = re.compile(r"\b(?:same|another|additional|further|more times|twice more|second|third)\b", re.I)
 DEFAULT_SOLID = _conv.value("default_solid")
 _STATED_TAKE_OUT = True
 
@@ -325,7 +325,7 @@ class Planner:
         self.set_vessel(target)
 
     def wash(self, op: Wash) -> None:
-        if not op.liquid and not _REFERS_BACK.search(op.clause.text):
+        if not op.liquid and not (lx.REFERS_BACK.search(op.clause.text) or _ANOTHER_PASS.search(op.clause.text)):
             # "wash the pellet": which liquid is not said; the last one used (or the conventional PBS) is a guess
             assumed, self.assumed = self.assumed, frozenset({self.world.last_liquid or DEFAULT_WASH_LIQUID})
             try:
