@@ -8,6 +8,8 @@ prints, per split:
   no origin (must be 0), how many have a text origin whose span does not contain an equivalent
   quantity (must be 0), and how many come from a convention (0 with `none`);
 - name values (objects, reagents, places) whose words the text does not contain (reported, no target);
+- the containers, liquids and devices of subtasks (unnamed roles and the robot's own places aside) that
+  are written as no phrase of the text, e.g. a planner's "new centrifuge tube" (reported, no target);
 - malformed values (`protoact.quantities.malformed_reason`; must be 0);
 - non-blank lines with no sentence record (`protoact.provenance.uncovered_lines`; must be 0);
 - recall of the gold Amount / Time / Temperature / Speed entities that lie in sentences whose record
@@ -32,6 +34,7 @@ dev is unseen. No assertion on numbers: this script prints figures.
 from __future__ import annotations
 
 import argparse
+import re
 import time
 from collections import Counter
 from pathlib import Path
@@ -127,7 +130,7 @@ def run_split(folder: Path, conventions: str, limit: int | None) -> dict:
     miss_examples: dict[str, list[str]] = {}
     c: Counter = Counter()
     statuses: Counter = Counter()
-    examples: dict[str, list[str]] = {"no_origin": [], "bad_span": [], "malformed": [], "uncovered": [], "errors": []}
+    examples: dict[str, list[str]] = {"no_origin": [], "bad_span": [], "malformed": [], "uncovered": [], "errors": [], "things_no_phrase": []}
     files = sorted(folder.glob("*.txt"))[: limit or None]
     started = time.perf_counter()
     for path in files:
@@ -141,6 +144,7 @@ def run_split(folder: Path, conventions: str, limit: int | None) -> dict:
         rec = build_record(result)
         c["protocols"] += 1
         program, trace, sentences = rec["program"], rec["trace"], rec["sentences"]
+        folded = _fold(text)
 
         def body_of(p: str, program: dict = program) -> dict:
             parts = p.strip("/").split("/")
@@ -160,6 +164,11 @@ def run_split(folder: Path, conventions: str, limit: int | None) -> dict:
                         origin = entry["values"].get(key)
                         group = "measured" if kind in MEASURED else "name"
                         c[f"{group}_values"] += 1
+                        if field_ == "subtasks" and key in _THING_KEYS and isinstance(value, str) and not _placeholder(value):
+                            c["things"] += 1
+                            if not _is_phrase_of(value, folded):
+                                c["things_no_phrase"] += 1
+                                examples["things_no_phrase"].append(f"{path.name}: {body.get('action')}.{key}={value!r}")
                         if origin is None:
                             c[f"{group}_no_origin"] += 1
                             if group == "measured":
@@ -218,6 +227,9 @@ def report(name: str, r: dict) -> None:
           f"text origin whose span lacks the value: {c['bad_span']} (target 0); from a convention: {c['measured_convention']}; "
           f"stated in an earlier sentence that the item's sentence refers back to, or that sets the same device: {c['measured_carried']}")
     print(f"  name values: {c['name_values']}; words not found in the text: {c['name_no_origin']}; from a convention: {c['name_convention']}")
+    print(f"  containers, liquids and devices of subtasks (unnamed roles and the robot's places aside): {c['things']}; "
+          f"written as no phrase of the text (a 'supernatant in X' as X): {c['things_no_phrase']}"
+          + (f" ({c['things_no_phrase'] / c['things']:.1%})" if c["things"] else ""))
     print(f"  malformed values: {c['malformed']} (target 0)")
     print(f"  non-blank lines: {c['lines']}; without a sentence record: {c['uncovered_lines']} (target 0)")
     recall = c["gold_reached"] / c["gold_in_mapped"] if c["gold_in_mapped"] else float("nan")
@@ -255,6 +267,24 @@ def main() -> None:
           "dev/kb and examples/; the value-recall mechanisms on the misses of WLP train; WLP dev is unseen data.")
     for split in args.splits:
         report(split, run_split(root / split, args.conventions, args.limit))
+
+
+_THING_KEYS = ("object", "place", "source", "target", "container", "plate", "reagent", "diluent", "device", "filter_tool")
+_ROBOT_PLACES = ("workspace", "microscopic observation area", "waste container", "centrifuge", "incubator")
+
+
+def _fold(text: str) -> str:
+    return re.sub(r"\s+", " ", text.lower())
+
+
+def _placeholder(value: str) -> bool:
+    return value.startswith("unnamed ") or value in _ROBOT_PLACES
+
+
+def _is_phrase_of(value: str, folded_text: str) -> bool:
+    """Does the text write this name as it stands (the planner's "new centrifuge tube" is no phrase of a text
+    that says "centrifuge for 5 min" and "the tube")?"""
+    return re.sub(r"^supernatant in ", "", _fold(value)) in folded_text
 
 
 if __name__ == "__main__":
