@@ -159,6 +159,9 @@ def _rules_run(text: str) -> _Run:
             branches.append((clause.source, f"a conditional step (if {clause.branch[:80]!r}): an action program has no "
                                             "branches, so it is not run unconditionally"))
             continue
+        if clause.withheld is not None:
+            branches.append((clause.source, clause.withheld))
+            continue
         found, _rule = recognise(clause)
         if found:
             ops.extend(found)

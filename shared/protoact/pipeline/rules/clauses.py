@@ -76,6 +76,8 @@ class Clause:
     # "if the pellet is loose, spin again": the condition of a branch (not a state to wait for); an
     # action program has no branches, so such a clause is recorded, never run unconditionally
     branch: str | None = None
+    # why the clause is recorded but not run (its sentence is `not_understood` with this reason)
+    withheld: str | None = None
     # Where in the protocol text (as given) the sentence this clause was read from lies: the clause
     # text itself is rewritten (normalised, passive -> imperative), its source span is not.
     source: tuple[tuple[int, int], ...] = ()
@@ -905,9 +907,97 @@ def read_protocol_spans(text: str) -> tuple[ProtocolText, list[Clause]]:
     for (label, body), lines in zip(parsed.steps, parsed.step_lines or [()] * len(parsed.steps), strict=True):
         units = tuple(tuple([u]) for ln in lines for u in sentence_spans(text, ln) if ln != (0, 0))
         clauses.extend(split_clauses(label, body, list(units) if units else [tuple(lines)], text))
-    return parsed, clauses
+    return parsed, expand_component_lists(clauses)
 
 
 def read_protocol(text: str) -> tuple[str | None, list[Clause]]:
     parsed, clauses = read_protocol_spans(text)
     return parsed.initial_state, clauses
+
+
+# A reaction set up from a list: "combine the following in a PCR tube: 10 µL A; 5 µL B", or "Add to
+# each well:" over lines "- 50 µL A", "- 2 µL B". The lead names no liquid of its own; each entry states
+# one amount and one name (either order). Each entry is one addition into the lead's destination.
+_ENTRY_VOLUME = r"(?:~\s*|about\s+)?\d+(?:[.,]\d+)?\s*(?:[µμu]l|ml|nl)\b"
+_COMPONENT_LEAD = re.compile(r"^(?:\w+ly\s+)?(?P<verb>add|combine|mix|assemble|pipette|pipet|dispense|set up)\b(?P<body>[^:]*):\s*(?P<rest>.*)$", re.I)
+# what a lead may say besides its destination: the list it announces, the order, where and how it is set up
+_LEAD_WORDS = re.compile(r"\((?:[^()]|\([^()]*\))*\)|\b(?:(?:the\s+)?following(?:\s+(?:reagents?|components?|solutions?|ingredients|volumes?|amounts?))?"
+                         r"|(?:in|into)\s+(?:the\s+following|this|that)\s+order|together|on\s+ice|at\s+room\s+temperature|at\s+RT"
+                         r"|(?:for|per)\s+(?:each|one|every|a|1)?\s*(?:reaction|sample|well|tube|rxn|assay)s?"
+                         r"|(?:the|a|each|one)\s+(?:reactions?|master\s+mix|mix)\b(?!\s+(?:tubes?|plates?))"
+                         r"|in\s+order|as\s+follows|reagents?|components?)\b", re.I)
+_DESTINATION = re.compile(r"^(?:in|into|to)\s+\S", re.I)
+_AMOUNT_FIRST = re.compile(r"^(?P<amt>" + _ENTRY_VOLUME + r")\s+(?:of\s+)?(?P<name>[^\d\s].*?)$", re.I)
+_NAME_FIRST = re.compile(r"^(?P<name>[^\d\W].*?)\s*[:,=–-]?\s+(?P<amt>" + _ENTRY_VOLUME + r")$", re.I)
+# "X from the 'Annealing' section above", "Y (from step 4)": where the liquid was made, no part of its name
+_SECTION_REFERENCE = re.compile(r"\s+\(?(?:from|see|as (?:in|made in|prepared in))\s+(?:[^()]*?)\b(?:section|step|above|below)\b.*$", re.I)
+_BRACKETED = re.compile(r"\((?:[^()]|\([^()]*\))*\)")
+_TRAILING_ASIDE = re.compile(r"\s*\((?:[^()]|\([^()]*\))*\)\s*$")
+
+
+def _component_lead(text: str) -> tuple[str, str] | None:
+    """(destination phrase or "", text after the colon) when `text` announces a list of components."""
+    m = _COMPONENT_LEAD.match(text.strip())
+    # a total in brackets ("(20 µL in all)") is the lead's aside; an amount outside is an addition of its own
+    if not m or re.search(_ENTRY_VOLUME, _BRACKETED.sub(" ", m.group("body")), re.I):
+        return None
+    rest = _LEAD_WORDS.sub(" ", m.group("body"))
+    rest = re.sub(r"\s+", " ", rest).strip(" ,")
+    if rest and not _DESTINATION.match(rest):
+        return None
+    if re.search(r"\bor\b", rest, re.I):
+        rest = ""  # "in a tube or plate": the text leaves the vessel open, so none is named
+    # an addition goes "into" its vessel ("add 2 µL of X in the tube" reads as where X already is)
+    return re.sub(r"^in\b", "into", rest, flags=re.I), m.group("rest").strip()
+
+
+def _component_entry(text: str) -> tuple[str, str] | None:
+    """(amount, name) of one list entry, or None when the text is anything else (an instruction, a
+    recipe line of concentrations, an entry stating two amounts)."""
+    t = text.strip(" ;,.")
+    m = _AMOUNT_FIRST.match(t) or _NAME_FIRST.match(t)
+    if not m:
+        return None
+    name = _TRAILING_ASIDE.sub("", _SECTION_REFERENCE.sub("", m.group("name"))).strip(" ;,.:")
+    first = name.split()[0].lower() if name.split() else ""
+    if (not re.search(r"[A-Za-z]{2,}", name) or re.search(_ENTRY_VOLUME, name, re.I) or is_known_verb(first)
+            or first in ("to", "into", "in", "for", "at", "with", "and", "then", "total", "final")):
+        return None
+    return m.group("amt"), name
+
+
+def expand_component_lists(clauses: list[Clause]) -> list[Clause]:
+    """Each entry of a component list becomes an addition into the lead's destination; its source is
+    the entry's sentence and the lead's. A lead whose entries the text does not hold (a table left out)
+    is withheld: nothing is added of "the following"."""
+    out: list[Clause] = []
+    i = 0
+    while i < len(clauses):
+        lead = _component_lead(clauses[i].text)
+        if lead is None:
+            out.append(clauses[i])
+            i += 1
+            continue
+        destination, rest = lead
+        candidates = ([replace(clauses[i], text=rest)] if rest else []) + list(clauses[i + 1:])
+        entries = []
+        for c in candidates:
+            entry = _component_entry(c.text)
+            if entry is None:
+                break
+            entries.append((c, entry))
+        if not entries:
+            if rest:
+                out.append(clauses[i])
+            else:
+                out.append(replace(clauses[i], withheld="the components to add are not listed in the text (a table or list "
+                                                         "it refers to is missing)"))
+            i += 1
+            continue
+        lead_source = clauses[i].source
+        for c, (amount, name) in entries:
+            # the entry's own sentence first: its name and amount are looked up there before the lead's
+            source = tuple(c.source) + tuple(x for x in lead_source if x not in c.source)
+            out.append(make_clause(c.step, f"add {amount} of {name} {destination}".strip(), c.condition, source))
+        i += 1 + len(entries) - (1 if rest else 0)
+    return out

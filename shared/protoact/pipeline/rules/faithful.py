@@ -229,6 +229,14 @@ def _find_words(written: str, text: str, spans: Iterable[Span]) -> Span | None:
     if not words and _CODE_NAME.fullmatch(written.strip()):  # a short code name ("PE", "EB") is found as written
         pattern = lx.compiled(rf"(?<![\w-]){re.escape(written.strip())}(?![\w-])")
         return next(((m.start(), m.end()) for a, b in spans if (m := pattern.search(text, a, b))), None)
+    if len(words) > 1:
+        # the head where the whole name is written ("enzyme mix", not the verb "Mix" opening the sentence)
+        whole = lx.compiled(r"\b" + r"[\s-]+".join(re.escape(w) for w in words) + r"(?:s|es)?\b", re.I)
+        for a, b in spans:
+            m = whole.search(text, a, b)
+            if m:
+                head = text.rfind(words[-1][:-1] if words[-1].lower().endswith("s") else words[-1], m.start(), m.end())
+                return (head, m.end()) if head >= m.start() else (m.start(), m.end())
     for word in reversed(words):  # the head noun is usually last
         stem = re.escape(word[:-1] if word.lower().endswith("s") and len(word) > 4 else word)
         pattern = lx.compiled(r"\b" + stem + r"(?:s|es)?\b", re.I)
@@ -577,9 +585,9 @@ _STATES = {
     "repeat": r"repeat|again|times|twice|thrice|washes|rinses|each|\d\s?[x×](?![\w])|(?<![\w])[x×]\s?\d",
     "shake": r"shak|swirl|rock|tilt|agitat|mix|invert|tap|vortex|flick|rotat",
     "aspirate": r"aspirat|pipet|add|transfer|remov|wash|rins|resuspend|dissolv|collect|withdraw|draw|take up|tak(?:e|ing)\s+\d|dilut|replac|chang|"
-                r"combin|pool|mix\w*\s+\d|with\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul|vol)|(?:put|plac|load)\w*\s+~?\d|"
+                r"combin|pool|mix\w*:?\s+\d|mix\w*\s+(?:together\s+)?the\s+following|assembl|with\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul|vol)|(?:put|plac|load)\w*\s+~?\d|"
                 r"supplement|fill|dispens|load|seed|plate|neutrali|stop|cover|layer|apply|pour",
-    "dispense": r"dispens|pipet|add|transfer|wash|rins|resuspend|dissolv|collect|discard|dilut|replac|chang|supplement|fill|combin|pool|mix\w*\s+\d|"
+    "dispense": r"dispens|pipet|add|transfer|wash|rins|resuspend|dissolv|collect|discard|dilut|replac|chang|supplement|fill|combin|pool|mix\w*:?\s+\d|mix\w*\s+(?:together\s+)?the\s+following|assembl|"
                 r"with\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul|vol)|(?:put|plac)\w*\s+~?\d|"
                 r"load|seed|plate|neutrali|stop|cover|layer|apply|pour|remov|aspirat|into|onto",
     "transfer_liquid": r"transfer|pipet|mov|pour|collect|decant",
@@ -1271,6 +1279,20 @@ _NOTE = re.compile(r"^\W*(?:notes?|caution|warning|tips?(?=\s*[:\-–—])|impor
                    r"safety|n\.?b\.?)\b", re.I)
 _OPTIONAL = re.compile(r"\b(?:alternative(?:ly)?|optional(?:ly)?|if (?:desired|needed|necessary|required|preferred)|"
                        r"or instead|you (?:may|can|could)|can also be|may also be|may be (?:used|substituted))\b", re.I)
+# "an inhibitor cocktail can be added before use", "samples can be stored at -20 °C": what may be done,
+# not what the step does. Only in a sentence that opens with no instruction, outside its brackets
+# ("Incubate 4 h (incubation can be extended)" is the incubation)
+_MAY_BE_DONE = re.compile(r"^\W*(?:[A-Z][\w ]{0,30}:\s*)?(?:[^\s,;:]+\s+){0,8}?(?<!\bthat\s)(?<!\bwhich\s)(?:can|could|might)\s+"
+                          r"(?:also\s+|optionally\s+)?be\s+(?:[a-z]+ed|kept|held|frozen|made|done|left|run|spun|taken)\b(?!\s*:)", re.I)  # ("can be done as follows: ..." leads steps)
+_IN_BRACKETS = re.compile(r"\([^()]*\)")
+
+
+def _may_be_done(sentence: str) -> bool:
+    body = _IN_BRACKETS.sub(" ", sentence)
+    if not _MAY_BE_DONE.search(body):
+        return False
+    first = re.match(r"^\W*(?:\d+[.)]\s*)?([A-Za-z]+)", body)
+    return not (first and is_known_verb(first.group(1).lower()))
 # "Do not vortex.", "Never let the pellet dry.", "Avoid repeated freezing": what the robot must not do
 # is no step to run (planning its verb would do the forbidden thing)
 _PROHIBITION = re.compile(r"^\W*(?:do\s+not|don'?t|never|avoid|must\s+not|should\s+not|cannot|can't)\b", re.I)
@@ -1294,7 +1316,7 @@ def non_procedural_reason(line: str) -> str | None:
         return "note or warning (no instruction)"
     if _PROHIBITION.match(t.lstrip("0123456789.) -*•")):
         return "prohibition (what not to do: no step to run)"
-    if _OPTIONAL.search(t):
+    if _OPTIONAL.search(t) or _may_be_done(t):
         return "optional or alternative branch (not part of the main procedure)"
     if _HEADING_END.search(t) and len(t.split()) <= 8:
         return "title or heading"
@@ -1335,7 +1357,7 @@ def is_aside(clause_source_text: str) -> bool:
     """A note, warning or optional branch: read as no instruction (its operations are not planned)."""
     t = clause_source_text.strip()
     t = re.sub(r"^\s*(?:step\s*)?(?:\(?\d{1,2}\)|\d{1,2}[.):]|[-*•–])\s*", "", t, flags=re.I)
-    return bool(_NOTE.match(t) or _OPTIONAL.search(t) or _PROHIBITION.match(t))
+    return bool(_NOTE.match(t) or _OPTIONAL.search(t) or _may_be_done(t) or _PROHIBITION.match(t))
 
 
 def is_prohibition(clause_text: str) -> bool:

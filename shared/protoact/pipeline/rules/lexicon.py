@@ -219,6 +219,11 @@ def liquid_after(text: str, start: int) -> str | None:
         m2 = _LIQUID_END.search(rest, end)
         name = rest[: m2.start()] if m2 else rest
         m = m2
+    # "70% ethanol stored at -20 °C", "TE warmed to 37 °C": a participle before its own setting describes
+    # the liquid; it is no part of the name
+    if m and m.group().strip().lower() in ("at", "to", "in", "on", "for") and (pm := _TRAILING_PARTICIPLE.search(name)) \
+            and pm.start() > 0:
+        name = name[:pm.start()]
     # "F12 culture medium containing 20% FBS and add it" -> keep up to "and"
     name = _clean_phrase(_without_trailing_setting(name))
     # "100-200 µL aliquots of peroxide", "an aliquot of lysis buffer": a portion of the liquid is that liquid;
@@ -229,6 +234,7 @@ def liquid_after(text: str, start: int) -> str | None:
     return name or None
 
 
+_TRAILING_PARTICIPLE = re.compile(r"(?<=\S)\s+(?:(?!(?:red|seed|bed|need)$)[a-z]{3,}ed|kept|held|frozen|made)$")
 _CONTAINING = re.compile(r"^containing\s+(?:(?:~\s*)?[\d.,]+\s*(?:[A-Za-zµμ]{1,3}\s*)?(?:[-–]\s*[\d.,]+\s*)?[A-Za-zµμ]{1,3}\s+of\s+)?(?=\S)", re.I)
 
 

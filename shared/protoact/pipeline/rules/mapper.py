@@ -481,7 +481,9 @@ def rule_dilution(sub: Sub, state: MapperState) -> list[Action] | None:
     symbolic = re.search(r"\b[vx]\s*ml\b", low) is not None
     # rule diluted_as_adjective: "transfer the diluted blood", "the diluted suspension" names a liquid
     # and "each sample dilution", "the 10-2 dilution" name ready-made liquids: only the verb dilutes
-    dilute_word = re.search(r"\bdilut(?:e|es|ing)\b|\bdiluted\s+(?:to|with|in|using)\b", low) is not None
+    # and "20 µL of dilute TE" names a dilute liquid (an adjective after "of" or an amount)
+    dilute_word = any(not re.search(r"(?:\bof|\d\s*(?:[µμu]l|ml|l))\s+$", low[:m.start()])
+                      for m in re.finditer(r"\bdilut(?:e|es|ing)\b|\bdiluted\s+(?:to|with|in|using)\b", low))
     if not (symbolic or dilute_word) or _has(sub, r"serial|gradient|\bseed(?:ed)?\s+(?:it|them|the|\d|an?|all|v)\b|each well"):
         return None
     if symbolic and re.search(r"cell suspension|suspension of", low) and not dilute_word:

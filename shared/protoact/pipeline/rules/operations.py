@@ -310,6 +310,8 @@ def op_repeat_previous(c: Clause) -> list[Op] | None:
     """ "Repeat the wash twice" / "repeat steps 2-3 three times"."""
     if not _has(c, r"^(?:repeat|perform .* again)\b"):
         return None
+    if _repeat_times(c) is None and _has(c, r"\bintervals?\b|\bevery\s+(?:\d|few|other|hour|day|minute)|\b(?:periodically|hourly|daily)\b"):
+        return None  # "repeat at 15 min intervals for 1 h": a schedule, no count of passes the text states
     return [Repeat(c, times=_repeat_times(c) or _DEFAULT_REPEAT_TOTAL)]
 
 
@@ -442,6 +444,11 @@ def op_centrifuge(c: Clause) -> list[Op] | None:
 def op_discard_supernatant(c: Clause) -> list[Op] | None:
     if not _has(c, r"supernatant") or not _has(c, r"\b(?:discard|remove|aspirate|decant|pour off)\b"):
         return None
+    # rule removed_to_a_vessel: "remove the supernatant to a fresh tube" keeps it there
+    moved = _REMOVED_TO.search(c.text)
+    if moved and re.search(r"supernatant", moved.group("what"), re.I) and \
+            (target := lx.container_after(c.text[moved.start("to"):], ("to", "into"))) and not re.search(r"\bwaste\b", target, re.I):
+        return [TransferLiquid(c, liquid="supernatant", vessel=_source(c), target=target, volume=_amount_of_liquid(c))]
     return [DiscardSupernatant(c)]
 
 
@@ -515,6 +522,9 @@ def op_resuspend(c: Clause) -> list[Op] | None:
     return ops
 
 
+_DILUENT_AMOUNT = re.compile(r"\b(?:with|in|using)\s+(?:~\s*|about\s+)?(?P<v>\d+(?:[.,]\d+)?\s*(?:mL|ml|μL|µL|uL|ul|µl|μl))\s+(?:of\s+)?(?=[^\d\s])")
+
+
 def op_dilute(c: Clause) -> list[Op] | None:
     # rule adjust_density_is_dilution: "adjust to 3 × 10^5 cells/mL (density)" is a dilution
     if _has(c, r"\badjust\w*\b.*\b(?:density|concentration)\b") and c.density:
@@ -535,14 +545,21 @@ def op_dilute(c: Clause) -> list[Op] | None:
     if _has(c, r"\b(?:substance|compound|drug|reagent|solution)s?\s+(?:\w+\s+)?diluted\b") and not _has(c, r"\bdilute\s+(?:the\s+)?(?:cells?|cell suspension|suspension)"):
         return None
     liquid = _liquid(c, r"\b(?:with|in|using)\s+(?:fresh\s+)?")
+    volume = c.volume
+    # rule diluent_carries_its_amount: "dilute 1 ml of the lysate with 4 ml of PBS" adds the 4 ml of PBS;
+    # the 1 ml is what is diluted
+    # ("using 5 µl in 45 µl TE": the last amount that names its liquid is the diluent's)
+    with_amount = next((m for m in reversed(list(_DILUENT_AMOUNT.finditer(c.text))) if lx.liquid_after(c.text, m.end())), None)
+    if with_amount:
+        liquid, volume = lx.liquid_after(c.text, with_amount.end()), q.find_volume(with_amount.group("v"))
     # rule same_liquid_is_the_last_one: "with the same medium" is the liquid used last (the planner's)
     if _has(c, r"\b(?:with|in|using)\s+the\s+same\s+(?:medium|media|solution|buffer)\b"):
         liquid = None
     # rule no_density_dilution: "Dilute the blood with 5 mL of PBS (and mix gently)" states an amount and
     # no target density: a plain addition of that amount (+ the mixing asked for), no count
-    if not c.density and c.volume and liquid and not _has(c, r"\bdensity|concentration|cells?\s*/"):
+    if not c.density and volume and liquid and not _has(c, r"\bdensity|concentration|cells?\s*/"):
         liquid = re.sub(r"^\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL)\s+of\s+", "", liquid)
-        ops = [Add(c, liquid=liquid, volume=c.volume)]
+        ops = [Add(c, liquid=liquid, volume=volume)]
         if _has(c, r"\bmix\w*|\bswirl|\binvert"):
             ops.append(Shake(c))
         return ops
@@ -930,11 +947,22 @@ _NAME_THEN_AMOUNT = re.compile(r"(?:\bof|^(?:\w+ly\s+)?(?:add|pipett?e|dispense)
 _LIST_JOIN = re.compile(r"^\s*(?:,\s*(?:and\s+|then\s+)?|and\s+(?:then\s+)?|\+\s*|&\s*|plus\s+)$", re.I)
 
 
+_TOTAL_VOLUME = r"(?:~\s*)?\d+(?:[.,]\d+)?\s*[µμum]?[lL]"
+_TOTAL_BRACKET = re.compile(r"\(\s*(?:(?:total|final)(?:\s+volume)?\s*(?:of\s*|[:=]\s*)?" + _TOTAL_VOLUME + r"|" + _TOTAL_VOLUME
+                            + r"\s*(?:in\s+total|total|final(?:\s+volume)?))\s*\)", re.I)
+_TOTAL_TAIL = re.compile(r",?\s*\(?\b(?:for|to|giving|to give|making|to make|bringing\s+(?:it|the\s+\w+)\s+to)\s+(?:an?\s+)?"
+                         r"(?:total|final)\b(?:\s+(?:reaction\s+)?volume)?\s*(?:of\s+)?(?:~\s*)?\d", re.I)
+
+
 def _listed_amounts(text: str, joins: re.Pattern[str] = _LIST_JOIN) -> list[tuple[str, str]] | None:
     """The (volume, liquid) pairs of an addition that lists two or more measured liquids before its
     destination, joined by "and", a comma or "+"; None for one liquid. A volume after "to"/"into"
     is what the destination holds ("add 25 µL of beads to 200 µL of extract"), not one of the listed
     additions (`_measured_contents` reads it)."""
+    text = _TOTAL_BRACKET.sub(lambda m: " " * len(m.group()), text)  # "(13 ml in total)", same length: spans hold
+    total = _TOTAL_TAIL.search(text)
+    if total:
+        text = text[:total.start()]  # "... for a total of 80 µL": the sum of the listed amounts, no addition
     volumes = q.volume_quantities(text)
     if len(volumes) < 2:
         return None
@@ -948,7 +976,7 @@ def _listed_amounts(text: str, joins: re.Pattern[str] = _LIST_JOIN) -> list[tupl
         start = quantity.span[1]
         end = volumes[k + 1][0].span[0] if k + 1 < len(volumes) else (dest.start() if dest else len(text))
         restated = _RESTATED_CLOSE.match(text, start)
-        if restated and (named := _NAME_THEN_AMOUNT.search(text[:quantity.span[0]])):
+        if restated and not _RESTATED_OPEN.search(text[:quantity.span[0]]) and (named := _NAME_THEN_AMOUNT.search(text[:quantity.span[0]])):
             # "1/10 volume of buffer R (~10 µL) and 2 µL of enzyme": the bracket gives the amount of the name before it
             if k + 1 < len(volumes) and not joins.match(text[restated.end():end]):
                 return None

@@ -1272,3 +1272,85 @@ def test_a_name_is_the_texts_only_where_its_words_qualify_that_noun_there():
     # "centrifuge the tube" names a tube, not a "centrifuge tube"
     spun = _bodies(record("1. Centrifuge the tube for 1 min at 1000 x g."))
     assert [b["object"] for b in spun if b.get("action") == "put_into_centrifuge"] == ["tube"]
+
+
+def _added(bodies):
+    """(liquid, amount, vessel) of each aspirate + dispense pair, in order."""
+    out = []
+    for a, d in zip(bodies, bodies[1:]):
+        if a.get("action") == "aspirate" and d.get("action") == "dispense":
+            out.append((a["object"], a["amount"], d["place"]))
+    return out
+
+
+def test_each_entry_of_a_component_list_is_an_addition_into_the_leads_vessel():
+    # entries after the colon, separated by semicolons, amount first
+    rec = record("1. Per sample, combine the following in a PCR tube: 8 µL template DNA; 4 µL primer mix; 1 µL polymerase.")
+    assert _added(_bodies(rec)) == [("template DNA", "8μL", "PCR tube"), ("primer mix", "4μL", "PCR tube"),
+                                    ("polymerase", "1μL", "PCR tube")]
+    # entries on bullet lines below the lead, name first, a total in brackets; every line is mapped
+    rec = record("Mix the following components in a sterile tube (total volume 30 µl):\n- reaction buffer 3 µl\n"
+                 "- enzyme mix 2 µl\n- DNA 25 µl\nVortex briefly.\n")
+    assert _added(_bodies(rec)) == [("reaction buffer", "3μL", "sterile tube"), ("enzyme mix", "2μL", "sterile tube"),
+                                    ("DNA", "25μL", "sterile tube")]
+    assert [s["status"] for s in rec["sentences"]] == ["mapped"] * 5
+    # each entry's trace points at its own line and at the lead, which names the vessel
+    entry = next(e for e, b in _values(rec) if b.get("object") == "enzyme mix")
+    text = "Mix the following components in a sterile tube (total volume 30 µl):\n- reaction buffer 3 µl\n- enzyme mix 2 µl\n"
+    assert {tuple(s) for s in entry["source"]} >= {(0, text.index("\n")), (text.index("- enzyme"), len(text) - 1)}
+
+
+def test_a_component_list_the_text_leaves_open_names_no_vessel_and_a_missing_list_is_not_understood():
+    # "in a tube or plate": the vessel is left to the user, so none is named
+    bodies = _bodies(record("Combine the following in a tube or plate: 5 µL sample; 5 µL loading dye."))
+    assert _added(bodies) == [("sample", "5μL", "unnamed container"), ("loading dye", "5μL", "unnamed container")]
+    # the list the lead announces is not in the text (a table left out): nothing of "the following" is added
+    rec = record("1. Add the following to each tube:\n2. Incubate at 37 °C for 1 h.\n")
+    assert "following" not in str(rec["program"])
+    assert rec["sentences"][0]["status"] == "not_understood"
+    assert "not listed" in rec["sentences"][0]["reason"]
+    # an instruction after the lead is no entry: it is read as itself
+    rec = record("1. Add the following:\n2. Add 2 µL of enzyme.\n")
+    assert _added(_bodies(rec)) == [("enzyme", "2μL", "unnamed container")]
+
+
+def test_what_may_be_done_is_not_procedural_but_a_step_with_such_an_aside_is_run():
+    rec = record("1. Samples can be kept at -20 °C for a month.\n2. Incubate at 37 °C for 2 h (incubation can be extended).\n"
+                 "3. Pour off the buffer through a mesh cap that can be fitted onto the tube.\n")
+    assert [s["status"] for s in rec["sentences"]] == ["not_procedural", "mapped", "mapped"]
+    assert "-20" not in str(rec["program"])
+
+
+def test_a_supernatant_removed_to_a_vessel_is_kept_there():
+    bodies = _bodies(record("1. Remove 40 µl of clear supernatant into a fresh 1.5 ml tube."))
+    assert "discard_supernatant" not in _kinds(bodies)
+    moved = next(b for b in bodies if b.get("action") == "transfer_liquid")
+    assert (moved["target"], moved["volume"]) == ("1.5 ml tube", "40μL")
+    # into waste it is discarded
+    assert "discard_supernatant" in _kinds(_bodies(record("1. Remove the supernatant into the waste beaker.")))
+
+
+def test_a_dilution_adds_the_diluents_amount_and_dilute_before_a_name_is_an_adjective():
+    assert _added(_bodies(record("1. Dilute 2 ml of the lysate with 6 ml of PBS."))) == [("PBS", "6mL", "unnamed container")]
+    assert _added(_bodies(record("1. Dilute the dye 1:20 using 3 µl in 57 µl water."))) == [("water", "57μL", "unnamed container")]
+    bodies = _bodies(record("1. Add 30 µl dilute HCl."))
+    assert "cell_dilution" not in _kinds(bodies) and _added(bodies) == [("dilute HCl", "30μL", "unnamed container")]
+
+
+def test_a_stated_total_is_no_addition_and_restated_volumes_keep_their_own_liquids():
+    assert _added(_bodies(record("1. Combine 6 µL of buffer with 3 µL of enzyme and 21 µL water for a total of 30 µL."))) == [
+        ("buffer", "6μL", "unnamed container"), ("enzyme", "3μL", "unnamed container"), ("water", "21μL", "unnamed container")]
+    assert _added(_bodies(record("1. Add 3 ml PBS and 7 ml of medium (10 ml in total)."))) == [
+        ("PBS", "3mL", "unnamed container"), ("medium", "7mL", "unnamed container")]
+    assert _added(_bodies(record("1. Add 0.1 volumes (5 µL) of buffer and 2 volumes (100 µL) of ethanol."))) == [
+        ("buffer", "5μL", "unnamed container"), ("ethanol", "100μL", "unnamed container")]
+
+
+def test_a_participle_with_its_own_setting_is_no_part_of_a_liquid_name():
+    assert _added(_bodies(record("1. Add 400 µL 80% ethanol kept at -20 °C to the pellet."))) [0][:2] == ("80% ethanol", "400μL")
+
+
+def test_a_repeat_on_a_schedule_states_no_count_and_is_not_run_once():
+    rec = record("1. Wash with PBS.\n2. Repeat the sampling at 10 min intervals for 2 h.\n")
+    assert "repeat" not in _kinds(_bodies(rec))
+    assert rec["sentences"][1]["status"] == "not_understood"
