@@ -1379,6 +1379,14 @@ def head_verb(c: Clause) -> str | None:
     return m.group(1) if m else None
 
 
+# "remove the antifade solution from the -20 °C freezer", "take the enzymes out of the fridge": a thing taken
+# out of cold storage is kept (to thaw, to use), never discarded, and the store is not run: where the clause
+# would read as a removal or a run of the store, it is read as no operation (a move out of it keeps its reading)
+_FROM_STORE = re.compile(r"^(?:\w+ly\s+)?(?:take|remove|get|retrieve|bring|collect|thaw)\b[^.;]*?\b(?:out\s+of|from)\s+(?:the\s+|a\s+)?"
+                         r"(?:(?:[-–−]\s?\d+|\+?\s?[2-8])\s*(?:°|º|˚)?\s*C\b|(?:[\w-]+\s+)?(?:freezer|fridge|refrigerator|cold\s+room|"
+                         r"cold\s+store|storage|liquid\s+nitrogen|dewar|cryo-?tank|nitrogen\s+tank|ln2))", re.I)
+
+
 def _recognise_own(c: Clause) -> tuple[list[Op], str | None]:
     head = head_verb(c)
     for name, rule in OPERATION_RULES:
@@ -1387,6 +1395,10 @@ def _recognise_own(c: Clause) -> tuple[list[Op], str | None]:
         ops = rule(c)
         if ops and name in _ASIDE_NOUN_RULES and head not in _ASIDE_NOUN_RULES[name] and "(" in c.text and not rule(_without_asides(c)):
             continue  # the noun is in an aside: "stir for 20 min (Acme Microscopy Supplies)"; "check attachment (microscope)" checks
+        if ops and _FROM_STORE.search(c.text) and any(
+                isinstance(op, (RemoveMedium, DiscardSupernatant, DiscardSolid))
+                or (isinstance(op, DeviceRun) and re.search(r"freez|fridge|refrigerat|storage|nitrogen", op.device or "", re.I)) for op in ops):
+            return [], None  # taken out of cold storage: neither discarded nor stored again
         if ops:
             if name == "add" and (more := _culture_outside_liquid(c, ops[0].liquid)):
                 ops = ops + more

@@ -1354,3 +1354,14 @@ def test_a_repeat_on_a_schedule_states_no_count_and_is_not_run_once():
     rec = record("1. Wash with PBS.\n2. Repeat the sampling at 10 min intervals for 2 h.\n")
     assert "repeat" not in _kinds(_bodies(rec))
     assert rec["sentences"][1]["status"] == "not_understood"
+
+
+def test_a_thing_taken_out_of_cold_storage_is_neither_discarded_nor_stored_again():
+    for text in ("1. Remove the antifade and stain solutions from the -20 °C freezer.",
+                 "1. Take the enzyme mixes out of the fridge."):
+        rec = record(text)
+        kinds = _kinds(_bodies(rec))
+        assert not {"discard_medium", "discard_supernatant", "set_device", "put_into_device"} & set(kinds), (text, kinds)
+        assert rec["sentences"][0]["status"] == "not_understood"
+    # a medium removed from a flask is still discarded
+    assert "discard_medium" in _kinds(_bodies(record("1. Remove the medium from the flask.")))
