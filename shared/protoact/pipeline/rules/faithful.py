@@ -179,7 +179,25 @@ def _quantities(text: str, span: Span) -> list[tuple[Quantity, Span]]:
 
 
 @_memo_by_spans
-def _find_quantity(written: str, text: str, spans: Iterable[Span], count: bool = False) -> Span | None:
+def _find_quantity(written: str, text: str, spans: Iterable[Span], count: bool = False, near: int | None = None) -> Span | None:
+    """The span of the first quantity of `spans` that states `written`; with `near`, of the one closest to
+    that offset ("add 10 µL of A and 10 µL of B": B's amount is the second "10 µL")."""
+    spans = tuple(spans)
+    first = _first_quantity(written, text, spans, count)
+    if near is None or first is None:
+        return first
+    # the other places that write the same quantity the same way (no unit conversion: the reading
+    # compared is the first one's)
+    q0 = next((q for span in spans for q, w in _quantities(text, span) if w[0] == first[0]), None)
+    if q0 is None:
+        return first
+    same = [found for span in spans for q, w in _quantities(text, span)
+            if (q.kind, q.value, q.unit, q.high) == (q0.kind, q0.value, q0.unit, q0.high) and w[0] != first[0]
+            and (found := _first_quantity(written, text, ((w[0], span[1]),), count)) is not None and found[0] == w[0]]
+    return min([first, *same], key=lambda w: abs(w[0] - near))
+
+
+def _first_quantity(written: str, text: str, spans: Iterable[Span], count: bool = False) -> Span | None:
     for span in spans:
         found = _quantities(text, span)
         for k, (q, where) in enumerate(found):
@@ -229,14 +247,16 @@ def _find_words(written: str, text: str, spans: Iterable[Span]) -> Span | None:
     if not words and _CODE_NAME.fullmatch(written.strip()):  # a short code name ("PE", "EB") is found as written
         pattern = lx.compiled(rf"(?<![\w-]){re.escape(written.strip())}(?![\w-])")
         return next(((m.start(), m.end()) for a, b in spans if (m := pattern.search(text, a, b))), None)
-    if len(words) > 1:
-        # the head where the whole name is written ("enzyme mix", not the verb "Mix" opening the sentence)
-        whole = lx.compiled(r"\b" + r"[\s-]+".join(re.escape(w) for w in words) + r"(?:s|es)?\b", re.I)
+    raw = written.split()
+    if len(raw) > 1 and words:
+        # the head where the whole name is written ("enzyme mix", not the verb "Mix" opening the sentence;
+        # "buffer B", not the "buffer" of "buffer A" before it)
+        whole = lx.compiled(r"(?<![\w-])" + r"[\s-]+".join(re.escape(w) for w in raw) + r"(?:s|es)?(?![\w-])", re.I)
         for a, b in spans:
             m = whole.search(text, a, b)
             if m:
-                head = text.rfind(words[-1][:-1] if words[-1].lower().endswith("s") else words[-1], m.start(), m.end())
-                return (head, m.end()) if head >= m.start() else (m.start(), m.end())
+                head = re.search(r"\b" + re.escape(words[-1]), m.group(), re.I)
+                return (m.start() + head.start(), m.start() + head.end()) if head else (m.start(), m.end())
     for word in reversed(words):  # the head noun is usually last
         stem = re.escape(word[:-1] if word.lower().endswith("s") and len(word) > 4 else word)
         pattern = lx.compiled(r"\b" + stem + r"(?:s|es)?\b", re.I)
@@ -252,14 +272,15 @@ _REPEAT_ONCE = re.compile(r"\brepeat(?:s|ed)?\b(?![^.;]*\b(?:if|until|unless|as 
 
 
 def origin_of(body: Mapping[str, Any], key: str, text: str, source: tuple[Span, ...],
-              conventions: str) -> ValueOrigin | None:
-    """Where the value `body[key]` comes from, or None (see the module docstring)."""
+              conventions: str, near: int | None = None) -> ValueOrigin | None:
+    """Where the value `body[key]` comes from, or None (see the module docstring). `near`: where the
+    item's own name is written; of equal quantities the sentence states, the closest is the item's."""
     kind, _required = _kind_of(body, key)
     written = str(body[key])
     before = source[0][0] if source else len(text)
     earlier = [(0, before)]
     if kind in MEASURED:
-        where = _find_quantity(written, text, source)
+        where = _find_quantity(written, text, source, near=near)
         if where is None and not _states_other(written, text, source):
             # a setting carried from earlier ("spin again") -- never when the item's own sentence states
             # a different quantity of the same kind: then the value contradicts its sentence
@@ -502,7 +523,7 @@ _GENERAL_FORM: dict[str, Callable[[dict[str, Any], str], dict[str, Any]]] = {
 
 def faithful_item(body: dict[str, Any], source: tuple[Span, ...], text: str, conventions: str,
                   problems: list[tuple[tuple[Span, ...], str]], added_by: ValueOrigin | None = None,
-                  assumed: frozenset[str] = frozenset()) -> Item | None:
+                  assumed: frozenset[str] = frozenset(), near: int | None = None) -> Item | None:
     """The item for one program entry, its values given origins; None (and a problem recorded) when
     it cannot be emitted faithfully or a check refuses it. `assumed`: names the planner chose for what
     the sentence leaves unnamed; with conventions off they are written as unnamed roles."""
@@ -527,7 +548,8 @@ def faithful_item(body: dict[str, Any], source: tuple[Span, ...], text: str, con
         body["prepare"] = _unnamed(body, "prepare", text) if body["prepare"] else None
         if body["prepare"] is None:
             return None  # every resource it lists is one the text leaves unnamed
-    for key in [k for k in body if k not in ("action", "type")]:
+    # names first: an item's own name places its quantities ("10 µL of B" is the second "10 µL")
+    for key in sorted((k for k in body if k not in ("action", "type")), key=lambda k: _kind_of(body, k)[0] in MEASURED):
         kind, required = _kind_of(body, key)
         if conventions == "none" and kind == "text" and key != "prepare":
             named = _unnamed_role(body, key) if body[key] in assumed else _unnamed(body, key, text, _sentence_text(text, source))
@@ -538,9 +560,12 @@ def faithful_item(body: dict[str, Any], source: tuple[Span, ...], text: str, con
                 body[key] = named
                 values[key] = ValueOrigin.text(*source[0]) if source else ValueOrigin.by_note(None)
                 continue
-        origin = origin_of(body, key, text, source, conventions)
+        origin = origin_of(body, key, text, source, conventions, near=near)
         if origin is not None:
             values[key] = origin
+            if near is None and origin.span is not None and origin.span[1] - origin.span[0] < 60:
+                # the item's first value (its name, its speed): the rest are the ones written beside it
+                near = origin.span[0]
             continue
         if conventions != "none" or kind not in MEASURED | {"count", "action_name"}:
             continue  # names without an anchor are counted by the audit; biop2e keeps its values (warned there)
@@ -570,6 +595,7 @@ def faithful_item(body: dict[str, Any], source: tuple[Span, ...], text: str, con
         if reason:
             problems.append((source, reason))
             return None
+    values = {k: values[k] for k in body if k in values} | {k: v for k, v in values.items() if k not in body}  # in the body's order
     return Item(body=body, source=source, values=values, added_by=added_by)
 
 
@@ -736,9 +762,18 @@ def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], l
             flagged = k < len(implied) and implied[k]
             refused_before = len(problems)
             guessed = assumed[k] if k < len(assumed) else frozenset()
-            items = [it for a in bodies if ((stated := stated_by(a, sentence) and not flagged) or implicit_ok) and (it := faithful_item(
-                a, src, text, conventions, problems,
-                added_by=None if stated else ValueOrigin.by_convention("implicit_steps"), assumed=guessed)) is not None]
+            items = []
+            for a in bodies:
+                if not ((stated := stated_by(a, sentence) and not flagged) or implicit_ok):
+                    continue
+                # a dispense's amount is the one its aspirate drew (the same words of the sentence)
+                drawn = items[-1].values.get("amount") if items and a.get("action") == "dispense" \
+                    and items[-1].body.get("action") == "aspirate" else None
+                it = faithful_item(a, src, text, conventions, problems,
+                                   added_by=None if stated else ValueOrigin.by_convention("implicit_steps"), assumed=guessed,
+                                   near=drawn.span[0] if drawn is not None and drawn.span is not None else None)
+                if it is not None:
+                    items.append(it)
             if len(problems) > refused_before:
                 items = []  # one line is one operation: its dispense without the refused aspirate would run half of it
             elif {"aspirate", "dispense"} <= {a.get("action") for a in bodies} and \

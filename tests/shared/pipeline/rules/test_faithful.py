@@ -1365,3 +1365,21 @@ def test_a_thing_taken_out_of_cold_storage_is_neither_discarded_nor_stored_again
         assert rec["sentences"][0]["status"] == "not_understood"
     # a medium removed from a flask is still discarded
     assert "discard_medium" in _kinds(_bodies(record("1. Remove the medium from the flask.")))
+
+
+def test_of_equal_amounts_in_a_sentence_each_item_traces_the_one_written_beside_it():
+    text = "1. Add 20 µl of buffer C and 20 µl of buffer D to the tube.\n2. Wait 2 min, then spin for 2 min at 9,000 x g.\n"
+    rec = record(text)
+    spans = {}
+    for entry, body in _values(rec):
+        if body.get("action") in ("aspirate", "dispense"):
+            spans.setdefault(body.get("object") or "dispense", []).append(tuple(entry["values"]["amount"]["span"]))
+    second = text.index("20 µl of buffer D")
+    assert spans["buffer C"] == [(text.index("20 µl"), text.index("20 µl") + 5)]
+    assert spans["buffer D"] == [(second, second + 5)]
+    assert spans["dispense"] == [spans["buffer C"][0], spans["buffer D"][0]]  # each dispense gives what its aspirate drew
+    entry, _ = next((e, b) for e, b in _values(rec) if b.get("action") == "set_centrifuge")
+    assert entry["values"]["time"]["span"][0] == text.index("2 min at")
+    # and the name's origin is where the whole name is written, not the "buffer" of "buffer C"
+    entry, _ = next((e, b) for e, b in _values(rec) if b.get("object") == "buffer D")
+    assert entry["values"]["object"]["span"][0] == text.index("buffer D")
