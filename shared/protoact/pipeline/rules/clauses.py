@@ -105,6 +105,20 @@ class ProtocolText:
     initial_span: tuple[int, int] | None = None
 
 
+_PIPET = re.compile(r"\b([Pp])ipet(s|ed|ted|ing|ting)?\b")
+_PIPETTE_FORM = {"": "ipette", "s": "ipettes", "ed": "ipetted", "ted": "ipetted", "ing": "ipetting", "ting": "ipetting"}
+
+
+_VERB_PLACE = re.compile(r"(?:^|[\n.;:,)]\s*|\b(?:then|and|to|by|\w+ly)\s+|^\s*(?:[-*•–]|\d+[.)])\s*)$")
+
+
+def _pipette(m: re.Match[str]) -> str:
+    # only the verb: a "pipet tip box" keeps the text's own words (a name is written as the text writes it)
+    if not _VERB_PLACE.search(m.string[max(0, m.start() - 12):m.start()]):
+        return m.group(0)
+    return m.group(1) + _PIPETTE_FORM[m.group(2) or ""]
+
+
 def normalise(text: str) -> str:
     text = unicodedata.normalize("NFC", text).replace("\r\n", "\n").replace("\r", "\n")
     text = text.replace("\u00a0", " ").replace("\t", " ").replace("\u00b5", "\u03bc")  # micro sign -> Greek mu
@@ -112,6 +126,7 @@ def normalise(text: str) -> str:
     text = re.sub(r"\((\d[\d.\s]*[×x*]\s*10\^?\d+)\)", r"\1", text)  # "(5 × 10^5) cells/mL"
     text = re.sub(r"(?<=\d),(?=\d{3}\b)", "", text)  # "1,000 rpm" -> "1000 rpm"
     text = re.sub(r"(?<=\d) +%", "%", text)  # "75 % ethanol" names the liquid as "75% ethanol" does
+    text = _PIPET.sub(_pipette, text)  # the American spelling ("pipet 20 µl", "pipeting") is the same verb
     # rule number_word_duration: "for three days" is "for 3 days"
     text = _NUMBER_WORD_TIME.sub(lambda m: str(_NUMBER_WORDS[m.group(1).lower()]) + " ", text)
     text = expand_shorthand(text)
@@ -831,8 +846,14 @@ def split_clauses(step: str, text: str, sources: list[tuple[tuple[int, int], ...
                 out.extend(make_clause(step, x, condition if j == 0 else None) for j, x in enumerate(before))
                 parts, condition = ["observe the cells"] + parts[i + 1:], pm.group(1)
                 break
+        kept_portion = {k for k in range(len(parts) - 1)
+                        if _MEASURED_SUPERNATANT.match(parts[k].strip()) and _MIXED_NEXT.match(parts[k + 1].strip())}
         for i, part in enumerate(parts):
             clause = make_clause(step, part, condition if i == 0 else None)
+            if i in kept_portion or i - 1 in kept_portion:
+                clause = replace(clause, withheld="a measured portion of the supernatant is taken to be mixed with another "
+                                                  "liquid, in a vessel the text does not name: it is not discarded, and where "
+                                                  "the mixture is made is not guessed")
             trailing = _TRAILING_IF.search(part)
             if trailing and (part[:trailing.start()].count("(") > part[:trailing.start()].count(")")
                              or _IF_IS_WHETHER.search(part[:trailing.start() + 1])):
@@ -843,6 +864,10 @@ def split_clauses(step: str, text: str, sources: list[tuple[tuple[int, int], ...
     return out
 
 
+# "take off 15 µl of the supernatant and mix it with dye": that portion is kept (a sample of it)
+_MEASURED_SUPERNATANT = re.compile(r"^(?:\w+ly\s+)?(?:remove|take(?:\s+off)?|withdraw|draw(?:\s+off)?)\s+(?:off\s+)?(?:~\s*|about\s+)?"
+                                   r"\d+(?:[.,]\d+)?\s*(?:[µμu]l|ml)\s+(?:of\s+)?(?:the\s+)?(?:[\w-]+\s+)?supernatant\b", re.I)
+_MIXED_NEXT = re.compile(r"^(?:and\s+|then\s+)*(?:mix|combine|dilute)\w*\s+(?:it\s+|them\s+)?(?:with|in|into)\b", re.I)
 _IF = re.compile(r"^(?:if|unless)\b", re.I)
 _IF_IS_WHETHER = re.compile(r"\b(?:see|check\w*|determine|test|observe|examine|confirm|verify|assess|know|tell|monitor|ask)\s*$", re.I)
 # "..., spin again if the pellet is loose", "repeat if necessary": a branch after the instruction

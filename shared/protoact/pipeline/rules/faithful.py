@@ -1334,7 +1334,7 @@ _PROHIBITION = re.compile(r"^\W*(?:do\s+not|don'?t|never|avoid|must\s+not|should
 _TABLE_RULE = re.compile(r"^\s*\|?[\s:|+-]+\|?\s*$")
 _RATIONALE = re.compile(r"^\W*(?:this|these|it|because|since|the (?:purpose|aim|goal)|in order)\b", re.I)
 _VERBISH = re.compile(r"\b(?:add|remove|aspirate|discard|transfer|centrifuge|spin|wash|rinse|incubate|culture|seed|plate|"
-                      r"resuspend|pipette|mix|place|put|take|count|dilute|filter|cut|mince|digest|store|freeze|thaw|"
+                      r"resuspend|pipet|mix|place|put|take|count|dilute|filter|cut|mince|digest|store|freeze|thaw|"
                       r"measure|read|observe|check|collect|harvest|repeat|leave|keep|shake|swirl|vortex|invert|load|"
                       r"run|stain|fix|dry|heat|cool|weigh|dissolve|prepare|label|record|image|split|passage|neutrali[sz]e)\w*\b",
                       re.I)

@@ -1383,3 +1383,18 @@ def test_of_equal_amounts_in_a_sentence_each_item_traces_the_one_written_beside_
     # and the name's origin is where the whole name is written, not the "buffer" of "buffer C"
     entry, _ = next((e, b) for e, b in _values(rec) if b.get("object") == "buffer D")
     assert entry["values"]["object"]["span"][0] == text.index("buffer D")
+
+
+def test_a_measured_portion_of_supernatant_mixed_with_a_liquid_is_kept_not_discarded():
+    rec = record("1. Take off 15 µl of the supernatant and mix it with 15 µl of loading dye.")
+    assert not {"discard_supernatant", "aspirate", "dispense"} & set(_kinds(_bodies(rec)))
+    assert rec["sentences"][0]["status"] == "not_understood" and "not discarded" in rec["sentences"][0]["reason"]
+    # a measured removal that leaves the pellet is still a discard
+    assert "discard_supernatant" in _kinds(_bodies(record("1. Remove 900 µl of the supernatant, leaving the pellet.")))
+
+
+def test_the_american_spelling_pipet_is_the_verb_and_a_pipet_tip_keeps_its_name():
+    assert _added(_bodies(record("1. Pipet 35 µl of wash buffer into the tube."))) == [("wash buffer", "35μL", "tube")]
+    assert _added(_bodies(record("1. Carefully pipet 12 µl of stain onto the glass slide."))) == [("stain", "12μL", "glass slide")]
+    bodies = _bodies(record("1. Place the pipet tip box on the bench."))
+    assert "pipette" not in str(bodies)
