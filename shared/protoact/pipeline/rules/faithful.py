@@ -668,7 +668,7 @@ _OPERATES = {
     "freezer": re.compile(r"\bstor(?:e|ed|ing)\b|\bfreez|\bfroze", re.I),
     "refrigerator": re.compile(r"\bstor(?:e|ed|ing)\b|\brefrigerat|\bfridge", re.I),
 }
-_UNLOADS = {"take_out_centrifuge": "centrifuge", "take_out_incubator": "incubator"}
+_UNLOADS = {"take_out_centrifuge": "centrifuge", "take_out_incubator": "incubator", "put_into_incubator": "incubator"}
 
 
 def _operates(device: str, sentence: str) -> bool:

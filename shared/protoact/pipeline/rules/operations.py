@@ -695,6 +695,11 @@ def _degrees(temperature: str) -> float:
     return float(m.group(0)) if m else float("inf")
 
 
+_ALLOWED_TO = re.compile(r"^(?:\w+ly\s+)?allow\s+(?:(?!to\b)[\w-]+\s+){0,5}?(?:to\s+)?(?:form|adsorb|proceed|react|settle|sit|stand|bind|"
+                         r"develop|diffuse|expand|equilibrate|solidify|set|polymeri[sz]e|air[- ]?dry|dry|cool|warm|incubate|rest|"
+                         r"recover|attach|hybridi[sz]e|anneal|absorb|soak|stain|clot|complex)\b", re.I)
+
+
 def op_culture(c: Clause) -> list[Op] | None:
     """Incubation in the incubator (37 °C / CO2 / "culture"), or standing at room temperature."""
     # rule already_cultured_is_a_wait: "Once the culture has grown for 2 days, ..." states the
@@ -710,7 +715,10 @@ def op_culture(c: Clause) -> list[Op] | None:
     # "culture" as a verb ("culture the cells", "were cultured", "culturing"), not the noun ("1 mL of culture")
     # "grow overnight at 30 °C with shaking": growing for a stated time or at a stated temperature is a culture
     grown = bool(c.duration or c.temperature) and _has(c, r"^(?:\w+ly\s+|then\s+)?grow(?:n|s|ing)?\b")
-    if not held and not grown and not _has(c, r"\b(?:incubat\w*|(?:^|\b(?:and|then|to|were|was|are|be|is)\s+)cultur(?:e|ed|ing)\b|"
+    # "allow the RNP to form for 15 min", "allow the phage to adsorb for 1 h at 37 °C": a process left to run
+    # for a stated time is a wait (on the bench, or at the stated temperature)
+    allowed = bool(c.duration) and _ALLOWED_TO.search(c.low) is not None  # (not verb_low: "proceed" is no participle)
+    if not held and not grown and not allowed and not _has(c, r"\b(?:incubat\w*|(?:^|\b(?:and|then|to|were|was|are|be|is)\s+)cultur(?:e|ed|ing)\b|"
                                 r"cultured\b|culturing\b|return\w* .*incubator|place\w* .*incubator|digest\w*|"
                                 r"stand\b|allow\w* .*to stand|leave\b|left\b|let .*sit|keep\b|^(?:\w+ly\s+|then\s+)?wait\b)"):
         return None
@@ -720,6 +728,8 @@ def op_culture(c: Clause) -> list[Op] | None:
     if held:  # on ice, at room temperature or below: the bench; warmer: a device (named, or unnamed with conventions off)
         room = _has(c, r"\bon ice\b|\bice\b|room temp\w*|\brt\b") or (c.temperature is not None and _degrees(c.temperature) <= 25)
         room = room or (c.temperature is None and not _has(c, r"heat|warm|bak|oven|block|bath|denatur"))
+    if allowed:
+        room = c.temperature is None or _degrees(c.temperature) <= 25
     kind = Stand if room else Culture
     # rule until_state_is_checked: "incubate ... for 2 min until the cells round up and detach" ends with
     # taking the vessel out and checking that state under the microscope

@@ -1398,3 +1398,15 @@ def test_the_american_spelling_pipet_is_the_verb_and_a_pipet_tip_keeps_its_name(
     assert _added(_bodies(record("1. Carefully pipet 12 µl of stain onto the glass slide."))) == [("stain", "12μL", "glass slide")]
     bodies = _bodies(record("1. Place the pipet tip box on the bench."))
     assert "pipette" not in str(bodies)
+
+
+def test_a_process_allowed_to_run_for_a_stated_time_is_a_wait():
+    bodies = _bodies(record("1. Allow the complexes to form for 12 minutes."))
+    assert [(b["type"], b["time"]) for b in bodies if b.get("type") == "wait_time"] == [("wait_time", "12min")]
+    assert not [b for b in bodies if "device" in b]  # on the bench: no device is run
+    # at a stated temperature above the bench's, the wait runs on a device the text leaves unnamed
+    bodies = _bodies(record("1. Allow the digestion to proceed for 25 min at 37 °C."))
+    assert {"action": "set_device", "device": "unnamed device", "temp": "37℃"} in bodies
+    assert _kinds(bodies)[0] == "put_into_device"
+    # no time stated: nothing to wait for
+    assert _kinds(_bodies(record("1. Allow the plate to cool."))) == []
