@@ -800,7 +800,7 @@ def op_transfer_liquid(c: Clause) -> list[Op] | None:
     if not _has(c, r"suspension|supernatant|liquid|mixture|filtrate|cells|digest|contents|solution|layer|particles|everything|\bphase\b"):
         # "move them into a dish" right after resuspending: the cells
         if not (_has(c, r"^(?:transfer|move)\s+(?:them|it)\b") and _target(c)):
-            return _measured_transfer(c)
+            return _measured_transfer(c) or _named_liquid_transfer(c)
     what = "supernatant" if _has(c, r"supernatant") else "cell suspension"
     if _has(c, r"mixture"):
         what = "mixture"
@@ -847,6 +847,31 @@ _LAYER = re.compile(r"\b(?:collect|harvest|aspirate|transfer|remove|take|pipette
 # glycerol", go in first)
 _MEASURED_DRAW = re.compile(r"^(?:\w+ly\s+)?(?:transfer|move|pour|take|remove|withdraw|draw(?:\s+off|\s+up)?|pipette(?:\s+off)?)\s+"
                             r"(?:~\s*|about\s+|approximately\s+)?(?P<volume>\d+(?:[.,]\d+)?\s*(?:mL|ml|μL|µL|uL|ul|µl|μl))\s+of\s+", re.I)
+
+
+# "move the eluate to a fresh tube", "transfer the 640 µl extract into a clean tube", "transfer 2 mL to a
+# conical tube": a liquid (named, or measured and left unnamed) moved from the current vessel into the
+# vessel named. An object phrase that names a container ("transfer the column to ...") moves no liquid.
+_MOVED_LIQUID = re.compile(r"^(?:\w+ly\s+)?(?:transfer|pour|move)\s+(?P<what>(?:all\s+(?:of\s+)?)?(?:the\s+|your\s+|each\s+)?[^,;]*?)\s*"
+                           r"\b(?:in)?to\s+(?:an?|the|one|two|each|fresh|new|clean|\d)", re.I)
+_LIQUID_PRODUCT = re.compile(r"^(?:(?:~\s*)?\d+(?:[.,]\d+)?\s*(?:[µμu]l|ml)\s+(?:of\s+)?(?:the\s+)?)?(?:[\w-]+\s+){0,3}?"
+                             r"(?:elu(?:ate|ant|ent)|lysates?|extracts?|librar(?:y|ies)|homogenate|aqueous(?:\s+phase)?|flow-?through|"
+                             r"eluted\s+(?:dna|rna|protein|sample)|(?:dna|rna)(?:\s+solution)?|reactions?|products?)$|"
+                             r"^(?:~\s*)?\d+(?:[.,]\d+)?\s*(?:[µμu]l|ml)$", re.I)
+
+
+def _named_liquid_transfer(c: Clause) -> list[Op] | None:
+    m = _MOVED_LIQUID.match(c.text.strip())
+    target = _target(c)
+    if not m or not target:
+        return None
+    what = re.sub(r"^(?:all\s+(?:of\s+)?)?(?:the|your|each)\s+", "", m.group("what").strip(), flags=re.I)
+    if not _LIQUID_PRODUCT.match(what) or lx.first_container(what):
+        return None
+    if re.search(r"\bor\s+(?:an?\s+|the\s+)?(?:[\w.-]+\s+){0,4}?(?:" + "|".join(lx.CONTAINER_HEADS) + r")\b", c.text[m.end():], re.I):
+        return None  # "to a new tube or a 2 mL tube": the text leaves the vessel open
+    return [TransferLiquid(c, liquid=lx.clean_name(re.sub(r"^(?:~\s*)?\d+(?:[.,]\d+)?\s*(?:[µμu]l|ml)\s*(?:of\s+)?", "", what, flags=re.I))
+                           or "liquid", vessel=lx.container_after(c.text, ("from",)), target=target, volume=c.volume)]
 
 
 def _measured_transfer(c: Clause) -> list[Op] | None:

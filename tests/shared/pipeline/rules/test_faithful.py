@@ -1410,3 +1410,12 @@ def test_a_process_allowed_to_run_for_a_stated_time_is_a_wait():
     assert _kinds(bodies)[0] == "put_into_device"
     # no time stated: nothing to wait for
     assert _kinds(_bodies(record("1. Allow the plate to cool."))) == []
+
+
+def test_a_named_or_measured_liquid_moved_to_a_vessel_is_a_transfer_and_a_container_moved_is_not():
+    bodies = _bodies(record("1. Transfer the eluate to a clean 1.5 ml tube."))
+    assert [(b["action"], b["target"]) for b in bodies if b.get("action") == "transfer_liquid"] == [("transfer_liquid", "clean 1.5 ml tube")]
+    bodies = _bodies(record("1. Transfer 2 mL to a conical tube."))
+    assert [b.get("volume") for b in bodies if b.get("action") == "transfer_liquid"] == ["2mL"]
+    for text in ("1. Transfer the spin column to a fresh collection tube.", "1. Transfer the lysate to a tube or a plate."):
+        assert "transfer_liquid" not in _kinds(_bodies(record(text))), text
