@@ -949,10 +949,13 @@ _COMPONENT_LEAD = re.compile(r"^(?:\w+ly\s+)?(?P<verb>add|combine|mix|assemble|p
 _LEAD_WORDS = re.compile(r"\((?:[^()]|\([^()]*\))*\)|\b(?:(?:the\s+)?following(?:\s+(?:reagents?|components?|solutions?|ingredients|volumes?|amounts?))?"
                          r"|(?:in|into)\s+(?:the\s+following|this|that)\s+order|together|on\s+ice|at\s+room\s+temperature|at\s+RT"
                          r"|(?:for|per)\s+(?:each|one|every|a|1)?\s*(?:reaction|sample|well|tube|rxn|assay)s?"
-                         r"|(?:the|a|each|one)\s+(?:reactions?|master\s+mix|mix)\b(?!\s+(?:tubes?|plates?))"
+                         r"|(?:the|a|an|each|one|your)\s+(?:[\w-]+\s+){0,2}?(?:reactions?|rxns?|(?:master\s+|pre)?mix(?:ture)?|digest(?:ion)?|"
+                         r"ligation|assay|cocktail)\b(?!\s+(?:tubes?|plates?))"
                          r"|in\s+order|as\s+follows|reagents?|components?)\b", re.I)
 _DESTINATION = re.compile(r"^(?:in|into|to)\s+\S", re.I)
-_AMOUNT_FIRST = re.compile(r"^(?P<amt>" + _ENTRY_VOLUME + r")\s+(?:of\s+)?(?P<name>[^\d\s].*?)$", re.I)
+# a name may open with a strength ("10x buffer", "70% ethanol", "3 M sodium acetate")
+_NAME_START = r"(?:[^\d\s]|\d+(?:\.\d+)?\s*(?:[x×]|%|m?M\b))"
+_AMOUNT_FIRST = re.compile(r"^(?P<amt>" + _ENTRY_VOLUME + r")\s+(?:of\s+)?(?P<name>" + _NAME_START + r".*?)$", re.I)
 _NAME_FIRST = re.compile(r"^(?P<name>[^\d\W].*?)\s*[:,=–-]?\s+(?P<amt>" + _ENTRY_VOLUME + r")$", re.I)
 # "X from the 'Annealing' section above", "Y (from step 4)": where the liquid was made, no part of its name
 _SECTION_REFERENCE = re.compile(r"\s+\(?(?:from|see|as (?:in|made in|prepared in))\s+(?:[^()]*?)\b(?:section|step|above|below)\b.*$", re.I)
@@ -980,12 +983,14 @@ def _component_entry(text: str) -> tuple[str, str] | None:
     """(amount, name) of one list entry, or None when the text is anything else (an instruction, a
     recipe line of concentrations, an entry stating two amounts)."""
     t = text.strip(" ;,.")
-    m = _AMOUNT_FIRST.match(t) or _NAME_FIRST.match(t)
+    amount_first = _AMOUNT_FIRST.match(t)
+    m = amount_first or _NAME_FIRST.match(t)
     if not m:
         return None
     name = _TRAILING_ASIDE.sub("", _SECTION_REFERENCE.sub("", m.group("name"))).strip(" ;,.:")
     first = name.split()[0].lower() if name.split() else ""
-    if (not re.search(r"[A-Za-z]{2,}", name) or re.search(_ENTRY_VOLUME, name, re.I) or is_known_verb(first)
+    # a verb opening the name-first form is an instruction ("Add 5 µl"); after an amount it names ("6 µl insert")
+    if (not re.search(r"[A-Za-z]{2,}", name) or re.search(_ENTRY_VOLUME, name, re.I) or (is_known_verb(first) and not amount_first)
             or first in ("to", "into", "in", "for", "at", "with", "and", "then", "total", "final")):
         return None
     return m.group("amt"), name

@@ -274,7 +274,8 @@ class Planner:
             time = time or self.world.last_spin[2]
         if not (force or speed):
             force = _conv.value("default_centrifuge_force")
-            self.warnings.append(f"step {op.clause.step}: centrifugation without a force or speed; assumed {ph.human_force(force)}")
+            self.warnings.append(f"step {op.clause.step}: centrifugation without a force or speed; the BioP2E convention "
+                                 f"assumes {ph.human_force(force)} (--conventions biop2e only; none writes no default)")
         time = time or _conv.value("default_centrifuge_time")
         if op.force or op.speed:
             self.world.last_spin = (force, speed, time)

@@ -1294,6 +1294,10 @@ def test_each_entry_of_a_component_list_is_an_addition_into_the_leads_vessel():
     assert _added(_bodies(rec)) == [("reaction buffer", "3μL", "sterile tube"), ("enzyme mix", "2μL", "sterile tube"),
                                     ("DNA", "25μL", "sterile tube")]
     assert [s["status"] for s in rec["sentences"]] == ["mapped"] * 5
+    # a lead naming the mixture it sets up; names that open with a strength
+    ligation = record("Set up the ligation:\n- 6 µl vector DNA\n- 2 µl 5x ligase buffer\n- 2 µl 70% glycerol\n")
+    assert _added(_bodies(ligation)) == [("vector DNA", "6μL", "unnamed container"), ("5x ligase buffer", "2μL", "unnamed container"),
+                                    ("70% glycerol", "2μL", "unnamed container")]
     # each entry's trace points at its own line and at the lead, which names the vessel
     entry = next(e for e, b in _values(rec) if b.get("object") == "enzyme mix")
     text = "Mix the following components in a sterile tube (total volume 30 µl):\n- reaction buffer 3 µl\n- enzyme mix 2 µl\n"

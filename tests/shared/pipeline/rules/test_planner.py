@@ -94,5 +94,6 @@ def test_a_spin_with_no_setting_warns_with_the_conventions_force():
     initial, clauses = read_protocol("1. Collect the cells. 2. Centrifuge the cells.")
     ops = [o for c in clauses for o in recognise(c)[0]]
     y0, warnings = plan(initial, ops, "")
-    assert warnings == ["step 1: centrifugation without a force or speed; assumed 300 × g"]
+    assert warnings == ["step 1: centrifugation without a force or speed; the BioP2E convention assumes 300 × g "
+                        "(--conventions biop2e only; none writes no default)"]
     assert "Set the centrifuge to 300 × g for 5 min" in write_ir(y0)
