@@ -358,7 +358,9 @@ def _read_at(text: str, start: int) -> Quantity | None:
     elif _EACH.match(text, span_end) and kind in (Kind.VOLUME, Kind.MASS):
         per = "each"
     if kind in (Kind.VOLUME, Kind.LENGTH, Kind.AREA) and (_followed_by_container(text, span_end)
-                                                         or (shared_end is not None and _followed_by_container(text, shared_end))):
+                                                         or (shared_end is not None and _followed_by_container(text, shared_end))
+                                                         or (_ARTICLE_BEFORE.search(text, max(0, start - 12), start)
+                                                             and _NAMED_CONTAINER_AFTER.match(text, span_end))):
         attributive = True  # "a 15 mL tube"; "15 or 50 mL tubes": the sizes of containers
     approx, bound = _qualifiers(text, start)
     return Quantity(kind=kind, value=value, unit=canonical, span=(start, span_end), text=text[start:span_end],
@@ -469,6 +471,13 @@ _CONTAINER_AFTER = re.compile(
     r"[\s-]*(?:(?:conical|centrifuge|culture|screw[- ]cap|polypropylene|polystyrene|sterile|new|fresh|"
     r"round[- ]bottom|flat[- ]bottom|glass|plastic|tissue[- ]culture|TC|cell[- ]culture)\s+)*"
     r"(?:" + "|".join(re.escape(n) for n in sorted(CONTAINER_NOUNS, key=len, reverse=True)) + r")\b")
+
+
+# "a 2 ml collection tube", "an 0.5 ml LoBind tube": after an article, one or two words of the
+# container's own name may stand between its size and its noun
+_ARTICLE_BEFORE = re.compile(r"\b(?:a|an|the|each|one|two|new|fresh|clean|sterile|separate|another)\s+$", re.I)
+_NAMED_CONTAINER_AFTER = re.compile(
+    r"[\s-]*(?:(?!(?:from|of|in|into|to|onto|on|at|for|with|per|each|every|the|a|an|and|or|than)\b)[A-Za-z][\w-]*\s+){1,2}(?:" + "|".join(re.escape(n) for n in sorted(CONTAINER_NOUNS, key=len, reverse=True)) + r")\b")
 
 
 def _followed_by_container(text: str, pos: int) -> bool:

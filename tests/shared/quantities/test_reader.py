@@ -225,3 +225,10 @@ def test_degree_spellings_soft_hyphens_and_thousands_with_decimals(text, kind, v
 @pytest.mark.parametrize("text", ["tilt the dish at 45°", "rotate the plate 90 degrees", "turn it 180 degree"])
 def test_an_angle_is_no_temperature(text):
     assert not [q for q in find_quantities(text) if q.kind is Kind.TEMPERATURE]
+
+
+def test_a_size_before_a_containers_own_name_is_attributive_but_an_amount_before_from_is_not():
+    assert [q.attributive for q in find_quantities("placed in a 2 ml collection tube")] == [True]
+    assert [q.attributive for q in find_quantities("into a 100-250 ml autoclaved flask")] == [True]
+    assert [q.attributive for q in find_quantities("pour the 0.5 ml from each tube")] == [False]
+    assert [q.attributive for q in find_quantities("add 2 ml culture medium to the tube")] == [False]

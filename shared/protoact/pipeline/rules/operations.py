@@ -852,8 +852,8 @@ _MEASURED_DRAW = re.compile(r"^(?:\w+ly\s+)?(?:transfer|move|pour|take|remove|wi
 # "move the eluate to a fresh tube", "transfer the 640 µl extract into a clean tube", "transfer 2 mL to a
 # conical tube": a liquid (named, or measured and left unnamed) moved from the current vessel into the
 # vessel named. An object phrase that names a container ("transfer the column to ...") moves no liquid.
-_MOVED_LIQUID = re.compile(r"^(?:\w+ly\s+)?(?:transfer|pour|move)\s+(?P<what>(?:all\s+(?:of\s+)?)?(?:the\s+|your\s+|each\s+)?[^,;]*?)\s*"
-                           r"\b(?:in)?to\s+(?:an?|the|one|two|each|fresh|new|clean|\d)", re.I)
+_MOVED_LIQUID = re.compile(r"^(?:\w+ly\s+)?(?P<verb>transfer|pour|move|load)\s+(?P<what>(?:all\s+(?:of\s+)?)?(?:the\s+|your\s+|each\s+)?[^,;]*?)\s*"
+                           r"\b(?:(?:in|on)?to|on)\s+(?:an?|the|one|two|each|fresh|new|clean|\d)", re.I)
 _LIQUID_PRODUCT = re.compile(r"^(?:(?:~\s*)?\d+(?:[.,]\d+)?\s*(?:[µμu]l|ml)\s+(?:of\s+)?(?:the\s+)?)?(?:[\w-]+\s+){0,3}?"
                              r"(?:elu(?:ate|ant|ent)|lysates?|extracts?|librar(?:y|ies)|homogenate|aqueous(?:\s+phase)?|flow-?through|"
                              r"eluted\s+(?:dna|rna|protein|sample)|(?:dna|rna)(?:\s+solution)?|reactions?|products?)$|"
@@ -866,12 +866,17 @@ def _named_liquid_transfer(c: Clause) -> list[Op] | None:
     if not m or not target:
         return None
     what = re.sub(r"^(?:all\s+(?:of\s+)?)?(?:the|your|each)\s+", "", m.group("what").strip(), flags=re.I)
-    if not _LIQUID_PRODUCT.match(what) or lx.first_container(what):
+    # a sample loaded onto a column or into a plate is the liquid the vessel held ("load the sample onto the column")
+    loaded = m.group("verb").lower() == "load" and re.fullmatch(r"(?:(?:~\s*|up\s+to\s+)?\d+(?:[.,]\d+)?\s*(?:[µμu]l|ml)\s+(?:of\s+)?(?:the\s+)?)?"
+                                                            r"(?:[\w-]+\s+)?samples?|(?:~\s*)?\d+(?:[.,]\d+)?\s*(?:[µμu]l|ml)", what, re.I)
+    if not (loaded or _LIQUID_PRODUCT.match(what)) or lx.first_container(what):
         return None
     if re.search(r"\bor\s+(?:an?\s+|the\s+)?(?:[\w.-]+\s+){0,4}?(?:" + "|".join(lx.CONTAINER_HEADS) + r")\b", c.text[m.end():], re.I):
         return None  # "to a new tube or a 2 mL tube": the text leaves the vessel open
-    return [TransferLiquid(c, liquid=lx.clean_name(re.sub(r"^(?:~\s*)?\d+(?:[.,]\d+)?\s*(?:[µμu]l|ml)\s*(?:of\s+)?", "", what, flags=re.I))
-                           or "liquid", vessel=lx.container_after(c.text, ("from",)), target=target, volume=c.volume)]
+    # the amount moved is the one of the moved phrase, never a vessel's size ("a 2 ml collection tube")
+    return [TransferLiquid(c, liquid=lx.clean_name(re.sub(r"^(?:~\s*|up\s+to\s+)?\d+(?:[.,]\d+)?\s*(?:[µμu]l|ml)\s*(?:of\s+)?", "", what,
+                                                          flags=re.I)) or "liquid",
+                           vessel=lx.container_after(c.text, ("from",)), target=target, volume=q.find_volume(what))]
 
 
 def _measured_transfer(c: Clause) -> list[Op] | None:
@@ -1124,6 +1129,7 @@ OPERATION_RULES: tuple[tuple[str, OpRule], ...] = (
     ("add_to_wells", op_add_to_wells),
     ("to_storage", op_to_storage),
     ("transfer_first", lambda c: op_transfer_liquid(c) if _has(c, r"^(?:transfer|collect|move|pour)\b") else None),
+    ("load", lambda c: _named_liquid_transfer(c) if _has(c, r"^(?:\w+ly\s+)?load\b") else None),
     ("measured_draw", lambda c: _measured_transfer(c) if _has(c, r"^(?:\w+ly\s+)?(?:take|remove|withdraw|draw)\b.*\band\s+(?:put|place|transfer|add|dispense|pipette)\s+(?:it|them)\b") else None),
     ("resuspend", op_resuspend),
     ("take_out", op_take_out),

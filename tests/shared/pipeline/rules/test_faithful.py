@@ -1423,3 +1423,11 @@ def test_a_named_or_measured_liquid_moved_to_a_vessel_is_a_transfer_and_a_contai
     assert [b.get("volume") for b in bodies if b.get("action") == "transfer_liquid"] == ["2mL"]
     for text in ("1. Transfer the spin column to a fresh collection tube.", "1. Transfer the lysate to a tube or a plate."):
         assert "transfer_liquid" not in _kinds(_bodies(record(text))), text
+
+
+def test_a_sample_loaded_onto_a_column_is_moved_there_and_a_vessels_size_is_no_amount():
+    bodies = _bodies(record("1. Load the lysate onto a spin column sitting in a 2 ml collection tube."))
+    moved = [b for b in bodies if b.get("action") == "transfer_liquid"]
+    assert [(b["target"], b.get("volume")) for b in moved] == [("spin column", None)]
+    bodies = _bodies(record("1. Load 650 µl of the sample onto the spin column."))
+    assert "650μL" in str(bodies)
