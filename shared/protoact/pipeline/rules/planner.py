@@ -126,6 +126,7 @@ class World:
     prev_vessel: str | None = None  # where the material was before a liquid went into another container
     cycle_first: int | None = None  # first subtask of a named cycle ("Wash the cells: ...")
     step_first: dict[str, int] = field(default_factory=dict)  # step label -> its first subtask number
+    step_text: dict[str, str] = field(default_factory=dict)  # step label -> its clauses' words (lower case)
     last_volume: str | None = None
     resuspended_in: str | None = None  # volume the cells were last taken up in (rule seed_whole_resuspension)
     last_spin: tuple[str | None, str | None, str] | None = None  # (force, speed, time) of the last stated run
@@ -836,7 +837,7 @@ def _repeat(p: Planner, op: Repeat, s: Step) -> None:
             return
         if n:
             start = max(1, n - len(p.block.subtasks) + 1)
-            p.emit(ph.repeat(start, n, op.times))
+            p.emit(ph.repeat(max(start, _named_kind_start(p, op.clause, n)), n, op.times))
         return
     # rule count_modifier: the whole cycle before (the named cycle, else this step's subtasks,
     # else the previous step's) is done that many times in total
@@ -860,12 +861,35 @@ def _repeat(p: Planner, op: Repeat, s: Step) -> None:
             p.blocks.append(pending)
 
 
+# rule repeat_names_its_kind: "repeat twice more, four washes in all", "repeat the spin": what is
+# repeated starts at the latest step of that kind, not at an earlier step of the same block
+_REPEATED_KIND = re.compile(r"\b(?P<k>wash|rins|spin|centrifug|elut|extract)\w*", re.I)
+
+
+def _named_kind_start(p: Planner, clause: Clause, n: int) -> int:
+    m = _REPEATED_KIND.search(clause.text)
+    if m is None:
+        return 1
+    stem = m.group("k").lower()
+    steps = [(p.world.step_first[label], words.strip()) for label, words in p.world.step_text.items()
+             if label != clause.step and stem in words and p.world.step_first.get(label, n + 1) <= n]
+    # the pass starts where the step of that kind opens with its own verb or adds its liquid ("add 50 µl of
+    # wash buffer"), not at the removal that ends it ("aspirate the wash buffer")
+    opening = [first for first, words in steps if re.match(r"(?:\w+ly\s+)?(?:" + stem + r"|add|pipett?e|dispense|fill|cover)", words)]
+    chosen = opening or [first for first, _words in steps]
+    return max(chosen) if chosen else 1
+
+
 _LEADING_VOLUME = re.compile(r"^(?:~\s*)?\d+(?:[.,]\d+)?\s*(?:mL|ml|μL|µL|uL|μl|ul|µl|L)s?\s+(?:of\s+)?(?=[A-Za-z0-9])", re.I)
 
 
 # rule repeat_named_steps: "repeat steps 3-4", "repeat step 5": the subtasks planned from those steps
 # of the text's own numbering (unnumbered lines have no number a reference could mean)
-_STEP_REFERENCE = re.compile(r"\bsteps?\s+#?(?P<a>\d{1,2})(?:\s*(?:-|–|—|to|through|and|&)\s*#?(?P<b>\d{1,2}))?\b", re.I)
+# ("repeat 10-12 twice more": a range of step numbers right after "repeat" names steps too)
+_STEP_REFERENCE = re.compile(r"\bsteps?\s+#?(?P<a>\d{1,2})(?:\s*(?:-|–|—|to|through|and|&)\s*#?(?P<b>\d{1,2}))?\b"
+                             r"|^(?:\w+ly\s+)?repeat\s+#?(?P<a2>\d{1,2})\s*(?:-|–|—|to|through)\s*#?(?P<b2>\d{1,2})\b"
+                             r"(?!\s*(?:x\b|×|times\b|more\b|%|min|h\b|hours?\b|s\b|sec|[µμ]|ml\b|ul\b|µl\b|rounds?\b|cycles?\b))",
+                             re.I)
 
 
 def _referred_steps(p: Planner, clause: Clause, n: int) -> tuple[int, int] | None:
@@ -874,7 +898,8 @@ def _referred_steps(p: Planner, clause: Clause, n: int) -> tuple[int, int] | Non
     m = _STEP_REFERENCE.search(clause.text)
     if not m:
         return None
-    a, b = m.group("a"), m.group("b") or m.group("a")
+    a = m.group("a") or m.group("a2")
+    b = m.group("b") or m.group("b2") or a
     first = p.world.step_first.get(a)
     if first is None or int(b) < int(a) or first > n:
         return None
@@ -902,6 +927,7 @@ def plan(initial: str | None, ops: list[Op], full_text: str = "", initial_span: 
         c = op.clause
         p.current = c.source
         p.world.step_first.setdefault(c.step, p.subtask_count + 1)
+        p.world.step_text[c.step] = p.world.step_text.get(c.step, "") + " " + c.low
         if c.condition and not isinstance(last_op, Observe) and not isinstance(op, Observe):
             p.observe(c.condition)
         if handler(p, op, Step(ops, i, last_op)) is not False:

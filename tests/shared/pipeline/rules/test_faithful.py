@@ -1431,3 +1431,14 @@ def test_a_sample_loaded_onto_a_column_is_moved_there_and_a_vessels_size_is_no_a
     assert [(b["target"], b.get("volume")) for b in moved] == [("spin column", None)]
     bodies = _bodies(record("1. Load 650 µl of the sample onto the spin column."))
     assert "650μL" in str(bodies)
+
+
+def test_a_repeat_naming_washes_starts_at_the_wash_and_a_bare_range_names_steps():
+    rec = record("1. Add 5 µl of stock to the tube.\n2. Vortex briefly.\n3. Add 200 µl of wash buffer to each well.\n"
+                 "4. Tip off the wash buffer.\n5. Repeat twice more (three washes in all).\n")
+    assert [b["back"] for b in _bodies(rec) if b.get("action") == "repeat"] == ["add_reagent_to_plate"]
+    rec = record("1. Rinse with PBS.\n2. Spin 1 min at 500 x g.\n3. Repeat 1-2 twice more.\n")
+    assert [(b["back"], b["count"]) for b in _bodies(rec) if b.get("action") == "repeat"] == [("aspirate", "2")]
+    # unnumbered lines: the numbers name no step of the text, so nothing is repeated
+    rec = record("Rinse with PBS.\nSpin 1 min at 500 x g.\nRepeat 1-2 twice more.\n")
+    assert "repeat" not in _kinds(_bodies(rec))
