@@ -794,6 +794,10 @@ def op_place(c: Clause) -> list[Op] | None:
     return [Place(c, obj=lx.clean_name(obj) if obj else None, place=place, preposition=m.group("prep").lower())]
 
 
+_TAKEN_UP_IN = re.compile(r"^(?:\w+ly\s+)?(?:collect|harvest)\s+(?:the\s+)?(?:[\w-]+\s+)?cells?\s+in\s+(?:~\s*)?"
+                          r"(?P<v>\d+(?:[.,]\d+)?\s*(?:mL|ml|μL|µL|uL|ul|µl|μl))\s+(?:of\s+)?", re.I)
+
+
 def op_transfer_liquid(c: Clause) -> list[Op] | None:
     if not _has(c, r"\b(?:transfer|collect|move|pour|harvest)\b"):
         return None
@@ -801,6 +805,11 @@ def op_transfer_liquid(c: Clause) -> list[Op] | None:
         # "move them into a dish" right after resuspending: the cells
         if not (_has(c, r"^(?:transfer|move)\s+(?:them|it)\b") and _target(c)):
             return _measured_transfer(c) or _named_liquid_transfer(c)
+    # rule collected_in_a_liquid: "collect the cells in 7 ml of medium" takes the cells up in that liquid
+    # (an addition and a resuspension where they are); no amount of them is moved anywhere
+    taken_up = _TAKEN_UP_IN.search(c.text)
+    if taken_up and not _target(c) and (liquid := lx.liquid_after(c.text, taken_up.end())):
+        return [Add(c, liquid=liquid, volume=q.find_volume(taken_up.group("v"))), Resuspend(c)]
     what = "supernatant" if _has(c, r"supernatant") else "cell suspension"
     if _has(c, r"mixture"):
         what = "mixture"
@@ -1428,6 +1437,21 @@ _FROM_STORE = re.compile(r"^(?:\w+ly\s+)?(?:take|remove|get|retrieve|bring|colle
                          r"cold\s+store|storage|liquid\s+nitrogen|dewar|cryo-?tank|nitrogen\s+tank|ln2))", re.I)
 
 
+# rule held_in_a_measured_liquid: "incubate the membrane in 10 ml of blocking buffer for 1 h", "block in
+# 400 µl buffer on a rocker": the stated amount of that liquid goes in first, then the hold or the run
+_IN_MEASURED = re.compile(r"\bin\s+(?:~\s*)?(?P<v>\d+(?:[.,]\d+)?\s*(?:mL|ml|μL|µL|uL|ul|µl|μl))\s+(?:of\s+)?(?=[A-Za-z0-9])", re.I)
+
+
+def _in_measured_liquid(c: Clause) -> list[Op] | None:
+    m = _IN_MEASURED.search(c.text)
+    if m is None or q.volume_quantities(c.text[:m.start()]):
+        return None  # a measured addition earlier in the clause is its own operation
+    liquid = lx.liquid_after(c.text, m.end())
+    if not liquid or lx.first_container(liquid) or re.search(r"\b(?:volumes?|total|final|reactions?)$", liquid, re.I):
+        return None  # "in 2 ml tubes": a vessel's size; "in a 50 µl reaction volume": the total, no liquid
+    return [Add(c, liquid=liquid, volume=q.find_volume(m.group("v")))]
+
+
 def _recognise_own(c: Clause) -> tuple[list[Op], str | None]:
     head = head_verb(c)
     for name, rule in OPERATION_RULES:
@@ -1444,6 +1468,8 @@ def _recognise_own(c: Clause) -> tuple[list[Op], str | None]:
             if name == "add" and (more := _culture_outside_liquid(c, ops[0].liquid)):
                 ops = ops + more
             elif name in ("culture",) and (more := op_add(c)):
+                ops = more + ops
+            elif name in ("culture", "device_run") and (more := _in_measured_liquid(c)):
                 ops = more + ops
             return ops, name
     return [], None

@@ -1442,3 +1442,14 @@ def test_a_repeat_naming_washes_starts_at_the_wash_and_a_bare_range_names_steps(
     # unnumbered lines: the numbers name no step of the text, so nothing is repeated
     rec = record("Rinse with PBS.\nSpin 1 min at 500 x g.\nRepeat 1-2 twice more.\n")
     assert "repeat" not in _kinds(_bodies(rec))
+
+
+def test_a_hold_in_a_measured_liquid_adds_it_and_cells_collected_in_a_liquid_are_taken_up_in_it():
+    bodies = _bodies(record("1. Block the membrane in 8 ml of blocking buffer on a rocker for 45 min."))
+    assert _added(bodies) == [("blocking buffer", "8mL", "unnamed container")]
+    assert {"action": "start_device", "device": "rocker"} in bodies
+    bodies = _bodies(record("1. Collect the cells in 6 ml of growth medium."))
+    assert _added(bodies) == [("growth medium", "6mL", "unnamed container")]
+    assert "transfer_liquid" not in _kinds(bodies)
+    # a total volume names no liquid
+    assert _added(_bodies(record("1. Incubate at 37 °C for 1 h in a 40 µl reaction volume."))) == []
