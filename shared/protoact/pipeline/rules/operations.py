@@ -584,7 +584,8 @@ def op_seed(c: Clause) -> list[Op] | None:
         plate = name
     # rule seed_into_medium: "seed 2 x 10^6 cells into a new flask with 15 mL of medium": the medium is what the
     # vessel holds (it goes in first), not the amount of suspension seeded
-    medium = _WITH_MEASURED.search(c.text)
+    # ("each holding 12 ml of medium", "containing 10 ml of medium": the same)
+    medium = _WITH_MEASURED.search(c.text) or _HOLDING_MEASURED.search(c.text)
     if medium and c.volume == q.find_volume(medium.group("amount")) and (liquid := lx.liquid_after(c.text, medium.end())) \
             and lx.is_liquid_word(liquid):
         return [Add(c, liquid=liquid, volume=c.volume, target=plate, prefill=True), Seed(c, target=plate, density=c.density)]
@@ -1389,6 +1390,8 @@ def _means_into_goal(text: str, means: str) -> str:
     return f"{means} to the {vessel}" if vessel else means
 
 
+_HOLDING_MEASURED = re.compile(r"\b(?:each\s+)?(?:holding|containing|pre-?filled\s+with|filled\s+with)\s+(?P<amount>(?:~\s*)?\d+(?:[.,]\d+)?\s*"
+                               r"(?P<unit>mL|ml|μL|µL|uL|ul|µl|μl))\s+(?:of\s+)?", re.I)
 _WITH_MEASURED = re.compile(r"\bwith\s+(?P<amount>(?:~\s*)?\d+(?:[.,]\d+)?\s*(?P<unit>mL|ml|μL|µL|uL|ul|µl|μl|volumes?|vols?))\s+(?:of\s+)?", re.I)
 
 

@@ -1453,3 +1453,9 @@ def test_a_hold_in_a_measured_liquid_adds_it_and_cells_collected_in_a_liquid_are
     assert "transfer_liquid" not in _kinds(bodies)
     # a total volume names no liquid
     assert _added(_bodies(record("1. Incubate at 37 °C for 1 h in a 40 µl reaction volume."))) == []
+
+
+def test_seeding_into_vessels_holding_medium_measures_the_medium_not_the_seeded_amount():
+    bodies = _bodies(record("1. Seed the cells into three new flasks, each holding 11 ml of medium."))
+    assert _added(bodies) == [("medium", "11mL", "three new flasks")]
+    assert [b.get("volume") for b in bodies if b.get("action") == "cell_seed"] == ["appropriate volume"]
