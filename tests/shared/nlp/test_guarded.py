@@ -5,7 +5,6 @@ from __future__ import annotations
 import re
 
 import pytest
-
 from protoact.nlp import fastre
 from protoact.nlp.guarded import Guarded, guarded, needed_literals
 

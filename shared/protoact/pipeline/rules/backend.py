@@ -22,8 +22,8 @@ from protoact.pipeline.rules.operations import (
     is_noise,
     mark_wash_spun_after,
     merge_aspirate_then_transfer,
-    merge_removal_into_replacement,
     merge_device_settings,
+    merge_removal_into_replacement,
     merge_repeated_culture,
     merge_wash_agitation,
     recognise,
@@ -63,7 +63,7 @@ class RulesBackend:
             y0, renamed = exemplars.apply_names(y0, lexicon, _program)
             info.extra["exemplar_renames"] = len(renamed)
             warnings = [*warnings, *renamed]
-        problems: list[tuple[tuple[tuple[int, int], ...], str]] = list(run.branches)
+        problems: list[tuple[tuple[tuple[int, int], ...], str]] = list(run.not_run)
         if y0.blocks:
             y0 = faithful.itemise(y0, run.block_sources, text, self.conventions, problems)
         else:
@@ -134,7 +134,7 @@ class _Run:
     op_units: dict = field(default_factory=dict)  # source span -> labels of the operations read from it
     initial_span: tuple[int, int] | None = None
     unread_units: dict = field(default_factory=dict)  # source span -> clause texts no operation was read from
-    branches: list = field(default_factory=list)  # (source spans, reason) of conditional clauses not run
+    not_run: list = field(default_factory=list)  # (source spans, reason) of clauses recorded but not run (conditional, withheld)
 
 
 def _rules_run(text: str) -> _Run:
@@ -146,7 +146,7 @@ def _rules_run(text: str) -> _Run:
     op_units: dict = {}
     unread_units: dict = {}
     lists = faithful.list_units(text)
-    branches: list = []
+    not_run: list = []
     for clause in clauses:
         for span in clause.source:
             clause_units.setdefault(span, []).append(clause.text)
@@ -156,11 +156,11 @@ def _rules_run(text: str) -> _Run:
                               or faithful.is_prohibition(clause.text)):
             continue  # a note, warning, optional branch or materials list: recorded as not_procedural, not planned
         if clause.branch is not None:
-            branches.append((clause.source, f"a conditional step (if {clause.branch[:80]!r}): an action program has no "
-                                            "branches, so it is not run unconditionally"))
+            not_run.append((clause.source, f"a conditional step (if {clause.branch[:80]!r}): an action program has no "
+                                           "branches, so it is not run unconditionally"))
             continue
         if clause.withheld is not None:
-            branches.append((clause.source, clause.withheld))
+            not_run.append((clause.source, clause.withheld))
             continue
         found, _rule = recognise(clause)
         if found:
@@ -175,11 +175,11 @@ def _rules_run(text: str) -> _Run:
         merge_device_settings(merge_aspirate_then_transfer(merge_removal_into_replacement(ops)))))))
     if not ops:
         return _Run(IntermediateParse(), [], (len(clauses), 0), unrecognised, [], clause_units, op_units, parsed.initial_span,
-                    unread_units, branches)
+                    unread_units, not_run)
     block_sources: list = []
     y0, warnings = plan(parsed.initial_state, ops, text, parsed.initial_span, block_sources)
     return _Run(y0, warnings, (len(clauses), len(ops)), unrecognised, block_sources, clause_units, op_units, parsed.initial_span,
-                unread_units, branches)
+                unread_units, not_run)
 
 
 def _rules_y0(text: str) -> tuple[IntermediateParse, list[str], tuple[int, int], list[str]]:

@@ -5,11 +5,11 @@ Linear in the length of the text: every pass is a regular-expression scan or a s
 
 from __future__ import annotations
 
-from protoact.nlp import fastre as re  # re, with its module-level calls cached and guarded (same answers)
 import unicodedata
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 
+from protoact.nlp import fastre as re  # re, with its module-level calls cached and guarded (same answers)
 from protoact.nlp.guarded import guarded
 from protoact.nlp.verbs import alternation, coordinated_verbs, run_on_verbs
 from protoact.pipeline.rules import quantities as q

@@ -27,7 +27,6 @@ records, the final audit and the safety hook.
 
 from __future__ import annotations
 
-from protoact.nlp import fastre as re  # re, with its module-level calls cached and guarded (same answers)
 from bisect import bisect_left
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import replace
@@ -38,6 +37,7 @@ from protoact import conventions as conv
 from protoact.action_space import validate_program
 from protoact.action_space.spec import load_action_space
 from protoact.ir import IntermediateParse, IRBlock
+from protoact.nlp import fastre as re  # re, with its module-level calls cached and guarded (same answers)
 from protoact.nlp.verbs import alternation, coordinated_verbs, run_on_verbs
 from protoact.pipeline.rules import lexicon as lx
 from protoact.pipeline.rules.clauses import expand_shorthand, is_known_verb, strip_numbered_label

@@ -6,11 +6,11 @@ nothing is specific to a BioP2E protocol.
 
 from __future__ import annotations
 
-from protoact.nlp import fastre as re  # re, with its module-level calls cached and guarded (same answers)
-from protoact.nlp.guarded import guarded
 from collections.abc import Callable
 from functools import lru_cache, wraps
 
+from protoact.nlp import fastre as re  # re, with its module-level calls cached and guarded (same answers)
+from protoact.nlp.guarded import guarded
 from protoact.quantities import Kind, find_quantities
 
 # Head nouns of containers (things a pipette dispenses into / a robot moves).

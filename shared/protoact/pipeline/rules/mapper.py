@@ -10,8 +10,6 @@ across subtasks (trypan-blue counting and mesh filtration collapse into one coar
 
 from __future__ import annotations
 
-from protoact.nlp import fastre as re  # re, with its module-level calls cached and guarded (same answers)
-from protoact.nlp.guarded import guarded
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -19,6 +17,8 @@ from typing import Any
 
 from protoact import conventions as _conv
 from protoact.ir import IntermediateParse
+from protoact.nlp import fastre as re  # re, with its module-level calls cached and guarded (same answers)
+from protoact.nlp.guarded import guarded
 from protoact.pipeline.rules import lexicon as lx
 from protoact.pipeline.rules import quantities as q
 

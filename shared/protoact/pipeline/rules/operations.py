@@ -9,13 +9,13 @@ one `culture`). Operations are plain data for the planner, which applies the con
 from __future__ import annotations
 
 import dataclasses
-from protoact.nlp import fastre as re  # re, with its module-level calls cached and guarded (same answers)
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import ClassVar
 
 from protoact import conventions as _conv
+from protoact.nlp import fastre as re  # re, with its module-level calls cached and guarded (same answers)
 from protoact.nlp.guarded import guarded
 from protoact.pipeline.rules import lexicon as lx
 from protoact.pipeline.rules import quantities as q
@@ -1470,9 +1470,8 @@ def _recognise_own(c: Clause) -> tuple[list[Op], str | None]:
         if ops:
             if name == "add" and (more := _culture_outside_liquid(c, ops[0].liquid)):
                 ops = ops + more
-            elif name in ("culture",) and (more := op_add(c)):
-                ops = more + ops
-            elif name in ("culture", "device_run") and (more := _in_measured_liquid(c)):
+            elif name in ("culture", "device_run") and (
+                    more := (op_add(c) if name == "culture" else None) or _in_measured_liquid(c)):
                 ops = more + ops
             return ops, name
     return [], None

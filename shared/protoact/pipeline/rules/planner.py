@@ -20,13 +20,13 @@ introduced) and applies the BioP2E annotation conventions. Each operation class 
 
 from __future__ import annotations
 
-from protoact.nlp import fastre as re  # re, with its module-level calls cached and guarded (same answers)
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal, TypeVar
 
 from protoact import conventions as _conv
 from protoact.ir import IntermediateParse
+from protoact.nlp import fastre as re  # re, with its module-level calls cached and guarded (same answers)
 from protoact.pipeline.rules import lexicon as lx
 from protoact.pipeline.rules import phrasing as ph
 from protoact.pipeline.rules import quantities as q

@@ -1,6 +1,7 @@
 """Faithful parse records of the rules backend (issue 9), on protocols written for these tests."""
 
 import re
+from itertools import pairwise
 
 import pytest
 from protoact.pipeline import run_pipeline
@@ -1277,7 +1278,7 @@ def test_a_name_is_the_texts_only_where_its_words_qualify_that_noun_there():
 def _added(bodies):
     """(liquid, amount, vessel) of each aspirate + dispense pair, in order."""
     out = []
-    for a, d in zip(bodies, bodies[1:]):
+    for a, d in pairwise(bodies):
         if a.get("action") == "aspirate" and d.get("action") == "dispense":
             out.append((a["object"], a["amount"], d["place"]))
     return out
