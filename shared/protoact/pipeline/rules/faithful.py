@@ -39,6 +39,7 @@ from protoact.action_space.spec import load_action_space
 from protoact.ir import IntermediateParse, IRBlock
 from protoact.nlp import fastre as re  # re, with its module-level calls cached and guarded (same answers)
 from protoact.nlp.verbs import alternation, coordinated_verbs, run_on_verbs
+from protoact.nlp.wordfind import find_name, find_word, iter_words
 from protoact.pipeline.rules import lexicon as lx
 from protoact.pipeline.rules.clauses import expand_shorthand, is_known_verb, strip_numbered_label
 from protoact.pipeline.rules.quantities import alternative_start, states_itself
@@ -251,20 +252,19 @@ def _find_words(written: str, text: str, spans: Iterable[Span]) -> Span | None:
     if len(raw) > 1 and words:
         # the head where the whole name is written ("enzyme mix", not the verb "Mix" opening the sentence;
         # "buffer B", not the "buffer" of "buffer A" before it)
-        whole = lx.compiled(r"(?<![\w-])" + r"[\s-]+".join(re.escape(w) for w in raw) + r"(?:s|es)?(?![\w-])", re.I)
         for a, b in spans:
-            m = whole.search(text, a, b)
-            if m:
-                head = re.search(r"\b" + re.escape(words[-1]), m.group(), re.I)
-                return (m.start() + head.start(), m.start() + head.end()) if head else (m.start(), m.end())
+            found = find_name(text, raw, a, b)
+            if found:
+                head = find_word(text, words[-1], found[0], found[1], ends=False)
+                return head or found
     for word in reversed(words):  # the head noun is usually last
-        stem = re.escape(word[:-1] if word.lower().endswith("s") and len(word) > 4 else word)
-        pattern = lx.compiled(r"\b" + stem + r"(?:s|es)?\b", re.I)
+        stem = word[:-1] if word.lower().endswith("s") and len(word) > 4 else word
         for a, b in spans:
-            m = pattern.search(text, a, b)
-            if m:
-                return (m.start(), m.end())
+            found = find_word(text, stem, a, b, plural=True)
+            if found:
+                return found
     return None
+
 
 
 # a repetition asked for with no count and no condition: once more ("repeat if necessary" is a branch)
@@ -421,7 +421,7 @@ def _state_names_stated(observe: str, text: str) -> bool:
 
 def _words_occur(words: Iterable[str], text: str) -> bool:
     """Does each word occur in the text (by its first five letters, so plurals and inflections count)?"""
-    return all(lx.compiled(rf"\b{re.escape(w[:5])}", re.I).search(text) for w in words)
+    return all(find_word(text, w[:5], ends=False) for w in words)
 
 
 _CONTENT_IN = re.compile(r"^(supernatant|flow-?through|filtrate|eluate|lysate|suspension|cell suspension)\s+in\s+(.+)$", re.I)
@@ -446,15 +446,15 @@ def _head_named(written: str, text: str) -> bool:
         # tube" names a tube, not a "centrifuge tube")
         wanted = {w.lower()[:5] for w in words}
         return any(wanted <= {w.lower()[:5] for w in _WORD.findall(phrase)} for _at, phrase in lx.containers(text))
-    stem = re.escape(head[:-1] if head.lower().endswith("s") and len(head) > 4 else head)
-    heads = list(lx.compiled(r"\b" + stem + r"(?:s|es)?\b", re.I).finditer(text))
+    stem = head[:-1] if head.lower().endswith("s") and len(head) > 4 else head
+    heads = list(iter_words(text, stem, plural=True))
     if not heads:
         return False
     if not words[:-1]:
         return True
     # the other words qualify that noun where the text names it ("centrifuge tube" is not named by a text
     # that says "centrifuge for 5 min" and, elsewhere, "the tube"): they stand near one mention of it
-    return any(_words_occur(words[:-1], text[max(0, m.start() - _NEAR):m.end() + _NEAR // 2]) for m in heads)
+    return any(_words_occur(words[:-1], text[max(0, a - _NEAR):b + _NEAR // 2]) for a, b in heads)
 
 
 def _unnamed(body: Mapping[str, Any], key: str, text: str, sentence: str = "") -> str | None:
@@ -675,7 +675,7 @@ def _operates(device: str, sentence: str) -> bool:
     pattern = _OPERATES.get(device.lower())
     if pattern is not None:
         return bool(pattern.search(sentence))
-    return bool(device) and lx.compiled(rf"\b{re.escape(device)}", re.I).search(sentence) is not None
+    return bool(device) and find_word(sentence, device, ends=False) is not None
 
 
 @lru_cache(maxsize=4096)  # one sentence is read for each of its subtasks
