@@ -105,18 +105,23 @@ class ProtocolText:
     initial_span: tuple[int, int] | None = None
 
 
-_PIPET = re.compile(r"\b([Pp])ipet(s|ed|ted|ing|ting)?\b")
+# Other spellings of a verb the recognisers know, read as that verb where a verb stands: the American
+# "pipet" ("pipet 20 µl", "pipeting") is "pipette", and "suspend the pellet in 1 ml" is "resuspend" (the
+# operation is the same: cells taken up in a liquid)
+_VERB_SPELLING = re.compile(r"\b(?:([Pp])ipet(s|ed|ted|ing|ting)?|([Ss])uspend(s|ing)?)\b")
 _PIPETTE_FORM = {"": "ipette", "s": "ipettes", "ed": "ipetted", "ted": "ipetted", "ing": "ipetting", "ting": "ipetting"}
 
 
 _VERB_PLACE = re.compile(r"(?:^|[\n.;:,)]\s*|\b(?:then|and|to|by|\w+ly)\s+|^\s*(?:[-*•–]|\d+[.)])\s*)$")
 
 
-def _pipette(m: re.Match[str]) -> str:
+def _verb_spelling(m: re.Match[str]) -> str:
     # only the verb: a "pipet tip box" keeps the text's own words (a name is written as the text writes it)
     if not _VERB_PLACE.search(m.string[max(0, m.start() - 12):m.start()]):
         return m.group(0)
-    return m.group(1) + _PIPETTE_FORM[m.group(2) or ""]
+    if m.group(1):
+        return m.group(1) + _PIPETTE_FORM[m.group(2) or ""]
+    return ("R" if m.group(3) == "S" else "r") + "esuspend" + (m.group(4) or "")
 
 
 def normalise(text: str) -> str:
@@ -126,7 +131,9 @@ def normalise(text: str) -> str:
     text = re.sub(r"\((\d[\d.\s]*[×x*]\s*10\^?\d+)\)", r"\1", text)  # "(5 × 10^5) cells/mL"
     text = re.sub(r"(?<=\d),(?=\d{3}\b)", "", text)  # "1,000 rpm" -> "1000 rpm"
     text = re.sub(r"(?<=\d) +%", "%", text)  # "75 % ethanol" names the liquid as "75% ethanol" does
-    text = _PIPET.sub(_pipette, text)  # the American spelling ("pipet 20 µl", "pipeting") is the same verb
+    # a footnote mark glued to a word's end ("750 µl* of buffer", "buffer RW1*,") is no part of a name or unit
+    text = re.sub(r"(?<=[\w)\]%])[*†‡]+(?=[\s,.;:)]|$)", "", text)
+    text = _VERB_SPELLING.sub(_verb_spelling, text)  # "pipet 20 µl", "suspend the cells in": known verbs
     # rule number_word_duration: "for three days" is "for 3 days"
     text = _NUMBER_WORD_TIME.sub(lambda m: str(_NUMBER_WORDS[m.group(1).lower()]) + " ", text)
     text = expand_shorthand(text)

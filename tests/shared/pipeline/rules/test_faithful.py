@@ -1405,6 +1405,18 @@ def test_the_american_spelling_pipet_is_the_verb_and_a_pipet_tip_keeps_its_name(
     assert "pipette" not in str(bodies)
 
 
+def test_suspend_is_the_verb_resuspend_and_suspended_cells_stay_a_name():
+    bodies = _bodies(record("1. Suspend the cells in 7 ml of growth medium."))
+    assert _added(bodies) == [("growth medium", "7mL", "unnamed container")]
+    assert "resuspension" in _kinds(bodies)
+    assert "resuspension" not in _kinds(_bodies(record("1. Keep the suspended cells on ice for 3 min.")))
+
+
+def test_a_footnote_mark_is_no_part_of_a_volume_or_a_name():
+    bodies = _bodies(record("1. Add 65 µl* of elution buffer to the column.\n*Use 90 µl for large preparations."))
+    assert _added(bodies)[0] == ("elution buffer", "65μL", "column")
+    assert "*" not in str(bodies)
+
 def test_a_process_allowed_to_run_for_a_stated_time_is_a_wait():
     bodies = _bodies(record("1. Allow the complexes to form for 12 minutes."))
     assert [(b["type"], b["time"]) for b in bodies if b.get("type") == "wait_time"] == [("wait_time", "12min")]
