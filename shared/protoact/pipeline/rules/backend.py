@@ -28,6 +28,7 @@ from protoact.pipeline.rules.operations import (
     merge_wash_agitation,
     recognise,
     split_culture_at_medium_change,
+    why_not_read,
 )
 from protoact.pipeline.rules.planner import plan
 from protoact.pipeline.stages import check_protocol_text
@@ -167,6 +168,8 @@ def _rules_run(text: str) -> _Run:
             ops.extend(found)
             for span in clause.source:
                 op_units.setdefault(span, []).extend(o.label for o in found)
+        elif (why := why_not_read(clause)) is not None:
+            not_run.append((clause.source, why))
         elif not is_noise(clause):
             unrecognised.append(clause.text)
             for span in clause.source:

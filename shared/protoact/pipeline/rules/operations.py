@@ -935,9 +935,44 @@ def op_add(c: Clause) -> list[Op] | None:
     if listed:  # "add 10 mL of buffer A and 3 mL of buffer B to the tube": one addition each
         return [Add(c, liquid=name, volume=volume, target=target) for volume, name in listed]
     contents = _measured_contents(c, liquid)
-    if not contents and _volume_of_another(c.text, liquid):
+    if not contents and (_volume_of_another(c.text, liquid) or _several_measured_liquids(c.text)):
         return None
     return [*contents, Add(c, liquid=liquid, volume=c.volume, target=target)]
+
+
+_ADDING_VERB = re.compile(r"^(?:\w+ly\s+)?(?:add|combine|mix|pool|pipette|dispense|pour|load|put|place|transfer|treat)\b", re.I)
+
+
+def why_not_read(c: Clause) -> str | None:
+    """The reason recorded for a clause no rule read, where it is known: an addition of several measured
+    liquids that could not be paired with their amounts (rule no_liquid_dropped)."""
+    if _ADDING_VERB.match(c.text.strip()) and _several_measured_liquids(c.text):
+        return ("several measured liquids are named, but which amount belongs to which liquid (or which of them "
+                "are added) was not read: none is added rather than one alone")
+    return None
+
+
+_SIZE_OR_TOTAL_AFTER = re.compile(r"\s*(?:(?:final|total)\b|(?!of\b)(?:[\w-]+\s+){0,2}?(?:"
+                                  + "|".join(sorted((re.escape(h) for h in lx.CONTAINER_HEADS), key=len, reverse=True)) + r")\b)", re.I)
+_RATIO_BEFORE = re.compile(r"\b(?:per|for\s+(?:every|each))\s+(?:~\s*)?$", re.I)
+
+
+def _several_measured_liquids(text: str) -> bool:
+    """rule no_liquid_dropped: two or more amounts outside brackets before the destination ("add 5 µl of enzyme
+    (NEB) and 20 µl of buffer (10 µl for small preps) to the tube") that the list reading did not pair with
+    their liquids: one addition would drop the others without a word, so none is made (the clause is
+    not_understood)."""
+    text = _TOTAL_BRACKET.sub(lambda m: " " * len(m.group()), text)
+    if total := _TOTAL_TAIL.search(text):
+        text = text[:total.start()]
+    volumes = [v for v, _ in q.volume_quantities(text)
+               if text[:v.span[0]].count("(") <= text[:v.span[0]].count(")")  # a bracket's amount restates or qualifies
+               and not _RATIO_BEFORE.search(text, max(0, v.span[0] - 12), v.span[0])  # "per 11 ml of substrate"
+               and not _SIZE_OR_TOTAL_AFTER.match(text, v.span[1])]  # "a 50 ml volumetric flask", "a 1 mL final volume"
+    if len(volumes) < 2:
+        return False
+    dest = _TARGET_WORD.search(text, volumes[0].span[1])
+    return sum(1 for v in volumes if dest is None or v.span[0] < dest.start()) >= 2
 
 
 def _volume_of_another(text: str, liquid: str) -> bool:
@@ -994,6 +1029,8 @@ _TARGET_WORD = re.compile(r"\s(?:to|into|onto|in)\s", re.I)
 _RESTATED_OPEN = re.compile(r"\d+(?:\.\d+)?(?:/\d+)?\s*(?:th\s+)?vol(?:ume)?s?\.?\s*\(\s*(?:~\s*)?$", re.I)
 _RESTATED_CLOSE = re.compile(r"\s*\)\s*", re.I)
 _NAME_THEN_AMOUNT = re.compile(r"(?:\bof|^(?:\w+ly\s+)?(?:add|pipett?e|dispense))\s+(?:the\s+)?(?P<name>[^,;()\d][^,;()]*?)\s*\(\s*(?:~\s*)?$", re.I)
+# a bracket with no volume in it (a concentration, a supplier, a catalogue number)
+_QUALIFYING_BRACKET = re.compile(r"^\s*\((?![^()]*\d\s*[µμu]?[lL]\b)[^()]*\)")
 _LIST_JOIN = re.compile(r"^\s*(?:,\s*(?:and\s+|then\s+)?|and\s+(?:then\s+)?|\+\s*|&\s*|plus\s+)$", re.I)
 
 
@@ -1042,6 +1079,8 @@ def _listed_amounts(text: str, joins: re.Pattern[str] = _LIST_JOIN) -> list[tupl
             return None
         if k + 1 < len(volumes):  # the words between this liquid and the next volume must only join them
             tail = _RESTATED_OPEN.sub("", text[start + (of.end() if of else 0) + len(name):end])
+            # a bracket that qualifies the liquid ("10 µL of DNase (3 U/µL) and 62 µL of water") joins nothing
+            tail = _QUALIFYING_BRACKET.sub("", tail, count=1)
             if not joins.match(tail):
                 name_end = text.find(name, start) + len(name)
                 if not joins.match(text[name_end:end]):
@@ -1373,7 +1412,8 @@ def _recognise_stated(c: Clause) -> tuple[list[Op], str | None]:
         if found and all(isinstance(op, (Add, Resuspend)) and op.liquid for op in found):
             return found, "means:wash_part"
     if not ops and (given := _WITH_MEASURED.search(c.text)) and (liquid := lx.liquid_after(c.text, given.end())) \
-            and (lx.is_liquid_word(liquid) or given.group("unit").lower().startswith("vol")):
+            and (lx.is_liquid_word(liquid) or given.group("unit").lower().startswith("vol")) \
+            and not _several_measured_liquids(c.text):
         # rule treated_with_measured_liquid: "precipitate the DNA with 0.7 volumes of isopropanol", "treat
         # the cells with 20 µL of inhibitor": the verb no rule reads applies a stated amount of a liquid
         return [Add(c, liquid=liquid, volume=q.find_volume(given.group("amount")))], "with_measured_liquid"

@@ -1417,6 +1417,32 @@ def test_a_footnote_mark_is_no_part_of_a_volume_or_a_name():
     assert _added(bodies)[0] == ("elution buffer", "65μL", "column")
     assert "*" not in str(bodies)
 
+def test_a_bracket_that_qualifies_a_listed_liquid_keeps_the_whole_list():
+    bodies = _bodies(record("1. Combine 4 µL of ligase buffer with 2 µL of ligase (400 U/µL) and 14 µL of water."))
+    assert _added(bodies) == [("ligase buffer", "4μL", "unnamed container"), ("ligase", "2μL", "unnamed container"),
+                              ("water", "14μL", "unnamed container")]
+
+
+@pytest.mark.parametrize("step", [
+    "1. Add 3 µl of polymerase (Taq) and 40 µl of master mix (25 µl for half reactions) to the strip tube.",
+    "1. Load 6 µL of the PCR product mixed with 1 µL of gel dye and 3 µL of water.",
+    "1. Add 900 mL of water with 20 mL of Tris stock (pH 8) or 5 mL of salt solution.",
+])
+def test_several_measured_liquids_that_are_not_paired_add_none_and_say_why(step):
+    rec = record(step)
+    assert not {"aspirate", "dispense"} & set(_kinds(_bodies(rec)))  # never one liquid alone, the others dropped
+    assert rec["sentences"][0]["status"] == "not_understood"
+    assert "several measured liquids" in rec["sentences"][0]["reason"]
+
+
+@pytest.mark.parametrize("step, expected", [
+    ("1. Add 8 µl of stain per 8 ml of staining buffer.", ("stain", "8μL")),
+    ("1. Add 2 uL of dye for a 2 mL final volume of cells.", ("dye", "2μL")),
+    ("1. Transfer to a rinsed 25 ml volumetric flask filled with 15 ml of water.", ("water", "15mL")),
+])
+def test_a_ratio_a_total_or_a_vessel_size_is_no_second_liquid(step, expected):
+    assert [(liquid, amount) for liquid, amount, _vessel in _added(_bodies(record(step)))] == [expected]
+
 def test_a_process_allowed_to_run_for_a_stated_time_is_a_wait():
     bodies = _bodies(record("1. Allow the complexes to form for 12 minutes."))
     assert [(b["type"], b["time"]) for b in bodies if b.get("type") == "wait_time"] == [("wait_time", "12min")]
