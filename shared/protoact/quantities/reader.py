@@ -118,6 +118,10 @@ def _scientific(value: float, exponent: int | None) -> str:
 _UNIT_END = r"(?:(?![A-Za-zµμ²³])|(?=of\b)|(?<=[a-z]{3})(?=[A-Z][a-z]))"
 
 
+_ANY_SPACE = "[ \u00a0\u2009\u202f]"
+_OTHER_SPACES = re.compile("[\u00a0\u2009\u202f]")
+
+
 @lru_cache(maxsize=1)
 def _unit_table() -> tuple[re.Pattern[str], dict[str, UnitSpelling]]:
     by_spelling: dict[str, UnitSpelling] = {}
@@ -125,7 +129,8 @@ def _unit_table() -> tuple[re.Pattern[str], dict[str, UnitSpelling]]:
         for sp in unit.spellings:
             by_spelling.setdefault(sp, unit)
     alternatives = sorted(by_spelling, key=len, reverse=True)
-    pattern = re.compile("(?:" + "|".join(re.escape(a) for a in alternatives) + ")" + _UNIT_END)
+    # a space in a spelling is any space a text may hold there ("3000\u00a0×\u00a0g" copied from a web page)
+    pattern = re.compile("(?:" + "|".join(re.escape(a).replace(r"\ ", _ANY_SPACE) for a in alternatives) + ")" + _UNIT_END)
     return pattern, by_spelling
 
 
@@ -421,7 +426,7 @@ def _match_unit(text: str, pos: int) -> tuple[Span, tuple[UnitSpelling, str] | N
                 unit = UnitSpelling("cells", Kind.CELL_COUNT, None, ())
             return (pos, cells.end()), (unit, unit.canonical)
         return (pos, pos), None
-    written = m.group(0)
+    written = _OTHER_SPACES.sub(" ", m.group(0))
     spelling = table[written]
     if m.end() < len(text) and text[m.end()].isdigit() and not (len(written) >= 3 or written[0] in "°℃"):
         return (pos, pos), None  # "mL2" is no unit; "minutes20" and "°C30" are a flattened table

@@ -43,6 +43,8 @@ def read(text: str) -> list[tuple[str, str | None]]:
     ("buffer at pH 8.0", [("ph", "pH 8")]),
     ("keep 1 week", [("duration", "7d")]),
     ("warm to 98.6 °F", [("temperature", "37℃")]),
+    # a web page's no-break and thin spaces inside a unit's spelling
+    ("spin at 2500\u00a0×\u00a0g, then at 4\u2009° C", [("force", "2500g"), ("temperature", "4℃")]),
 ])
 def test_reads_values_as_the_action_space_spells_them(text, expected):
     assert read(text) == expected
