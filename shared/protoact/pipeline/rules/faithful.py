@@ -620,7 +620,7 @@ _STATES = {
     "discard_supernatant": r"discard|remov|aspirat|decant|pour|supernatant",
     # the medium (or another named liquid) is what is removed: "remove and discard the supernatant" does not state it
     "discard_medium": r"(?:discard|remov|aspirat|decant|pour|tak|draw)\w*[^.;]*?\b(?:medium|media|liquid|solution|buffer|"
-                      r"fluid|trypsin|pbs|reagent|wash|flow[-–]?through|ethanol|etoh|isopropanol|alcohol)|\b(?:replac|chang|refresh)\w*"
+                      r"fluid|trypsin|pbs|reagent|wash|flow[-–\s]?through|ethanol|etoh|isopropanol|alcohol)|\b(?:replac|chang|refresh)\w*"
                       # a wash or rinse removes its liquid again: adding it three times and never
                       # drawing it off would overflow the vessel
                       r"|\b(?:wash|rins)\w*",
@@ -1477,7 +1477,25 @@ def _unmapped(unit: Span, body: str) -> SentenceRecord:
             and not find_quantities(words[0]) and (t.endswith((".", "!", ";")) or len(words) >= 6):
         return SentenceRecord(unit, SentenceStatus.UNSUPPORTED,
                               reason=f"no action primitive covers this operation ({words[0].lower()!r})")
+    if (done := _DONE_PASSIVE.match(t)) and done.group("part").lower() not in _NOT_DONE_HERE:
+        # a methods-style account of what was done ("a 1:4 split was made into new flasks"): an operation,
+        # never a description to pass over
+        return SentenceRecord(unit, SentenceStatus.UNSUPPORTED,
+                              reason=f"an operation told in the passive ({done.group('part').lower()!r}) that no rule read "
+                                     "into a primitive")
     return SentenceRecord(unit, SentenceStatus.NOT_PROCEDURAL, reason="no instruction (title, heading, list entry or description)")
+
+
+# "<subject> was / were [adverb] <participle>": the past tense of a report tells what was done
+_DONE_PASSIVE = re.compile(r"^(?:[^\s,;]*[^\s,;:]\s+){1,12}?(?:was|were)\s+(?:then\s+|\w+ly\s+)?(?P<part>[a-z]+(?:ed|en)|made|done|"
+                           r"kept|set|put|cut|spun|left|run|held|split|brought|grown|frozen|thrown|read|spread|shaken|"
+                           r"taken|drawn|withdrawn)\b(?!\s+(?:from|by)\s+[A-Z])", re.I)
+# participles that describe where things came from or how they are, not what is done here
+_NOT_DONE_HERE = frozenset({"purchased", "obtained", "supplied", "provided", "bought", "derived", "described", "reported",
+                            "based", "designed", "used", "required", "needed", "observed", "seen", "found", "shown",
+                            "noted", "detected", "given", "chosen", "selected", "expected", "known", "published",
+                            "developed", "adapted", "modified", "approved", "isolated", "generated", "established",
+                            "tested", "validated", "determined", "calculated", "estimated", "measured", "recorded"})
 
 
 def _overlap(unit: Span, spans: list[Span] | list[tuple[int, int]]) -> bool:

@@ -1443,6 +1443,17 @@ def test_several_measured_liquids_that_are_not_paired_add_none_and_say_why(step)
 def test_a_ratio_a_total_or_a_vessel_size_is_no_second_liquid(step, expected):
     assert [(liquid, amount) for liquid, amount, _vessel in _added(_bodies(record(step)))] == [expected]
 
+@pytest.mark.parametrize("sentence, status", [
+    ("The lysate was sonicated on ice.", "unsupported"),  # an account of what was done: an operation
+    ("A 1:3 split was made into new dishes.", "unsupported"),
+    ("The plates were then scanned at 600 dpi.", "unsupported"),
+    ("All reagents were purchased from a supplier.", "not_procedural"),  # where things came from
+    ("The antibodies were obtained from the core facility.", "not_procedural"),
+])
+def test_an_operation_told_in_the_passive_is_never_passed_over_as_a_description(sentence, status):
+    rec = record("Methods\n\n" + sentence)
+    assert rec["sentences"][-1]["status"] == status
+
 def test_a_process_allowed_to_run_for_a_stated_time_is_a_wait():
     bodies = _bodies(record("1. Allow the complexes to form for 12 minutes."))
     assert [(b["type"], b["time"]) for b in bodies if b.get("type") == "wait_time"] == [("wait_time", "12min")]
