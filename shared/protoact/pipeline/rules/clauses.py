@@ -745,6 +745,39 @@ def make_clause(step: str, text: str, condition: str | None = None, source: tupl
                   size=q.find_size(read), times=q.repeat_total(text))
 
 
+def _sentence_ends(text: str, pos: int = 0) -> list[re.Match[str]]:
+    """The sentence breaks of `text` that are not inside a bracket: "(30 mL of NaCl; 160 µL of Tween)"
+    is one aside, not two sentences (a bracket opened and never closed does not count)."""
+    out = []
+    return [m for m in _SENTENCE_END.finditer(text, pos) if not _inside_bracket(text, m.start(), m.end())]
+
+
+def _inside_bracket(text: str, start: int, end: int) -> bool:
+    before = text[:start]
+    opened = before.rfind("(")
+    return opened >= 0 and before.rfind(")") < opened and ")" in text[end:]
+
+
+def _split_clause_text(text: str) -> list[str]:
+    """`_CLAUSE_SPLIT.split`, except at a semicolon inside a bracket (a list of components, "(30 mL of
+    NaCl; 160 µL of Tween)", is no sequence of operations)."""
+    pieces, pos = [], 0
+    for m in _CLAUSE_SPLIT.finditer(text):
+        if m.group().startswith(";") and _inside_bracket(text, m.start(), m.end()):
+            continue
+        pieces.append(text[pos:m.start()])
+        pos = m.end()
+    return [*pieces, text[pos:]]
+
+
+def _split_sentences(text: str) -> list[str]:
+    pieces, pos = [], 0
+    for m in _sentence_ends(text):
+        pieces.append(text[pos:m.start()])
+        pos = m.end()
+    return [*pieces, text[pos:]]
+
+
 def sentence_spans(original: str, line: tuple[int, int]) -> list[tuple[int, int]]:
     """The sentences of one line of the original text, as spans (the units `sentences` records)."""
     start, end = line
@@ -753,7 +786,7 @@ def sentence_spans(original: str, line: tuple[int, int]) -> list[tuple[int, int]
     pos = 0
     mark = _STEP_MARK.match(body) or _BULLET.match(body) or _INITIAL.match(body)
     skip = mark.end() if mark else 0
-    for m in _SENTENCE_END.finditer(body, skip):
+    for m in _sentence_ends(body, skip):
         out.append((pos, m.start()))
         pos = m.end()
     out.append((pos, len(body)))
@@ -798,13 +831,13 @@ def split_clauses(step: str, text: str, sources: list[tuple[tuple[int, int], ...
     spans of `original` (the protocol text as given)."""
     out: list[Clause] = []
     sentences = []
-    pieces = _SENTENCE_END.split(text)
+    pieces = _split_sentences(text)
     if sources is None:
         sources = [()]
     per = sources if len(sources) == len(pieces) else _aligned_sources(pieces, sources, original)
     for sentence, src in zip(pieces, per, strict=True):
         ew = _each_wash(sentence.strip())
-        sentences.extend((x, src) for x in (_SENTENCE_END.split(ew + ".") if ew else [sentence]))
+        sentences.extend((x, src) for x in (_split_sentences(ew + ".") if ew else [sentence]))
     for sentence, source in sentences:
         def make_clause(step: str, text: str, condition: str | None = None, _src: tuple = source) -> Clause:
             return _make_clause(step, text, condition, _src)
@@ -842,7 +875,7 @@ def split_clauses(step: str, text: str, sources: list[tuple[tuple[int, int], ...
             header, sentence = sentence[:hm.end()].strip(" :"), sentence[hm.end():]
             out.append(make_clause(step, "cycle start: " + header))
         sentence = _coordinated_means(sentence)
-        parts = [passive_to_imperative(x) for p in _passive_split(sentence) for x in _rejoin_moves(_CLAUSE_SPLIT.split(p)) if x and x.strip(" ,.;")]
+        parts = [passive_to_imperative(x) for p in _passive_split(sentence) for x in _rejoin_moves(_split_clause_text(p)) if x and x.strip(" ,.;")]
         # rule proceed_if_state: "..., go on only when the cells look
         # rounded" makes the stated cell state the checkpoint of an observation
         for i, part in enumerate(parts):

@@ -1454,6 +1454,19 @@ def test_an_operation_told_in_the_passive_is_never_passed_over_as_a_description(
     rec = record("Methods\n\n" + sentence)
     assert rec["sentences"][-1]["status"] == status
 
+def test_a_sentence_never_ends_inside_a_bracket():
+    rec = record("1. Wash the cells in staining buffer (Cat. No. 12345) and centrifuge for 4 min at 250 x g.")
+    assert len(rec["sentences"]) == 1 and rec["sentences"][0]["status"] == "mapped"
+    # a recipe's components in a bracket are one aside, not steps: nothing of it is added
+    rec = record("1. Make the wash buffer (20 mL 100 mM NaCl; 150 µL 10% Tween 20).")
+    assert "aspirate" not in _kinds(_bodies(rec))
+    assert [r["status"] for r in rec["sentences"]] == ["unsupported"]
+
+
+def test_a_line_that_opens_with_a_measured_liquid_adds_it():
+    bodies = _bodies(record("- 3 ml Accutase, 37C 6 min\n- 9 ml medium"))
+    assert [(liquid, amount) for liquid, amount, _ in _added(bodies)] == [("Accutase", "3mL"), ("medium", "9mL")]
+
 def test_a_process_allowed_to_run_for_a_stated_time_is_a_wait():
     bodies = _bodies(record("1. Allow the complexes to form for 12 minutes."))
     assert [(b["type"], b["time"]) for b in bodies if b.get("type") == "wait_time"] == [("wait_time", "12min")]
