@@ -26,6 +26,7 @@ from protoact.pipeline.rules.operations import (
     merge_removal_into_replacement,
     merge_repeated_culture,
     merge_wash_agitation,
+    merge_wash_removal,
     recognise,
     split_culture_at_medium_change,
     why_not_read,
@@ -175,7 +176,7 @@ def _rules_run(text: str) -> _Run:
             for span in clause.source:
                 unread_units.setdefault(span, []).append(clause.text)
     ops = split_culture_at_medium_change(merge_repeated_culture(merge_wash_agitation(mark_wash_spun_after(
-        merge_device_settings(merge_aspirate_then_transfer(merge_removal_into_replacement(ops)))))))
+        merge_device_settings(merge_aspirate_then_transfer(merge_wash_removal(merge_removal_into_replacement(ops))))))))
     if not ops:
         return _Run(IntermediateParse(), [], (len(clauses), 0), unrecognised, [], clause_units, op_units, parsed.initial_span,
                     unread_units, not_run)

@@ -1275,6 +1275,24 @@ def merge_removal_into_replacement(ops: list[Op]) -> list[Op]:
     return out
 
 
+_BARE_REMOVAL = re.compile(r"^(?:then\s+)?(?:\w+ly\s+)?(?:aspirate|remove|discard|decant|pour\s+off|tip\s+off)(?:\s+(?:it|them|off|the\s+(?P<named>.+)))?$", re.I)
+
+
+def merge_wash_removal(ops: list[Op]) -> list[Op]:
+    """rule wash_removes_its_liquid: "rinse once with 5 ml of PBS and aspirate": a wash draws its liquid off
+    again (see Wash), so the removal stated beside it is that same one, not a second removal."""
+    out: list[Op] = []
+    for op in ops:
+        prev = out[-1] if out else None
+        if isinstance(op, RemoveMedium) and isinstance(prev, Wash) and not prev.centrifuge and not prev.spun_after \
+                and op.clause.step == prev.clause.step and (m := _BARE_REMOVAL.match(op.clause.text.strip())) \
+                and (m.group("named") is None or (prev.liquid or "").lower() in (m.group("named").lower(), )
+                     or m.group("named").lower() in ("wash", "wash buffer", "rinse", "liquid", "solution")):
+            continue
+        out.append(op)
+    return out
+
+
 def merge_aspirate_then_transfer(ops: list[Op]) -> list[Op]:
     """rule aspirate_then_transfer: "Aspirate the buffy coat layer and transfer it into a new tube" is
     one transfer of what was aspirated (the removal clause names it, the next clause the target)."""

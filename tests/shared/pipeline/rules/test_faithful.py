@@ -1467,6 +1467,13 @@ def test_a_line_that_opens_with_a_measured_liquid_adds_it():
     bodies = _bodies(record("- 3 ml Accutase, 37C 6 min\n- 9 ml medium"))
     assert [(liquid, amount) for liquid, amount, _ in _added(bodies)] == [("Accutase", "3mL"), ("medium", "9mL")]
 
+@pytest.mark.parametrize("step", ["1. Rinse once with 4 ml of HBSS and aspirate.",
+                                  "1. Wash with 4 ml of HBSS, then remove the HBSS."])
+def test_the_removal_stated_beside_a_wash_is_the_washs_own(step):
+    assert _kinds(_bodies(record(step))).count("discard_medium") == 1
+    # a removal of something else is its own step
+    assert _kinds(_bodies(record("1. Wash the cells with HBSS and remove the medium."))).count("discard_medium") == 2
+
 def test_a_process_allowed_to_run_for_a_stated_time_is_a_wait():
     bodies = _bodies(record("1. Allow the complexes to form for 12 minutes."))
     assert [(b["type"], b["time"]) for b in bodies if b.get("type") == "wait_time"] == [("wait_time", "12min")]
