@@ -465,12 +465,15 @@ def _unnamed(body: Mapping[str, Any], key: str, text: str, sentence: str = "") -
     list keeps only the entries the text names."""
     written = str(body[key])
     if body.get("type") == "resource_ready" and key == "prepare":
-        kept = [e for e in (x.strip() for x in written.split(",")) if e and (e.lower() in _WORLD_PLACES or _head_named(e, text))]
+        entries = [_as_written_with_plus(e, text) or e for e in (x.strip() for x in written.split(",")) if e]
+        kept = [e for e in entries if e.lower() in _WORLD_PLACES or _head_named(e, text)]
         return ", ".join(kept) if kept else None
     if body.get("type") in ("visual_state", "device_state") or key == "state":
         return written  # descriptions are checked as stated or not elsewhere
     if written.lower() in _WORLD_PLACES or written.lower().startswith(UNNAMED_LIQUID.split()[0]) or _head_named(written, text):
         return written
+    if (plus := _as_written_with_plus(written, text)) is not None:
+        return plus
     if (d := _DEVICE_ENTAILED_BY.get(written.lower())) is not None and d.search(text):
         return written
     head = written.lower().split()[-1].rstrip("s") if written.split() else ""
@@ -478,6 +481,16 @@ def _unnamed(body: Mapping[str, Any], key: str, text: str, sentence: str = "") -
     if head and len(same_head) == 1 and same_head[0] not in {str(v) for k, v in body.items() if k != key}:
         return same_head[0]  # (never the item's other container: a transfer from a tube into itself)
     return _unnamed_role(body, key)
+
+
+def _as_written_with_plus(written: str, text: str) -> str | None:
+    """ "DMEM supplemented with 10% FBS" where the text writes "DMEM + 10% FBS" (the clause reader reads "+"
+    so): the name as the text writes it."""
+    base, sep, supplement = written.partition(" supplemented with ")
+    if not sep or not base.strip() or not supplement.strip():
+        return None
+    m = re.search(re.escape(base.strip()) + r"\s*\+\s*" + re.escape(supplement.strip()), text, re.I)
+    return m.group(0) if m else None
 
 
 def _unnamed_role(body: Mapping[str, Any], key: str) -> str | None:
@@ -557,9 +570,11 @@ def faithful_item(body: dict[str, Any], source: tuple[Span, ...], text: str, con
                 del body[key]
                 continue
             if named != body[key]:
+                as_written = named == _as_written_with_plus(str(body[key]), text)
                 body[key] = named
-                values[key] = ValueOrigin.text(*source[0]) if source else ValueOrigin.by_note(None)
-                continue
+                if not as_written:  # an unnamed role or the sentence's own container: the sentence is its origin
+                    values[key] = ValueOrigin.text(*source[0]) if source else ValueOrigin.by_note(None)
+                    continue
         origin = origin_of(body, key, text, source, conventions, near=near)
         if origin is not None:
             values[key] = origin

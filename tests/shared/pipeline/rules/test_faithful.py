@@ -1474,6 +1474,14 @@ def test_the_removal_stated_beside_a_wash_is_the_washs_own(step):
     # a removal of something else is its own step
     assert _kinds(_bodies(record("1. Wash the cells with HBSS and remove the medium."))).count("discard_medium") == 2
 
+@pytest.mark.parametrize("step, name", [("1. Add 6 ml of MEM + 5% FCS to the flask.", "MEM + 5% FCS"),
+                                        ("- neutralise w/ 6 ml MEM+5% FCS", "MEM+5% FCS")])
+def test_a_medium_written_with_a_plus_keeps_its_name_as_written(step, name):
+    rec = _rec(step)
+    body, spans = _one(_items(rec), "aspirate")
+    assert body["object"] == name and spans["object"] in name  # named where the text writes it
+    assert _one(_items(rec), "resource_ready")[0]["prepare"].startswith(name)
+
 def test_a_process_allowed_to_run_for_a_stated_time_is_a_wait():
     bodies = _bodies(record("1. Allow the complexes to form for 12 minutes."))
     assert [(b["type"], b["time"]) for b in bodies if b.get("type") == "wait_time"] == [("wait_time", "12min")]
