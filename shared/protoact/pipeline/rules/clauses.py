@@ -25,7 +25,8 @@ _SENTENCE_END = re.compile(r"(?<=[.;!?])\s+(?=[A-Z(]|\d+(?:\.\d+)?\s*(?:mL|ml|μ
 _CLAUSE_SPLIT = re.compile(
     r",?\s+and then\s+|,\s*then\s+|;\s+|,\s*followed by\s+|\s+then\s+|,\s+and\s+(?=[a-z]+\b)|,\s+(?=(?:add|centrifuge|discard|remove|"
     r"resuspend|transfer|wash|rinse|incubate|culture|seed|filter|aspirate|collect|place|shake|swirl|digest|count|"
-    r"dilute|observe|measure|return|replace|cut|mince|allow|leave|let|stand|adjust|layer|stop|rock)\b)|\s+and\s+(?=(?:add|centrifuge|discard|adjust|"
+    r"dilute|observe|measure|return|replace|cut|mince|allow|leave|let|stand|adjust|layer|stop|rock|pipette|triturate|vortex|"
+    r"invert|spin|flick)\b(?!-))|\s+and\s+(?=(?:add|centrifuge|discard|adjust|"
     r"remove|resuspend|transfer|wash|rinse|incubate|culture|seed|filter|aspirate|collect|place|shake|gently|swirl|"
     r"digest|count|dilute|observe|measure|read|return|replace|calculate|continue|cut|mince|allow|leave|let\s+(?:(?:it|them)\s+)?(?:stand|sit|rest|settle|cool|dry|drain)|perform|layer|put\s+(?:the|it|them)\s+[^,;]*?\bback)\b)"
     # rule adverb_then_verb: "... and slowly layer the blood on top" is a new clause

@@ -180,12 +180,14 @@ def _quantities(text: str, span: Span) -> list[tuple[Quantity, Span]]:
 
 
 @_memo_by_spans
-def _find_quantity(written: str, text: str, spans: Iterable[Span], count: bool = False, near: int | None = None) -> Span | None:
+def _find_quantity(written: str, text: str, spans: Iterable[Span], count: bool = False, near: int | None = None,
+                   avoid: tuple[Span, ...] = ()) -> Span | None:
     """The span of the first quantity of `spans` that states `written`; with `near`, of the one closest to
-    that offset ("add 10 µL of A and 10 µL of B": B's amount is the second "10 µL")."""
+    that offset ("add 10 µL of A and 10 µL of B": B's amount is the second "10 µL"); one of `avoid` (the
+    spans earlier items of the sentence took) only where the sentence writes the value nowhere else."""
     spans = tuple(spans)
     first = _first_quantity(written, text, spans, count)
-    if near is None or first is None:
+    if first is None or (near is None and first not in avoid):
         return first
     # the other places that write the same quantity the same way (no unit conversion: the reading
     # compared is the first one's)
@@ -195,7 +197,8 @@ def _find_quantity(written: str, text: str, spans: Iterable[Span], count: bool =
     same = [found for span in spans for q, w in _quantities(text, span)
             if (q.kind, q.value, q.unit, q.high) == (q0.kind, q0.value, q0.unit, q0.high) and w[0] != first[0]
             and (found := _first_quantity(written, text, ((w[0], span[1]),), count)) is not None and found[0] == w[0]]
-    return min([first, *same], key=lambda w: abs(w[0] - near))
+    candidates = [w for w in [first, *same] if w not in avoid] or [first, *same]
+    return candidates[0] if near is None else min(candidates, key=lambda w: abs(w[0] - near))
 
 
 def _first_quantity(written: str, text: str, spans: Iterable[Span], count: bool = False) -> Span | None:
@@ -272,7 +275,7 @@ _REPEAT_ONCE = re.compile(r"\brepeat(?:s|ed)?\b(?![^.;]*\b(?:if|until|unless|as 
 
 
 def origin_of(body: Mapping[str, Any], key: str, text: str, source: tuple[Span, ...],
-              conventions: str, near: int | None = None) -> ValueOrigin | None:
+              conventions: str, near: int | None = None, avoid: tuple[Span, ...] = ()) -> ValueOrigin | None:
     """Where the value `body[key]` comes from, or None (see the module docstring). `near`: where the
     item's own name is written; of equal quantities the sentence states, the closest is the item's."""
     kind, _required = _kind_of(body, key)
@@ -280,7 +283,7 @@ def origin_of(body: Mapping[str, Any], key: str, text: str, source: tuple[Span, 
     before = source[0][0] if source else len(text)
     earlier = [(0, before)]
     if kind in MEASURED:
-        where = _find_quantity(written, text, source, near=near)
+        where = _find_quantity(written, text, source, near=near, avoid=avoid)
         if where is None and not _states_other(written, text, source):
             # a setting carried from earlier ("spin again") -- never when the item's own sentence states
             # a different quantity of the same kind: then the value contradicts its sentence
@@ -359,9 +362,13 @@ def _device_of(body: Mapping[str, Any]) -> str | None:
 # Words that name a device's operation so closely that they state the device: a g-force or a spin
 # happens in a centrifuge, a CO2 level or days of cell culture in an incubator. "Incubate" alone does
 # not: tubes are incubated on a bench, in a water bath or a heat block as often as in an incubator.
+# culturing, which runs an incubator; a culture named as a thing ("to split the culture", "a culture of E. coli")
+# runs nothing (a medium change, "replace the culture medium", continues the culture it belongs to)
+_CULTURE_VERB = (r"(?<!\bthe\s)(?<!\ba\s)(?<!\ban\s)(?<!\bthis\s)(?<!\beach\s)(?<!\byour\s)\bcultur\w*"
+                 r"|\bculture\s+medi(?:um|a)\b")
 _DEVICE_ENTAILED_BY = {
     "centrifuge": re.compile(r"centrifug\w*|\bspin\w*|\bspun\b|\bpellet\w*|\d\s*(?:×|x)\s?g\b|\brcf\b", re.I),
-    "incubator": re.compile(r"\bCO2\b|\bCO₂|\bcultur\w*", re.I),
+    "incubator": re.compile(r"\bCO2\b|\bCO₂|" + _CULTURE_VERB, re.I),
 }
 _USES_INCUBATOR = frozenset({"put_into_incubator", "take_out_incubator", "set_incubator"})
 
@@ -477,10 +484,15 @@ def _unnamed(body: Mapping[str, Any], key: str, text: str, sentence: str = "") -
     if (d := _DEVICE_ENTAILED_BY.get(written.lower())) is not None and d.search(text):
         return written
     head = written.lower().split()[-1].rstrip("s") if written.split() else ""
-    same_head = [name for _at, name in lx.containers(sentence) if name.lower().split()[-1].rstrip("s") == head]
+    # (a "new" or "fresh" one is another vessel than the one in use: never the planner's current container)
+    same_head = [name for _at, name in lx.containers(sentence) if name.lower().split()[-1].rstrip("s") == head
+                 and not _ANOTHER_VESSEL.match(name)]
     if head and len(same_head) == 1 and same_head[0] not in {str(v) for k, v in body.items() if k != key}:
         return same_head[0]  # (never the item's other container: a transfer from a tube into itself)
     return _unnamed_role(body, key)
+
+
+_ANOTHER_VESSEL = re.compile(r"^(?:an?\s+|the\s+)?(?:new|fresh|another|second|separate|clean|empty|different)\b", re.I)
 
 
 def _as_written_with_plus(written: str, text: str) -> str | None:
@@ -536,7 +548,8 @@ _GENERAL_FORM: dict[str, Callable[[dict[str, Any], str], dict[str, Any]]] = {
 
 def faithful_item(body: dict[str, Any], source: tuple[Span, ...], text: str, conventions: str,
                   problems: list[tuple[tuple[Span, ...], str]], added_by: ValueOrigin | None = None,
-                  assumed: frozenset[str] = frozenset(), near: int | None = None) -> Item | None:
+                  assumed: frozenset[str] = frozenset(), near: int | None = None,
+                  avoid: tuple[Span, ...] = ()) -> Item | None:
     """The item for one program entry, its values given origins; None (and a problem recorded) when
     it cannot be emitted faithfully or a check refuses it. `assumed`: names the planner chose for what
     the sentence leaves unnamed; with conventions off they are written as unnamed roles."""
@@ -575,7 +588,7 @@ def faithful_item(body: dict[str, Any], source: tuple[Span, ...], text: str, con
                 if not as_written:  # an unnamed role or the sentence's own container: the sentence is its origin
                     values[key] = ValueOrigin.text(*source[0]) if source else ValueOrigin.by_note(None)
                     continue
-        origin = origin_of(body, key, text, source, conventions, near=near)
+        origin = origin_of(body, key, text, source, conventions, near=near, avoid=avoid if kind in MEASURED else ())
         if origin is not None:
             values[key] = origin
             if near is None and origin.span is not None and origin.span[1] - origin.span[0] < 60:
@@ -624,15 +637,17 @@ def faithful_item(body: dict[str, Any], source: tuple[Span, ...], text: str, con
 # for adding it (the clause reader's bare_volume rule reads it so)
 _MEASURED_LINE = (r"(?:^|[\n;:]\s*)(?:[-*•–+]\s*|\d{1,2}[.)]\s*)?(?:then\s+|and\s+|another\s+)?~?\d+(?:[.,]\d+)?\s*"
                   r"(?:ml|μl|µl|ul|l)\s+(?:of\s+)?[a-z]")
+# a vessel that holds a stated amount of a liquid ("into a dish containing 8 ml of medium") has it measured in first
+_PREFILLED = r"|(?:contain|hold|has\b|filled\s+with)\w*\s+~?\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul)\s"
 _STATES = {
     "pick_and_place": r"pick|plac|put|move|transfer|return|set\b|stand",
     "transfer": r"transfer|move|place|put|return|bring|take|remove|carry",
     "repeat": r"repeat|again|times|twice|thrice|washes|rinses|each|\d\s?[x×](?![\w])|(?<![\w])[x×]\s?\d",
     "shake": r"shak|swirl|rock|tilt|agitat|mix|invert|tap|vortex|flick|rotat",
-    "aspirate": _MEASURED_LINE + r"|aspirat|pipet|add|transfer|remov|wash|rins|resuspend|dissolv|collect|withdraw|draw|take up|tak(?:e|ing)\s+\d|dilut|replac|chang|"
+    "aspirate": _MEASURED_LINE + _PREFILLED + r"|aspirat|pipet|add|transfer|remov|wash|rins|resuspend|dissolv|collect|withdraw|draw|take up|tak(?:e|ing)\s+\d|dilut|replac|chang|"
                 r"combin|pool|mix\w*:?\s+\d|mix\w*\s+(?:together\s+)?the\s+following|assembl|set\s+up\b|with\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul|vol)|(?:put|plac|load)\w*\s+~?\d|"
                 r"supplement|fill|dispens|load|seed|plate|neutrali|stop|cover|layer|apply|pour|\bin\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul)\s+(?:of\s+)?(?!(?:[\w-]+\s+)?(?:tubes?|flasks?|plates?|dish|vials?|bottles?|columns?)\b)[a-z]",
-    "dispense": _MEASURED_LINE + r"|dispens|pipet|add|transfer|wash|rins|resuspend|dissolv|collect|discard|dilut|replac|chang|supplement|fill|combin|pool|mix\w*:?\s+\d|mix\w*\s+(?:together\s+)?the\s+following|assembl|set\s+up\b|"
+    "dispense": _MEASURED_LINE + _PREFILLED + r"|dispens|pipet|add|transfer|wash|rins|resuspend|dissolv|collect|discard|dilut|replac|chang|supplement|fill|combin|pool|mix\w*:?\s+\d|mix\w*\s+(?:together\s+)?the\s+following|assembl|set\s+up\b|"
                 r"with\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul|vol)|(?:put|plac)\w*\s+~?\d|"
                 r"load|seed|plate|neutrali|stop|cover|layer|apply|pour|remov|aspirat|into|onto|\bin\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul)\s+(?:of\s+)?(?!(?:[\w-]+\s+)?(?:tubes?|flasks?|plates?|dish|vials?|bottles?|columns?)\b)[a-z]",
     "transfer_liquid": r"transfer|pipet|mov|pour|collect|decant",
@@ -653,7 +668,7 @@ _STATES = {
     "set_device": r"\bset\b|adjust|°C|℃|\d\s?C\b|rpm|speed|temperature|program",
     "put_into_device": r"place|put|insert|load|into the|in the|immerse|transfer",
     "take_out_device": r"remov|take|out of",
-    "resuspension": r"resusp|re-suspend|pipet\w* up and down|triturat|mix|disperse|suspend|dissolv",
+    "resuspension": r"resusp|re-suspend|pipet\w* up and down|triturat|mix|disperse|suspend|dissolv|pipet\w* (?:\w+ly )?to (?:break up|dissociate|separate)",
     "microscopic_observe": r"observ|microscop|check|inspect|examin|monitor|look|view|confluen",
     "cell_dilution": r"dilut|adjust|bring",
     "cell_storage": r"stor|freez|froz|aliquot|cryo|vial",
@@ -682,7 +697,7 @@ def stated_by(body: Mapping[str, Any], sentence: str) -> bool:
 _OPERATES = {
     "centrifuge": _STATES_RE["set_centrifuge"],
     # an incubation, or a hold at a stated temperature ("heat ... at 95 °C"), runs the device it is planned on
-    "incubator": re.compile(r"incubat|cultur|\bheat|\bwarm|\bbak(?:e|ed|ing)\b|denatur|\bat\s+\d+(?:\.\d+)?\s?(?:°\s?C|℃|C\b)", re.I),
+    "incubator": re.compile(r"incubat|" + _CULTURE_VERB + r"|\bheat|\bwarm|\bbak(?:e|ed|ing)\b|denatur|\bat\s+\d+(?:\.\d+)?\s?(?:°\s?C|℃|C\b)", re.I),
     # "store the DNA at -20 °C" puts it into the cold store the planner calls a freezer or refrigerator
     "freezer": re.compile(r"\bstor(?:e|ed|ing)\b|\bfreez|\bfroze", re.I),
     "refrigerator": re.compile(r"\bstor(?:e|ed|ing)\b|\brefrigerat|\bfridge", re.I),
@@ -746,6 +761,9 @@ def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], l
     if len(block_sources) != len(y0.blocks) or len(program["stages"]) != len(y0.blocks):
         return y0  # shapes differ: leave the text to be read
     blocks = []
+    # the amounts each sentence's actions have taken so far: "stop it with 8 ml of medium and move a quarter
+    # into a dish that holds 8 ml of medium" writes "8 ml" twice, once for each addition
+    taken: dict[tuple[Span, ...], list[Span]] = {}
     for b, (block, stage) in enumerate(zip(y0.blocks, program["stages"], strict=True)):
         cond_src, sub_srcs, implied, assumed = block_sources[b]
         all_src = tuple(dict.fromkeys([*cond_src, *(s for src in sub_srcs for s in src)]))
@@ -790,9 +808,12 @@ def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], l
                     and items[-1].body.get("action") == "aspirate" else None
                 it = faithful_item(a, src, text, conventions, problems,
                                    added_by=None if stated else ValueOrigin.by_convention("implicit_steps"), assumed=guessed,
-                                   near=drawn.span[0] if drawn is not None and drawn.span is not None else None)
+                                   near=drawn.span[0] if drawn is not None and drawn.span is not None else None,
+                                   avoid=tuple(w for w in taken.get(src, ()) if drawn is None or w != drawn.span))
                 if it is not None:
                     items.append(it)
+                    taken.setdefault(src, []).extend(o.span for k, o in it.values.items()
+                                                     if o.span is not None and _kind_of(it.body, k)[0] in MEASURED)
             if len(problems) > refused_before:
                 items = []  # one line is one operation: its dispense without the refused aspirate would run half of it
             elif {"aspirate", "dispense"} <= {a.get("action") for a in bodies} and \

@@ -417,7 +417,7 @@ def op_wash(c: Clause) -> list[Op] | None:
     m = re.search(r"\b(?:wash|rinse)\w*\s+(?:the\s+)?(.+?)(?:\s+(?:with|in|using|once|twice|three|two|\d)\b|[,.]|$)", c.text, re.I)
     washed = lx.clean_name(m.group(1)) if m else None
     vessel = lx.first_container(c.text)
-    by_centrifuge = _has(c, r"centrifug|microfug|\bspin(?:ning)?\b")
+    by_centrifuge = _has(c, r"centrifug|microfug|\bspin(?:ning)?\b(?![-\s]?columns?\b)")
     return [Wash(c, liquid=liquid, volume=c.volume, vessel=vessel, obj=washed,
                  times=c.times or 1, centrifuge=by_centrifuge)]
 
@@ -425,7 +425,7 @@ def op_wash(c: Clause) -> list[Op] | None:
 def op_centrifuge(c: Clause) -> list[Op] | None:
     # "pellet the cells", and "pellet" opening a clause that states a run ("pellet beads at 500 g")
     pellet_run = _has(c, r"^(?:\w+ly\s+)?pellet\b") and (c.force or c.speed or c.duration)
-    if not (_has(c, r"^(?:then\s+)?(?:\w+ly\s+)?centrifuge\b|\bcentrifug(?:e|ed|ation)\b(?!\s+(?:tubes?|bottles?|vials?|flasks?|cups?|buckets?|containers?|conicals?|plates?|rotors?)\b)|\bspin\b|\bpellet the\b") or pellet_run):
+    if not (_has(c, r"^(?:then\s+)?(?:\w+ly\s+)?centrifuge\b|\bcentrifug(?:e|ed|ation)\b(?!\s+(?:tubes?|bottles?|vials?|flasks?|cups?|buckets?|containers?|conicals?|plates?|rotors?)\b)|\bspin\b(?![-\s]?columns?\b)|\bpellet the\b") or pellet_run):
         return None
     if not (c.force or c.speed or c.duration):
         # "centrifuge the tube", "spin briefly at maximum speed", "give it a quick spin": a run whose
@@ -507,7 +507,7 @@ def op_resuspend(c: Clause) -> list[Op] | None:
     # ("dissolve the pellet in 30 µL of water": a pellet taken up in a measured liquid)
     # (an elided object, "... and dissolved in 50 µL of TE", is the pellet of the clause before)
     dissolve = _has(c, r"^(?:\w+ly\s+)?(?:dissolve|redissolve)\s+(?:(?:the\s+)?(?:\w+\s+)?(?:pellets?|it|them|dna|rna)\s+)?in\b") and _OF.search(c.text)
-    if not (_has(c, r"resuspen|re-suspen|pipet\w* up and down|triturat|blow\w* (?:gently|repeatedly)|\bmix\w*\b.*\bby (?:gentle |repeated )?pipet|pipet\w* (?:gently |repeatedly )?to mix")
+    if not (_has(c, r"resuspen|re-suspen|pipet\w* up and down|triturat|blow\w* (?:gently|repeatedly)|\bmix\w*\b.*\bby (?:gentle |repeated )?pipet|pipet\w* (?:gently |repeatedly )?to (?:mix|break up|disperse|dissociate|separate)")
             or dissolve):
         return None
     liquid = _liquid(c) or _liquid(c, r"\bin\s+(?:fresh\s+)?")
@@ -799,9 +799,25 @@ _TAKEN_UP_IN = re.compile(r"^(?:\w+ly\s+)?(?:collect|harvest)\s+(?:the\s+)?(?:[\
                           r"(?P<v>\d+(?:[.,]\d+)?\s*(?:mL|ml|μL|µL|uL|ul|µl|μl))\s+(?:of\s+)?", re.I)
 
 
+# rule moved_object_is_no_liquid: "transfer the coverglass, cells side down, onto the drop": what the verb moves is
+# a thing (a container, a slide, a membrane), whatever liquid or cells the rest of the clause names
+_MOVED_THING = re.compile(r"^(?:\w+ly\s+)?(?:transfer|move)\s+(?:the\s+|a\s+|each\s+|this\s+)?(?:[\w-]+\s+)?"
+                          r"(?P<head>" + "|".join(sorted((re.escape(h) for h in lx.CONTAINER_HEADS), key=len, reverse=True))
+                          + r"|cover\s?glass(?:es)?|cover\s?slips?|slides?|membranes?|filters?|gels?|grids?|sections?)"
+                          r"(?=\s*[,;]|\s+(?:to|into|onto|from|in|with|back)\b|\s*$)", re.I)
+
+
 def op_transfer_liquid(c: Clause) -> list[Op] | None:
     if not _has(c, r"\b(?:transfer|collect|move|pour|harvest)\b"):
         return None
+    if (thing := _MOVED_THING.match(c.text.strip())) is not None:
+        # the vessel it goes into may be filled first ("to a fresh plate containing 1 mL of buffer")
+        target = _target(c)
+        prefill = _prefill(c, target)
+        if prefill is None or target is None:
+            return None
+        obj = lx.clean_name(re.sub(r"^(?:\w+ly\s+)?(?:transfer|move)\s+", "", thing.group(0), flags=re.I))
+        return [prefill, Place(c, obj=obj, place=target, preposition="into")]
     if not _has(c, r"suspension|supernatant|liquid|mixture|filtrate|cells|digest|contents|solution|layer|particles|everything|\bphase\b"):
         # "move them into a dish" right after resuspending: the cells
         if not (_has(c, r"^(?:transfer|move)\s+(?:them|it)\b") and _target(c)):
@@ -827,13 +843,10 @@ def op_transfer_liquid(c: Clause) -> list[Op] | None:
         what = lx.clean_name(lm.group(1))
     # rule prefilled_target: "seed 0.2 mL of cells into a dish holding 3 mL of
     # medium": the medium goes into the dish first, then the suspension
-    prefilled = re.search(r"\b(?:into|to)\s+(?:an?|the)\s+(?:new\s+)?(.+?)\s+(?:containing|holding|with|pre-?filled with)\s+(\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL))\s+of\s+", c.text)
-    if prefilled and target:
-        liquid = lx.liquid_after(c.text, prefilled.end())
-        if liquid:
-            return [Add(c, liquid=liquid, volume=q.find_volume(prefilled.group(2)), target=target, prefill=True),
-                    TransferLiquid(c, liquid=what, vessel=lx.container_after(c.text, ("from",)), target=target,
-                                   volume=c.volume if c.volume != q.find_volume(prefilled.group(2)) else None, fraction=fraction)]
+    prefill = _prefill(c, target)
+    if prefill is not None:
+        return [prefill, TransferLiquid(c, liquid=what, vessel=lx.container_after(c.text, ("from",)), target=target,
+                                        volume=c.volume if c.volume != prefill.volume else None, fraction=fraction)]
     into_liquid = re.search(r"\binto\s+(\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL))\s+of\s+", c.text)
     if into_liquid and target is None:
         ops = [TransferLiquid(c, liquid=what, vessel=lx.container_after(c.text, ("from",)), target=None,
@@ -844,6 +857,19 @@ def op_transfer_liquid(c: Clause) -> list[Op] | None:
         return ops
     return [TransferLiquid(c, liquid=what, vessel=lx.container_after(c.text, ("from",)), target=target,
                            volume=_amount_of_liquid(c), fraction=fraction)]
+
+
+_PREFILLED = re.compile(r"\b(?:into|to)\s+(?:an?|the)\s+(?:new\s+|fresh\s+)?(.+?)\s+(?:containing|holding|with|pre-?filled with|"
+                        r"(?:that|which)\s+(?:already\s+)?(?:contains|holds|has))\s+(\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL))\s+of\s+")
+
+
+def _prefill(c: Clause, target: str | None) -> Add | None:
+    """The addition that fills the destination first ("into a dish holding 3 mL of medium"), or None."""
+    prefilled = _PREFILLED.search(c.text)
+    if not prefilled or not target:
+        return None
+    liquid = lx.liquid_after(c.text, prefilled.end())
+    return Add(c, liquid=liquid, volume=q.find_volume(prefilled.group(2)), target=target, prefill=True) if liquid else None
 
 
 _ORDINAL_CONTAINER = re.compile(r"\s+(?:\d+(?:\.\d+)?\s*(?:mL|ml)\s+)?(?:[\w-]+\s+){0,2}?(?:tube|flask|dish|plate|vial|bottle|beaker)s?\b", re.I)
@@ -917,7 +943,10 @@ def _well_of(text: str) -> str | None:
 def _amount_of_liquid(c: Clause) -> str | None:
     """rule container_size_is_not_a_volume: in "into a 15 mL conical" the volume is the tube's
     size; only "<volume> of <liquid>" is an amount moved."""
-    m = re.search(r"(\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL))\s+of\b", c.text)
+    text = c.text
+    if (dest := _TARGET_WORD.search(text)) is not None:
+        text = text[:dest.start()]  # the amount moved comes before its destination, whose own contents follow it
+    m = re.search(r"(\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL))\s+of\b", text)
     return q.find_volume(m.group(1)) if m else None
 
 

@@ -1482,6 +1482,35 @@ def test_a_medium_written_with_a_plus_keeps_its_name_as_written(step, name):
     assert body["object"] == name and spans["object"] in name  # named where the text writes it
     assert _one(_items(rec), "resource_ready")[0]["prepare"].startswith(name)
 
+def test_two_additions_of_the_same_amount_take_their_own_words_and_the_new_dish_is_not_the_old_one():
+    text = ("1. Once the cells have detached, stop the enzyme with six millilitres of medium, pipette gently to break up "
+            "clumps and move one third of the suspension into a new 6 cm dish that already holds 6 ml of medium.")
+    rec = _rec(text)
+    items = _items(rec)
+    added = [(b, sp) for b, sp in items if b.get("action") == "aspirate"]
+    assert [b["amount"] for b, _ in added] == ["6mL", "6mL"]
+    assert [sp["amount"] for _, sp in added] == ["six millilitres", "6 ml"]  # each its own words
+    dispensed = [b["place"] for b, _ in items if b.get("action") == "dispense"]
+    assert dispensed[0] != "new 6 cm dish" and dispensed[1] == "new 6 cm dish"  # the stopping medium stays in the old vessel
+    transfer = _one(items, "transfer_liquid")[0]
+    assert transfer["target"] == "new 6 cm dish" and "volume" not in transfer  # a third: no amount the text gives
+    assert "resuspension" in _kinds(_bodies(rec))  # "pipette gently to break up clumps"
+
+
+def test_a_thing_moved_into_a_filled_vessel_is_placed_there_after_the_liquid():
+    bodies = _bodies(record("1. Transfer the coverslip, cells up, to a fresh 24-well plate containing 0.5 mL of blocking buffer."))
+    assert _added(bodies) == [("blocking buffer", "0.5mL", "24-well plate")]
+    assert {"action": "pick_and_place", "object": "coverslip", "place": "24-well plate"} in bodies
+    assert "transfer_liquid" not in _kinds(bodies)
+
+
+def test_a_culture_named_as_a_thing_runs_no_incubator_and_a_spin_column_is_no_spin():
+    bodies = _bodies(record("1. To split the culture, leave the flask at 37 degrees for 4 minutes."))
+    assert "incubator" not in str(bodies)
+    for step in ("1. Recover the plasmid by miniprep, spin-column or precipitation.",
+                 "1. Clean the DNA up by gel purification, spin-column or ethanol precipitation."):
+        assert "put_into_centrifuge" not in _kinds(_bodies(record(step)))
+
 def test_a_process_allowed_to_run_for_a_stated_time_is_a_wait():
     bodies = _bodies(record("1. Allow the complexes to form for 12 minutes."))
     assert [(b["type"], b["time"]) for b in bodies if b.get("type") == "wait_time"] == [("wait_time", "12min")]
