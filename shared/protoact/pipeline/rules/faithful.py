@@ -650,7 +650,7 @@ _STATES = {
     "dispense": _MEASURED_LINE + _PREFILLED + r"|dispens|pipet|add|transfer|wash|rins|resuspend|dissolv|collect|discard|dilut|replac|chang|supplement|fill|combin|pool|mix\w*:?\s+\d|mix\w*\s+(?:together\s+)?the\s+following|assembl|set\s+up\b|"
                 r"with\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul|vol)|(?:put|plac)\w*\s+~?\d|"
                 r"load|seed|plate|neutrali|stop|cover|layer|apply|pour|remov|aspirat|into|onto|\bin\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul)\s+(?:of\s+)?(?!(?:[\w-]+\s+)?(?:tubes?|flasks?|plates?|dish|vials?|bottles?|columns?)\b)[a-z]",
-    "transfer_liquid": r"transfer|pipet|mov|pour|collect|decant",
+    "transfer_liquid": r"transfer|pipet|mov|pour|collect|decant|\bappl(?:y|ied)\b|\bload",
     "discard_supernatant": r"discard|remov|aspirat|decant|pour|supernatant",
     # the medium (or another named liquid) is what is removed: "remove and discard the supernatant" does not state it
     "discard_medium": r"(?:discard|remov|aspirat|decant|pour|tak|draw)\w*[^.;]*?\b(?:medium|media|liquid|solution|buffer|"
@@ -1373,11 +1373,11 @@ def _may_be_done(sentence: str) -> bool:
 _PROHIBITION = re.compile(r"^\W*(?:do\s+not|don'?t|never|avoid|must\s+not|should\s+not|cannot|can't)\b", re.I)
 _TABLE_RULE = re.compile(r"^\s*\|?[\s:|+-]+\|?\s*$")
 _RATIONALE = re.compile(r"^\W*(?:this|these|it|because|since|the (?:purpose|aim|goal)|in order)\b", re.I)
-_VERBISH = re.compile(r"\b(?:add|remove|aspirate|discard|transfer|centrifuge|spin|wash|rinse|incubate|culture|seed|plate|"
+_VERBISH = re.compile(r"\b(?:add|remove|aspirate|discard|transfer|centrifuge|spin(?![-\s]?columns?\b)|wash|rinse|incubate|culture|seed|plate|"
                       r"resuspend|pipet|mix|place|put|take|count|dilute|filter|cut|mince|digest|store|freeze|thaw|"
                       r"measure|read|observe|check|collect|harvest|repeat|leave|keep|shake|swirl|vortex|invert|load|"
                       r"run|stain|fix|dry|heat|cool|weigh|dissolve|prepare|label|record|image|split|passage|neutrali[sz]e)\w*\b",
-                      re.I)
+                      re.I)  # ("Spin-column miniprep" is a title's name, not a spin)
 
 
 def non_procedural_reason(line: str) -> str | None:

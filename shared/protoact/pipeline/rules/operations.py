@@ -888,7 +888,7 @@ _MEASURED_DRAW = re.compile(r"^(?:\w+ly\s+)?(?:transfer|move|pour|take|remove|wi
 # "move the eluate to a fresh tube", "transfer the 640 µl extract into a clean tube", "transfer 2 mL to a
 # conical tube": a liquid (named, or measured and left unnamed) moved from the current vessel into the
 # vessel named. An object phrase that names a container ("transfer the column to ...") moves no liquid.
-_MOVED_LIQUID = re.compile(r"^(?:\w+ly\s+)?(?P<verb>transfer|pour|move|load)\s+(?P<what>(?:all\s+(?:of\s+)?)?(?:the\s+|your\s+|each\s+)?[^,;]*?)\s*"
+_MOVED_LIQUID = re.compile(r"^(?:\w+ly\s+)?(?P<verb>transfer|pour|move|load|apply)\s+(?P<what>(?:all\s+(?:of\s+)?)?(?:the\s+|your\s+|each\s+)?[^,;]*?)\s*"
                            r"\b(?:(?:in|on)?to|on)\s+(?:an?|the|one|two|each|fresh|new|clean|\d)", re.I)
 _LIQUID_PRODUCT = re.compile(r"^(?:(?:~\s*)?\d+(?:[.,]\d+)?\s*(?:[µμu]l|ml)\s+(?:of\s+)?(?:the\s+)?)?(?:[\w-]+\s+){0,3}?"
                              r"(?:elu(?:ate|ant|ent)|lysates?|extracts?|librar(?:y|ies)|homogenate|aqueous(?:\s+phase)?|flow-?through|"
@@ -902,9 +902,16 @@ def _named_liquid_transfer(c: Clause) -> list[Op] | None:
     if not m or not target:
         return None
     what = re.sub(r"^(?:all\s+(?:of\s+)?)?(?:the|your|each)\s+", "", m.group("what").strip(), flags=re.I)
+    verb = m.group("verb").lower()
+    if verb == "apply":
+        # "apply the supernatant (~800 µl) to the spin column": a liquid put onto a column, membrane or filter
+        if not re.search(r"\b(?:columns?|membranes?|filters?|cartridges?)\b", target, re.I):
+            return None
+        what = re.sub(r"\s*\((?:~\s*)?\d[^()]*\)$", "", what)  # its expected amount: all of it is moved
     # a sample loaded onto a column or into a plate is the liquid the vessel held ("load the sample onto the column")
-    loaded = m.group("verb").lower() == "load" and re.fullmatch(r"(?:(?:~\s*|up\s+to\s+)?\d+(?:[.,]\d+)?\s*(?:[µμu]l|ml)\s+(?:of\s+)?(?:the\s+)?)?"
-                                                            r"(?:[\w-]+\s+)?samples?|(?:~\s*)?\d+(?:[.,]\d+)?\s*(?:[µμu]l|ml)", what, re.I)
+    loaded = verb in ("load", "apply") and re.fullmatch(r"(?:(?:~\s*|up\s+to\s+)?\d+(?:[.,]\d+)?\s*(?:[µμu]l|ml)\s+(?:of\s+)?(?:the\s+)?)?"
+                                                    r"(?:[\w-]+\s+)?(?:samples?|supernatants?|lysates?|mixtures?)|(?:~\s*)?\d+(?:[.,]\d+)?\s*(?:[µμu]l|ml)",
+                                                    what, re.I)
     if not (loaded or _LIQUID_PRODUCT.match(what)) or lx.first_container(what):
         return None
     if re.search(r"\bor\s+(?:an?\s+|the\s+)?(?:[\w.-]+\s+){0,4}?(?:" + "|".join(lx.CONTAINER_HEADS) + r")\b", c.text[m.end():], re.I):
@@ -1207,7 +1214,7 @@ OPERATION_RULES: tuple[tuple[str, OpRule], ...] = (
     ("add_to_wells", op_add_to_wells),
     ("to_storage", op_to_storage),
     ("transfer_first", lambda c: op_transfer_liquid(c) if _has(c, r"^(?:transfer|collect|move|pour)\b") else None),
-    ("load", lambda c: _named_liquid_transfer(c) if _has(c, r"^(?:\w+ly\s+)?load\b") else None),
+    ("load", lambda c: _named_liquid_transfer(c) if _has(c, r"^(?:\w+ly\s+)?(?:load|apply)\b") else None),
     ("measured_draw", lambda c: _measured_transfer(c) if _has(c, r"^(?:\w+ly\s+)?(?:take|remove|withdraw|draw)\b.*\band\s+(?:put|place|transfer|add|dispense|pipette)\s+(?:it|them)\b") else None),
     ("resuspend", op_resuspend),
     ("take_out", op_take_out),

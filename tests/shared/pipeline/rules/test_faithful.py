@@ -1511,6 +1511,14 @@ def test_a_culture_named_as_a_thing_runs_no_incubator_and_a_spin_column_is_no_sp
                  "1. Clean the DNA up by gel purification, spin-column or ethanol precipitation."):
         assert "put_into_centrifuge" not in _kinds(_bodies(record(step)))
 
+def test_a_supernatant_applied_to_a_column_moves_onto_it_and_a_spin_column_title_is_no_step():
+    rec = record("Spin-column cleanup (short version)\n\n1. Centrifuge 5 min at 12,000 x g.\n"
+                 "2. Apply the supernatant (~600 µl) to the spin column.\n3. Apply pressure to the lid.")
+    assert rec["sentences"][0]["status"] == "not_procedural"
+    moved = [b for b in _bodies(rec) if b.get("action") == "transfer_liquid"]
+    assert len(moved) == 1 and moved[0]["target"] == "spin column"
+    assert rec["sentences"][-1]["status"] != "mapped"  # pressure applied to a lid moves no liquid
+
 def test_a_process_allowed_to_run_for_a_stated_time_is_a_wait():
     bodies = _bodies(record("1. Allow the complexes to form for 12 minutes."))
     assert [(b["type"], b["time"]) for b in bodies if b.get("type") == "wait_time"] == [("wait_time", "12min")]
