@@ -109,7 +109,10 @@ class ProtocolText:
 # Other spellings of a verb the recognisers know, read as that verb where a verb stands: the American
 # "pipet" ("pipet 20 µl", "pipeting") is "pipette", and "suspend the pellet in 1 ml" is "resuspend" (the
 # operation is the same: cells taken up in a liquid)
-_VERB_SPELLING = re.compile(r"\b(?:([Pp])ipet(s|ed|ted|ing|ting)?|([Ss])uspend(s|ing)?)\b")
+_VERB_SPELLING = re.compile(r"\b(?:([Pp])ipet(s|ed|ted|ing|ting)?|([Ss])uspend(s|ing)?)\b(?!-)")
+# "pipette off the supernatant", "pipet off media from cells": a removal (the verb the removal rules read)
+# (a layer or phase pipetted off is kept or discarded as the text goes on to say: left as written)
+_PIPETTE_OFF = re.compile(r"\b([Pp])ipett?e?\s+off\b(?![^.;,]*\b(?:layers?|phases?|interphase)\b)")
 _PIPETTE_FORM = {"": "ipette", "s": "ipettes", "ed": "ipetted", "ted": "ipetted", "ing": "ipetting", "ting": "ipetting"}
 
 
@@ -135,6 +138,8 @@ def normalise(text: str) -> str:
     # a footnote mark glued to a word's end ("750 µl* of buffer", "buffer RW1*,") is no part of a name or unit
     text = re.sub(r"(?<=[\w)\]%])[*†‡]+(?=[\s,.;:)]|$)", "", text)
     text = _VERB_SPELLING.sub(_verb_spelling, text)  # "pipet 20 µl", "suspend the cells in": known verbs
+    text = _PIPETTE_OFF.sub(lambda m: m.group(0) if not _VERB_PLACE.search(m.string[max(0, m.start() - 12):m.start()])
+                            else ("R" if m.group(1) == "P" else "r") + "emove", text)
     # rule number_word_duration: "for three days" is "for 3 days"
     text = _NUMBER_WORD_TIME.sub(lambda m: str(_NUMBER_WORDS[m.group(1).lower()]) + " ", text)
     text = expand_shorthand(text)

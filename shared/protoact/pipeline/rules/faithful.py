@@ -1013,6 +1013,10 @@ def _claimed_spans(blocks: Iterable[Any]) -> list[Span]:
 _REPLACED_WITH = re.compile(r"\b(?:replac|chang|refresh|renew|exchang)\w*\s+(?:\S+\s+){0,4}?(?:with|by|for)\s+(?:\S+\s+){0,3}?$", re.I)
 
 
+_LEFT_BEHIND_BEFORE = re.compile(r"\b(?:leaving|leave|till|until|except(?:\s+for)?)\s+(?:about\s+|approximately\s+|approx\.?\s+|roughly\s+|~\s*)?$", re.I)
+_LEFT_BEHIND_AFTER = re.compile(r"\s*(?:of\s+[\w-]+(?:\s+[\w-]+)?\s+)?(?:is\s+|are\s+)?(?:left|remain(?:s|ing)?|behind)\b", re.I)
+
+
 def attach_stated_values(blocks: list[Any], cond_sources: list[tuple[Span, ...]], text: str) -> list[Any]:
     """A volume, duration, temperature, force or speed that the text states in an item's own sentence
     but that no value of the program carries ("incubate at room temperature for 10 min": the wait
@@ -1041,8 +1045,10 @@ def attach_stated_values(blocks: list[Any], cond_sources: list[tuple[Span, ...]]
                 break  # the sentence's second choice of settings ("... or at 4 °C overnight"): not this program's
             value_kind = _FILLS.get(q.kind)
             if (value_kind is None or q.attributive or q.ambiguous or any(a < where[1] and where[0] < b for a, b in claimed)
-                    or not states_itself(q) or q.bound in ("<", "<=")):
-                continue  # (an upper limit, "store for up to a week", says how long at most, not how long)
+                    or not states_itself(q) or q.bound in ("<", "<=") or _LEFT_BEHIND_BEFORE.search(text, max(0, where[0] - 40), where[0])
+                    or _LEFT_BEHIND_AFTER.match(text, where[1])):
+                continue  # (an upper limit, "store for up to a week", says how long at most, not how long; "until about
+                #           1-2 mL is left", "leaving 100 µl" is what stays, never an amount moved)
             value = _spelled(q, value_kind)
             if value is None:
                 continue

@@ -507,7 +507,8 @@ def op_resuspend(c: Clause) -> list[Op] | None:
     # ("dissolve the pellet in 30 µL of water": a pellet taken up in a measured liquid)
     # (an elided object, "... and dissolved in 50 µL of TE", is the pellet of the clause before)
     dissolve = _has(c, r"^(?:\w+ly\s+)?(?:dissolve|redissolve)\s+(?:(?:the\s+)?(?:\w+\s+)?(?:pellets?|it|them|dna|rna)\s+)?in\b") and _OF.search(c.text)
-    if not (_has(c, r"resuspen|re-suspen|pipet\w* up and down|triturat|blow\w* (?:gently|repeatedly)|\bmix\w*\b.*\bby (?:gentle |repeated )?pipet|pipet\w* (?:gently |repeatedly )?to (?:mix|break up|disperse|dissociate|separate)")
+    if not (_has(c, r"resuspen|re-suspen|pipet\w* up and down|triturat|blow\w* (?:gently|repeatedly)|\bmix\w*\b.*\bby (?:gentle |repeated )?pipet|pipet\w* (?:gently |repeatedly )?to (?:mix|break up|disperse|dissociate|separate)"
+               r"|^(?:\w+ly\s+)?pipette(?:\s+(?:gently|slowly|repeatedly|several times|\d+\s*(?:x|times)))?$|\bmix\w*\s+(?:\w+\s+)?with\s+(?:an?\s+|the\s+)?(?:[\w-]+\s+)?pipet\w*(?:\s+tips?)?$")
             or dissolve):
         return None
     liquid = _liquid(c) or _liquid(c, r"\bin\s+(?:fresh\s+)?")
@@ -940,6 +941,21 @@ def _measured_transfer(c: Clause) -> list[Op] | None:
     return ops
 
 
+_MEASURED_FROM = re.compile(r"^(?:\w+ly\s+)?(?:pipette|transfer|move|take)\s+(?:~\s*|about\s+)?(?P<volume>\d+(?:[.,]\d+)?\s*(?:mL|ml|μL|µL|uL|ul|µl|μl))"
+                            r"\s+from\s+(?:the\s+|each\s+)?(?P<source>[^,;]+?)\s+(?:in)?to\s+", re.I)
+
+
+def _measured_from(c: Clause) -> list[Op] | None:
+    """rule measured_from_vessel: "pipette 1 ml from the flask into a 1.5 ml tube": that amount of what the
+    first vessel holds goes into the second (the liquid is the vessel's content, not named)."""
+    m = _MEASURED_FROM.match(c.text.strip())
+    target = _target(c)
+    source = lx.container_after(c.text, ("from",))
+    if not m or not target or not source or source == target:
+        return None
+    return [TransferLiquid(c, liquid="liquid", vessel=source, target=target, volume=q.find_volume(m.group("volume")))]
+
+
 def _well_of(text: str) -> str | None:
     """"... to wells A1-H1 of the destination plate", "into the matching well of plate 2": the plate holding the
     wells named as the destination."""
@@ -985,6 +1001,9 @@ def why_not_read(c: Clause) -> str | None:
     if _ADDING_VERB.match(c.text.strip()) and _several_measured_liquids(c.text):
         return ("several measured liquids are named, but which amount belongs to which liquid (or which of them "
                 "are added) was not read: none is added rather than one alone")
+    if _LEAVES_AN_AMOUNT.search(c.text) and any(isinstance(op, (DiscardSupernatant, RemoveMedium)) for op in _recognise_first(c)[0]):
+        return ("the liquid is to be removed only down to an amount left in the vessel; a discard removes all of it, "
+                "so none is run")
     return None
 
 
@@ -1215,6 +1234,7 @@ OPERATION_RULES: tuple[tuple[str, OpRule], ...] = (
     ("to_storage", op_to_storage),
     ("transfer_first", lambda c: op_transfer_liquid(c) if _has(c, r"^(?:transfer|collect|move|pour)\b") else None),
     ("load", lambda c: _named_liquid_transfer(c) if _has(c, r"^(?:\w+ly\s+)?(?:load|apply)\b") else None),
+    ("measured_from", _measured_from),
     ("measured_draw", lambda c: _measured_transfer(c) if _has(c, r"^(?:\w+ly\s+)?(?:take|remove|withdraw|draw)\b.*\band\s+(?:put|place|transfer|add|dispense|pipette)\s+(?:it|them)\b") else None),
     ("resuspend", op_resuspend),
     ("take_out", op_take_out),
@@ -1389,11 +1409,24 @@ def merge_repeated_culture(ops: list[Op]) -> list[Op]:
     return out
 
 
+# "remove the supernatant, leaving about 100 µl", "pipette off until 1-2 mL is left": part of the liquid stays
+_LEAVES_AN_AMOUNT = re.compile(r"\b(?:leaving|leave|till|until)\s+(?:about\s+|approximately\s+|approx\.?\s+|roughly\s+|~\s*)?"
+                               r"\d+(?:[.,]\d+)?(?:\s*[-–]\s*\d+(?:[.,]\d+)?)?\s*(?:mL|ml|μL|µL|uL|ul|µl|μl)\b"
+                               r"|\d+(?:[.,]\d+)?\s*(?:mL|ml|μL|µL|uL|ul|µl|μl)\s+(?:of\s+[\w-]+\s+)?(?:is\s+|are\s+)?(?:left|remaining|behind)\b", re.I)
+
+
 def recognise(c: Clause) -> tuple[list[Op], str | None]:
     """Operations for one clause and the rule that recognised it. A clause that asks for two things
     (an addition joined to an incubation by "and" is two clauses after splitting) is
     handled by the splitter; here the first matching rule wins, except that an incubation with a
     liquid addition in the same clause yields both."""
+    ops, name = _recognise_first(c)
+    if any(isinstance(op, (DiscardSupernatant, RemoveMedium)) for op in ops) and _LEAVES_AN_AMOUNT.search(c.text):
+        return [], None  # a discard empties the vessel: one that must leave an amount is not run (why_not_read says so)
+    return ops, name
+
+
+def _recognise_first(c: Clause) -> tuple[list[Op], str | None]:
     ops, name = _recognise_stated(c)
     head = _without_purpose(c)
     if not ops or head is None:

@@ -1519,6 +1519,25 @@ def test_a_supernatant_applied_to_a_column_moves_onto_it_and_a_spin_column_title
     assert len(moved) == 1 and moved[0]["target"] == "spin column"
     assert rec["sentences"][-1]["status"] != "mapped"  # pressure applied to a lid moves no liquid
 
+@pytest.mark.parametrize("step", ["1. Remove the supernatant, leaving about 80 µl above the pellet.",
+                                  "1. Carefully pipette off the supernatant until about 0.5 mL is left."])
+def test_a_removal_that_must_leave_an_amount_is_not_run_as_a_discard_of_all(step):
+    rec = record(step)
+    assert not {"discard_supernatant", "discard_medium"} & set(_kinds(_bodies(rec)))
+    assert rec["sentences"][0]["status"] == "not_understood" and "amount left" in rec["sentences"][0]["reason"]
+
+
+@pytest.mark.parametrize("step, kinds", [
+    ("1. Carefully pipette off the supernatant.", ["discard_supernatant"]),
+    ("1. Pipette 2 ml from the flask into a 15 ml tube.", ["transfer_liquid"]),
+    ("1. Mix well with a sterile pipette.", ["resuspension"]),
+    ("1. Gently pipette to be sure the cells are fully resuspended.", ["resuspension"]),
+])
+def test_pipetting_verbs(step, kinds):
+    assert [k for k in _kinds(_bodies(record(step))) if k not in ("resource_ready", "visual_state")] == kinds
+    moved = [b for b in _bodies(record("1. Pipette 2 ml from the flask into a 15 ml tube.")) if b.get("action") == "transfer_liquid"]
+    assert moved == [{"action": "transfer_liquid", "source": "flask", "target": "15 ml tube", "volume": "2mL"}]
+
 def test_a_process_allowed_to_run_for_a_stated_time_is_a_wait():
     bodies = _bodies(record("1. Allow the complexes to form for 12 minutes."))
     assert [(b["type"], b["time"]) for b in bodies if b.get("type") == "wait_time"] == [("wait_time", "12min")]
