@@ -800,7 +800,7 @@ _TAKEN_UP_IN = re.compile(r"^(?:\w+ly\s+)?(?:collect|harvest)\s+(?:the\s+)?(?:[\
                           r"(?P<v>\d+(?:[.,]\d+)?\s*(?:mL|ml|μL|µL|uL|ul|µl|μl))\s+(?:of\s+)?", re.I)
 
 
-# rule moved_object_is_no_liquid: "transfer the coverglass, cells side down, onto the drop": what the verb moves is
+# rule moved_object_is_no_liquid: "move the coverslip, cells facing up, into the dish": what the verb moves is
 # a thing (a container, a slide, a membrane), whatever liquid or cells the rest of the clause names
 _MOVED_THING = re.compile(r"^(?:\w+ly\s+)?(?:transfer|move)\s+(?:the\s+|a\s+|each\s+|this\s+)?(?:[\w-]+\s+)?"
                           r"(?P<head>" + "|".join(sorted((re.escape(h) for h in lx.CONTAINER_HEADS), key=len, reverse=True))
@@ -860,8 +860,8 @@ def op_transfer_liquid(c: Clause) -> list[Op] | None:
                            volume=_amount_of_liquid(c), fraction=fraction)]
 
 
-_PREFILLED = re.compile(r"\b(?:into|to)\s+(?:an?|the)\s+(?:new\s+|fresh\s+)?(.+?)\s+(?:containing|holding|with|pre-?filled with|"
-                        r"(?:that|which)\s+(?:already\s+)?(?:contains|holds|has))\s+(\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL))\s+of\s+")
+_PREFILLED = re.compile(r"\b(?:into|to)\s+(?:an?\s+|the\s+)?(?:new\s+|fresh\s+)?(.+?)\s+(?:containing|holding|with|pre-?filled with|"
+                        r"(?:that|which)\s+(?:already\s+)?(?:contains|holds|has))\s+(\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL|ul|µl|μl))\s+of\s+")
 
 
 def _prefill(c: Clause, target: str | None) -> Add | None:
@@ -933,12 +933,9 @@ def _measured_transfer(c: Clause) -> list[Op] | None:
     if not liquid or (not lx.is_liquid_word(liquid) and not re.search(r"cultur|lysate|sample|extract|reaction", liquid, re.I)):
         return None  # a measured solid or an object is no liquid to draw
     volume = q.find_volume(m.group("volume"))
-    prefilled = re.search(r"\b(?:containing|holding|pre-?filled with)\s+(\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL))\s+of\s+", text)
-    ops: list[Op] = []
-    if prefilled and (content := lx.liquid_after(text, prefilled.end())):
-        ops.append(Add(c, liquid=content, volume=q.find_volume(prefilled.group(1)), target=target, prefill=True))
-    ops.append(TransferLiquid(c, liquid=liquid, vessel=lx.container_after(text, ("from",)), target=target, volume=volume))
-    return ops
+    prefill = _prefill(c, target)
+    return [*([prefill] if prefill else []),
+            TransferLiquid(c, liquid=liquid, vessel=lx.container_after(text, ("from",)), target=target, volume=volume)]
 
 
 _MEASURED_FROM = re.compile(r"^(?:\w+ly\s+)?(?:pipette|transfer|move|take)\s+(?:~\s*|about\s+)?(?P<volume>\d+(?:[.,]\d+)?\s*(?:mL|ml|μL|µL|uL|ul|µl|μl))"
@@ -997,7 +994,8 @@ _ADDING_VERB = re.compile(r"^(?:\w+ly\s+)?(?:add|combine|mix|pool|pipette|dispen
 
 def why_not_read(c: Clause) -> str | None:
     """The reason recorded for a clause no rule read, where it is known: an addition of several measured
-    liquids that could not be paired with their amounts (rule no_liquid_dropped)."""
+    liquids that could not be paired with their amounts (rule no_liquid_dropped), or a removal that must
+    leave an amount behind (see `recognise`)."""
     if _ADDING_VERB.match(c.text.strip()) and _several_measured_liquids(c.text):
         return ("several measured liquids are named, but which amount belongs to which liquid (or which of them "
                 "are added) was not read: none is added rather than one alone")
@@ -1342,8 +1340,8 @@ def merge_wash_removal(ops: list[Op]) -> list[Op]:
         prev = out[-1] if out else None
         if isinstance(op, RemoveMedium) and isinstance(prev, Wash) and not prev.centrifuge and not prev.spun_after \
                 and op.clause.step == prev.clause.step and (m := _BARE_REMOVAL.match(op.clause.text.strip())) \
-                and (m.group("named") is None or (prev.liquid or "").lower() in (m.group("named").lower(), )
-                     or m.group("named").lower() in ("wash", "wash buffer", "rinse", "liquid", "solution")):
+                and (m.group("named") is None or m.group("named").lower() in ((prev.liquid or "").lower(), "wash", "wash buffer",
+                                                                               "rinse", "liquid", "solution")):
             continue
         out.append(op)
     return out
