@@ -12,7 +12,7 @@ asked of the pattern itself. `tests/shared/nlp/test_wordfind.py` compares the tw
 from __future__ import annotations
 
 import re
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from functools import lru_cache
 
 # the characters IGNORECASE matches to an ASCII letter whose str.lower() is not that letter
@@ -55,7 +55,7 @@ def iter_words(text: str, word: str, pos: int = 0, endpos: int | None = None, *,
     k = low.find(wanted)
     while k >= 0:
         p = pos + k
-        end = _end_at(text, low, pos, p + n, endpos, plural, ends) if _boundary(text, p, endpos) else None
+        end = _end_at(text, low, pos, p + n, endpos, plural, _boundary if ends else None) if _boundary(text, p, endpos) else None
         if end is not None:
             yield (p, end)
             # finditer goes on after the match (a match is never empty: the word is not)
@@ -64,9 +64,10 @@ def iter_words(text: str, word: str, pos: int = 0, endpos: int | None = None, *,
             k = low.find(wanted, k + 1)
 
 
-def _end_at(text: str, low: str, pos: int, e0: int, endpos: int, plural: bool, ends: bool) -> int | None:
+def _end_at(text: str, low: str, pos: int, e0: int, endpos: int, plural: bool,
+            ends_here: Callable[[str, int, int], bool] | None) -> int | None:
     """Where the match that has its word at [.., e0) ends: the optional plural ending tried as `re` tries
-    it ("s", then "es", then none), each kept only with a boundary after it when `ends`."""
+    it ("s", then "es", then none), each kept only where `ends_here(text, end, endpos)` holds (when given)."""
     candidates = []
     if plural:
         if e0 < endpos and low[e0 - pos] == "s":
@@ -74,10 +75,7 @@ def _end_at(text: str, low: str, pos: int, e0: int, endpos: int, plural: bool, e
         if e0 + 2 <= endpos and low[e0 - pos:e0 - pos + 2] == "es":
             candidates.append(e0 + 2)
     candidates.append(e0)
-    for end in candidates:
-        if not ends or _boundary(text, end, endpos):
-            return end
-    return None
+    return next((end for end in candidates if ends_here is None or ends_here(text, end, endpos)), None)
 
 
 def find_word(text: str, word: str, pos: int = 0, endpos: int | None = None, *, plural: bool = False,
@@ -87,11 +85,9 @@ def find_word(text: str, word: str, pos: int = 0, endpos: int | None = None, *, 
 
 
 
+@lru_cache(maxsize=4096)
 def _name_pattern(words: tuple[str, ...]) -> re.Pattern[str]:
     return re.compile(r"(?<![\w-])" + r"[\s-]+".join(re.escape(w) for w in words) + r"(?:s|es)?(?![\w-])", re.I)
-
-
-_name_pattern_cached = lru_cache(maxsize=4096)(_name_pattern)
 
 
 def _free_after(text: str, i: int, endpos: int) -> bool:
@@ -111,7 +107,7 @@ def find_name(text: str, words: list[str] | tuple[str, ...], pos: int = 0,
         raise ValueError("a name needs words")
     window = text[pos:endpos]
     if not all(_fast(w, window) for w in words):
-        m = _name_pattern_cached(words).search(text, pos, endpos)
+        m = _name_pattern(words).search(text, pos, endpos)
         return m.span() if m else None
     low = window.lower()
     wanted = [w.lower() for w in words]
@@ -132,7 +128,7 @@ def find_name(text: str, words: list[str] | tuple[str, ...], pos: int = 0,
                 if end is not None:
                     return end
             return None
-        return _end_at_free(text, low, pos, e, endpos)
+        return _end_at(text, low, pos, e, endpos, True, _free_after)
 
     k = low.find(wanted[0])
     while k >= 0:
@@ -144,12 +140,3 @@ def find_name(text: str, words: list[str] | tuple[str, ...], pos: int = 0,
         k = low.find(wanted[0], k + 1)
     return None
 
-
-def _end_at_free(text: str, low: str, pos: int, e0: int, endpos: int) -> int | None:
-    candidates = []
-    if e0 < endpos and low[e0 - pos] == "s":
-        candidates.append(e0 + 1)
-    if e0 + 2 <= endpos and low[e0 - pos:e0 - pos + 2] == "es":
-        candidates.append(e0 + 2)
-    candidates.append(e0)
-    return next((end for end in candidates if _free_after(text, end, endpos)), None)

@@ -638,16 +638,16 @@ def faithful_item(body: dict[str, Any], source: tuple[Span, ...], text: str, con
 _MEASURED_LINE = (r"(?:^|[\n;:]\s*)(?:[-*•–+]\s*|\d{1,2}[.)]\s*)?(?:then\s+|and\s+|another\s+)?~?\d+(?:[.,]\d+)?\s*"
                   r"(?:ml|μl|µl|ul|l)\s+(?:of\s+)?[a-z]")
 # a vessel that holds a stated amount of a liquid ("into a dish containing 8 ml of medium") has it measured in first
-_PREFILLED = r"|(?:contain|hold|has\b|filled\s+with)\w*\s+~?\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul)\s"
+_FILLED_VESSEL = r"(?:contain|hold|has\b|filled\s+with)\w*\s+~?\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul)\s"
 _STATES = {
     "pick_and_place": r"pick|plac|put|move|transfer|return|set\b|stand",
     "transfer": r"transfer|move|place|put|return|bring|take|remove|carry",
     "repeat": r"repeat|again|times|twice|thrice|washes|rinses|each|\d\s?[x×](?![\w])|(?<![\w])[x×]\s?\d",
     "shake": r"shak|swirl|rock|tilt|agitat|mix|invert|tap|vortex|flick|rotat",
-    "aspirate": _MEASURED_LINE + _PREFILLED + r"|aspirat|pipet|add|transfer|remov|wash|rins|resuspend|dissolv|collect|withdraw|draw|take up|tak(?:e|ing)\s+\d|dilut|replac|chang|"
+    "aspirate": _MEASURED_LINE + "|" + _FILLED_VESSEL + r"|aspirat|pipet|add|transfer|remov|wash|rins|resuspend|dissolv|collect|withdraw|draw|take up|tak(?:e|ing)\s+\d|dilut|replac|chang|"
                 r"combin|pool|mix\w*:?\s+\d|mix\w*\s+(?:together\s+)?the\s+following|assembl|set\s+up\b|with\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul|vol)|(?:put|plac|load)\w*\s+~?\d|"
                 r"supplement|fill|dispens|load|seed|plate|neutrali|stop|cover|layer|apply|pour|\bin\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul)\s+(?:of\s+)?(?!(?:[\w-]+\s+)?(?:tubes?|flasks?|plates?|dish|vials?|bottles?|columns?)\b)[a-z]",
-    "dispense": _MEASURED_LINE + _PREFILLED + r"|dispens|pipet|add|transfer|wash|rins|resuspend|dissolv|collect|discard|dilut|replac|chang|supplement|fill|combin|pool|mix\w*:?\s+\d|mix\w*\s+(?:together\s+)?the\s+following|assembl|set\s+up\b|"
+    "dispense": _MEASURED_LINE + "|" + _FILLED_VESSEL + r"|dispens|pipet|add|transfer|wash|rins|resuspend|dissolv|collect|discard|dilut|replac|chang|supplement|fill|combin|pool|mix\w*:?\s+\d|mix\w*\s+(?:together\s+)?the\s+following|assembl|set\s+up\b|"
                 r"with\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul|vol)|(?:put|plac)\w*\s+~?\d|"
                 r"load|seed|plate|neutrali|stop|cover|layer|apply|pour|remov|aspirat|into|onto|\bin\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul)\s+(?:of\s+)?(?!(?:[\w-]+\s+)?(?:tubes?|flasks?|plates?|dish|vials?|bottles?|columns?)\b)[a-z]",
     "transfer_liquid": r"transfer|pipet|mov|pour|collect|decant|\bappl(?:y|ied)\b|\bload",

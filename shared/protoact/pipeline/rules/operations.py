@@ -999,7 +999,7 @@ def why_not_read(c: Clause) -> str | None:
     if _ADDING_VERB.match(c.text.strip()) and _several_measured_liquids(c.text):
         return ("several measured liquids are named, but which amount belongs to which liquid (or which of them "
                 "are added) was not read: none is added rather than one alone")
-    if _LEAVES_AN_AMOUNT.search(c.text) and any(isinstance(op, (DiscardSupernatant, RemoveMedium)) for op in _recognise_first(c)[0]):
+    if _LEAVES_AN_AMOUNT.search(c.text) and _empties(_recognise_first(c)[0]):
         return ("the liquid is to be removed only down to an amount left in the vessel; a discard removes all of it, "
                 "so none is run")
     return None
@@ -1419,9 +1419,13 @@ def recognise(c: Clause) -> tuple[list[Op], str | None]:
     handled by the splitter; here the first matching rule wins, except that an incubation with a
     liquid addition in the same clause yields both."""
     ops, name = _recognise_first(c)
-    if any(isinstance(op, (DiscardSupernatant, RemoveMedium)) for op in ops) and _LEAVES_AN_AMOUNT.search(c.text):
+    if _empties(ops) and _LEAVES_AN_AMOUNT.search(c.text):
         return [], None  # a discard empties the vessel: one that must leave an amount is not run (why_not_read says so)
     return ops, name
+
+
+def _empties(ops: list[Op]) -> bool:
+    return any(isinstance(op, (DiscardSupernatant, RemoveMedium)) for op in ops)
 
 
 def _recognise_first(c: Clause) -> tuple[list[Op], str | None]:

@@ -1535,6 +1535,9 @@ def test_a_removal_that_must_leave_an_amount_is_not_run_as_a_discard_of_all(step
 ])
 def test_pipetting_verbs(step, kinds):
     assert [k for k in _kinds(_bodies(record(step))) if k not in ("resource_ready", "visual_state")] == kinds
+
+
+def test_an_amount_pipetted_from_a_vessel_into_another_is_a_transfer_of_its_content():
     moved = [b for b in _bodies(record("1. Pipette 2 ml from the flask into a 15 ml tube.")) if b.get("action") == "transfer_liquid"]
     assert moved == [{"action": "transfer_liquid", "source": "flask", "target": "15 ml tube", "volume": "2mL"}]
 
