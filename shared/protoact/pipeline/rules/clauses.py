@@ -990,7 +990,9 @@ def read_protocol(text: str) -> tuple[str | None, list[Clause]]:
 # each well:" over lines "- 50 µL A", "- 2 µL B". The lead names no liquid of its own; each entry states
 # one amount and one name (either order). Each entry is one addition into the lead's destination.
 _ENTRY_VOLUME = r"(?:~\s*|about\s+)?\d+(?:[.,]\d+)?\s*(?:[µμu]l|ml|nl)\b"
-_COMPONENT_LEAD = re.compile(r"^(?:\w+ly\s+)?(?P<verb>add|combine|mix|assemble|pipette|pipet|dispense|set up)\b(?P<body>[^:]*):\s*(?P<rest>.*)$", re.I)
+# a lead may open with the unit it is set up for ("For each reaction, combine the following:")
+_COMPONENT_LEAD = re.compile(r"^(?:(?:for|per)\s+(?:each|every|one|a|1)\s+(?:reaction|sample|well|tube|rxn|assay|library)s?\s*,?\s+)?"
+                             r"(?:\w+ly\s+)?(?P<verb>add|combine|mix|assemble|pipette|pipet|dispense|set up)\b(?P<body>[^:]*):\s*(?P<rest>.*)$", re.I)
 # what a lead may say besides its destination: the list it announces, the order, where and how it is set up
 _LEAD_WORDS = re.compile(r"\((?:[^()]|\([^()]*\))*\)|\b(?:(?:the\s+)?following(?:\s+(?:reagents?|components?|solutions?|ingredients|volumes?|amounts?))?"
                          r"|(?:in|into)\s+(?:the\s+following|this|that)\s+order|together|on\s+ice|at\s+room\s+temperature|at\s+RT"
@@ -1000,7 +1002,8 @@ _LEAD_WORDS = re.compile(r"\((?:[^()]|\([^()]*\))*\)|\b(?:(?:the\s+)?following(?
                          r"|in\s+order|as\s+follows|reagents?|components?)\b", re.I)
 _DESTINATION = re.compile(r"^(?:in|into|to)\s+\S", re.I)
 # a name may open with a strength ("10x buffer", "70% ethanol", "3 M sodium acetate")
-_NAME_START = r"(?:[^\d\s]|\d+(?:\.\d+)?\s*(?:[x×]|%|m?M\b))"
+# or with a number glued to it ("5' phosphorylated oligo", "2-mercaptoethanol", "6-FAM primer")
+_NAME_START = r"(?:[^\d\s]|\d+(?:\.\d+)?\s*(?:[x×]|%|m?M\b)|\d+(?:['′]|-(?=[A-Za-z])))"
 _AMOUNT_FIRST = re.compile(r"^(?P<amt>" + _ENTRY_VOLUME + r")\s+(?:of\s+)?(?P<name>" + _NAME_START + r".*?)$", re.I)
 _NAME_FIRST = re.compile(r"^(?P<name>[^\d\W].*?)\s*[:,=–-]?\s+(?P<amt>" + _ENTRY_VOLUME + r")$", re.I)
 # "X from the 'Annealing' section above", "Y (from step 4)": where the liquid was made, no part of its name

@@ -1305,6 +1305,14 @@ def test_each_entry_of_a_component_list_is_an_addition_into_the_leads_vessel():
     assert {tuple(s) for s in entry["source"]} >= {(0, text.index("\n")), (text.index("- enzyme"), len(text) - 1)}
 
 
+def test_a_component_list_whose_lead_opens_with_its_unit_or_whose_names_open_with_a_number_keeps_every_entry():
+    # "For each reaction" before the verb; a name opening with a strand end or a locant ("5'", "2-")
+    rec = record("1. For each reaction combine the following in a PCR plate:9 µL 5' capped RNA (in water); "
+                 "4 µL 2-mercaptoethanol buffer.")
+    assert _added(_bodies(rec)) == [("5' capped RNA", "9μL", "PCR plate"), ("2-mercaptoethanol buffer", "4μL", "PCR plate")]
+    assert rec["sentences"][0]["status"] == "mapped"
+
+
 def test_a_component_list_the_text_leaves_open_names_no_vessel_and_a_missing_list_is_not_understood():
     # "in a tube or plate": the vessel is left to the user, so none is named
     bodies = _bodies(record("Combine the following in a tube or plate: 5 µL sample; 5 µL loading dye."))
