@@ -113,6 +113,16 @@ _VERB_SPELLING = re.compile(r"\b(?:([Pp])ipet(s|ed|ted|ing|ting)?|([Ss])uspend(s
 # "pipette off the supernatant", "pipet off media from cells": a removal (the verb the removal rules read)
 # (a layer or phase pipetted off is kept or discarded as the text goes on to say: left as written)
 _PIPETTE_OFF = re.compile(r"\b([Pp])ipett?e?\s+off\b(?![^.;,]*\b(?:layers?|phases?|interphase)\b)")
+# "remove and discard the medium", "aspirate off and discard": one removal to waste, not two removals
+REMOVE_AND_DISCARD = re.compile(r"\b(?:remove|aspirate|withdraw|decant|siphon)(?:\s+off)?\s+and\s+"
+                                 r"(?P<next>(?:d(?=iscard|ispose)|t(?=hrow\s+away))\w*)\b", re.I)
+
+
+def _discard_only(m: re.Match[str]) -> str:
+    verb = m.group("next")
+    return verb[0].upper() + verb[1:] if m.group(0)[0].isupper() else verb  # "Remove and discard" -> "Discard"
+
+
 _PIPETTE_FORM = {"": "ipette", "s": "ipettes", "ed": "ipetted", "ted": "ipetted", "ing": "ipetting", "ting": "ipetting"}
 
 
@@ -140,6 +150,7 @@ def normalise(text: str) -> str:
     text = _VERB_SPELLING.sub(_verb_spelling, text)  # "pipet 20 µl", "suspend the cells in": known verbs
     text = _PIPETTE_OFF.sub(lambda m: m.group(0) if not _VERB_PLACE.search(m.string[max(0, m.start() - 12):m.start()])
                             else ("R" if m.group(1) == "P" else "r") + "emove", text)
+    text = REMOVE_AND_DISCARD.sub(_discard_only, text)
     # rule number_word_duration: "for three days" is "for 3 days"
     text = _NUMBER_WORD_TIME.sub(lambda m: str(_NUMBER_WORDS[m.group(1).lower()]) + " ", text)
     text = expand_shorthand(text)

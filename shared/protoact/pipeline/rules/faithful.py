@@ -41,7 +41,7 @@ from protoact.nlp import fastre as re  # re, with its module-level calls cached 
 from protoact.nlp.verbs import alternation, coordinated_verbs, run_on_verbs
 from protoact.nlp.wordfind import find_name, find_word, iter_words
 from protoact.pipeline.rules import lexicon as lx
-from protoact.pipeline.rules.clauses import expand_shorthand, is_known_verb, strip_numbered_label
+from protoact.pipeline.rules.clauses import REMOVE_AND_DISCARD, expand_shorthand, is_known_verb, strip_numbered_label
 from protoact.pipeline.rules.quantities import alternative_start, states_itself
 from protoact.provenance import Item, Origin, SentenceRecord, SentenceStatus, Span, ValueOrigin, trace_entry
 from protoact.quantities import Kind, Quantity, find_quantities
@@ -976,6 +976,8 @@ def _same_clause(body: Mapping[str, Any], where: Span, text: str, sentence: Span
     a, b = (at, where[0]) if at < where[0] else (where[1], at)
     # (breaks found in the whole sentence, so that one that looks around its match sees the text)
     breaks = [m for m in _CLAUSE_BREAK.finditer(text, sentence[0], sentence[1]) if a <= m.start() < b]
+    if (joined := REMOVE_AND_DISCARD.match(text, at)) is not None:
+        breaks = [m for m in breaks if m.start() >= joined.end()]  # "remove and discard 40 µL": one removal
     if at > where[0] and breaks:
         # the verb comes after a clause break: the quantity is in a clause before it, which is another
         # operation's when it has a verb of its own ("precipitate ... for 10 min on ice, and spin

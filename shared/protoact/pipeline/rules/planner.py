@@ -326,18 +326,18 @@ class Planner:
         self.world.last_volume, self.world.resuspended_in = volume, None
         self.set_vessel(target)
 
-    def wash(self, op: Wash) -> None:
+    def wash(self, op: Wash, next_op: Op | None = None) -> None:
         if not op.liquid and not (lx.REFERS_BACK.search(op.clause.text) or _ANOTHER_PASS.search(op.clause.text)):
             # "wash the pellet": which liquid is not said; the last one used (or the conventional PBS) is a guess
             assumed, self.assumed = self.assumed, frozenset({self.world.last_liquid or DEFAULT_WASH_LIQUID})
             try:
-                self._wash(op)
+                self._wash(op, next_op)
             finally:
                 self.assumed = assumed
             return
-        self._wash(op)
+        self._wash(op, next_op)
 
-    def _wash(self, op: Wash) -> None:
+    def _wash(self, op: Wash, next_op: Op | None) -> None:
         if self.world.filter_tool and re.search(r"strainer|screen|mesh|filter", op.clause.low):
             self.rinse_filter(op.liquid, op.volume)
             return
@@ -351,7 +351,8 @@ class Planner:
         if op.centrifuge:
             first = self.emit(ph.add_liquid(volume, liquid, vessel), liquids=(liquid,))
             self.emit(ph.resuspend(vessel))
-            self.centrifuge(Centrifuge(op.clause, force=op.clause.force, speed=op.clause.speed, time=op.clause.duration), None)
+            # the text's own next step may say what becomes of the supernatant (discard it, keep it)
+            self.centrifuge(Centrifuge(op.clause, force=op.clause.force, speed=op.clause.speed, time=op.clause.duration), next_op)
             if times > 1:
                 self.emit(ph.repeat(first, self.subtask_count, times))
             return
@@ -640,7 +641,7 @@ def _discard_supernatant(p: Planner, op: DiscardSupernatant, s: Step) -> Handled
 
 @handles(Wash)
 def _wash(p: Planner, op: Wash, s: Step) -> None:
-    p.wash(op)
+    p.wash(op, s.nxt)
 
 
 @handles(Centrifuge)

@@ -480,6 +480,23 @@ def test_a_stated_part_of_the_supernatant_is_the_volume_removed():
     assert text[a:b] == "35 µL"
 
 
+def test_remove_and_discard_is_one_removal_that_keeps_its_stated_part():
+    text = "1. Aspirate and discard the spent medium from the dish.\n2. Add 3 mL of buffer to the dish.\n" \
+           "3. Remove and discard 250 µL of the buffer.\n"
+    rec = record(text)
+    removals = [b for b in _bodies(rec) if b.get("action") == "discard_medium"]
+    assert len(removals) == 2
+    assert "volume" not in removals[0] and removals[1]["volume"] == "250μL"
+
+
+def test_an_explicit_discard_after_a_wash_by_spinning_is_emitted_with_conventions_off():
+    rec = record("1. Wash the beads with 1 mL of lysis buffer by spinning in a tube (1 min at 3,000 rpm).\n"
+                 "2. Discard the supernatant.\n")
+    actions = [b.get("action") for b in _bodies(rec) if "action" in b]
+    assert actions[actions.index("take_out_centrifuge"):] == ["take_out_centrifuge", "discard_supernatant"]
+    assert [s["status"] for s in rec["sentences"]] == ["mapped", "mapped"]
+
+
 def test_a_container_size_listed_with_another_is_no_amount():
     text = "1. Push the clarified lysate through a 0.45 µm filter unit, collecting it in a fresh 15 or 50 mL tube.\n"
     rec = record(text)
