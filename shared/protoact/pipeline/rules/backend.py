@@ -164,7 +164,7 @@ def _rules_run(text: str) -> _Run:
         if clause.withheld is not None:
             not_run.append((clause.source, clause.withheld))
             continue
-        found, _rule = recognise(clause)
+        found, _rule = recognise(clause) if not clause.refers_ahead else ([], None)
         if found:
             ops.extend(found)
             for span in clause.source:

@@ -79,6 +79,9 @@ class Clause:
     branch: str | None = None
     # why the clause is recorded but not run (its sentence is `not_understood` with this reason)
     withheld: str | None = None
+    # an operation named only as the time of another ("before centrifugation"): a later step states it,
+    # so it is recorded as a part not read and never run
+    refers_ahead: bool = False
     # Where in the protocol text (as given) the sentence this clause was read from lies: the clause
     # text itself is rewritten (normalised, passive -> imperative), its source span is not.
     source: tuple[tuple[int, int], ...] = ()
@@ -893,6 +896,8 @@ def split_clauses(step: str, text: str, sources: list[tuple[tuple[int, int], ...
             out.append(make_clause(step, "cycle start: " + header))
         sentence = _coordinated_means(sentence)
         parts = [passive_to_imperative(x) for p in _passive_split(sentence) for x in _rejoin_moves(_split_clause_text(p)) if x and x.strip(" ,.;")]
+        split = [y for x in parts for y in _before_next(x)]
+        parts, ahead = [x for x, _ in split], {i for i, (_, later) in enumerate(split) if later}
         # rule proceed_if_state: "..., go on only when the cells look
         # rounded" makes the stated cell state the checkpoint of an observation
         for i, part in enumerate(parts):
@@ -917,8 +922,34 @@ def split_clauses(step: str, text: str, sources: list[tuple[tuple[int, int], ...
                 trailing = None  # an aside in brackets ("(in the cold room if possible)"), or "see if" = whether
             if branch or (trailing and not is_state_condition(trailing.group(1))):
                 clause = replace(clause, branch=branch or trailing.group(1))
+            if i in ahead:
+                clause = replace(clause, refers_ahead=True)
             out.append(clause)
     return out
+
+
+# rule before_the_next: "leave 3 min before centrifugation at 12,000 g for 15 min": what is done before is
+# the clause, and an operation after "before" / "prior to" that states its own settings is the next clause
+# (its settings are its own, not the wait's). One that states none ("sit 2 min before centrifugation")
+# points at a later step that says how: it is a clause of its own that is recorded as not read and never
+# run, so that the wait's time is not the spin's and no second run is made of it.
+_BEFORE_NEXT = re.compile(r",?\s+(?:before|prior\s+to)\s+(?P<word>[a-z]+)\b(?P<rest>.*)$", re.I)
+_NOMINAL_OPERATIONS = {"centrifugation": "centrifuge", "incubation": "incubate", "digestion": "digest",
+                       "filtration": "filter", "elution": "elute", "resuspension": "resuspend", "sonication": "sonicate"}
+
+
+def _before_next(part: str) -> list[tuple[str, bool]]:
+    """(clause text, whether it only points at a later step) for the clause and what it is done before."""
+    m = _BEFORE_NEXT.search(part)
+    if not m or not part[:m.start()].strip(" ,"):
+        return [(part, False)]
+    verb = _NOMINAL_OPERATIONS.get(m.group("word").lower()) or gerund_to_imperative(m.group("word"))
+    if verb is None:
+        return [(part, False)]
+    rest = m.group("rest")
+    if not q.find_quantities(rest):
+        return [(part[:m.start()], False), (part[m.start():].strip(" ,"), True)]
+    return [(part[:m.start()], False), (f"{verb}{rest}", False)]
 
 
 # "take off 15 µl of the supernatant and mix it with dye": that portion is kept (a sample of it)

@@ -643,7 +643,8 @@ _STATES = {
     "pick_and_place": r"pick|plac|put|move|transfer|return|set\b|stand",
     "transfer": r"transfer|move|place|put|return|bring|take|remove|carry",
     "repeat": r"repeat|again|times|twice|thrice|washes|rinses|each|\d\s?[x×](?![\w])|(?<![\w])[x×]\s?\d",
-    "shake": r"shak|swirl|rock|tilt|agitat|mix|invert|tap|vortex|flick|rotat",
+    # (an "inverted microscope" is the kind of microscope, no inverting of the vessel)
+    "shake": r"shak|swirl|rock|tilt|agitat|mix|invert(?!ed\s+(?:[\w-]+\s+)?microscop)|tap|vortex|flick|rotat",
     "aspirate": _MEASURED_LINE + "|" + _FILLED_VESSEL + r"|aspirat|pipet|add|transfer|remov|wash|rins|resuspend|dissolv|collect|withdraw|draw|take up|tak(?:e|ing)\s+\d|dilut|replac|chang|"
                 r"combin|pool|mix\w*:?\s+\d|mix\w*\s+(?:together\s+)?the\s+following|assembl|set\s+up\b|with\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul|vol)|(?:put|plac|load)\w*\s+~?\d|"
                 r"supplement|fill|dispens|load|seed|plate|neutrali|stop|cover|layer|apply|pour|\bin\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul)\s+(?:of\s+)?(?!(?:[\w-]+\s+)?(?:tubes?|flasks?|plates?|dish|vials?|bottles?|columns?)\b)[a-z]",
@@ -948,14 +949,29 @@ def _spelled(q: Quantity, value_kind: str) -> str | None:
 
 
 # (and an instruction whose full stop is missing: "... on ice Centrifuge for 10 min", see protoact.nlp.verbs)
-_CLAUSE_BREAK = re.compile(r"[,;:]\s*(?:and\s+then\s+|and\s+|then\s+)?|\s+(?:and\s+then|and|then)\s+|(?<=[a-z0-9)%])\s+(?=(?-i:(?:"
+# (an operation done "before" or "after" another is a clause of its own: "incubate 18 h before centrifuging at ...")
+_CLAUSE_BREAK = re.compile(r"[,;:]\s*(?:and\s+then\s+|and\s+|then\s+)?|\s+(?:and\s+then|and|then)\s+|"
+                           r"\s+(?:before|prior\s+to|after)\s+(?=[a-z]{3,}(?:ing|ation)\b)|(?<=[a-z0-9)%])\s+(?=(?-i:(?:"
                            + alternation(run_on_verbs(), capitalised=True) + r"))\b)", re.I)
 
 
-def _anchor(item: Item) -> int | None:
-    """Where a wait's own duration is stated: the clause it holds in (None for other items)."""
-    origin = item.values.get("time") if item.body.get("type") == "wait_time" else None
-    return origin.span[0] if origin is not None and origin.origin is Origin.TEXT and origin.span else None
+_SETTINGS_ITEMS = frozenset({"set_device", "set_centrifuge", "set_incubator"})
+
+
+def _anchor(item: Item, where: Span) -> int | None:
+    """Where an item is stated when its values say it better than its verb: a wait's own duration (the
+    clause it holds in), a device setting's first value stated in its own sentence when the quantity at
+    `where` comes after it (a setting word such as "rpm" or "°C" is no verb of the run's own clause; a
+    quantity before it is placed by the run's verb); None for other items."""
+    if item.body.get("type") == "wait_time":
+        origin = item.values.get("time")
+        return origin.span[0] if origin is not None and origin.origin is Origin.TEXT and origin.span else None
+    if item.body.get("action") in _SETTINGS_ITEMS:
+        starts = [v.span[0] for key, v in item.values.items() if v.origin is Origin.TEXT and v.span is not None
+                  and _kind_of(item.body, key)[0] in MEASURED and any(a <= v.span[0] < b for a, b in item.source)
+                  and not str(item.body.get(key, "")).startswith("appropriate ")]  # a placeholder's span is the sentence
+        return min(starts) if starts else None
+    return None
 
 
 _PASSIVE_CLAUSE = re.compile(r"(?:the|its|their|this|these|those|each|all)\s+(?:[\w-]+\s+){0,3}?(?:was|were|is|are)\s+(?:then\s+)?[a-z]+(?:ed|en|wn|t)\b", re.I)
@@ -978,7 +994,7 @@ def _same_clause(body: Mapping[str, Any], where: Span, text: str, sentence: Span
     breaks = [m for m in _CLAUSE_BREAK.finditer(text, sentence[0], sentence[1]) if a <= m.start() < b]
     if (joined := REMOVE_AND_DISCARD.match(text, at)) is not None:
         breaks = [m for m in breaks if m.start() >= joined.end()]  # "remove and discard 40 µL": one removal
-    if at > where[0] and breaks:
+    if at > where[0] and breaks and (anchor is None or body.get("type") == "wait_time"):
         # the verb comes after a clause break: the quantity is in a clause before it, which is another
         # operation's when it has a verb of its own ("precipitate ... for 10 min on ice, and spin
         # again"), and the run's when it has none ("at 4 °C, centrifuge for 5 min")
@@ -1062,7 +1078,7 @@ def attach_stated_values(blocks: list[Any], cond_sources: list[tuple[Span, ...]]
                 key = _free_field(item.body, value_kind)
                 if key is not None and item.body.get("action") in _REMOVALS and _REPLACED_WITH.search(text, sentence[0], where[0]):
                     continue  # "remove the ethanol and replace with 500 µL of fresh ethanol": the new liquid's amount
-                if key is not None and not _same_clause(item.body, where, text, sentence, _anchor(item)):
+                if key is not None and not _same_clause(item.body, where, text, sentence, _anchor(item, where)):
                     continue  # "aspirate the supernatant, resuspend in 1 mL": the 1 mL is the resuspension's
                 if key is None or not _valid({**item.body, key: value}):
                     continue  # an item the validator would refuse ("centrifuge" with no force or speed) takes nothing

@@ -17,7 +17,8 @@ from protoact.quantities import Kind, find_quantities
 CONTAINER_HEADS = ("dish", "dishes", "flask", "flasks", "tube", "tubes", "plate", "plates", "beaker", "beakers",
                    "vial", "vials", "bottle", "bottles", "cryovial", "cryovials", "cryotube", "cryotubes", "bag", "jar", "cup", "well plate",
                    "chamber slide", "coverslip", "cassette", "reservoir", "trough", "column", "columns", "spin column",
-                   "cuvette", "cuvettes", "microplate", "microplates", "microscope slide", "glass slide")
+                   "cuvette", "cuvettes", "microplate", "microplates", "microscope slide", "glass slide",
+                   "culture vessel", "culture vessels")
 # Devices with their own primitives.
 CENTRIFUGE = "centrifuge"
 INCUBATOR = "incubator"

@@ -1201,7 +1201,7 @@ def op_shake(c: Clause) -> list[Op] | None:
     """Shaking, swirling, vortexing, inverting or flicking a closed vessel ("mix by inverting"). A
     "mix" that names amounts of liquids combines them (an addition), and mixing by pipetting is a
     resuspension: neither is a shake."""
-    if not _has(c, r"\b(?:shake|swirl\w*|rock|rocking|agitat\w*|mix gently|gently mix|tilt|vortex\w*|invert\w*|flick\w*)\b|^(?:\w+ly\s+)?rotat\w*\b"):
+    if not _has(c, r"\b(?:shake|swirl\w*|rock|rocking|agitat\w*|mix gently|gently mix|tilt|vortex\w*|invert\w*(?!\s+(?:[\w-]+\s+)?microscop)|flick\w*)\b|^(?:\w+ly\s+)?rotat\w*\b"):
         if not _has(c, r"^(?:\w+\s+)?mix(?:es|ed|ing)?\b") or c.volume or _has(c, r"pipett|following|together|with\b|and\b.*\binto\b"):
             return None
     if _has(c, r"\b(?:vortex\w*|shak\w*)\s+(?:table|platform|mixer)\b|\bon\s+(?:a|the)\s+(?:vortex|shaker)\b.*\bfor\b") and not c.duration:

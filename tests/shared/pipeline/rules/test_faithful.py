@@ -497,6 +497,38 @@ def test_an_explicit_discard_after_a_wash_by_spinning_is_emitted_with_convention
     assert [s["status"] for s in rec["sentences"]] == ["mapped", "mapped"]
 
 
+def test_an_operation_done_before_another_keeps_its_own_settings():
+    # the run after "before" states its own settings: it is its own clause, and the wait keeps its own time
+    rec = record("1. Add 1 mL of buffer to the tube.\n2. Shake the tube for 15 s and leave for 3 min before "
+                 "centrifugation at 9,000 g for 12 min at 4 °C.\n")
+    (run,) = [b for b in _bodies(rec) if b.get("action") == "set_centrifuge"]
+    assert run == {"action": "set_centrifuge", "force": "9000g", "time": "12min", "temp": "4℃"}
+    assert {"type": "wait_time", "time": "3min"} in _bodies(rec)
+    # one that states none points at the later step that says how: no run is made of it, and it is
+    # recorded as a part not read
+    rec = record("1. Let the water sit on the column for 2 minutes before centrifugation.\n2. Centrifuge at 8000 x g for 1 min.\n")
+    runs = [b for b in _bodies(rec) if b.get("action") == "put_into_centrifuge"]
+    assert len(runs) == 1
+    assert {"type": "wait_time", "time": "2min"} in _bodies(rec)
+    assert rec["sentences"][0]["unread"] == ["before centrifugation"]
+
+
+def test_a_device_setting_takes_no_value_of_another_clause():
+    # the spin's time and the spin's rpm are not the storage's or the incubation's settings
+    rec = record("1. Spin at 12,000 rpm for 10 min, discard the supernatant; store the pellet at -20 °C.\n"
+                 "2. Incubate at 4 °C for 18 hours before centrifuging the samples at 10,000 × g (7000 rpm) for 30 min.\n")
+    settings = [b for b in _bodies(rec) if b.get("action") == "set_device"]
+    assert settings and all(set(b) <= {"action", "device", "temp"} for b in settings), settings
+
+
+def test_an_inverted_microscope_inverts_nothing_and_culture_vessels_are_a_destination():
+    rec = record("1. Add 2 mL of trypsin to the flask and watch the cells under an inverted microscope until they round up.\n"
+                 "2. Add appropriate aliquots of the cell suspension to new culture vessels.\n")
+    assert "shake" not in [b.get("action") for b in _bodies(rec)]
+    dispenses = [b["place"] for b in _bodies(rec) if b.get("action") == "dispense"]
+    assert dispenses[-1] == "new culture vessels"
+
+
 def test_a_container_size_listed_with_another_is_no_amount():
     text = "1. Push the clarified lysate through a 0.45 µm filter unit, collecting it in a fresh 15 or 50 mL tube.\n"
     rec = record(text)
