@@ -283,7 +283,9 @@ def origin_of(body: Mapping[str, Any], key: str, text: str, source: tuple[Span, 
     before = source[0][0] if source else len(text)
     earlier = [(0, before)]
     if kind in MEASURED:
-        where = _find_quantity(written, text, source, near=near, avoid=avoid)
+        # a block's wait gathers the sentences of all its conditions, oldest first: its time is the one the
+        # latest of them states (a condition of the sentence before that conventions off drops may share it)
+        where = _find_quantity(written, text, source[::-1] if body.get("type") == "wait_time" else source, near=near, avoid=avoid)
         if where is None and not _states_other(written, text, source):
             # a setting carried from earlier ("spin again") -- never when the item's own sentence states
             # a different quantity of the same kind: then the value contradicts its sentence
@@ -1032,6 +1034,10 @@ _REPLACED_WITH = re.compile(r"\b(?:replac|chang|refresh|renew|exchang)\w*\s+(?:\
 
 
 _LEFT_BEHIND_BEFORE = re.compile(r"\b(?:leaving|leave|till|until|except(?:\s+for)?)\s+(?:about\s+|approximately\s+|approx\.?\s+|roughly\s+|~\s*)?$", re.I)
+# "EB (pre-warmed 50 °C)", "buffer heated to 65 °C": the state a liquid was brought to before it is used, no
+# setting of the sentence's run or wait ("the tubes were heated to 65 °C" is the passive of an operation)
+_PRIOR_STATE = re.compile(r"(?P<be>\b(?:was|were|is|are|be|been|being)\s+(?:(?:then|\w+ly)\s+)*)?\b(?:pre-?)?(?:warmed|heated|chilled|cooled|equilibrated)"
+                          r"\s*(?:to\s+|at\s+)?$", re.I)
 _LEFT_BEHIND_AFTER = re.compile(r"\s*(?:of\s+[\w-]+(?:\s+[\w-]+)?\s+)?(?:is\s+|are\s+)?(?:left|remain(?:s|ing)?|behind)\b", re.I)
 
 
@@ -1064,7 +1070,8 @@ def attach_stated_values(blocks: list[Any], cond_sources: list[tuple[Span, ...]]
             value_kind = _FILLS.get(q.kind)
             if (value_kind is None or q.attributive or q.ambiguous or any(a < where[1] and where[0] < b for a, b in claimed)
                     or not states_itself(q) or q.bound in ("<", "<=") or _LEFT_BEHIND_BEFORE.search(text, max(0, where[0] - 40), where[0])
-                    or _LEFT_BEHIND_AFTER.match(text, where[1])):
+                    or _LEFT_BEHIND_AFTER.match(text, where[1])
+                    or ((prior := _PRIOR_STATE.search(text, max(0, where[0] - 30), where[0])) and not prior.group("be"))):
                 continue  # (an upper limit, "store for up to a week", says how long at most, not how long; "until about
                 #           1-2 mL is left", "leaving 100 µl" is what stays, never an amount moved)
             value = _spelled(q, value_kind)

@@ -129,7 +129,7 @@ class World:
     step_text: dict[str, str] = field(default_factory=dict)  # step label -> its clauses' words (lower case)
     last_volume: str | None = None
     resuspended_in: str | None = None  # volume the cells were last taken up in (rule seed_whole_resuspension)
-    last_spin: tuple[str | None, str | None, str] | None = None  # (force, speed, time) of the last stated run
+    last_spin: tuple[str | None, str | None, str | None] | None = None  # (force, speed, time) of the last run, as the text gave them
 
 
 class Planner:
@@ -273,13 +273,13 @@ class Planner:
             # "spin again", "centrifuge as before": the last run's setting (its time too, unless stated)
             force, speed = self.world.last_spin[0], self.world.last_spin[1]
             time = time or self.world.last_spin[2]
+        # "again" is the run just before, as the text gave it (one that stated no speed carries none)
+        self.world.last_spin = (force, speed, time)
         if not (force or speed):
             force = _conv.value("default_centrifuge_force")
             self.warnings.append(f"step {op.clause.step}: centrifugation without a force or speed; the BioP2E convention "
                                  f"assumes {ph.human_force(force)} (--conventions biop2e only; none writes no default)")
         time = time or _conv.value("default_centrifuge_time")
-        if op.force or op.speed:
-            self.world.last_spin = (force, speed, time)
         self.emit(ph.put_into(tube, "centrifuge"))
         self.emit(ph.set_centrifuge(force, speed, time))
         self.emit(ph.start("centrifuge"))

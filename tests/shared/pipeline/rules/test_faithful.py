@@ -581,6 +581,24 @@ def test_a_spin_that_says_again_carries_the_earlier_settings():
     assert text[a:b] == "400 x g" and b < text.index("\n")
 
 
+def test_a_spin_again_is_the_run_just_before_not_an_older_one_with_a_speed():
+    rec = record("1. Spin 13k rpm 10 min.\n2. Load the supernatant onto the column, spin 1 min, discard the flow-through.\n"
+                 "3. Spin again 1 min to dry.\n")
+    # the spin before "again" gave no speed: the 13k rpm of step 1 is not carried over to it
+    assert [b.get("speed") for b in _bodies(rec) if b.get("action") == "set_centrifuge"] == ["13000r/min"]
+
+
+def test_a_bench_wait_takes_its_own_sentences_time_and_not_a_liquids_prewarming():
+    text = ("1. Wash with 700 uL PE, spin 1 min; discard FT; spin again 1 min to dry.\n"
+            "2. Elute with 30 uL EB (pre-warmed 55C), stand 1 min, spin 1 min.\n")
+    rec = record(text)
+    second = text.index("2.")
+    waits = [(e, b) for e, b in _values(rec) if b.get("type") == "wait_time" and "device" not in b]
+    (entry, body), = waits
+    assert body == {"type": "wait_time", "time": "1min"}  # no 55 ℃: that is how warm the buffer was
+    assert entry["values"]["time"]["span"][0] > second
+
+
 def test_a_timed_hold_at_a_temperature_is_a_run_or_a_wait():
     text = "1. Add 10 µL of loading dye to the sample.\n2. Heat for 10 minutes at 95°C.\n3. Cool on ice for 2 minutes.\n"
     rec = record(text)
