@@ -29,6 +29,8 @@ _CLAUSE_SPLIT = re.compile(
     r"invert|spin|flick)\b(?!-))|\s+and\s+(?=(?:add|centrifuge|discard|adjust|"
     r"remove|resuspend|transfer|wash|rinse|incubate|culture|seed|filter|aspirate|collect|place|shake|gently|swirl|"
     r"digest|count|dilute|observe|measure|read|return|replace|calculate|continue|cut|mince|allow|leave|let\s+(?:(?:it|them)\s+)?(?:stand|sit|rest|settle|cool|dry|drain)|perform|layer|put\s+(?:the|it|them)\s+[^,;]*?\bback)\b)"
+    # an irregular participle in passive prose ("... were shaken for 15 s and left for 3 min")
+    r"|\s+and\s+(?=(?:left|kept|held|spun|shaken|frozen)\s+(?:for|at|on|in|overnight)\b)"
     # rule adverb_then_verb: "... and slowly layer the blood on top" is a new clause
     r"|\s+and\s+(?=(?:slowly|carefully|gently)\s+(?:layer|overlay|add|transfer|pipette|dispense|pour|collect)\b)"
     # "..., pipette up and down to break the clumps": mixing by pipetting is a clause of its own

@@ -1038,6 +1038,8 @@ _LEFT_BEHIND_BEFORE = re.compile(r"\b(?:leaving|leave|till|until|except(?:\s+for
 # setting of the sentence's run or wait ("the tubes were heated to 65 °C" is the passive of an operation)
 _PRIOR_STATE = re.compile(r"(?P<be>\b(?:was|were|is|are|be|been|being)\s+(?:(?:then|\w+ly)\s+)*)?\b(?:pre-?)?(?:warmed|heated|chilled|cooled|equilibrated)"
                           r"\s*(?:to\s+|at\s+)?$", re.I)
+# "After 5 min at room temperature, ...", "every 10 min", "within 15 min": when something happens, no run's length
+_TIME_REFERENCE_BEFORE = re.compile(r"\b(?:after|before|within|every|each|per|since)\s+(?:about\s+|approximately\s+|~\s*)?$", re.I)
 _LEFT_BEHIND_AFTER = re.compile(r"\s*(?:of\s+[\w-]+(?:\s+[\w-]+)?\s+)?(?:is\s+|are\s+)?(?:left|remain(?:s|ing)?|behind)\b", re.I)
 
 
@@ -1071,7 +1073,8 @@ def attach_stated_values(blocks: list[Any], cond_sources: list[tuple[Span, ...]]
             if (value_kind is None or q.attributive or q.ambiguous or any(a < where[1] and where[0] < b for a, b in claimed)
                     or not states_itself(q) or q.bound in ("<", "<=") or _LEFT_BEHIND_BEFORE.search(text, max(0, where[0] - 40), where[0])
                     or _LEFT_BEHIND_AFTER.match(text, where[1])
-                    or ((prior := _PRIOR_STATE.search(text, max(0, where[0] - 30), where[0])) and not prior.group("be"))):
+                    or ((prior := _PRIOR_STATE.search(text, max(0, where[0] - 30), where[0])) and not prior.group("be"))
+                    or (q.kind is Kind.DURATION and _TIME_REFERENCE_BEFORE.search(text, max(0, where[0] - 20), where[0]))):
                 continue  # (an upper limit, "store for up to a week", says how long at most, not how long; "until about
                 #           1-2 mL is left", "leaving 100 µl" is what stays, never an amount moved)
             value = _spelled(q, value_kind)

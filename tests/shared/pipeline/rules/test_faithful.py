@@ -599,6 +599,19 @@ def test_a_bench_wait_takes_its_own_sentences_time_and_not_a_liquids_prewarming(
     assert entry["values"]["time"]["span"][0] > second
 
 
+def test_passive_prose_keeps_each_clause_its_own_time_and_a_time_reference_is_no_length():
+    rec = record("After 4 min at room temperature, 150 µl chloroform was added, the tubes were shaken for 20 s and left "
+                 "for a further 2 min before centrifugation at 11,000 g for 12 min at 4 °C.")
+    bodies = _bodies(rec)
+    assert {"action": "shake", "object": "tubes", "time": "20s"} in bodies  # not the "4 min" after which it is done
+    assert [b for b in bodies if b.get("type") == "wait_time" and "device" not in b][0]["time"] == "2min"
+    assert [b for b in bodies if b.get("action") == "set_centrifuge"] == [
+        {"action": "set_centrifuge", "force": "11000g", "time": "12min", "temp": "4℃"}]
+    # "inverting every 1-2 minutes" says how often, not how long
+    rec = record("1. Invert the tube to mix and incubate for 10 minutes, inverting the tube every 1-2 minutes.")
+    assert all(b.get("time") != "1-2min" for b in _bodies(rec))
+
+
 def test_a_timed_hold_at_a_temperature_is_a_run_or_a_wait():
     text = "1. Add 10 µL of loading dye to the sample.\n2. Heat for 10 minutes at 95°C.\n3. Cool on ice for 2 minutes.\n"
     rec = record(text)
