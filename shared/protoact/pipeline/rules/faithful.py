@@ -1388,10 +1388,10 @@ _NOTE = re.compile(r"^\W*(?:notes?|caution|warning|tips?(?=\s*[:\-–—])|impor
                    r"safety|n\.?b\.?)\b", re.I)
 _OPTIONAL = re.compile(r"\b(?:alternative(?:ly)?|optional(?:ly)?|if (?:desired|needed|necessary|required|preferred)|"
                        r"or instead|you (?:may|can|could)|can also be|may also be|may be (?:used|substituted))\b", re.I)
-# "an inhibitor cocktail can be added before use", "samples can be stored at -20 °C": what may be done,
+# "an inhibitor cocktail can be added before use", "samples may be stored at -20 °C": what may be done,
 # not what the step does. Only in a sentence that opens with no instruction, outside its brackets
 # ("Incubate 4 h (incubation can be extended)" is the incubation)
-_MAY_BE_DONE = re.compile(r"^\W*(?:[A-Z][\w ]{0,30}:\s*)?(?:[^\s,;:]+\s+){0,8}?(?<!\bthat\s)(?<!\bwhich\s)(?:can|could|might)\s+"
+_MAY_BE_DONE = re.compile(r"^\W*(?:[A-Z][\w ]{0,30}:\s*)?(?:[^\s,;:]+\s+){0,8}?(?<!\bthat\s)(?<!\bwhich\s)(?:can|could|may|might)\s+"
                           r"(?:also\s+|optionally\s+)?be\s+(?:[a-z]+ed|kept|held|frozen|made|done|left|run|spun|taken)\b(?!\s*:)", re.I)  # ("can be done as follows: ..." leads steps)
 _IN_BRACKETS = re.compile(r"\([^()]*\)")
 
