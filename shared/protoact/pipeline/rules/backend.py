@@ -148,12 +148,14 @@ def _rules_run(text: str) -> _Run:
     op_units: dict = {}
     unread_units: dict = {}
     lists = faithful.list_units(text)
+    headings = faithful.heading_lines(text)
     not_run: list = []
     for clause in clauses:
         for span in clause.source:
             clause_units.setdefault(span, []).append(clause.text)
         if clause.source and (faithful.is_aside(" ".join(text[a:b] for a, b in clause.source))
                               or all(text[a:b].lstrip().startswith("#") for a, b in clause.source)  # a markdown heading
+                              or all(span in headings for span in clause.source)
                               or all(any(a < e and s < b for s, e in lists) for a, b in clause.source)
                               or faithful.is_prohibition(clause.text)):
             continue  # a note, warning, optional branch or materials list: recorded as not_procedural, not planned

@@ -1462,6 +1462,43 @@ def list_units(text: str) -> list[Span]:
     return out
 
 
+# rule heading_line: a short line with no sentence punctuation, no quantity and no verb to open it ("B. Seeding",
+# "Cell counting and seeding into 6-well plates", "2.3 RNA extraction") names a part of the protocol; its
+# nouns ("seeding", "counting") are no instruction. A line that opens with a verb ("spin down", "pour off
+# sup") is a bench note and is read.
+_SECTION_LABEL = re.compile(r"^\s*(?:(?:part|section|step|stage)\s+)?(?:[A-Z]|[IVX]{1,4}|\d{1,2}(?:\.\d{1,2})*)[.):]\s+|^\s*#+\s*", re.I)
+
+
+_NOMINAL = re.compile(r"[a-z]{3,}(?:ing|tion|sion|ment|ysis|ure|al)$")
+
+
+def is_heading_line(line: str, first_line: bool = False) -> bool:
+    """`first_line`: the text's first line (its title). Elsewhere a heading also needs a section label,
+    title case, or a noun of an activity to open it ("Counting", "Fixation of ..."), so that a bench
+    instruction whose verb the lexicon lacks ("Flash freeze in liquid nitrogen") is not taken for one."""
+    stripped = line.strip()
+    t = _SECTION_LABEL.sub("", stripped, count=1)
+    words = re.findall(r"[A-Za-z][\w'-]*", t)
+    if not words or len(t.split()) > 8 or re.search(r"[.;:!?]\s*$|[;]", t) or find_quantities(t):
+        return False
+    first = words[0].lower()
+    if (is_known_verb(first) and not first.endswith("ing")) or re.match(r"(?:then|and|next|finally|please)\b", first):
+        return False
+    long_words = [w for w in words if len(w) >= 4]
+    title_case = bool(long_words) and sum(w[0].isupper() for w in long_words) * 3 >= len(long_words) * 2
+    return first_line or t != stripped or title_case or bool(_NOMINAL.match(first))
+
+
+def heading_lines(text: str) -> frozenset[Span]:
+    """The spans of the lines that are headings (a text of one line is parsed as a step)."""
+    from protoact.pipeline.rules.clauses import _line_spans
+
+    lines = _line_spans(text)
+    if len(lines) < 2:
+        return frozenset()
+    return frozenset(ln for k, ln in enumerate(lines) if is_heading_line(text[ln[0]:ln[1]], first_line=k == 0))
+
+
 def is_aside(clause_source_text: str) -> bool:
     """A note, warning or optional branch: read as no instruction (its operations are not planned)."""
     t = clause_source_text.strip()
@@ -1495,6 +1532,7 @@ def sentence_records(text: str, clause_units: Mapping[Span, list[str]], op_units
                   if it.body.get("type") != "resource_ready" for s in it.source]
     records = []
     lists = list_units(text)
+    headings = heading_lines(text)
     touches_item = _overlap_test(item_spans)
     for unit in sentence_units(text):
         overlaps = touches_item(unit)
@@ -1508,7 +1546,8 @@ def sentence_records(text: str, clause_units: Mapping[Span, list[str]], op_units
             records.append(SentenceRecord(unit, SentenceStatus.MAPPED, unread=list(dict.fromkeys(unread)),
                                           reason=f"partly mapped: {len(unread)} part(s) not read into a primitive" if unread else None))
             continue
-        why = non_procedural_reason(body) or ("material or reagent list entry" if _overlap(unit, lists) else None)
+        why = ("title or heading" if unit in headings else non_procedural_reason(body)) \
+            or ("material or reagent list entry" if _overlap(unit, lists) else None)
         if why:
             records.append(SentenceRecord(unit, SentenceStatus.NOT_PROCEDURAL, reason=why))
             continue

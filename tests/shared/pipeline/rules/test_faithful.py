@@ -842,6 +842,23 @@ def test_a_markdown_heading_is_never_planned():
     assert rec["sentences"][0]["status"] == "not_procedural"
 
 
+def test_a_title_and_labelled_section_headings_are_never_planned_but_a_bench_line_is_read():
+    rec = record("Counting and seeding HEK cells\n\nA. Counting\n1. Mix 10 µL of cells with 10 µL of trypan blue.\n"
+                 "B. Seeding\n2. Dispense 1 mL per well into a 12-well plate.\nFlash freeze the spare cells in liquid nitrogen\n")
+    by_text = {s["span"][0]: s for s in rec["sentences"]}
+    text = ("Counting and seeding HEK cells\n\nA. Counting\n1. Mix 10 µL of cells with 10 µL of trypan blue.\n"
+            "B. Seeding\n2. Dispense 1 mL per well into a 12-well plate.\nFlash freeze the spare cells in liquid nitrogen\n")
+    for heading in ("Counting and seeding HEK cells", "A. Counting", "B. Seeding"):
+        assert by_text[text.index(heading)]["status"] == "not_procedural"
+        assert by_text[text.index(heading)]["reason"] == "title or heading"
+        start = text.index(heading)
+        assert not any(a < start + len(heading) and start < b for e in rec["trace"] for a, b in e["source"])
+    # a line that opens with a verb the lexicon lacks is an instruction, not a heading
+    assert by_text[text.index("Flash")]["status"] != "not_procedural"
+    # a one-line text is a step, whatever it looks like
+    assert record("Counting of the cells")["sentences"][0].get("reason") != "title or heading"
+
+
 TABLE_WITH_VOLUMES = """| Step | Action | Volume | Notes |
 |---|---|---|---|
 | 1 | Rinse with HBSS | 4 mL | swirl gently |
