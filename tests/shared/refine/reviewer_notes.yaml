@@ -159,11 +159,11 @@ cases:
     outcome: already_satisfied
 
   # --- WLP passages -------------------------------------------------------------------------
+  # the parser reads "remove and discard" as one removal, so the parse already has the single discard
   - id: wlp202-single-discard
     wlp: {file: protocol_202, lines: [4, 8]}
     note: In step 7 only the supernatant is thrown away; there is no separate removal of culture medium.
-    outcome: applied
-    removed: [{action: discard_medium}]
+    outcome: already_satisfied
 
   - id: wlp202-resuspend-volume
     wlp: {file: protocol_202, lines: [4, 8]}

@@ -759,7 +759,7 @@ def lx_liquid(text: str) -> str | None:
 
 def make_clause(step: str, text: str, condition: str | None = None, source: tuple[tuple[int, int], ...] = ()) -> Clause:
     text = text.strip(" ,.;")
-    read = q.first_alternative(text)  # "at 16 °C overnight or at room temperature for 2 h": one choice, not a mix
+    read = q.without_examples(q.first_alternative(text))  # "at 16 °C overnight or at room temperature for 2 h": one choice, not a mix
     return Clause(step=step, text=text, condition=condition, source=source, volume=q.find_volume(read),
                   volumes=tuple(q.find_volumes(read)), force=q.find_force(read), speed=q.find_speed(read),
                   duration=q.find_duration(read), temperature=q.find_temperature(read), co2=q.find_co2(read),

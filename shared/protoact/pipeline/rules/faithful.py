@@ -42,7 +42,7 @@ from protoact.nlp.verbs import alternation, coordinated_verbs, run_on_verbs
 from protoact.nlp.wordfind import find_name, find_word, iter_words
 from protoact.pipeline.rules import lexicon as lx
 from protoact.pipeline.rules.clauses import REMOVE_AND_DISCARD, expand_shorthand, is_known_verb, strip_numbered_label
-from protoact.pipeline.rules.quantities import alternative_start, states_itself
+from protoact.pipeline.rules.quantities import EXAMPLE_BRACKET, alternative_start, states_itself
 from protoact.provenance import Item, Origin, SentenceRecord, SentenceStatus, Span, ValueOrigin, trace_entry
 from protoact.quantities import Kind, Quantity, find_quantities
 from protoact.quantities.convert import convert
@@ -649,10 +649,10 @@ _STATES = {
     "shake": r"shak|swirl|rock|tilt|agitat|mix|invert(?!ed\s+(?:[\w-]+\s+)?microscop)|tap|vortex|flick|rotat",
     "aspirate": _MEASURED_LINE + "|" + _FILLED_VESSEL + r"|aspirat|pipet|add|transfer|remov|wash|rins|resuspend|dissolv|collect|withdraw|draw|take up|tak(?:e|ing)\s+\d|dilut|replac|chang|"
                 r"combin|pool|mix\w*:?\s+\d|mix\w*\s+(?:together\s+)?the\s+following|assembl|set\s+up\b|with\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul|vol)|(?:put|plac|load)\w*\s+~?\d|"
-                r"supplement|fill|dispens|load|seed|plate|neutrali|stop|cover|layer|apply|pour|\bin\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul)\s+(?:of\s+)?(?!(?:[\w-]+\s+)?(?:tubes?|flasks?|plates?|dish|vials?|bottles?|columns?)\b)[a-z]",
+                r"supplement|fill|dispens|load|seed|plate|neutrali|stop|cover|layer|apply|pour|elut|\bin\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul)\s+(?:of\s+)?(?!(?:[\w-]+\s+)?(?:tubes?|flasks?|plates?|dish|vials?|bottles?|columns?)\b)[a-z]",
     "dispense": _MEASURED_LINE + "|" + _FILLED_VESSEL + r"|dispens|pipet|add|transfer|wash|rins|resuspend|dissolv|collect|discard|dilut|replac|chang|supplement|fill|combin|pool|mix\w*:?\s+\d|mix\w*\s+(?:together\s+)?the\s+following|assembl|set\s+up\b|"
                 r"with\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul|vol)|(?:put|plac)\w*\s+~?\d|"
-                r"load|seed|plate|neutrali|stop|cover|layer|apply|pour|remov|aspirat|into|onto|\bin\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul)\s+(?:of\s+)?(?!(?:[\w-]+\s+)?(?:tubes?|flasks?|plates?|dish|vials?|bottles?|columns?)\b)[a-z]",
+                r"load|seed|plate|neutrali|stop|cover|layer|apply|pour|elut|remov|aspirat|into|onto|\bin\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul)\s+(?:of\s+)?(?!(?:[\w-]+\s+)?(?:tubes?|flasks?|plates?|dish|vials?|bottles?|columns?)\b)[a-z]",
     "transfer_liquid": r"transfer|pipet|mov|pour|collect|decant|\bappl(?:y|ied)\b|\bload",
     "discard_supernatant": r"discard|remov|aspirat|decant|pour|supernatant",
     # the medium (or another named liquid) is what is removed: "remove and discard the supernatant" does not state it
@@ -1066,11 +1066,12 @@ def attach_stated_values(blocks: list[Any], cond_sources: list[tuple[Span, ...]]
     updates: dict[tuple[int, str, int, int], Item] = {}
     for sentence in sentences:
         alternative = _alternative_at(text, sentence)
+        examples = [(sentence[0] + m.start(), sentence[0] + m.end()) for m in EXAMPLE_BRACKET.finditer(text[sentence[0]:sentence[1]])]
         for q, where in _quantities(text, sentence):
             if where[0] >= alternative:
                 break  # the sentence's second choice of settings ("... or at 4 °C overnight"): not this program's
             value_kind = _FILLS.get(q.kind)
-            if (value_kind is None or q.attributive or q.ambiguous or any(a < where[1] and where[0] < b for a, b in claimed)
+            if (value_kind is None or q.attributive or q.ambiguous or any(a < where[1] and where[0] < b for a, b in claimed + examples)
                     or not states_itself(q) or q.bound in ("<", "<=") or _LEFT_BEHIND_BEFORE.search(text, max(0, where[0] - 40), where[0])
                     or _LEFT_BEHIND_AFTER.match(text, where[1])
                     or ((prior := _PRIOR_STATE.search(text, max(0, where[0] - 30), where[0])) and not prior.group("be"))

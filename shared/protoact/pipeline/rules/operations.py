@@ -431,7 +431,7 @@ def op_centrifuge(c: Clause) -> list[Op] | None:
         # "centrifuge the tube", "spin briefly at maximum speed", "give it a quick spin": a run whose
         # settings the text leaves unstated (or states only as a symbol)
         if _has(c, r"^(?:then\s+)?(?:centrifug|spin\b)|\b(?:quick|brief|short|pulse)[- ]spin\b|\bspin\s+(?:\w+\s+)?(?:briefly|down)\b"
-                   r"|\b(?:max(?:imum|imal)?|full|top)\s+speed\b"):
+                   r"|\b(?:max(?:imum|imal)?|full|top)\s+speed\b|^(?:\w+ly\s+)?pellet\b.*\bby\s+(?:centrifug|spinn)\w*\b(?!.*\bor\b)"):
             return [Centrifuge(c)]
         return None
     ops = []
@@ -970,6 +970,28 @@ def _amount_of_liquid(c: Clause) -> str | None:
     return q.find_volume(m.group(1)) if m else None
 
 
+_ELUTE_IN = re.compile(r"^(?:\w+ly\s+)?elute(?:\s+|\b[^;]*?\b(?:in|into|with)\s+)(?=(?:~\s*|about\s+)?\d)", re.I)
+
+
+def op_elute(c: Clause) -> list[Op] | None:
+    """rule elute_in_measured_liquid: "elute (the DNA from the beads) in 20 µL of buffer EB", "elute 50 µL
+    EB" adds that liquid to what is eluted; the incubation or spin that completes the elution is stated
+    on its own."""
+    m = _ELUTE_IN.match(c.text)
+    if not m or not c.volume:
+        return None
+    amount = next((x for x, _spelled in q.volume_quantities(c.text) if x.span[0] >= m.end()), None)
+    if amount is None or amount.span[0] - m.end() > len("about "):
+        return None  # the measured liquid is what the elution is done in, written right after "in" / "with"
+    if re.search(r"\d\s*[x×]\s*$", c.text[:amount.span[0]]):
+        return None  # "elute in 3 × 50 µL": several elutions, which one addition would not say
+    of = re.match(r"\s*(?:of\s+)?", c.text[amount.span[1]:])
+    liquid = lx.liquid_after(c.text, amount.span[1] + (of.end() if of else 0))
+    if not liquid or re.match(r"(?:and|or|plus|then)\b", liquid, re.I) or q.volume_quantities(liquid):
+        return None  # "elute in 15 µl and 5 µl pre-heated": two amounts and no liquid named
+    return [Add(c, liquid=liquid, volume=q.find_volume(c.text[amount.span[0]:]))]
+
+
 def op_add(c: Clause) -> list[Op] | None:
     if not _has(c, r"\b(?:add|added|supplement|cover|fill|pipette|dispense|pour|immerse)\b"):
         # rule measured_liquid_put: "Put / place 5 mL of Ficoll-Paque into a tube" adds that liquid
@@ -1243,6 +1265,7 @@ OPERATION_RULES: tuple[tuple[str, OpRule], ...] = (
     ("place", op_place),
     ("transfer_liquid", op_transfer_liquid),
     ("combine", op_combine),
+    ("elute", op_elute),
     ("add", op_add),
     ("stop_digestion", op_stop_digestion),
     ("after_time", op_after_time),

@@ -72,6 +72,16 @@ def alternative_start(text: str) -> int | None:
     return None
 
 
+# "(e.g. 90 µL of beads to 50 µL of reaction)", "(for example, 2 mL per well)": an example of the
+# instruction's amounts for one case, not the amounts it states
+EXAMPLE_BRACKET = re.compile(r"\(\s*(?:e\.\s?g\.?|eg\.|for\s+example|for\s+instance|such\s+as)[,:]?\s[^()]*\)", re.I)
+
+
+def without_examples(text: str) -> str:
+    """The text with its example brackets blanked (same length, so spans hold)."""
+    return EXAMPLE_BRACKET.sub(lambda m: " " * len(m.group()), text) if "(" in text else text
+
+
 def first_alternative(text: str) -> str:
     """The text up to its second alternative of settings (see `alternative_start`), or all of it."""
     cut = alternative_start(text)

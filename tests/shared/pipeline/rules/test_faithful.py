@@ -529,6 +529,23 @@ def test_an_inverted_microscope_inverts_nothing_and_culture_vessels_are_a_destin
     assert dispenses[-1] == "new culture vessels"
 
 
+def test_an_example_in_brackets_gives_no_value_and_a_pellet_by_centrifugation_is_a_spin():
+    rec = record("1. Add 1.5 volumes of beads to the reaction (e.g. 75 µL beads to 50 µL reaction).\n"
+                 "2. Pellet the remaining cells by centrifugation (e.g., 15 minutes at 5000 g).\n")
+    program = str(rec["program"])
+    assert "75μL" not in program and "5000g" not in program and "15min" not in program
+    assert "put_into_centrifuge" in [b.get("action") for b in _bodies(rec)]
+
+
+def test_an_elution_in_a_measured_liquid_adds_it_and_one_in_several_amounts_is_not_guessed():
+    assert _added(_bodies(record("1. Elute the DNA from the beads into 25 µl of 10 mM Tris-HCl."))) == [
+        ("10 mM Tris-HCl", "25μL", "unnamed container")]
+    assert _added(_bodies(record("1. elute 40 uL EB, stand 1 min."))) == [("EB", "40μL", "unnamed container")]
+    for text in ("1. Elute in 12 µl and 4 µl pre-warmed to 55 °C.", "1. Recover the phage by eluting in 2 × 40 µL of SM buffer."):
+        rec = record(text)
+        assert not _added(_bodies(rec)) and rec["sentences"][0]["status"] != "mapped"
+
+
 def test_a_container_size_listed_with_another_is_no_amount():
     text = "1. Push the clarified lysate through a 0.45 µm filter unit, collecting it in a fresh 15 or 50 mL tube.\n"
     rec = record(text)
