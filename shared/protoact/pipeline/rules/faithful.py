@@ -1136,7 +1136,7 @@ _ACTION_VERBS = re.compile(r"\b(?:centrifug\w*|spin\w*|spun|vortex\w*|mix\w*|sha
 _NEGATED = re.compile(r"\b(?:do\s+not|don't|never|avoid\w*|not\s+(?:more|longer)|no\s+(?:more|longer)|must\s+not|should\s+not|without)\b", re.I)
 
 
-def _hold_quantities(text: str, sentence: Span, claimed: list[Span]) -> tuple[tuple[Quantity, Span], tuple[Quantity, Span] | None] | None:
+def _hold_quantities(text: str, sentence: Span, claimed: list[Span], not_before: int | None = None) -> tuple[tuple[Quantity, Span], tuple[Quantity, Span] | None] | None:
     """The first unclaimed duration of the sentence that a verb of holding governs, and the unclaimed
     temperature of the same clause (or None), each with its span in the text."""
     found = _quantities(text, sentence)
@@ -1144,6 +1144,8 @@ def _hold_quantities(text: str, sentence: Span, claimed: list[Span]) -> tuple[tu
     def free(where: Span) -> bool:
         return not any(a < where[1] and where[0] < b for a, b in claimed)
     for q, where in found:
+        if not_before is not None and where[0] < not_before:
+            continue
         if (q.kind is not Kind.DURATION or q.ambiguous or q.per or q.bound in ("<", "<=") or not free(where)
                 or _spelled(q, "duration") is None or not states_itself(q)):
             continue
@@ -1167,12 +1169,19 @@ def _hold_quantities(text: str, sentence: Span, claimed: list[Span]) -> tuple[tu
     return None
 
 
+# (a full stop only before a space: "0.1% Tween" and the step label "1." cut nothing)
+_ITEMS_CLAUSE_CUT = re.compile(r"[;:!?]|(?<!^\d)(?<!^\d\d)\.(?=\s)|\bthen\b|,\s*and\b|\band\s+then\b|,\s*(?:followed\s+by|before|after)\b"
+                               r"|(?:\band|,)\s+(?=(?:" + alternation(coordinated_verbs()) + r")\b)"
+                               r"|(?<=[a-z0-9)%])\s+(?=(?-i:(?:" + alternation(run_on_verbs(), capitalised=True) + r"))\b)", re.I)
+
+
 def add_stated_holds(y0: IntermediateParse, text: str) -> IntermediateParse:
     """Y0 with a `wait_time` condition after the last subtask of each sentence that states a hold the
     program does not carry (see above); the wait's values have the spans of the sentence's duration
     and temperature, and its source is the sentence."""
     claimed = _claimed_spans(y0.blocks)
     last: dict[Span, tuple[int, int]] = {}  # sentence -> (block, subtask index) of its last subtask
+    first_value: dict[Span, int] = {}  # sentence -> where the first value its items read from it is written
     for b, block in enumerate(y0.blocks):
         for k, sub in enumerate(block.subtasks):
             for it in sub.items or ():
@@ -1180,11 +1189,20 @@ def add_stated_holds(y0: IntermediateParse, text: str) -> IntermediateParse:
                     continue
                 for span in it.source:
                     last[span] = (b, k)
+                    starts = [v.span[0] for v in it.values.values() if v.origin is Origin.TEXT and v.span is not None
+                              and span[0] <= v.span[0] and v.span[1] <= span[1] and v.span != span]
+                    if starts:
+                        first_value[span] = min(starts + [first_value.get(span, starts[0])])
     holds: dict[tuple[int, int], Item] = {}
     for sentence, where in sorted(last.items(), key=lambda x: x[0]):
         if where in holds:
             continue
-        found = _hold_quantities(text, sentence, claimed)
+        # a hold written before every value the sentence's items read ("fix for 15 min, followed by three
+        # washes of 5 min") comes before their operations: a wait after them would be out of order
+        at = first_value.get(sentence)
+        if at is not None:  # the clause that value is written in starts after the last clause cut before it
+            at = max((m.end() for m in _ITEMS_CLAUSE_CUT.finditer(text, sentence[0], at)), default=sentence[0])
+        found = _hold_quantities(text, sentence, claimed, not_before=at)
         if found is None:
             continue
         (q, span), temp = found

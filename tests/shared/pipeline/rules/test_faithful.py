@@ -629,6 +629,15 @@ def test_passive_prose_keeps_each_clause_its_own_time_and_a_time_reference_is_no
     assert all(b.get("time") != "1-2min" for b in _bodies(rec))
 
 
+def test_a_hold_written_before_the_operations_read_from_its_sentence_is_not_waited_after_them():
+    # the fixing is not read; its 15 min comes before the washes, so no wait of 15 min follows them
+    rec = record("1. Fix the cells in 4% PFA for 12 min at room temperature, followed by three washes in PBS.\n")
+    assert not [b for b in _bodies(rec) if b.get("type") == "wait_time"]
+    # a hold in the clause of the operation read is still its wait ("0.1%" and "1." are no clause breaks)
+    rec = record("1. Wash for 10 minutes with TBS containing 0.1% Tween-20.\n")
+    assert {"type": "wait_time", "time": "10min"} in _bodies(rec)
+
+
 def test_a_timed_hold_at_a_temperature_is_a_run_or_a_wait():
     text = "1. Add 10 µL of loading dye to the sample.\n2. Heat for 10 minutes at 95°C.\n3. Cool on ice for 2 minutes.\n"
     rec = record(text)
