@@ -256,9 +256,9 @@ _SHORTHAND = (
     (re.compile(r"\bw/o(?=\s)"), "without"),
     (re.compile(r"\bw/(?=\s)"), "with"),
     (re.compile(r"\b(?:approx\.|~)\s*(?=\d)"), "about "),
-    # bench shorthand: "aspirate sup", "discard the supe", "resusp in 1 ml"
-    (re.compile(r"\b((?:aspirat|discard|remov|decant|collect|transfer|pour)\w*(?:\s+off)?(?:\s+the)?\s+)sup(?:e|t|n)?\b(?!\.)", re.I),
-     r"\1supernatant"),
+    # bench shorthand: "aspirate sup", "discard the supe", "pipet off supers", "resusp in 1 ml"
+    (re.compile(r"\b((?:aspirat|discard|remov|decant|collect|transfer|pour|pipett?e?)\w*(?:\s+off)?(?:\s+(?:the|all(?:\s+the)?))?\s+)"
+                r"sup(?:e|t|n|ers?|es)?\b(?!\.)", re.I), r"\1supernatant"),
     (re.compile(r"\b([Rr])esusp\b\.?"), r"\1esuspend"),
     # "+ 250 µl buffer, invert" in bench notes: a plus opening a step or clause adds what follows
     (re.compile(r"(?:(?<=^)|(?<=[.;,:)]\s)|(?<=\n))\s*\+\s*(?=\d)"), "add "),

@@ -656,7 +656,7 @@ _STATES = {
     "transfer_liquid": r"transfer|pipet|mov|pour|collect|decant|\bappl(?:y|ied)\b|\bload",
     "discard_supernatant": r"discard|remov|aspirat|decant|pour|supernatant",
     # the medium (or another named liquid) is what is removed: "remove and discard the supernatant" does not state it
-    "discard_medium": r"(?:discard|remov|aspirat|decant|pour|tak|draw)\w*[^.;]*?\b(?:medium|media|liquid|solution|buffer|"
+    "discard_medium": r"(?:discard|remov|aspirat|decant|pour|tak|draw|pipett?e?\s+off)\w*[^.;]*?\b(?:medium|media|liquid|solution|buffer|"
                       r"fluid|trypsin|pbs|reagent|wash|flow[-–\s]?through|ethanol|etoh|isopropanol|alcohol)|\b(?:replac|chang|refresh)\w*"
                       # a wash or rinse removes its liquid again: adding it three times and never
                       # drawing it off would overflow the vessel

@@ -546,6 +546,14 @@ def test_an_elution_in_a_measured_liquid_adds_it_and_one_in_several_amounts_is_n
         assert not _added(_bodies(rec)) and rec["sentences"][0]["status"] != "mapped"
 
 
+def test_media_or_supers_pipetted_off_are_removed():
+    rec = record("1. Pipette off media from the wells, gently but completely, using a P200.\n2. Spin 5 min at 500 x g.\n"
+                 "3. Pipet off supers and discard them.\n")
+    actions = [b.get("action") for b in _bodies(rec)]
+    assert actions[0] == "discard_medium" and "discard_supernatant" in actions
+    assert [s["status"] for s in rec["sentences"]] == ["mapped"] * 3
+
+
 def test_a_container_size_listed_with_another_is_no_amount():
     text = "1. Push the clarified lysate through a 0.45 µm filter unit, collecting it in a fresh 15 or 50 mL tube.\n"
     rec = record(text)
