@@ -1588,6 +1588,11 @@ _MARK = re.compile(r"^\s*(?:step\s*)?(?:\(?\d{1,2}\)|\d{1,2}[.):]|\(?[a-z]\)|[-*
 _SEQUENCE_LEAD = re.compile(r"^(?:(?:then|next|now|finally|afterwards|subsequently|(?!\w*ply\b)\w+ly),?\s+)+(?=[a-z])", re.I)
 
 
+# operation words no primitive covers at all ("prepare 0.5 M EDTA", "label the tubes", "weigh 50 mg",
+# "stain with DAPI", "fix in PFA", "image the plate"): unsupported, not a reading that failed
+_NO_PRIMITIVE = re.compile(r"(?:prepar|label|record|imag|weigh|stain|fix)\w*$", re.I)
+
+
 def _unmapped(unit: Span, body: str) -> SentenceRecord:
     """A sentence no operation was read from: a known operation word means it was not understood;
     an instruction-shaped sentence with another verb is an operation no primitive covers (named);
@@ -1602,6 +1607,9 @@ def _unmapped(unit: Span, body: str) -> SentenceRecord:
     t = _SEQUENCE_LEAD.sub("", t) or t  # "Then pour ...", "Carefully decant ...": the operation is the word after
     words = t.split()
     known = _VERBISH.match(t)
+    if known and _NO_PRIMITIVE.match(known.group(0)):
+        return SentenceRecord(unit, SentenceStatus.UNSUPPORTED,
+                              reason=f"no action primitive covers this operation ({known.group(0).lower()!r})")
     if known:
         return SentenceRecord(unit, SentenceStatus.NOT_UNDERSTOOD,
                               reason=f"the operation {known.group(0).lower()!r} was not read into a primitive (unclear object or form)")

@@ -554,6 +554,12 @@ def test_media_or_supers_pipetted_off_are_removed():
     assert [s["status"] for s in rec["sentences"]] == ["mapped"] * 3
 
 
+def test_an_operation_no_primitive_covers_is_unsupported_and_names_it():
+    rec = record("1. Prepare 0.5 M EDTA.\n2. Label six tubes.\n3. Weigh 40 mg of tissue.\n")
+    assert [(s["status"], s["reason"]) for s in rec["sentences"]] == [
+        ("unsupported", f"no action primitive covers this operation ({verb!r})") for verb in ("prepare", "label", "weigh")]
+
+
 def test_a_container_size_listed_with_another_is_no_amount():
     text = "1. Push the clarified lysate through a 0.45 µm filter unit, collecting it in a fresh 15 or 50 mL tube.\n"
     rec = record(text)
