@@ -557,19 +557,21 @@ def _scan_words(text: str) -> Iterable[Quantity]:
 def _symbolic_pattern(case_sensitive: bool) -> re.Pattern[str]:
     spellings = [sp for _, _, sps in SYMBOLIC for sp in sps
                  if (sp.isupper() or "/" in sp or "." in sp) == case_sensitive]
-    alternatives = "|".join(re.escape(sp) for sp in sorted(spellings, key=len, reverse=True))
+    # (a no-break or thin space between the words is a space: "room\u00a0temperature")
+    alternatives = "|".join(re.escape(sp).replace("\\ ", "[ \u00a0\u2009\u202f]") for sp in sorted(spellings, key=len, reverse=True))
     # "RT-PCR" names a method, not room temperature: a hyphen and a letter after the spelling end no symbol
     return re.compile(r"(?<![A-Za-z])(?:" + alternatives + r")(?![A-Za-z])(?!-[A-Za-z])", 0 if case_sensitive else re.I)
 
 
 _SYMBOLIC_PATTERNS = (_symbolic_pattern(True), _symbolic_pattern(False))
+_SPACE_LIKE = str.maketrans({"\u00a0": " ", "\u2009": " ", "\u202f": " "})
 _SYMBOL_OF = {sp.lower(): (kind, name) for kind, name, sps in SYMBOLIC for sp in sps}
 
 
 def _scan_symbolic(text: str) -> Iterable[Quantity]:
     for pattern in _SYMBOLIC_PATTERNS:
         for m in pattern.finditer(text):
-            kind, name = _SYMBOL_OF[m.group(0).lower()]
+            kind, name = _SYMBOL_OF[m.group(0).translate(_SPACE_LIKE).lower()]
             yield Quantity(kind, None, name, m.span(), m.group(0), symbolic=name)
 
 

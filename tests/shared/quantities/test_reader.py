@@ -109,6 +109,8 @@ def test_symbolic_values_are_stated_but_have_no_number():
         ("duration", "overnight"), ("temperature", "room temperature"), ("duration", "overnight"),
         ("temperature", "room temperature"), ("temperature", "on ice")]
     assert all(q.canonical() is None for q in found)
+    # a no-break space between the words of a symbol
+    assert [q.symbolic for q in find_quantities("keep at room\u00a0temperature, then on\u202fice")] == ["room temperature", "on ice"]
 
 
 def test_words_and_primes():

@@ -66,13 +66,16 @@ class RulesBackend:
             info.extra["exemplar_renames"] = len(renamed)
             warnings = [*warnings, *renamed]
         problems: list[tuple[tuple[tuple[int, int], ...], str]] = list(run.not_run)
+        # the items' names are looked up as written: a no-break or thin space ("1.5\u00a0ml tube") is a space
+        # there (one character for one, so every span into the text holds)
+        seen = text.translate(_SPACE_LIKE)
         if y0.blocks:
-            y0 = faithful.itemise(y0, run.block_sources, text, self.conventions, problems)
+            y0 = faithful.itemise(y0, run.block_sources, seen, self.conventions, problems)
         else:
             warnings = [*warnings, "no laboratory operation recognised: the program is empty (see the sentence records)"]
         for _src, reason in problems:
             warnings.append(f"item not emitted: {reason}")
-        info.extra["sentences"] = faithful.sentence_records(text, run.clause_units, run.op_units, run.initial_span, y0, problems,
+        info.extra["sentences"] = faithful.sentence_records(seen, run.clause_units, run.op_units, run.initial_span, y0, problems,
                                                                  run.unread_units)
         info.extra["conventions"] = self.conventions
         info.warnings.extend(warnings)
@@ -123,6 +126,9 @@ class RulesBackend:
         info.warnings.extend(warnings)
         info.extra.update(stats)
         return program, info
+
+
+_SPACE_LIKE = str.maketrans({"\u00a0": " ", "\u2009": " ", "\u202f": " ", "\u2007": " "})
 
 
 @dataclass

@@ -813,12 +813,13 @@ def op_transfer_liquid(c: Clause) -> list[Op] | None:
         return None
     if (thing := _MOVED_THING.match(c.text.strip())) is not None:
         # the vessel it goes into may be filled first ("to a fresh plate containing 1 mL of buffer")
+        # ("transfer the spin column to a new collection tube": the thing itself is moved, into that vessel)
         target = _target(c)
-        prefill = _prefill(c, target)
-        if prefill is None or target is None:
+        if target is None:
             return None
+        prefill = _prefill(c, target)
         obj = lx.clean_name(re.sub(r"^(?:\w+ly\s+)?(?:transfer|move)\s+", "", thing.group(0), flags=re.I))
-        return [prefill, Place(c, obj=obj, place=target, preposition="into")]
+        return [*([prefill] if prefill else []), Place(c, obj=obj, place=target, preposition="into")]
     if not _has(c, r"suspension|supernatant|liquid|mixture|filtrate|cells|digest|contents|solution|layer|particles|everything|\bphase\b"):
         # "move them into a dish" right after resuspending: the cells
         if not (_has(c, r"^(?:transfer|move)\s+(?:them|it)\b") and _target(c)):

@@ -560,6 +560,12 @@ def test_an_operation_no_primitive_covers_is_unsupported_and_names_it():
         ("unsupported", f"no action primitive covers this operation ({verb!r})") for verb in ("prepare", "label", "weigh")]
 
 
+def test_a_column_moved_into_a_fresh_tube_is_placed_there_and_a_no_break_space_keeps_the_tube_name():
+    rec = record("1. Transfer the spin column to a new 2 ml collection tube.\n2. Move column to a clean 1.5\u00a0ml microfuge tube.\n")
+    assert [(b["object"], b["place"]) for b in _bodies(rec) if b.get("action") == "pick_and_place"] == [
+        ("spin column", "new 2 ml collection tube"), ("column", "clean 1.5 ml microfuge tube")]
+
+
 def test_a_container_size_listed_with_another_is_no_amount():
     text = "1. Push the clarified lysate through a 0.45 µm filter unit, collecting it in a fresh 15 or 50 mL tube.\n"
     rec = record(text)
