@@ -390,7 +390,8 @@ def rule_move_vessel(sub: Sub, state: MapperState) -> list[Action] | None:
         return None
     if re.search(r"work ?(?:area|space|bench)|bench|workspace|clean bench|biosafety cabinet|hood", low):
         obj = lx.first_container(sub.text) or state.vessel or "culture dish"
-        source = state.locations.get(obj)
+        off = re.search(r"\boff\s+(?:the\s+)?(.+?)\s+and\s+move\b", sub.text, re.I)  # "take the tube off the magnet and move it ..."
+        source = lx.clean_name(off.group(1)) if off else state.locations.get(obj)
         if source is None:
             source = "incubator" if re.search(r"\bcells?\b", low) and re.search(r"cultur|incubat", sub.monitor.lower()) else WORKSPACE
         if source == WORKSPACE and not re.search(r"\bfrom\b", low):

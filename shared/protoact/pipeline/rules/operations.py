@@ -237,6 +237,14 @@ class TransferSolid(Op, label="transfer_solid"):
 
 
 @dataclass(kw_only=True)
+class TakeOff(Op, label="take_off"):
+    """A container lifted off the holder it stood in or on (a magnet, a rack, ice) and set down on the
+    workspace ("remove the tube from the magnet")."""
+
+    holder: str
+
+
+@dataclass(kw_only=True)
 class Place(Op, label="place"):
     """A container or other solid set down somewhere ("place the tube on ice"); `obj` None: the
     current container. `preposition` is the text's ("on", "in", "into")."""
@@ -249,7 +257,7 @@ class Place(Op, label="place"):
 OPERATION_CLASSES: tuple[type[Op], ...] = (
     Repeat, CycleStart, Cut, Count, Measure, Filter, RinseFilter, Wash, Centrifuge, DiscardSupernatant, TakeOut,
     DiscardSolid, RemoveMedium, ReplaceMedium, Add, Resuspend, Dilute, Shake, GradientDilution, Seed, Store,
-    AddToWells, Observe, DeviceRun, Incubated, ToStorage, Culture, Stand, TransferLiquid, TransferSolid, Place)
+    AddToWells, Observe, DeviceRun, Incubated, ToStorage, Culture, Stand, TransferLiquid, TransferSolid, Place, TakeOff)
 
 
 OpRule = Callable[[Clause], list[Op] | None]
@@ -459,6 +467,21 @@ def op_take_out(c: Clause) -> list[Op] | None:
     if not m or not lx.first_container(m.group(1)):
         return None
     return [TakeOut(c, vessel=lx.first_container(m.group(1)))]
+
+
+# the holders a container stands in or on while a step is done, none of them a device with a primitive
+_TAKEN_OFF = re.compile(r"^(?:\w+ly\s+)?(?:remove|take|lift)\s+(?P<what>[^,;]+?)\s+(?:out\s+of|off(?:\s+of)?|from)\s+(?:the\s+|a\s+)?"
+                        r"(?P<holder>magnet(?:ic)?(?:\s+(?:stand|rack|separator|plate|device))?|(?:tube\s+)?rack|ice(?:\s+bucket)?)"
+                        r"(?:\s+(?:holder|stand))?\s*$", re.I)  # (the clause is the lifting alone)
+
+
+def op_take_off(c: Clause) -> list[Op] | None:
+    """rule taken_off_its_holder: "remove the tube from the magnet", "take the plate off the magnetic stand":
+    the container is lifted off and set down on the workspace (nothing is drawn off or discarded)."""
+    m = _TAKEN_OFF.match(c.text.strip())
+    if not m or not (vessel := lx.first_container(m.group("what"))):
+        return None
+    return [TakeOff(c, vessel=vessel, holder=m.group("holder").lower())]
 
 
 def op_remove_medium(c: Clause) -> list[Op] | None:
@@ -1259,6 +1282,7 @@ OPERATION_RULES: tuple[tuple[str, OpRule], ...] = (
     ("measured_draw", lambda c: _measured_transfer(c) if _has(c, r"^(?:\w+ly\s+)?(?:take|remove|withdraw|draw)\b.*\band\s+(?:put|place|transfer|add|dispense|pipette)\s+(?:it|them)\b") else None),
     ("resuspend", op_resuspend),
     ("take_out", op_take_out),
+    ("take_off", op_take_off),
     ("remove_medium", op_remove_medium),
     ("observe", op_observe),
     ("device_run", op_device_run),

@@ -177,6 +177,10 @@ def cut(obj: str, size: str) -> str:
     return f"Use surgical scissors to cut {_the(obj)} into pieces of approximately {size.replace('mm', ' mm')}."
 
 
+def take_off(container: str, holder: str) -> str:
+    return f"Take {_the(container)} off {_the(holder)} and move {'them' if container.endswith('s') else 'it'} to the workspace."
+
+
 def set_down(obj: str, preposition: str, place: str) -> str:
     return f"Pick up {_the(obj)} and set {'them' if obj.endswith('s') else 'it'} down {preposition} {_the(place)}."
 

@@ -62,6 +62,7 @@ from protoact.pipeline.rules.operations import (
     Shake,
     Stand,
     Store,
+    TakeOff,
     TakeOut,
     ToStorage,
     TransferLiquid,
@@ -691,6 +692,12 @@ def _transfer_solid(p: Planner, op: TransferSolid, s: Step) -> None:
     target = op.target or p.world.vessel
     p.emit(ph.transfer_solid(op.obj or SOLID_PIECES, op.vessel, target), containers=(target,))
     p.set_vessel(target)
+
+
+@handles(TakeOff)
+def _take_off(p: Planner, op: TakeOff, s: Step) -> None:
+    vessel = p.resolve_container(op.vessel)
+    p.emit(ph.take_off(vessel, op.holder), containers=(vessel,))
 
 
 @handles(Place)
