@@ -144,9 +144,11 @@ _TOLERANCE = re.compile(r"\s*(?:±|\+/-|\+-)\s*")
 _APPROX_BEFORE = re.compile(r"(?:~|≈|∼|\b(?:approx\.?|approximately|about|around|ca\.|circa|roughly|nearly|"
                             r"almost|some))\s*$", re.I)
 _BOUND_BEFORE = re.compile(r"(?:(?P<sym><=|>=|≤|≥|<|>)|\b(?P<word>up to|at least|at most|no more than|not more than|"
+                           r"no longer than|not longer than|not exceeding|no shorter than|"
                            r"less than|more than|no less than|not less than|under|over|a maximum of|a minimum of|"
                            r"maximum|minimum|max\.?|below|above))\s*$", re.I)
 _BOUND_WORDS = {"up to": "<=", "at most": "<=", "no more than": "<=", "not more than": "<=", "less than": "<",
+                "no longer than": "<=", "not longer than": "<=", "not exceeding": "<=", "no shorter than": ">=",
                 "under": "<", "below": "<", "a maximum of": "<=", "maximum": "<=", "max": "<=", "max.": "<=",
                 "at least": ">=", "no less than": ">=", "not less than": ">=", "more than": ">", "over": ">",
                 "above": ">", "a minimum of": ">=", "minimum": ">="}

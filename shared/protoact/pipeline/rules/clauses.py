@@ -521,7 +521,8 @@ def split_protocol(text: str, line_spans: list[tuple[int, int]] | None = None) -
             current_lines = [body]
             current_spans = [spans[i]]
         else:
-            if current_lines and not line[:1].isupper():
+            # (a line opened by emphasis marks, "***Do not ...", "**Note**", starts its own sentence)
+            if current_lines and not line.lstrip("*_ ")[:1].isupper():
                 current_lines.append(line)
                 current_spans.append(spans[i])
             else:

@@ -42,7 +42,7 @@ from protoact.nlp.verbs import alternation, coordinated_verbs, run_on_verbs
 from protoact.nlp.wordfind import find_name, find_word, iter_words
 from protoact.pipeline.rules import lexicon as lx
 from protoact.pipeline.rules.clauses import REMOVE_AND_DISCARD, expand_shorthand, is_known_verb, strip_numbered_label
-from protoact.pipeline.rules.quantities import EXAMPLE_BRACKET, alternative_start, states_itself
+from protoact.pipeline.rules.quantities import EXAMPLE_BRACKET, TOTAL_OF, alternative_start, states_itself
 from protoact.provenance import Item, Origin, SentenceRecord, SentenceStatus, Span, ValueOrigin, trace_entry
 from protoact.quantities import Kind, Quantity, find_quantities
 from protoact.quantities.convert import convert
@@ -302,7 +302,11 @@ def origin_of(body: Mapping[str, Any], key: str, text: str, source: tuple[Span, 
         return ValueOrigin.by_convention(c.name) if c else None
     if kind in ("count", "action_name"):
         count = str(body.get("count", "")) if key == "action_name" or kind == "action_name" else written
-        where = _find_quantity(count, text, source, count=True)
+        # a total the sentence states ("for a total of three washes") is where the count comes from
+        where = next(((a + q.span[0], a + q.span[1]) for a, b in source for q in _read(text, a, b)
+                      if q.kind is Kind.COUNT and q.value == w_count(count) + 1
+                      and TOTAL_OF.search(text[max(a, a + q.span[0] - 14):a + q.span[0]])), None) \
+            or _find_quantity(count, text, source, count=True)
         if where:
             return ValueOrigin.text(*where)
         m = next((_REPEAT_WORD.search(text, a, b) for a, b in source), None)

@@ -438,7 +438,7 @@ def op_centrifuge(c: Clause) -> list[Op] | None:
     if not (c.force or c.speed or c.duration):
         # "centrifuge the tube", "spin briefly at maximum speed", "give it a quick spin": a run whose
         # settings the text leaves unstated (or states only as a symbol)
-        if _has(c, r"^(?:then\s+)?(?:centrifug|spin\b)|\b(?:quick|brief|short|pulse)[- ]spin\b|\bspin\s+(?:\w+\s+)?(?:briefly|down)\b"
+        if _has(c, r"^(?:then\s+)?(?:\w+ly\s+(?:\([^()]*\)\s+)?)?(?:centrifug|spin\b)|\b(?:quick|brief|short|pulse)[- ]spin\b|\bspin\s+(?:\w+\s+)?(?:briefly|down)\b"
                    r"|\b(?:max(?:imum|imal)?|full|top)\s+speed\b|^(?:\w+ly\s+)?pellet\b.*\bby\s+(?:centrifug|spinn)\w*\b(?!.*\bor\b)"):
             return [Centrifuge(c)]
         return None

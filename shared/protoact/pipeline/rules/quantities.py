@@ -126,7 +126,8 @@ def find_speed(text: str) -> str | None:
 def find_duration(text: str) -> str | None:
     """First duration (``10 min`` -> ``10min``, ``2-3 days`` -> ``2-3d``, ``o/n`` -> ``overnight``); a
     number is preferred to a word ("o/n (16 h)" -> ``16h``)."""
-    found = [q for q in _all(text, Kind.DURATION) if _spell(q) is not None]
+    # an upper limit ("for up to 2 h", "no longer than 5 min") says how long at most, not how long
+    found = [q for q in _all(text, Kind.DURATION) if _spell(q) is not None and q.bound not in ("<", "<=")]
     numeric = [q for q in found if q.value is not None]
     return _spell((numeric or found)[0]) if found else None
 
@@ -204,10 +205,18 @@ def after_volume_of(text: str) -> int | None:
     return None
 
 
+TOTAL_OF = re.compile(r"\b(?:a\s+)?total\s+of\s+$", re.I)
+
+
 def repeat_total(text: str) -> int | None:
     """Total number of times something is done ("twice", "three times", "3 times", "x3"; "2 more times"
-    is three in all)."""
-    for q in find_quantities(text):
-        if q.kind is Kind.COUNT and q.value is not None and q.value == int(q.value) and q.value >= 1:
-            return int(q.value) + (1 if q.additional else 0)
+    is three in all). A total the text states as one ("repeat twice for a total of three washes") wins
+    over a count that leaves open whether it includes the first time."""
+    counts = [q for q in find_quantities(text)
+              if q.kind is Kind.COUNT and q.value is not None and q.value == int(q.value) and q.value >= 1]
+    stated = next((q for q in counts if TOTAL_OF.search(text[max(0, q.span[0] - 14):q.span[0]])), None)
+    if stated is not None:
+        return int(stated.value)
+    if counts:
+        return int(counts[0].value) + (1 if counts[0].additional else 0)
     return None

@@ -575,6 +575,27 @@ def test_a_tube_taken_off_the_magnet_is_moved_to_the_workspace_and_nothing_is_dr
     assert not [b for b in _bodies(rec) if str(b.get("action")).startswith("discard")]
 
 
+def test_an_upper_limit_is_no_length_and_a_line_opened_by_emphasis_is_its_own_sentence():
+    rec = record("1. Keep the cells on ice until use (no longer than 2 h).\n2. Incubate for up to 5 min at room temperature.\n")
+    assert not [b for b in _bodies(rec) if b.get("time") in ("2h", "5min")]
+    text = "1. Briefly (<30 sec) centrifuge the tube.\n***Do not leave samples in the buffer >25 minutes.\n"
+    rec = record(text)
+    assert "put_into_centrifuge" in [b.get("action") for b in _bodies(rec)]
+    assert "25min" not in str(rec["program"])
+    assert [s["status"] for s in rec["sentences"]] == ["mapped", "not_procedural"]
+
+
+def test_a_stated_total_sets_the_repeat_count():
+    rec = record("1. Add 10 mL of PBS to the pellet and resuspend.\n2. Centrifuge at 300 x g for 10 min.\n"
+                 "3. Aspirate the supernatant.\n4. Repeat steps 1-3 twice for a total of three washes.\n")
+    (entry, body), = [(e, b) for e, b in _values(rec) if b.get("action") == "repeat"]
+    assert body["count"] == "2"  # three washes in all: two more
+    a, b = entry["values"]["count"]["span"]
+    text = ("1. Add 10 mL of PBS to the pellet and resuspend.\n2. Centrifuge at 300 x g for 10 min.\n"
+            "3. Aspirate the supernatant.\n4. Repeat steps 1-3 twice for a total of three washes.\n")
+    assert text[a:b].startswith("three")
+
+
 def test_a_container_size_listed_with_another_is_no_amount():
     text = "1. Push the clarified lysate through a 0.45 µm filter unit, collecting it in a fresh 15 or 50 mL tube.\n"
     rec = record(text)
