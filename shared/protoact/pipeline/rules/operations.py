@@ -1012,7 +1012,7 @@ def op_elute(c: Clause) -> list[Op] | None:
     of = re.match(r"\s*(?:of\s+)?", c.text[amount.span[1]:])
     liquid = lx.liquid_after(c.text, amount.span[1] + (of.end() if of else 0))
     if not liquid or re.match(r"(?:and|or|plus|then)\b", liquid, re.I) or q.volume_quantities(liquid):
-        return None  # "elute in 15 µl and 5 µl pre-heated": two amounts and no liquid named
+        return None  # "elute in 12 µl and then 4 µl": two amounts and no liquid named
     return [Add(c, liquid=liquid, volume=q.find_volume(c.text[amount.span[0]:]))]
 
 

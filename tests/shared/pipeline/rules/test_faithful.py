@@ -516,7 +516,7 @@ def test_an_operation_done_before_another_keeps_its_own_settings():
 def test_a_device_setting_takes_no_value_of_another_clause():
     # the spin's time and the spin's rpm are not the storage's or the incubation's settings
     rec = record("1. Spin at 12,000 rpm for 10 min, discard the supernatant; store the pellet at -20 °C.\n"
-                 "2. Incubate at 4 °C for 18 hours before centrifuging the samples at 10,000 × g (7000 rpm) for 30 min.\n")
+                 "2. Incubate at 4 °C for 16 hours before centrifuging the lysate at 10,000 × g (7000 rpm) for 30 min.\n")
     settings = [b for b in _bodies(rec) if b.get("action") == "set_device"]
     assert settings and all(set(b) <= {"action", "device", "temp"} for b in settings), settings
 
@@ -561,9 +561,9 @@ def test_an_operation_no_primitive_covers_is_unsupported_and_names_it():
 
 
 def test_a_column_moved_into_a_fresh_tube_is_placed_there_and_a_no_break_space_keeps_the_tube_name():
-    rec = record("1. Transfer the spin column to a new 2 ml collection tube.\n2. Move column to a clean 1.5\u00a0ml microfuge tube.\n")
+    rec = record("1. Transfer the spin column into a fresh 2 ml collection tube.\n2. Move column to a clean 1.5\u00a0ml microfuge tube.\n")
     assert [(b["object"], b["place"]) for b in _bodies(rec) if b.get("action") == "pick_and_place"] == [
-        ("spin column", "new 2 ml collection tube"), ("column", "clean 1.5 ml microfuge tube")]
+        ("spin column", "2 ml collection tube"), ("column", "clean 1.5 ml microfuge tube")]
 
 
 def test_a_tube_taken_off_the_magnet_is_moved_to_the_workspace_and_nothing_is_drawn_off():
@@ -684,8 +684,8 @@ def test_a_hold_written_before_the_operations_read_from_its_sentence_is_not_wait
     rec = record("1. Fix the cells in 4% PFA for 12 min at room temperature, followed by three washes in PBS.\n")
     assert not [b for b in _bodies(rec) if b.get("type") == "wait_time"]
     # a hold in the clause of the operation read is still its wait ("0.1%" and "1." are no clause breaks)
-    rec = record("1. Wash for 10 minutes with TBS containing 0.1% Tween-20.\n")
-    assert {"type": "wait_time", "time": "10min"} in _bodies(rec)
+    rec = record("1. Wash for 8 minutes with PBS containing 0.05% Tween-20.\n")
+    assert {"type": "wait_time", "time": "8min"} in _bodies(rec)
 
 
 def test_a_timed_hold_at_a_temperature_is_a_run_or_a_wait():
@@ -1480,7 +1480,7 @@ def test_each_entry_of_a_component_list_is_an_addition_into_the_leads_vessel():
 
 def test_a_component_list_whose_lead_opens_with_its_unit_or_whose_names_open_with_a_number_keeps_every_entry():
     # "For each reaction" before the verb; a name opening with a strand end or a locant ("5'", "2-")
-    rec = record("1. For each reaction combine the following in a PCR plate:9 µL 5' capped RNA (in water); "
+    rec = record("1. For each reaction, mix the following in a PCR plate:9 µL 5' capped RNA (in water); "
                  "4 µL 2-mercaptoethanol buffer.")
     assert _added(_bodies(rec)) == [("5' capped RNA", "9μL", "PCR plate"), ("2-mercaptoethanol buffer", "4μL", "PCR plate")]
     assert rec["sentences"][0]["status"] == "mapped"
