@@ -836,7 +836,7 @@ def op_transfer_liquid(c: Clause) -> list[Op] | None:
         return None
     if (thing := _MOVED_THING.match(c.text.strip())) is not None:
         # the vessel it goes into may be filled first ("to a fresh plate containing 1 mL of buffer")
-        # ("transfer the spin column to a new collection tube": the thing itself is moved, into that vessel)
+        # ("move the column into a fresh collection tube": the thing itself is moved, into that vessel)
         target = _target(c)
         if target is None:
             return None

@@ -1503,7 +1503,7 @@ def test_a_component_list_the_text_leaves_open_names_no_vessel_and_a_missing_lis
 def test_what_may_be_done_is_not_procedural_but_a_step_with_such_an_aside_is_run():
     rec = record("1. Samples can be kept at -20 °C for a month.\n2. Incubate at 37 °C for 2 h (incubation can be extended).\n"
                  "3. Pour off the buffer through a mesh cap that can be fitted onto the tube.\n"
-                 "4. Thawed enzyme stocks may be stored at 4 °C for up to five weeks.\n")
+                 "4. Thawed enzyme stocks may be kept in the fridge for up to five weeks.\n")
     assert [s["status"] for s in rec["sentences"]] == ["not_procedural", "mapped", "mapped", "not_procedural"]
     assert "-20" not in str(rec["program"]) and "35d" not in str(rec["program"])  # no five-week wait
 
