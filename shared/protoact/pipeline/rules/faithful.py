@@ -647,7 +647,7 @@ _MEASURED_LINE = (r"(?:^|[\n;:]\s*)(?:[-*•–+]\s*|\d{1,2}[.)]\s*)?(?:then\s+|
 _FILLED_VESSEL = r"(?:contain|hold|has\b|filled\s+with)\w*\s+~?\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul)\s"
 _STATES = {
     "pick_and_place": r"pick|plac|put|move|transfer|return|set\b|stand",
-    "transfer": r"transfer|move|place|put|return|bring|take|remove|carry",
+    "transfer": r"transfer|move|place|put|return|bring|take|remove|carry|lift",
     "repeat": r"repeat|again|times|twice|thrice|washes|rinses|each|\d\s?[x×](?![\w])|(?<![\w])[x×]\s?\d",
     # (an "inverted microscope" is the kind of microscope, no inverting of the vessel)
     "shake": r"shak|swirl|rock|tilt|agitat|mix|invert(?!ed\s+(?:[\w-]+\s+)?microscop)|tap|vortex|flick|rotat",

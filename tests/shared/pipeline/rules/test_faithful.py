@@ -568,7 +568,7 @@ def test_a_column_moved_into_a_fresh_tube_is_placed_there_and_a_no_break_space_k
 
 def test_a_tube_taken_off_the_magnet_is_moved_to_the_workspace_and_nothing_is_drawn_off():
     rec = record("1. Place the tube on the magnetic rack for 2 min.\n2. Remove the tube from the magnetic rack.\n"
-                 "3. Take the plate off the ice.\n")
+                 "3. Lift the plate off the ice.\n")
     moves = [b for b in _bodies(rec) if b.get("action") == "transfer"]
     assert moves == [{"action": "transfer", "object": "tube", "source": "magnetic rack", "target": "workspace"},
                      {"action": "transfer", "object": "plate", "source": "ice", "target": "workspace"}]
