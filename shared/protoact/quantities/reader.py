@@ -566,14 +566,15 @@ def _symbolic_pattern(case_sensitive: bool) -> re.Pattern[str]:
 
 
 _SYMBOLIC_PATTERNS = (_symbolic_pattern(True), _symbolic_pattern(False))
-_SPACE_LIKE = str.maketrans({"\u00a0": " ", "\u2009": " ", "\u202f": " "})
+# the spaces a text may write between words or before a unit, each one character as a plain space is
+SPACE_LIKE = str.maketrans({"\u00a0": " ", "\u2009": " ", "\u202f": " ", "\u2007": " "})
 _SYMBOL_OF = {sp.lower(): (kind, name) for kind, name, sps in SYMBOLIC for sp in sps}
 
 
 def _scan_symbolic(text: str) -> Iterable[Quantity]:
     for pattern in _SYMBOLIC_PATTERNS:
         for m in pattern.finditer(text):
-            kind, name = _SYMBOL_OF[m.group(0).translate(_SPACE_LIKE).lower()]
+            kind, name = _SYMBOL_OF[m.group(0).translate(SPACE_LIKE).lower()]
             yield Quantity(kind, None, name, m.span(), m.group(0), symbolic=name)
 
 

@@ -34,6 +34,7 @@ from protoact.pipeline.rules.operations import (
 from protoact.pipeline.rules.planner import plan
 from protoact.pipeline.stages import check_protocol_text
 from protoact.pipeline.types import Message, Note, NoteAccount, Reference, StageInfo
+from protoact.quantities.reader import SPACE_LIKE
 
 
 class NoRecognisableSteps(InputError):
@@ -68,7 +69,7 @@ class RulesBackend:
         problems: list[tuple[tuple[tuple[int, int], ...], str]] = list(run.not_run)
         # the items' names are looked up as written: a no-break or thin space ("1.5\u00a0ml tube") is a space
         # there (one character for one, so every span into the text holds)
-        seen = text.translate(_SPACE_LIKE)
+        seen = text.translate(SPACE_LIKE)
         if y0.blocks:
             y0 = faithful.itemise(y0, run.block_sources, seen, self.conventions, problems)
         else:
@@ -76,7 +77,7 @@ class RulesBackend:
         for _src, reason in problems:
             warnings.append(f"item not emitted: {reason}")
         info.extra["sentences"] = faithful.sentence_records(seen, run.clause_units, run.op_units, run.initial_span, y0, problems,
-                                                                 run.unread_units)
+                                                                 run.unread_units, run.headings)
         info.extra["conventions"] = self.conventions
         info.warnings.extend(warnings)
         for t in unrecognised[:20]:
@@ -128,9 +129,6 @@ class RulesBackend:
         return program, info
 
 
-_SPACE_LIKE = str.maketrans({"\u00a0": " ", "\u2009": " ", "\u202f": " ", "\u2007": " "})
-
-
 @dataclass
 class _Run:
     y0: IntermediateParse
@@ -143,6 +141,7 @@ class _Run:
     initial_span: tuple[int, int] | None = None
     unread_units: dict = field(default_factory=dict)  # source span -> clause texts no operation was read from
     not_run: list = field(default_factory=list)  # (source spans, reason) of clauses recorded but not run (conditional, withheld)
+    headings: frozenset = frozenset()  # the spans of the lines that are titles or headings
 
 
 def _rules_run(text: str) -> _Run:
@@ -187,11 +186,11 @@ def _rules_run(text: str) -> _Run:
         merge_device_settings(merge_aspirate_then_transfer(merge_wash_removal(merge_removal_into_replacement(ops))))))))
     if not ops:
         return _Run(IntermediateParse(), [], (len(clauses), 0), unrecognised, [], clause_units, op_units, parsed.initial_span,
-                    unread_units, not_run)
+                    unread_units, not_run, headings)
     block_sources: list = []
     y0, warnings = plan(parsed.initial_state, ops, text, parsed.initial_span, block_sources)
     return _Run(y0, warnings, (len(clauses), len(ops)), unrecognised, block_sources, clause_units, op_units, parsed.initial_span,
-                unread_units, not_run)
+                unread_units, not_run, headings)
 
 
 def _rules_y0(text: str) -> tuple[IntermediateParse, list[str], tuple[int, int], list[str]]:

@@ -1546,7 +1546,8 @@ def sentence_units(text: str) -> list[Span]:
 def sentence_records(text: str, clause_units: Mapping[Span, list[str]], op_units: Mapping[Span, list[str]],
                      initial_span: Span | None, itemised: IntermediateParse,
                      problems: list[tuple[tuple[Span, ...], str]],
-                     unread_units: Mapping[Span, list[str]] | None = None) -> list[dict[str, Any]]:
+                     unread_units: Mapping[Span, list[str]] | None = None,
+                     headings: frozenset[Span] | None = None) -> list[dict[str, Any]]:
     """One record per sentence unit (see the module docstring); mapped ones get their program
     pointers at ActSchema (`link_sentences`)."""
     # a resource check names what a step needs; it is no step: a sentence whose only items are
@@ -1555,7 +1556,7 @@ def sentence_records(text: str, clause_units: Mapping[Span, list[str]], op_units
                   if it.body.get("type") != "resource_ready" for s in it.source]
     records = []
     lists = list_units(text)
-    headings = heading_lines(text)
+    headings = heading_lines(text) if headings is None else headings
     touches_item = _overlap_test(item_spans)
     for unit in sentence_units(text):
         overlaps = touches_item(unit)
