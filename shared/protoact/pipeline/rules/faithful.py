@@ -964,11 +964,10 @@ _CLAUSE_BREAK = re.compile(r"[,;:]\s*(?:and\s+then\s+|and\s+|then\s+)?|\s+(?:and
 _SETTINGS_ITEMS = frozenset({"set_device", "set_centrifuge", "set_incubator"})
 
 
-def _anchor(item: Item, where: Span) -> int | None:
+def _anchor(item: Item) -> int | None:
     """Where an item is stated when its values say it better than its verb: a wait's own duration (the
-    clause it holds in), a device setting's first value stated in its own sentence when the quantity at
-    `where` comes after it (a setting word such as "rpm" or "°C" is no verb of the run's own clause; a
-    quantity before it is placed by the run's verb); None for other items."""
+    clause it holds in), a device setting's first value stated in its own sentence (a setting word such
+    as "rpm" or "°C" is no verb of the run's own clause); None for other items."""
     if item.body.get("type") == "wait_time":
         origin = item.values.get("time")
         return origin.span[0] if origin is not None and origin.origin is Origin.TEXT and origin.span else None
@@ -1093,7 +1092,7 @@ def attach_stated_values(blocks: list[Any], cond_sources: list[tuple[Span, ...]]
                 key = _free_field(item.body, value_kind)
                 if key is not None and item.body.get("action") in _REMOVALS and _REPLACED_WITH.search(text, sentence[0], where[0]):
                     continue  # "remove the ethanol and replace with 500 µL of fresh ethanol": the new liquid's amount
-                if key is not None and not _same_clause(item.body, where, text, sentence, _anchor(item, where)):
+                if key is not None and not _same_clause(item.body, where, text, sentence, _anchor(item)):
                     continue  # "aspirate the supernatant, resuspend in 1 mL": the 1 mL is the resuspension's
                 if key is None or not _valid({**item.body, key: value}):
                     continue  # an item the validator would refuse ("centrifuge" with no force or speed) takes nothing
@@ -1196,7 +1195,7 @@ def add_stated_holds(y0: IntermediateParse, text: str) -> IntermediateParse:
                     starts = [v.span[0] for v in it.values.values() if v.origin is Origin.TEXT and v.span is not None
                               and span[0] <= v.span[0] and v.span[1] <= span[1] and v.span != span]
                     if starts:
-                        first_value[span] = min(starts + [first_value.get(span, starts[0])])
+                        first_value[span] = min(first_value.get(span, starts[0]), *starts)
     holds: dict[tuple[int, int], Item] = {}
     for sentence, where in sorted(last.items(), key=lambda x: x[0]):
         if where in holds:

@@ -586,13 +586,11 @@ def test_an_upper_limit_is_no_length_and_a_line_opened_by_emphasis_is_its_own_se
 
 
 def test_a_stated_total_sets_the_repeat_count():
-    rec = record("1. Add 10 mL of PBS to the pellet and resuspend.\n2. Centrifuge at 300 x g for 10 min.\n"
-                 "3. Aspirate the supernatant.\n4. Repeat steps 1-3 twice for a total of three washes.\n")
-    (entry, body), = [(e, b) for e, b in _values(rec) if b.get("action") == "repeat"]
-    assert body["count"] == "2"  # three washes in all: two more
-    a, b = entry["values"]["count"]["span"]
     text = ("1. Add 10 mL of PBS to the pellet and resuspend.\n2. Centrifuge at 300 x g for 10 min.\n"
             "3. Aspirate the supernatant.\n4. Repeat steps 1-3 twice for a total of three washes.\n")
+    (entry, body), = [(e, b) for e, b in _values(record(text)) if b.get("action") == "repeat"]
+    assert body["count"] == "2"  # three washes in all: two more
+    a, b = entry["values"]["count"]["span"]
     assert text[a:b].startswith("three")
 
 
