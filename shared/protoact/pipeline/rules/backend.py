@@ -71,7 +71,7 @@ class RulesBackend:
         # there (one character for one, so every span into the text holds)
         seen = text.translate(SPACE_LIKE)
         if y0.blocks:
-            y0 = faithful.itemise(y0, run.block_sources, seen, self.conventions, problems)
+            y0 = faithful.itemise(y0, run.block_sources, seen, self.conventions, problems, run.unread_units)
         else:
             warnings = [*warnings, "no laboratory operation recognised: the program is empty (see the sentence records)"]
         for _src, reason in problems:

@@ -759,8 +759,10 @@ def entailed_by(body: Mapping[str, Any], sentence: str) -> bool:
 
 # ------------------------------------------------------------------------------- Y0 items
 def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], list[tuple[Span, ...]], list[bool]]], text: str,
-            conventions: str, problems: list[tuple[tuple[Span, ...], str]]) -> IntermediateParse:
-    """Y0 with items on every subtask and monitor line (see the module docstring)."""
+            conventions: str, problems: list[tuple[tuple[Span, ...], str]],
+            unread: Mapping[Span, list[str]] | None = None) -> IntermediateParse:
+    """Y0 with items on every subtask and monitor line (see the module docstring); `unread` is the parts
+    of sentences no operation was read from (sentence -> texts)."""
     from protoact.pipeline.rules.mapper import ir_to_program_shared
 
     program, _warnings, stats = ir_to_program_shared(y0)
@@ -834,7 +836,7 @@ def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], l
         blocks.append(replace(block, monitor=mon_text, subtasks=tuple(subs), monitor_items=tuple(mon_items)))
     if "paper_parameters_only" not in conv.SETS.get(conventions, ()):
         blocks = attach_stated_values(blocks, [tuple(cond) for cond, *_rest in block_sources], text)
-        return add_stated_holds(settle_text(replace(y0, blocks=tuple(blocks)), program, owners), text)
+        return add_stated_holds(settle_text(replace(y0, blocks=tuple(blocks)), program, owners), text, unread)
     return settle_text(replace(y0, blocks=tuple(blocks)), program, owners)
 
 
@@ -1178,10 +1180,24 @@ _ITEMS_CLAUSE_CUT = re.compile(r"[;:!?]|(?<!^\d)(?<!^\d\d)\.(?=\s)|\bthen\b|,\s*
                                r"|(?<=[a-z0-9)%])\s+(?=(?-i:(?:" + alternation(run_on_verbs(), capitalised=True) + r"))\b)", re.I)
 
 
-def add_stated_holds(y0: IntermediateParse, text: str) -> IntermediateParse:
+def _held_before_read_clauses(text: str, sentence: Span, where: Span, unread: Mapping[Span, list[str]]) -> bool:
+    """Whether the hold at `where` lies in a part of its sentence no operation was read from, with more
+    of the sentence after that part ("let the beads settle for 5 min and then remove the supernatant"):
+    the operations read come (at least partly) after the hold, so a wait after them is out of order."""
+    body = text[sentence[0]:sentence[1]]
+    for part in (t for k, v in unread.items() if k[0] < sentence[1] and sentence[0] < k[1] for t in v):
+        at = body.find(part)
+        if at < 0 or not sentence[0] + at <= where[0] < where[1] <= sentence[0] + at + len(part):
+            continue
+        return bool(re.search(r"\w", body[at + len(part):]))
+    return False
+
+
+def add_stated_holds(y0: IntermediateParse, text: str, unread: Mapping[Span, list[str]] | None = None) -> IntermediateParse:
     """Y0 with a `wait_time` condition after the last subtask of each sentence that states a hold the
     program does not carry (see above); the wait's values have the spans of the sentence's duration
-    and temperature, and its source is the sentence."""
+    and temperature, and its source is the sentence. `unread` (sentence -> parts no operation was read
+    from) tells a hold written before the operations read."""
     claimed = _claimed_spans(y0.blocks)
     last: dict[Span, tuple[int, int]] = {}  # sentence -> (block, subtask index) of its last subtask
     first_value: dict[Span, int] = {}  # sentence -> where the first value its items read from it is written
@@ -1206,6 +1222,8 @@ def add_stated_holds(y0: IntermediateParse, text: str) -> IntermediateParse:
         if at is not None:  # the clause that value is written in starts after the last clause cut before it
             at = max((m.end() for m in _ITEMS_CLAUSE_CUT.finditer(text, sentence[0], at)), default=sentence[0])
         found = _hold_quantities(text, sentence, claimed, not_before=at)
+        if found is not None and unread is not None and _held_before_read_clauses(text, sentence, found[0][1], unread):
+            continue
         if found is None:
             continue
         (q, span), temp = found

@@ -686,6 +686,17 @@ def test_a_hold_written_before_the_operations_read_from_its_sentence_is_not_wait
     assert {"type": "wait_time", "time": "8min"} in _bodies(rec)
 
 
+def test_a_hold_in_a_part_not_read_before_the_operation_read_is_not_waited_after_it():
+    # the settling is no operation read, and the removal read comes after it: a wait of 5 min after the
+    # removal would be out of order; the settling stays listed as a part not read
+    rec = record("1. Let the beads settle for 5 min and then remove the supernatant.\n")
+    assert not [b for b in _bodies(rec) if b.get("type") == "wait_time"]
+    assert [s["unread"] for s in rec["sentences"]] == [["Let the beads settle for 5 min"]]
+    # written after the removal, the same hold is its wait
+    rec = record("1. Remove the supernatant and let the tube stand for 5 min.\n")
+    assert {"type": "wait_time", "time": "5min"} in _bodies(rec)
+
+
 def test_a_timed_hold_at_a_temperature_is_a_run_or_a_wait():
     text = "1. Add 10 µL of loading dye to the sample.\n2. Heat for 10 minutes at 95°C.\n3. Cool on ice for 2 minutes.\n"
     rec = record(text)
