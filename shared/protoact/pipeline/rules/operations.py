@@ -749,9 +749,12 @@ def op_culture(c: Clause) -> list[Op] | None:
         return None
     if _has(c, r"culture (?:medium|media|dish|flask|plate|vessel)") and not _has(c, r"\b(?:incubat|cultur(?:e|ed|ing)\s+(?:for|at|in|the|them|it|overnight|until))|incubator|continue"):
         return None
-    room = _has(c, r"room temperature|\bstand(?:ing)?\b|\bleave\b|\bleft\b|let .*sit|\bkeep\b|\bon ice\b|^(?:\w+ly\s+|then\s+)?wait\b") and not _has(c, r"incubator|co2|co₂|37")
+    # the bench's temperature in any spelling the quantity reader knows ("room temp", "RT", "r.t.", "on ice")
+    on_bench = q.bench_temperature(c.text) is not None and (c.temperature is None or _degrees(c.temperature) <= 25)
+    room = (on_bench or _has(c, r"room temperature|\bstand(?:ing)?\b|\bleave\b|\bleft\b|let .*sit|\bkeep\b|\bon ice\b|"
+                                r"^(?:\w+ly\s+|then\s+)?wait\b")) and not _has(c, r"incubator|co2|co₂|37")
     if held:  # on ice, at room temperature or below: the bench; warmer: a device (named, or unnamed with conventions off)
-        room = _has(c, r"\bon ice\b|\bice\b|room temp\w*|\brt\b") or (c.temperature is not None and _degrees(c.temperature) <= 25)
+        room = on_bench or _has(c, r"\bon ice\b|\bice\b|room temp\w*|\brt\b") or (c.temperature is not None and _degrees(c.temperature) <= 25)
         room = room or (c.temperature is None and not _has(c, r"heat|warm|bak|oven|block|bath|denatur"))
     if allowed:
         room = c.temperature is None or _degrees(c.temperature) <= 25

@@ -44,6 +44,13 @@ def _first(text: str, kind: Kind, *, amounts_only: bool = True) -> str | None:
     return None
 
 
+def bench_temperature(text: str) -> str | None:
+    """The symbolic temperature of the bench the text states ("room temperature" in any of its
+    spellings: "room temp", "RT", "r.t.", "ambient temperature"; "on ice"), or None."""
+    return next((q.symbolic for q in find_quantities(text) if q.kind is Kind.TEMPERATURE and q.symbolic
+                 and not q.attributive), None)
+
+
 _OR = re.compile(r"\bor\b", re.I)
 _SETTING_KINDS = frozenset({Kind.DURATION, Kind.TEMPERATURE, Kind.FORCE, Kind.SPEED, Kind.VOLUME})
 

@@ -769,6 +769,14 @@ def test_bench_shorthand_is_read_and_values_stay_in_their_own_clause():
     assert [b["amount"] for b in bodies if b.get("action") == "aspirate"] == ["1mL"]
 
 
+@pytest.mark.parametrize("bench", ["room temp", "RT", "ambient temperature"])
+def test_an_incubation_at_room_temperature_in_any_spelling_is_a_hold_on_the_bench(bench):
+    rec = record(f"1. Add 100 µL of buffer to the tube.\n2. Incubate at {bench} for 15 minutes.\n")
+    bodies = _bodies(rec)
+    assert not [b for b in bodies if "device" in b]  # no device the text does not name
+    assert {"type": "wait_time", "time": "15min", "temp": "room temperature"} in bodies
+
+
 def test_placing_a_sample_on_ice_or_at_a_temperature_for_a_time_is_a_hold():
     text = "1. Add 100 µL of buffer to the tube.\n2. Place the sample tube on ice for 25 minutes.\n3. Place it at 42°C for 50 minutes.\n"
     rec = record(text)
