@@ -1432,7 +1432,7 @@ _OPTIONAL = re.compile(r"\b(?:alternative(?:ly)?|optional(?:ly)?|if (?:desired|n
 # not what the step does. Only in a sentence that opens with no instruction, outside its brackets
 # ("Incubate 4 h (incubation can be extended)" is the incubation)
 _MAY_BE_DONE = re.compile(r"^\W*(?:[A-Z][\w ]{0,30}:\s*)?(?:[^\s,;:]+\s+){0,8}?(?<!\bthat\s)(?<!\bwhich\s)(?:can|could|may|might)\s+"
-                          r"(?:also\s+|optionally\s+)?be\s+(?:[a-z]+ed|kept|held|frozen|made|done|left|run|spun|taken)\b(?!\s*:)", re.I)  # ("can be done as follows: ..." leads steps)
+                          r"(?:(?:also|now|then|still|\w+ly)\s+){0,2}be\s+(?:[a-z]+ed|kept|held|frozen|made|done|left|run|spun|taken)\b(?!\s*:)", re.I)  # ("can be done as follows: ..." leads steps)
 _IN_BRACKETS = re.compile(r"\([^()]*\)")
 
 

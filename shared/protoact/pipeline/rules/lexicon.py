@@ -25,7 +25,7 @@ INCUBATOR = "incubator"
 # General-purpose devices (put_into_device / set_device / start_device / take_out_device).
 DEVICE_HEADS = ("shaking water bath", "water bath", "shaker", "orbital shaker", "thermostatic shaker", "oven",
                 "heating block", "thermomixer", "rotator", "mixer", "vortex mixer", "dry bath", "metal bath",
-                "hybridization oven", "refrigerator", "freezer", "ultrasonic cleaner", "sonicator",
+                "hybridization oven", "refrigerator", "fridge", "freezer", "ultrasonic cleaner", "sonicator",
                 "cell-thawing device", "thawing device", "thawing instrument", "programmed freezer", "heat block",
                 "heat-block", "thermoblock", "block heater", "thermal cycler", "thermocycler", "hot plate", "heating plate",
                 "shaking incubator", "incubator shaker", "rocker", "nutator", "bath", "speed-vac", "speedvac", "vacuum concentrator")

@@ -777,6 +777,14 @@ def test_an_incubation_at_room_temperature_in_any_spelling_is_a_hold_on_the_benc
     assert {"type": "wait_time", "time": "15min", "temp": "room temperature"} in bodies
 
 
+def test_a_fridge_is_a_named_cold_store_and_what_can_now_be_stored_there_is_no_step():
+    rec = record("1. Add 100 µL of buffer to the tube.\n2. Store the tube in the fridge.\n")
+    assert {"action": "put_into_device", "device": "fridge", "object": "tube"} in _bodies(rec)
+    rec = record("1. Add 100 µL of buffer to the tube.\n2. The tube can now be stored in the fridge.\n")
+    assert not [b for b in _bodies(rec) if "device" in b]
+    assert rec["sentences"][1]["status"] == "not_procedural"
+
+
 def test_placing_a_sample_on_ice_or_at_a_temperature_for_a_time_is_a_hold():
     text = "1. Add 100 µL of buffer to the tube.\n2. Place the sample tube on ice for 25 minutes.\n3. Place it at 42°C for 50 minutes.\n"
     rec = record(text)
