@@ -187,6 +187,9 @@ def run_split(folder: Path, conventions: str, limit: int | None) -> dict:
         c["lines"] += sum(1 for ln in text.splitlines() if ln.strip())
         statuses.update(x["status"] for x in sentences)
         c["partly_unread"] += sum(1 for x in sentences if x["status"] == "mapped" and x.get("unread"))
+        left_out = [tuple(v["span"]) for x in sentences if x["status"] == "mapped" for v in x.get("values_left_out", ())]
+        c["with_left_out"] += sum(1 for x in sentences if x["status"] == "mapped" and x.get("values_left_out"))
+        c["left_out"] += len(left_out)
         mapped = [tuple(x["span"]) for x in sentences if x["status"] == "mapped"]
         # a value reaches a gold entity when its text span overlaps it; a symbolic placeholder ("appropriate
         # volume", whose origin is the whole sentence asking for an unstated amount) states no quantity and a
@@ -213,6 +216,7 @@ def run_split(folder: Path, conventions: str, limit: int | None) -> dict:
                     items = [(body_of(t["path"]), t["values"]) for t in trace
                              if any(_overlaps(tuple(x), sentence) for x in t["source"])]
                     cause = classify_miss(text, span, sentence, items)
+                    c["missed_listed"] += any(_overlaps(span, v) for v in left_out)
                     misses[(e.type, cause)] += 1
                     misses[("all", cause)] += 1
                     miss_examples.setdefault(cause, []).append(text[span[0]:span[1]][:30])
@@ -240,9 +244,12 @@ def report(name: str, r: dict) -> None:
     total = sum(st.values()) or 1
     print("  sentence statuses: " + ", ".join(f"{k} {v} ({v / total:.0%})" for k, v in st.most_common()))
     print(f"  mapped sentences with a part no operation was read from (listed in the record's `unread`): {c['partly_unread']}")
+    print(f"  mapped sentences stating a volume/time/temperature/force/speed no program value carries (listed in the "
+          f"record's `values_left_out`): {c['with_left_out']}, {c['left_out']} values")
     misses, total_missed = r["misses"], sum(v for (t, _c), v in r["misses"].items() if t == "all")
     if total_missed:
-        print(f"  misses (gold entities in mapped sentences reached by no value): {total_missed}")
+        print(f"  misses (gold entities in mapped sentences reached by no value): {total_missed}; listed in the record's "
+              f"`values_left_out`: {c['missed_listed']}")
         print("    " + f"{'cause':<22}" + "".join(f"{t:>12}" for t in (*GOLD_TYPES, "all")) + "  e.g.")
         for cause in MISS_CAUSES:
             if not misses[("all", cause)]:

@@ -44,12 +44,37 @@ def _resource_check_paths(program: dict[str, Any] | None) -> set[str]:
             for i, m in enumerate(stage.get("monitor", [])) if m.get("type") == "resource_ready"}
 
 
+def _carried_spans(trace: list[dict[str, Any]]) -> list[tuple[int, int]]:
+    return [(v["span"][0], v["span"][1]) for t in trace for v in t.get("values", {}).values()
+            if v.get("origin") == "text" and v.get("span")]
+
+
+def values_left_out(text: str, unit: tuple[int, int], carried: list[tuple[int, int]]) -> list[dict[str, Any]]:
+    """The volumes, times, temperatures, forces and speeds a sentence states that no program value comes
+    from (`{"text", "span"}` each): a mapped sentence says what of it the robot will not do. A value span
+    that covers the whole sentence (an unnamed role placed on it) carries none of its quantities."""
+    from protoact.quantities import Kind, find_quantities
+
+    kinds = (Kind.VOLUME, Kind.DURATION, Kind.TEMPERATURE, Kind.FORCE, Kind.SPEED)
+    inside = [(a, b) for a, b in carried if a < unit[1] and unit[0] < b and not (a <= unit[0] and b >= unit[1])]
+    out = []
+    for q in find_quantities(text[unit[0]:unit[1]]):
+        if q.kind not in kinds or q.attributive:
+            continue  # (an attributive quantity is a container's size: "a 15 ml tube")
+        start, end = unit[0] + q.span[0], unit[0] + q.span[1]
+        if not any(a < end and start < b for a, b in inside):
+            out.append({"text": q.text, "span": [start, end]})
+    return out
+
+
 def link_sentences(sentences: list[dict[str, Any]], trace: list[dict[str, Any]], dropped: list[dict[str, Any]],
-                   program: dict[str, Any] | None = None) -> list[dict[str, Any]]:
+                   program: dict[str, Any] | None = None, text: str | None = None) -> list[dict[str, Any]]:
     """The sentence records with the program pointers of the trace; a sentence whose items were all
     removed (a reviewer note, the audit, invalid) says so. A sentence whose only items are resource
-    checks of the program keeps the status it was given (its operation is not in the program)."""
+    checks of the program keeps the status it was given (its operation is not in the program). With the
+    protocol `text`, a mapped sentence lists the values it states that no item carries (`values_left_out`)."""
     resource_checks = _resource_check_paths(program)
+    carried = _carried_spans(trace) if text is not None else []
     out = []
     units = [(rec["span"][0], rec["span"][1]) for rec in sentences]
     overlapping = _overlapping_entries(units, [[(s[0], s[1]) for s in t["source"]] for t in trace])
@@ -66,6 +91,8 @@ def link_sentences(sentences: list[dict[str, Any]], trace: list[dict[str, Any]],
             new.update(status=str(SentenceStatus.MAPPED), items=paths)
             if not rec.get("unread"):
                 new.pop("reason", None)  # (a partly mapped sentence keeps the reason that names its unread parts)
+            if text is not None and (left := values_left_out(text, unit, carried)):
+                new["values_left_out"] = left
         elif rec["status"] == SentenceStatus.MAPPED:
             why = next((d["reason"] for d, spans in dropped_spans if _overlap(unit, spans)), None)  # type: ignore[arg-type]
             new.update(status=str(SentenceStatus.NOT_UNDERSTOOD), items=[],

@@ -85,9 +85,10 @@ def refine_checker(y0: IntermediateParse, notes: list[Note] | str, history: list
 
 
 def act_schema(y1: IntermediateParse, *, backend: Backend, require_valid: bool = True,
-               sentences: list[dict[str, Any]] | None = None) -> ActSchemaResult:
+               sentences: list[dict[str, Any]] | None = None, protocol: str | None = None) -> ActSchemaResult:
     """`sentences`: ProtoRAG's sentence records; with a backend that records a trace they come back
-    with program pointers (`protoact.pipeline.record.link_sentences`)."""
+    with program pointers (`protoact.pipeline.record.link_sentences`) and, given the `protocol` text,
+    the values each mapped sentence states that no item carries."""
     started = time.perf_counter()
     program, info = backend.to_program(y1)
     info.duration_ms = (time.perf_counter() - started) * 1000
@@ -101,7 +102,7 @@ def act_schema(y1: IntermediateParse, *, backend: Backend, require_valid: bool =
     if sentences and (trace or dropped):
         from protoact.pipeline.record import link_sentences
 
-        linked = link_sentences(sentences, trace, dropped, program)
+        linked = link_sentences(sentences, trace, dropped, program, protocol)
     return ActSchemaResult(program=program, info=info, violations=violations,
                            repair_rounds=int(info.extra.get("repair_rounds", 0)), trace=trace, sentences=linked)
 
@@ -134,7 +135,7 @@ def run_pipeline(protocol: str, notes: str | list[Note] | None = None, *, backen
         refine = refine_checker(rag.y0, notes, rag.history, backend=backend, protocol=protocol)
     final = refine.y1 if refine else rag.y0
     if use_schema:
-        schema = act_schema(final, backend=backend, sentences=rag.sentences)
+        schema = act_schema(final, backend=backend, sentences=rag.sentences, protocol=protocol)
     else:
         to_raw = getattr(backend, "to_program_unconstrained", None)
         if to_raw is None:

@@ -52,7 +52,9 @@ _TRACE = ("Where each program item came from: one entry per monitor/action with 
           "backend records no provenance.")
 _SENTENCES = ("Every step and sentence of the protocol: `span`, `status` (mapped, not_procedural, unsupported, "
               "not_understood), `items` (program pointers), `reason`, and on a mapped sentence whose parts were "
-              "not all read, `unread` (those parts' text). Empty where not recorded.")
+              "not all read, `unread` (those parts' text); on a mapped sentence, `values_left_out`: the volumes, "
+              "times, temperatures, forces and speeds it states that no program value comes from (`text`, "
+              "`span`). Empty where not recorded.")
 
 
 class ParseOut(BaseModel):

@@ -60,7 +60,7 @@ def act_schema_task(self: Any, *, parse_id: str) -> str:
         require_valid = not bool(job.options.get("allow_invalid", False))
         sentences = ProtoRAGResult.from_dict(job.rag_result).sentences if job.rag_result else None
         result = act_schema(final, backend=runtime.backend(job.backend, job.options.get("conventions")),
-                            require_valid=require_valid, sentences=sentences)
+                            require_valid=require_valid, sentences=sentences, protocol=job.protocol_text)
         return result.to_dict(), write_ir(final)
 
     return _parse_stage(self, parse_id, Stage.ACT_SCHEMA.value, work,

@@ -44,7 +44,8 @@ def revision_act_schema_task(self: Any, *, revision_id: str) -> str:
         y1 = parse_ir(job.y1 or "", strict=False).with_items(job.y1_items)
         require_valid = not bool(job.options.get("allow_invalid", False))
         return act_schema(y1, backend=runtime.backend(job.backend, (job.options or {}).get("conventions")),
-                          require_valid=require_valid, sentences=job.base_sentences or None).to_dict()
+                          require_valid=require_valid, sentences=job.base_sentences or None,
+                          protocol=job.protocol_text).to_dict()
 
     return _revision_stage(self, revision_id, Stage.ACT_SCHEMA.value, work,
                            lambda svc, job, res: svc.record_revision_schema(job, res))
