@@ -409,9 +409,11 @@ def op_wash(c: Clause) -> list[Op] | None:
     # "clean" washes only as the clause's verb ("Clean the slide with ethanol"), not as an adjective ("a clean tube")
     if not _has(c, r"\b(?:wash|rinse)\w*\b|^(?:then\s+|and\s+)?clean\b"):
         return None
-    # "blot the plate after the last wash": every wash word is a noun after a determiner or an ordinal
+    # "blot the plate after the last wash", bench "discard rinse": every wash word is a noun after a
+    # determiner, an ordinal or a verb of removal
     if not _has(c, r"^(?:then\s+|and\s+)?clean\b") and all(
-            re.search(r"\b(?:the|a|an|each|every|this|that|last|first|final|second|third|next|previous|between)\s+$", c.low[:m.start()])
+            re.search(r"\b(?:the|a|an|each|every|this|that|last|first|final|second|third|next|previous|between|"
+                      r"discard|remove|aspirate|decant|(?:pour|pipette|pipet|tip)\s+off)\s+$", c.low[:m.start()])
             for m in re.finditer(r"\b(?:wash|rinse)\w*\b", c.verb_low)):
         return None
     if _has(c, r"has been washed|have been washed|washed and"):
@@ -1380,7 +1382,7 @@ def merge_removal_into_replacement(ops: list[Op]) -> list[Op]:
     return out
 
 
-_BARE_REMOVAL = re.compile(r"^(?:then\s+)?(?:\w+ly\s+)?(?:aspirate|remove|discard|decant|pour\s+off|tip\s+off)(?:\s+(?:it|them|off|the\s+(?P<named>.+)))?$", re.I)
+_BARE_REMOVAL = re.compile(r"^(?:then\s+)?(?:\w+ly\s+)?(?:aspirate|remove|discard|decant|pour\s+off|tip\s+off)(?:\s+(?:it|them|off|(?:the\s+)?(?P<named>.+)))?$", re.I)
 
 
 def merge_wash_removal(ops: list[Op]) -> list[Op]:

@@ -785,6 +785,17 @@ def test_a_fridge_is_a_named_cold_store_and_what_can_now_be_stored_there_is_no_s
     assert rec["sentences"][1]["status"] == "not_procedural"
 
 
+@pytest.mark.parametrize("text", [
+    "1. Aspirate the medium from the flask.\n2. Rinse with 3 mL DPBS, discard rinse.\n",
+    "| Step | Action | Volume | Notes |\n|---|---|---|---|\n| 1 | Aspirate the medium from the flask | | |\n"
+    "| 2 | Rinse with DPBS | 3 mL | discard rinse |\n"])
+def test_discarding_the_rinse_is_the_rinse_s_own_removal_not_a_second_rinse(text):
+    rec = record(text)
+    bodies = _bodies(rec)
+    assert [b["amount"] for b in bodies if b.get("action") == "aspirate"] == ["3mL"]  # no rinse of an unnamed liquid
+    assert _actions(rec).count("discard_medium") == 2  # the medium, then the rinse once
+
+
 def test_placing_a_sample_on_ice_or_at_a_temperature_for_a_time_is_a_hold():
     text = "1. Add 100 µL of buffer to the tube.\n2. Place the sample tube on ice for 25 minutes.\n3. Place it at 42°C for 50 minutes.\n"
     rec = record(text)
