@@ -593,7 +593,8 @@ _PARTICIPLES = {
     "heated": "heat", "cooled": "cool", "chilled": "chill", "vortexed": "vortex", "inverted": "invert",
     "eluted": "elute", "sonicated": "sonicate", "homogenised": "homogenise", "homogenized": "homogenize",
     "inoculated": "inoculate", "boiled": "boil", "lysed": "lyse", "extracted": "extract", "treated": "treat",
-    "fixed": "fix", "blocked": "block",
+    "fixed": "fix", "blocked": "block", "detached": "detach", "dissociated": "dissociate", "trypsinised": "trypsinise",
+    "trypsinized": "trypsinize", "exposed": "expose",
 }
 _PART_ALT = "|".join(sorted((re.escape(k).replace(r"\ ", r"\s+") for k in _PARTICIPLES), key=len, reverse=True))
 _BE = r"(?:was|were|is|are|got|gets|get)"

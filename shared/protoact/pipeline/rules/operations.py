@@ -727,6 +727,22 @@ _ALLOWED_TO = re.compile(r"^(?:\w+ly\s+)?allow\s+(?:(?!to\b)[\w-]+\s+){0,5}?(?:t
                          r"recover|attach|hybridi[sz]e|anneal|absorb|soak|stain|clot|complex)\b", re.I)
 
 
+# rule treated_with_a_measured_liquid: "detach the cells with 2 ml of TrypLE for 5 min at 37 °C", "block the
+# membrane in 10 ml of blocking buffer for 1 h": the measured liquid is added, then held for the time stated
+# (on the bench at room temperature, or on ice; otherwise in a device the text may leave unnamed)
+_TREATING = re.compile(r"^(?:\w+ly\s+)?(?:detach|dissociate|trypsini[sz]e|treat|expose|block)\b", re.I)
+
+
+def op_treat_with(c: Clause) -> list[Op] | None:
+    if not _TREATING.match(c.text.strip()) or _several_measured_liquids(c.text) \
+            or not (added := _in_measured_liquid(c, _USING_MEASURED)):
+        return None  # (several measured liquids: which is applied is not read, see why_not_read)
+    if not c.duration:
+        return added
+    on_bench = q.bench_temperature(c.text) is not None or (c.temperature is not None and _degrees(c.temperature) <= 25)
+    return [*added, (Stand if on_bench else Culture)(c, time=c.duration, temp=c.temperature, co2=c.co2)]
+
+
 def op_culture(c: Clause) -> list[Op] | None:
     """Incubation in the incubator (37 °C / CO2 / "culture"), or standing at room temperature."""
     # rule already_cultured_is_a_wait: "Once the culture has grown for 2 days, ..." states the
@@ -1298,6 +1314,7 @@ OPERATION_RULES: tuple[tuple[str, OpRule], ...] = (
     ("elute", op_elute),
     ("add", op_add),
     ("stop_digestion", op_stop_digestion),
+    ("treat_with", op_treat_with),
     ("after_time", op_after_time),
     ("culture", op_culture),
     ("shake", op_shake),
@@ -1625,10 +1642,11 @@ _FROM_STORE = re.compile(r"^(?:\w+ly\s+)?(?:take|remove|get|retrieve|bring|colle
 # rule held_in_a_measured_liquid: "incubate the membrane in 10 ml of blocking buffer for 1 h", "block in
 # 400 µl buffer on a rocker": the stated amount of that liquid goes in first, then the hold or the run
 _IN_MEASURED = re.compile(r"\bin\s+(?:~\s*)?(?P<v>\d+(?:[.,]\d+)?\s*(?:mL|ml|μL|µL|uL|ul|µl|μl))\s+(?:of\s+)?(?=[A-Za-z0-9])", re.I)
+_USING_MEASURED = re.compile(r"\b(?:with|using|in)\s+(?:~\s*)?(?P<v>\d+(?:[.,]\d+)?\s*(?:mL|ml|μL|µL|uL|ul|µl|μl))\s+(?:of\s+)?(?=[A-Za-z0-9])", re.I)
 
 
-def _in_measured_liquid(c: Clause) -> list[Op] | None:
-    m = _IN_MEASURED.search(c.text)
+def _in_measured_liquid(c: Clause, pattern: re.Pattern[str] = _IN_MEASURED) -> list[Op] | None:
+    m = pattern.search(c.text)
     if m is None or q.volume_quantities(c.text[:m.start()]):
         return None  # a measured addition earlier in the clause is its own operation
     liquid = lx.liquid_after(c.text, m.end())
@@ -1653,7 +1671,8 @@ def _recognise_own(c: Clause) -> tuple[list[Op], str | None]:
             if name == "add" and (more := _culture_outside_liquid(c, ops[0].liquid)):
                 ops = ops + more
             elif name in ("culture", "device_run") and (
-                    more := (op_add(c) if name == "culture" else None) or _in_measured_liquid(c)):
+                    more := (op_add(c) or (None if _several_measured_liquids(c.text) else _in_measured_liquid(c, _USING_MEASURED)))
+                    if name == "culture" else _in_measured_liquid(c)):
                 ops = more + ops
             return ops, name
     return [], None

@@ -796,6 +796,26 @@ def test_discarding_the_rinse_is_the_rinse_s_own_removal_not_a_second_rinse(text
     assert _actions(rec).count("discard_medium") == 2  # the medium, then the rinse once
 
 
+@pytest.mark.parametrize("step, liquid, volume", [
+    ("Cells were detached with 2 ml of TrypLE for 5 minutes at 37 °C.", "TrypLE", "2mL"),
+    ("Dissociate the cells using 1 ml of Accutase for 5 minutes at 37 °C.", "Accutase", "1mL"),
+    ("Incubate the cells with 1 ml of primary antibody for 1 h at 37 °C.", "primary antibody", "1mL"),
+])
+def test_a_treatment_with_a_measured_liquid_adds_it_then_holds_for_the_time_stated(step, liquid, volume):
+    rec = record(f"1. Aspirate the medium from the flask.\n2. {step}\n")
+    bodies = _bodies(rec)
+    assert [(b["object"].lower(), b["amount"]) for b in bodies if b.get("action") == "aspirate"] == [(liquid.lower(), volume)]
+    assert {"action": "set_device", "device": faithful.UNNAMED_DEVICE, "temp": "37℃"} in bodies
+    waits = [b for b in bodies if b.get("type") == "wait_time"]
+    assert [w["time"] for w in waits] == [{"TrypLE": "5min", "Accutase": "5min"}.get(liquid, "1h")]
+    assert "values_left_out" not in rec["sentences"][1]
+
+
+def test_a_treatment_naming_several_measured_liquids_adds_none_of_them():
+    rec = record("1. Block the membrane in 20 ml of TBS-T with 200 µl of blocking solution for 1 h.\n")
+    assert not [b for b in _bodies(rec) if b.get("action") == "aspirate"]
+
+
 def test_placing_a_sample_on_ice_or_at_a_temperature_for_a_time_is_a_hold():
     text = "1. Add 100 µL of buffer to the tube.\n2. Place the sample tube on ice for 25 minutes.\n3. Place it at 42°C for 50 minutes.\n"
     rec = record(text)
