@@ -758,6 +758,40 @@ def entailed_by(body: Mapping[str, Any], sentence: str) -> bool:
 
 
 # ------------------------------------------------------------------------------- Y0 items
+# A vessel whose cells were just resuspended holds them in its liquid: removing that liquid before they
+# are separated again (a spin, a wait for them to settle, the suspension moved out, the vessel moved) would
+# discard the cells. Such a removal (usually one whose own vessel was not read, so that it fell on the
+# vessel in hand) is refused with the reason.
+_SEPARATED_BY = frozenset({"put_into_centrifuge", "take_out_centrifuge", "discard_supernatant", "transfer", "pick_and_place",
+                           "transfer_liquid", "cell_seed", "filter_cell_suspension"})
+
+
+def _refuse_discarding_a_suspension(blocks: list[IRBlock], problems: list[tuple[tuple[Span, ...], str]]) -> list[IRBlock]:
+    suspended: set[str] = set()
+    out = []
+    for block in blocks:
+        if any(m.body.get("type") == "wait_time" for m in block.monitor_items or ()):
+            suspended.clear()
+        subs = []
+        for sub in block.subtasks:
+            items = list(sub.items or ())
+            for it in items:
+                action, vessel = it.body.get("action"), str(it.body.get("object") or it.body.get("source") or "")
+                if action == "discard_medium" and vessel in suspended:
+                    problems.append((it.source, f"discard_medium: {vessel!r} holds the cells just resuspended in it, "
+                                                "and nothing separated them since; removing its liquid would discard "
+                                                "them, so the removal is not emitted"))
+                    items = []  # (one line is one operation: the rest of it is not run half)
+                    break
+                if action == "resuspension":
+                    suspended.add(vessel)
+                elif action in _SEPARATED_BY:
+                    suspended.discard(vessel)
+            subs.append(replace(sub, items=tuple(items)))
+        out.append(replace(block, subtasks=tuple(subs)))
+    return out
+
+
 def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], list[tuple[Span, ...]], list[bool]]], text: str,
             conventions: str, problems: list[tuple[tuple[Span, ...], str]],
             unread: Mapping[Span, list[str]] | None = None) -> IntermediateParse:
@@ -834,6 +868,7 @@ def itemise(y0: IntermediateParse, block_sources: list[tuple[tuple[Span, ...], l
         if [i.body for i in mon_items] != list(stage["monitor"]):
             mon_text = monitor_sentence([i.body for i in mon_items]) or block.monitor
         blocks.append(replace(block, monitor=mon_text, subtasks=tuple(subs), monitor_items=tuple(mon_items)))
+    blocks = _refuse_discarding_a_suspension(blocks, problems)
     if "paper_parameters_only" not in conv.SETS.get(conventions, ()):
         blocks = attach_stated_values(blocks, [tuple(cond) for cond, *_rest in block_sources], text)
         return add_stated_holds(settle_text(replace(y0, blocks=tuple(blocks)), program, owners), text, unread)

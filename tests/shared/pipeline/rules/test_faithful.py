@@ -816,6 +816,20 @@ def test_a_treatment_naming_several_measured_liquids_adds_none_of_them():
     assert not [b for b in _bodies(rec) if b.get("action") == "aspirate"]
 
 
+def test_a_removal_from_a_vessel_holding_cells_just_resuspended_is_refused():
+    # the well the coating is removed from is not read as a vessel; the removal would fall on the tube of
+    # resuspended cells, discarding them
+    text = ("1. Centrifuge the 15 mL tube at 200 x g for 3 min.\n2. Aspirate the supernatant.\n"
+            "3. Resuspend the cells in 2 mL of medium.\n4. Aspirate the coating solution from one well.\n")
+    rec = record(text)
+    assert "discard_medium" not in _actions(rec)
+    last = rec["sentences"][-1]
+    assert last["status"] == "not_understood" and "resuspended" in last["reason"]
+    # once the cells are spun down again, the supernatant may go
+    rec = record(text.replace("4. Aspirate the coating solution from one well.", "4. Centrifuge at 200 x g for 3 min.\n5. Aspirate the medium."))
+    assert _actions(rec)[-1] == "discard_medium"
+
+
 def test_placing_a_sample_on_ice_or_at_a_temperature_for_a_time_is_a_hold():
     text = "1. Add 100 µL of buffer to the tube.\n2. Place the sample tube on ice for 25 minutes.\n3. Place it at 42°C for 50 minutes.\n"
     rec = record(text)
