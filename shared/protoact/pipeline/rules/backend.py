@@ -19,6 +19,7 @@ from protoact.pipeline.rules import exemplars, faithful
 from protoact.pipeline.rules.clauses import read_protocol_spans
 from protoact.pipeline.rules.mapper import ir_to_program
 from protoact.pipeline.rules.operations import (
+    elided_transfer,
     is_noise,
     mark_wash_spun_after,
     merge_aspirate_then_transfer,
@@ -176,6 +177,10 @@ def _rules_run(text: str) -> _Run:
             ops.extend(found)
             for span in clause.source:
                 op_units.setdefault(span, []).extend(o.label for o in found)
+        elif ops and (moved := elided_transfer(clause, ops[-1])) is not None:
+            ops[-1] = moved  # "remove the top layer and transfer to a new tube": what was removed is moved there
+            for span in clause.source:
+                op_units.setdefault(span, []).append(moved.label)
         elif (why := why_not_read(clause)) is not None:
             not_run.append((clause.source, why))
         elif not is_noise(clause):

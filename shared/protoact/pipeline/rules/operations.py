@@ -1417,6 +1417,25 @@ def merge_wash_removal(ops: list[Op]) -> list[Op]:
     return out
 
 
+# rule removed_then_moved: "remove the top layer and transfer to a new tube", "aspirate the upper phase, then
+# pipette into a fresh tube": a moving verb whose object is elided, right after a removal of the same step,
+# moves what was removed (a moving verb with no object and nothing removed before it reads nothing)
+_ELIDED_MOVE = re.compile(r"^(?:then\s+|and\s+)?(?:\w+ly\s+)?(?:transfer|move|pipette|pour|put|place)\s+(?=(?:to|into|in)\b)", re.I)
+
+
+_LIQUID_PART = re.compile(r"\b(?:layer|phase|interphase|lysate|eluate|plasma|coat|fraction|flow[- ]?through|filtrate)\b", re.I)
+
+
+def elided_transfer(c: Clause, before: Op) -> TransferLiquid | None:
+    """The removal `before` as a transfer into the vessel clause `c` names, where `c` moves an elided object."""
+    if not isinstance(before, RemoveMedium) or before.clause.step != c.step or before.clause.source != c.source \
+            or not _ELIDED_MOVE.match(c.text.strip()) or (target := _target(c)) is None:
+        return None
+    if not (lx.is_liquid_word(before.liquid or "") or _LIQUID_PART.search(before.liquid or "")):
+        return None  # "remove a small piece of the colony and transfer to a tube" moves a solid, no liquid
+    return TransferLiquid(before.clause, liquid=before.liquid, vessel=before.vessel, target=target)
+
+
 def merge_aspirate_then_transfer(ops: list[Op]) -> list[Op]:
     """rule aspirate_then_transfer: "Aspirate the buffy coat layer and transfer it into a new tube" is
     one transfer of what was aspirated (the removal clause names it, the next clause the target)."""

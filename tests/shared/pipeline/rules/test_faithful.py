@@ -830,6 +830,18 @@ def test_a_removal_from_a_vessel_holding_cells_just_resuspended_is_refused():
     assert _actions(rec)[-1] == "discard_medium"
 
 
+@pytest.mark.parametrize("step", ["Remove the top layer and transfer to a new 2 ml tube.",
+                                  "Aspirate the upper phase, then pipette into a new 2 ml tube."])
+def test_a_removal_then_a_move_with_its_object_elided_moves_what_was_removed(step):
+    rec = record(f"1. {step}\n")
+    assert [b for b in _bodies(rec) if "action" in b] == [
+        {"action": "transfer_liquid", "source": faithful.UNNAMED_CONTAINER, "target": "new 2 ml tube"}]
+    assert rec["sentences"][0]["status"] == "mapped"
+    # with nothing removed before it, a move of nothing named reads nothing
+    rec = record("1. Transfer to a new 2 ml tube.\n")
+    assert not [b for b in _bodies(rec) if b.get("action") == "transfer_liquid"]
+
+
 def test_placing_a_sample_on_ice_or_at_a_temperature_for_a_time_is_a_hold():
     text = "1. Add 100 µL of buffer to the tube.\n2. Place the sample tube on ice for 25 minutes.\n3. Place it at 42°C for 50 minutes.\n"
     rec = record(text)
