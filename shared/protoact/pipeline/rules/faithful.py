@@ -664,7 +664,9 @@ _STATES = {
                       r"fluid|trypsin|pbs|reagent|wash|flow[-–\s]?through|ethanol|etoh|isopropanol|alcohol)|\b(?:replac|chang|refresh)\w*"
                       # a wash or rinse removes its liquid again: adding it three times and never
                       # drawing it off would overflow the vessel
-                      r"|\b(?:wash|rins)\w*",
+                      r"|\b(?:wash|rins)\w*"
+                      # "aspirate each well": the wells' liquid
+                      r"|\b(?:aspirat|remov|empt)\w*\s+(?:(?:each|every|all|both)\s+(?:of\s+)?)?(?:the\s+)?wells?\b(?![\s-]*plates?\b)",
     "put_into_centrifuge": r"centrifug|spin|spun|pellet",
     "take_out_centrifuge": r"(?:remove|take)\w*[^.;]*centrifuge",
     "set_centrifuge": r"centrifug|spin|spun|pellet|×\s?g|x\s?g|rpm|rcf",

@@ -499,8 +499,9 @@ def op_remove_medium(c: Clause) -> list[Op] | None:
     # (the liquid ends before a manner phrase: "remove the coating solution by flicking the plate")
     m = re.search(r"\b(?:discard|remove|aspirate|decant|withdraw)\s+(?:off\s+)?(?:the\s+)?(.+?)(?:\s+(?:from|in|by|with|using|into|onto|over)\b|[,.]|$)", c.text, re.I)
     liquid = lx.clean_name(m.group(1)) if m else _conv.value("default_medium")
-    if liquid.lower() in ("it", "them", "solution", "liquid"):
-        liquid = "solution"
+    if liquid.lower() in ("it", "them", "solution", "liquid") or re.fullmatch(r"(?:(?:each|every|all|both)\s+(?:of\s+)?)?(?:the\s+)?wells?",
+                                                                            liquid, re.I):
+        liquid = "solution"  # ("aspirate each well": the wells are where the liquid is drawn from)
     # rule removed_to_a_vessel: "remove the upper phase to a fresh tube" keeps what it removes: it is moved there
     moved = _REMOVED_TO.search(c.text)
     if moved and (target := lx.container_after(c.text[moved.start("to"):], ("to", "into"))) and not re.search(r"\bwaste\b", target, re.I):
@@ -658,6 +659,8 @@ def op_add_to_wells(c: Clause) -> list[Op] | None:
         return None
     if _has(c, r"\bseed"):
         return None
+    if _has(c, r"^(?:then\s+)?(?:\w+ly\s+)?(?:remove|aspirate|discard|decant|withdraw|empty|(?:pour|pipette|pipet|tip|suck)\s+off)\b"):
+        return None  # "remove the medium from each well" takes liquid out of the wells; nothing is added
     liquid = _liquid(c) or _liquid(c, r"\badd\s+")
     if liquid and q.find_volume(liquid) and not re.search(r"[A-Za-z]{3,}", re.sub(r"\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL)", "", liquid)):
         liquid = None  # rule bare_volume_to_wells: "put 50 μL per well" names no liquid

@@ -842,6 +842,15 @@ def test_a_removal_then_a_move_with_its_object_elided_moves_what_was_removed(ste
     assert not [b for b in _bodies(rec) if b.get("action") == "transfer_liquid"]
 
 
+@pytest.mark.parametrize("step", ["Remove the medium from each well.", "Aspirate each well.",
+                                  "Aspirate the liquid from all wells."])
+def test_taking_liquid_out_of_the_wells_is_a_removal_never_an_addition(step):
+    rec = record(f"1. Add 100 µl of medium to each well of the plate.\n2. {step}\n")
+    actions = _actions(rec)
+    assert actions.count("add_reagent_to_plate") == 1 and actions[-1] == "discard_medium"
+    assert [s["status"] for s in rec["sentences"]] == ["mapped", "mapped"]
+
+
 def test_placing_a_sample_on_ice_or_at_a_temperature_for_a_time_is_a_hold():
     text = "1. Add 100 µL of buffer to the tube.\n2. Place the sample tube on ice for 25 minutes.\n3. Place it at 42°C for 50 minutes.\n"
     rec = record(text)
