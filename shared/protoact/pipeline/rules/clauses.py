@@ -250,6 +250,9 @@ def bench_layout(text: str) -> str:
 # "100 μL/well", "DMEM + 10% FBS", "5 mL DMEM" (no "of") and "Five millilitres"; each is rewritten to
 # the long form the other rules read. Only unambiguous forms are touched (word-bounded, case-sensitive
 # where the short form is also a word).
+# a run or a device the line names before a list of settings ("spin at 10K, 17 °C, 20 minutes")
+_RUN_BEFORE = re.compile(r"\b(?:spin|spun|centrifug|microfug|shak|rotat|rock|vortex|mix|incubat|heat|warm|cool|chill|thaw|run|cycl|"
+                         r"stor|keep|hold|place|put|set|bath|block|oven|incubator|thermo|rotor)", re.I)
 _SHORTHAND = (
     (re.compile(r"\bRT\b"), "room temperature"),
     (re.compile(r"\bo/n\b", re.I), "overnight"),
@@ -259,7 +262,16 @@ _SHORTHAND = (
     # bench shorthand: "aspirate sup", "discard the supe", "pipet off supers", "resusp in 1 ml"
     (re.compile(r"\b((?:aspirat|discard|remov|decant|collect|transfer|pour|pipett?e?)\w*(?:\s+off)?(?:\s+(?:the|all(?:\s+the)?))?\s+)"
                 r"sup(?:e|t|n|ers?|es)?\b(?!\.)", re.I), r"\1supernatant"),
-    (re.compile(r"\b([Rr])esusp\b\.?"), r"\1esuspend"),
+    (re.compile(r"\b([Rr])esusp?\b\.?"), r"\1esuspend"),
+    # "asp media", "PBS wash 5 ml, asp": a bench note's aspirate (lower case: "Asp" is aspartate), opening a
+    # step or a clause
+    (re.compile(r"(?m)(^\s*(?:[-*•–]\s+|\d{1,2}[.)]\s+)?|[,;]\s+|\bthen\s+)asp\b(?!\.)"), r"\1aspirate"),
+    # "37C 3-5 min", "room temperature, 10 min" as a clause of its own: a bench note's hold at that temperature
+    # (not the settings listed after a run: "spin at 10K, 17 °C, 20 minutes")
+    (re.compile(r"(?m)(^\s*(?:[-*•–]\s+|\d{1,2}[.)]\s+)?|[,;]\s+)(-?\d+(?:\.\d+)?\s*(?:°\s*C|℃|C)|room temperature)\s*,?\s+"
+                r"(?=\d+(?:\.\d+)?(?:\s*[-–]\s*\d+(?:\.\d+)?)?\s*(?:min|mins|minutes|h|hr|hrs|hours|sec|secs|seconds|')(?=\s*(?:[,;.]|$)))"),
+     lambda m: m.group(0) if _RUN_BEFORE.search(m.string[m.string.rfind("\n", 0, m.start()) + 1:m.start()])
+     else f"{m.group(1)}incubate at {m.group(2)} for "),
     # "+ 250 µl buffer, invert" in bench notes: a plus opening a step or clause adds what follows
     (re.compile(r"(?:(?<=^)|(?<=[.;,:)]\s)|(?<=\n))\s*\+\s*(?=\d)"), "add "),
     (re.compile(r"(?m)^(\s*[-*•–]\s+)\+\s*(?=\d)"), r"\1add "),  # "- + 250 µl SOC" in a bullet list
@@ -267,7 +279,7 @@ _SHORTHAND = (
     (re.compile(r"(?im)^(\s*(?:[-*•–]\s+|\d{1,2}[.)]\s+)?)(?:back\s+)?(?:on\s+)?ice(?:,)?\s+(?:for\s+)?(?=\d+(?:\.\d+)?\s*(?:min|mins|minutes|h|hr|hrs|hours|s|sec|secs|seconds)\b)"),
      r"\1place on ice for "),
     (re.compile(r"\btip\s+off\b", re.I), "pour off"),
-    (re.compile(r"\bup\s*&\s*down\b", re.I), "up and down"),
+    (re.compile(r"\bup\s*(?:&|/)\s*down\b", re.I), "up and down"),
 )
 _ABBREV_DOT = {"sup": "supernatant", "supt": "supernatant", "supn": "supernatant", "susp": "suspension",
                "calc": "calculate", "soln": "solution", "approx": "approximately", "conc": "concentration",
@@ -285,7 +297,7 @@ _MORE_NUMBERS = {"fifteen": 15, "twenty": 20}
 _VOLUME_NO_OF = re.compile(r"(\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL|uL|μl|ul))\s+(?!of\b)(?=([A-Za-z][\w/.-]*|\d+(?:\.\d+)?%)((?:\s+[\w/%.-]+){0,3}))")
 _CONTAINER_AFTER = re.compile(r"\b(?:tubes?|flasks?|dish(?:es)?|plates?|vials?|bottles?|beakers?|cryovials?|bags?|wells?|"
                               r"reservoirs?|syringes?|pipettes?|conical|centrifuge|falcon|eppendorf)\b", re.I)
-_LIQUIDISH = re.compile(r"^(?:\d+(?:\.\d+)?%|[A-Z][\w/.-]*|medium|media|buffer|saline|serum|trypsin|water|ethanol|fresh|complete|culture|pbs|"
+_LIQUIDISH = re.compile(r"^(?:\d+(?:\.\d+)?%|[A-Z][\w/.-]*|medium|media|buffer|saline|serum|trypsin|tryp|water|ethanol|fresh|complete|culture|pbs|"
                         r"the|ice-cold|cold|warm|pre-?warmed)$")
 
 

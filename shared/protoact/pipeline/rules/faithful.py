@@ -1554,6 +1554,8 @@ def is_heading_line(line: str, first_line: bool = False) -> bool:
     title case, or a noun of an activity to open it ("Counting", "Fixation of ..."), so that a bench
     instruction whose verb the lexicon lacks ("Flash freeze in liquid nitrogen") is not taken for one."""
     stripped = line.strip()
+    if re.match(r"[-*•–]\s", stripped):
+        return False  # a bullet is an entry of a list of steps or materials, never its title
     t = _SECTION_LABEL.sub("", stripped, count=1)
     words = re.findall(r"[A-Za-z][\w'-]*", t)
     if not words or len(t.split()) > 8 or re.search(r"[.;:!?]\s*$|[;]", t) or find_quantities(t):

@@ -33,7 +33,7 @@ DEVICE_HEADS = ("shaking water bath", "water bath", "shaker", "orbital shaker", 
 REFERS_BACK = re.compile(r"\b(?:again|repeat\w*|(?:the\s+)?same\s+(?:volume|amount|settings?|conditions?|speed|time)|"
                          r"as (?:before|above|previously|described|in step)|once more)\b", re.I)
 FILTER_HEADS = ("strainer", "screen", "mesh", "filter", "sieve", "gauze")
-LIQUID_WORDS = ("medium", "media", "solution", "buffer", "pbs", "saline", "serum", "fbs", "trypsin", "edta",
+LIQUID_WORDS = ("medium", "media", "solution", "buffer", "pbs", "saline", "serum", "fbs", "trypsin", "tryp", "edta",
                 "collagenase", "dispase", "hyaluronidase", "dnase", "enzyme", "reagent", "water", "ethanol",
                 "dmso", "hbss", "gbss", "d-hanks", "hanks", "dmem", "rpmi", "f12", "mem", "bsa", "cck-8", "cck8",
                 "mtt", "liquid", "supernatant", "suspension", "filtrate", "mixture", "stain", "dye", "blue",

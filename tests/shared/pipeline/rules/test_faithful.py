@@ -851,6 +851,23 @@ def test_taking_liquid_out_of_the_wells_is_a_removal_never_an_addition(step):
     assert [s["status"] for s in rec["sentences"]] == ["mapped", "mapped"]
 
 
+def test_bench_shorthand_aspirate_resuspend_trypsin_and_a_bare_hold_are_read():
+    text = ("- asp media\n- 2ml tryp, 37C 3-5 min\n- +8ml DMEM, pipette up/down x5\n- spin 300g 5'\n"
+            "- asp sup, resus 10ml fresh media\n")
+    rec = record(text)
+    bodies = _bodies(rec)
+    assert [a for a in _actions(rec) if a != "resource_ready"][0] == "discard_medium"  # "asp media"
+    assert {"action": "aspirate", "object": "tryp", "amount": "2mL"} in bodies
+    assert {"type": "wait_time", "time": "3-5min", "device": faithful.UNNAMED_DEVICE} in bodies  # "37C 3-5 min"
+    assert {"action": "set_device", "device": faithful.UNNAMED_DEVICE, "temp": "37℃"} in bodies
+    assert _actions(rec).count("resuspension") == 2  # "pipette up/down", "resus 10ml"
+    assert all(s["status"] == "mapped" and not s.get("unread") for s in rec["sentences"])
+    # the settings listed after a run are that run's, not a hold of their own
+    rec = record("1. Spin on the rotor at 13,800g, 17°C, 20 minutes.\n")
+    assert not [b for b in _bodies(rec) if b.get("device") == faithful.UNNAMED_DEVICE]
+    assert {"action": "set_centrifuge", "force": "13800g", "temp": "17℃", "time": "20min"} in _bodies(rec)
+
+
 def test_placing_a_sample_on_ice_or_at_a_temperature_for_a_time_is_a_hold():
     text = "1. Add 100 µL of buffer to the tube.\n2. Place the sample tube on ice for 25 minutes.\n3. Place it at 42°C for 50 minutes.\n"
     rec = record(text)
