@@ -20,7 +20,11 @@ _STEP_MARK = re.compile(
     r"(\d{1,2}(?:\.\d{1,2}){1,3})\.?(?=\s+(?!(?:mL|ml|µl|μl|ul|uL|L|l|g|mg|µg|μg|ng|kg|h|hr|hrs|min|mins|sec|secs|s|x|M|mM|"
     r"µM|μM|nM|U|units?|volumes?|vol|%|°C|ºC|℃|cm|mm|nm|µm|μm|OD|x\s*g)\b)[A-Za-z(]))\s*", re.I)
 _INITIAL = re.compile(r"^\s*(?:initial (?:state|condition)s?|starting (?:material|state)|materials?|prerequisites?)\s*[:：]\s*", re.I)
-_SENTENCE_END = re.compile(r"(?<=[.;!?])\s+(?=[A-Z(]|\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL)\s+(?:of\b|[a-z]))")
+# (no sentence ends after a title or a short form that a name or a number follows: "Mr. Frosty", "Dr. Smith",
+# "Fig. 2", "No. 5", "approx. 5 mL", "cat. no.", "vs.")
+_SENTENCE_END = re.compile(r"(?<=[.;!?])(?<!\bMr\.)(?<!\bMrs\.)(?<!\bMs\.)(?<!\bDr\.)(?<!\bSt\.)(?<!\bNo\.)(?<!\bno\.)"
+                           r"(?<!\bFig\.)(?<!\bfig\.)(?<!\bFigs\.)(?<!\bRef\.)(?<!\bvs\.)(?<!\bapprox\.)(?<!\bcat\.)(?<!\bCat\.)"
+                           r"\s+(?=[A-Z(]|\d+(?:\.\d+)?\s*(?:mL|ml|μL|µL)\s+(?:of\b|[a-z]))")
 # Clause boundaries inside a sentence: ", and", ", then", "and then", "; ", ", followed by".
 _CLAUSE_SPLIT = re.compile(
     r",?\s+and then\s+|,\s*then\s+|;\s+|,\s*followed by\s+|\s+then\s+|,\s+and\s+(?=[a-z]+\b)|,\s+(?=(?:add|centrifuge|discard|remove|"

@@ -1654,6 +1654,11 @@ _SEQUENCE_LEAD = re.compile(r"^(?:(?:then|next|now|finally|afterwards|subsequent
 _NO_PRIMITIVE = re.compile(r"(?:prepar|label|record|imag|weigh|stain|fix)\w*$", re.I)
 
 
+# "DMSO is toxic to cells", "The pellet has a loose consistency": a statement about a thing, no instruction
+_COPULAS = frozenset({"is", "are", "has", "have", "will", "can", "may", "might", "does", "do", "becomes", "become", "remains",
+                      "contains", "gives", "yields"})
+
+
 def _unmapped(unit: Span, body: str) -> SentenceRecord:
     """A sentence no operation was read from: a known operation word means it was not understood;
     an instruction-shaped sentence with another verb is an operation no primitive covers (named);
@@ -1675,6 +1680,7 @@ def _unmapped(unit: Span, body: str) -> SentenceRecord:
         return SentenceRecord(unit, SentenceStatus.NOT_UNDERSTOOD,
                               reason=f"the operation {known.group(0).lower()!r} was not read into a primitive (unclear object or form)")
     if len(words) >= 3 and capitalised and words[0].isalpha() and words[0].lower() not in _STOP \
+            and words[1].lower() not in _COPULAS \
             and not find_quantities(words[0]) and (t.endswith((".", "!", ";")) or len(words) >= 6):
         return SentenceRecord(unit, SentenceStatus.UNSUPPORTED,
                               reason=f"no action primitive covers this operation ({words[0].lower()!r})")
@@ -1687,8 +1693,8 @@ def _unmapped(unit: Span, body: str) -> SentenceRecord:
     return SentenceRecord(unit, SentenceStatus.NOT_PROCEDURAL, reason="no instruction (title, heading, list entry or description)")
 
 
-# "<subject> was / were [adverb] <participle>": the past tense of a report tells what was done
-_DONE_PASSIVE = re.compile(r"^(?:[^\s,;]*[^\s,;:]\s+){1,12}?(?:was|were)\s+(?:then\s+|\w+ly\s+)?(?P<part>[a-z]+(?:ed|en)|made|done|"
+# "<subject> was / were / is / are [adverb] <participle>": a report or a methods text tells what is done
+_DONE_PASSIVE = re.compile(r"^(?:[^\s,;]*[^\s,;:]\s+){1,12}?(?:was|were|is|are)\s+(?:then\s+|\w+ly\s+)?(?P<part>[a-z]+(?:ed|en)|made|done|"
                            r"kept|set|put|cut|spun|left|run|held|split|brought|grown|frozen|thrown|read|spread|shaken|"
                            r"taken|drawn|withdrawn)\b(?!\s+(?:from|by)\s+[A-Z])", re.I)
 # participles that describe where things came from or how they are, not what is done here

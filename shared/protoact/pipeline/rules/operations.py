@@ -705,15 +705,18 @@ def op_after_time(c: Clause) -> list[Op] | None:
 
 # rule containers_to_storage: "move the vials into the LN2 dewar" moves the containers
 # (not their contents) into a cold-storage place
-_TO_STORAGE = re.compile(r"^(?:(after\s+[^,]+?),\s*)?(?:then\s+)?(?:transfer|move|place|put)\s+(?:them|it)\s+(?:to|into|in)\s+(?:an?\s+|the\s+)?"
-                         r"((?:[\w°℃-]+\s+){0,3}?(?:storage\s+tank|tank|dewar))\b", re.I)
+_TO_STORAGE = re.compile(r"^(?:((?:after|the\s+next\s+day|next\s+day|on\s+the\s+next\s+day)\b[^,]*?),\s*)?(?:then\s+)?(?:transfer|move|place|put)\s+"
+                         r"(?:them|it|(?P<what>(?:the\s+|all\s+(?:the\s+)?|these\s+)?(?:[\w-]+\s+){0,2}?(?:vials|cryovials|tubes|cryotubes|boxes|racks|"
+                         r"samples|aliquots|straws)))\s+(?:to|into|in)\s+(?:an?\s+|the\s+)?"
+                         r"((?:[\w°℃-]+\s+){0,3}?(?:storage\s+tank|tank|dewar)|liquid\s+nitrogen|LN2|LN₂)\b", re.I)
 
 
 def op_to_storage(c: Clause) -> list[Op] | None:
     m = _TO_STORAGE.match(c.text.strip())
     if not m or _has(c, r"suspension|supernatant|liquid(?![- ]nitrogen)|medium|solution"):
         return None
-    ops = [ToStorage(c, target=lx.clean_name(m.group(2)))]
+    what = lx.clean_name(m.group("what")) if m.group("what") else None
+    ops = [ToStorage(c, target=lx.clean_name(m.group(3)), vessel=what)]
     if m.group(1) and (t := q.find_duration(m.group(1))):  # "After 6 h of freezing, move them to ..."
         ops.insert(0, Incubated(c, time=t, bare=True))
     return ops

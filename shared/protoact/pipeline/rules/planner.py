@@ -460,7 +460,7 @@ class Planner:
 
     def to_storage(self, op: ToStorage) -> None:
         place = op.target
-        vessel = self.world.vessel
+        vessel = op.vessel or self.world.vessel  # ("move the vials into liquid nitrogen": the vials named)
         last = self.block.subtasks[-1] if self.block.subtasks else ""
         m = re.match(r"^Remove (?:the )?(.+?) from (?:the )?(.+?) and place it in the workspace\.$", last)
         if m:

@@ -868,6 +868,30 @@ def test_bench_shorthand_aspirate_resuspend_trypsin_and_a_bare_hold_are_read():
     assert {"action": "set_centrifuge", "force": "13800g", "temp": "17℃", "time": "20min"} in _bodies(rec)
 
 
+def test_a_short_form_before_a_name_ends_no_sentence():
+    rec = record("1. Dispense 1 mL aliquots into cryovials.\n2. Place the vials in a Mr. Frosty container and transfer "
+                 "to a -80 °C freezer overnight.\n")
+    assert len(rec["sentences"]) == 2  # "Mr." ends no sentence
+    assert {"action": "set_device", "device": "freezer", "temp": "-80℃", "time": "overnight"} in _bodies(rec)
+
+
+@pytest.mark.parametrize("line, status", [
+    ("DMSO is toxic to cells at room temperature.", "not_procedural"),  # a statement about a thing
+    ("Colonies will appear in 3-10 days.", "not_procedural"),
+    ("The grid is then blotted with filter paper.", "unsupported"),  # an operation told in the present passive
+    ("The lysate is heated to 65 °C for 10 min.", "mapped"),  # (one the passive rewrite reads)
+])
+def test_a_statement_is_no_instruction_but_a_passive_operation_is_one(line, status):
+    rec = record(f"1. Add 100 µL of buffer to the tube.\n2. {line}\n")
+    assert rec["sentences"][1]["status"] == status
+
+
+def test_moving_named_vials_into_liquid_nitrogen_moves_them_to_storage():
+    rec = record("1. Dispense 1 mL aliquots into cryovials.\n2. The next day, move the vials into liquid nitrogen.\n")
+    assert {"action": "transfer", "object": "vials", "source": "workspace", "target": "liquid nitrogen"} in _bodies(rec)
+    assert rec["sentences"][1]["status"] == "mapped"
+
+
 def test_placing_a_sample_on_ice_or_at_a_temperature_for_a_time_is_a_hold():
     text = "1. Add 100 µL of buffer to the tube.\n2. Place the sample tube on ice for 25 minutes.\n3. Place it at 42°C for 50 minutes.\n"
     rec = record(text)
