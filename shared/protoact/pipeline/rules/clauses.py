@@ -147,8 +147,23 @@ def _verb_spelling(m: re.Match[str]) -> str:
     return ("R" if m.group(3) == "S" else "r") + "esuspend" + (m.group(4) or "")
 
 
+def _tab_table_as_pipes(text: str) -> str:
+    """A table pasted from a sheet (two or more consecutive lines whose cells are separated by tabs) written
+    with pipes, as the table reader reads it; a lone tab elsewhere is a space."""
+    if "\t" not in text:
+        return text
+    lines = text.split("\n")
+    tabbed = [("\t" in ln.strip() and "|" not in ln) for ln in lines]
+    out = []
+    for k, ln in enumerate(lines):
+        in_table = tabbed[k] and ((k > 0 and tabbed[k - 1]) or (k + 1 < len(lines) and tabbed[k + 1]))
+        out.append(" | ".join(c.strip() for c in ln.strip().split("\t")) if in_table else ln)
+    return "\n".join(out)
+
+
 def normalise(text: str) -> str:
     text = unicodedata.normalize("NFC", text).replace("\r\n", "\n").replace("\r", "\n")
+    text = _tab_table_as_pipes(text)
     text = text.replace("\u00a0", " ").replace("\t", " ").replace("\u00b5", "\u03bc")  # micro sign -> Greek mu
     text = text.replace("\\times", "×").replace("\\", "")
     text = re.sub(r"\((\d[\d.\s]*[×x*]\s*10\^?\d+)\)", r"\1", text)  # "(5 × 10^5) cells/mL"
@@ -393,9 +408,18 @@ _STEP_HEADER = re.compile(r"^(?:step|no\.?|#|nr\.?)$", re.I)
 
 
 def _cells(line: str) -> list[str]:
+    """The cells of a table row: between pipes (markdown), or between tabs (a table pasted from a sheet)."""
+    if "|" not in line and "\t" in line:
+        return [c.strip() for c in line.strip().split("\t")]
     return [c.strip() for c in line.strip().strip("|").split("|")]
 
 
+def _cell_breaks(line: str) -> int:
+    return line.count("|") if "|" in line else line.count("\t")
+
+
+# a cell that opens with a verb the splitter knows ("Wash with PBS", "Remove medium")
+_KNOWN_VERB_START = re.compile(r"^\s*(?:\w+ly\s+)?([A-Za-z]+)\b")
 _VOLUME_HEADER = re.compile(r"^(?:volume|vol\.?|amount|quantity)(?:\s*\(.*\))?$", re.I)
 # the verb (with its preposition) that a liquid's amount follows: "Rinse with" + "3 mL of DPBS"
 _LIQUID_VERB_HEAD = re.compile(r"^\s*((?:add|aspirate|remove|dispense|transfer|pipette|pipet|seed|plate|pour|load|layer|"
@@ -403,7 +427,24 @@ _LIQUID_VERB_HEAD = re.compile(r"^\s*((?:add|aspirate|remove|dispense|transfer|p
                                r"(?!\d)", re.I)
 
 
-def _volume_into_action(cells: list[str], volume_col: int | None, step_col: int | None) -> list[str]:
+def _hold_cell(cells: list[str], hold_col: int | None) -> list[str]:
+    """A column headed "Incubation" holds the row's incubation ("5 min, 37 °C" -> "incubate for 5 min at 37 °C"),
+    unless the row's other cells name a run whose settings these are ("Centrifuge | 5 min, 300 x g"). (A column
+    headed "Time" is not read so: a cycling programme lists times that no bench step holds.)"""
+    if hold_col is None or hold_col >= len(cells) or not q.find_duration(cells[hold_col]):
+        return cells
+    if _RUN_BEFORE.search(" ".join(c for n, c in enumerate(cells) if n != hold_col)):
+        return cells
+    parts = [c.strip() for c in cells[hold_col].split(",")]
+    times = [c for c in parts if q.find_duration(c)]
+    temps = [c for c in parts if c not in times]
+    out = list(cells)
+    out[hold_col] = f"incubate for {' '.join(times)}" + (f" at {' '.join(temps)}" if temps else "")
+    return out
+
+
+def _volume_into_action(cells: list[str], volume_col: int | None, step_col: int | None,
+                        reagent_col: int | None = None) -> list[str]:
     """A "Volume" column's amount belongs to the row's liquid, not to the last clause of the action
     cell: "Add TrypLE and incubate at 37 °C" | "1 mL" reads "Add 1 mL of TrypLE and incubate at 37 °C".
     Only when the action cell states no volume itself and opens with a verb that takes a liquid."""
@@ -413,9 +454,15 @@ def _volume_into_action(cells: list[str], volume_col: int | None, step_col: int 
     if action_col is None or q.find_volume(cells[action_col]):
         return cells
     m = _LIQUID_VERB_HEAD.match(cells[action_col])
-    if not m:
-        return cells
     out = list(cells)
+    if not m:
+        # a column of reagents, no verb ("Trypsin-EDTA 0.25%" | "1 mL"): the row adds that amount of it
+        first = _KNOWN_VERB_START.match(cells[action_col])
+        if reagent_col != action_col or (first and is_known_verb(first.group(1).lower())):
+            return cells
+        out[action_col] = f"Add {cells[volume_col].strip()} of {cells[action_col].strip()}"
+        out[volume_col] = ""
+        return out
     out[action_col] = f"{m.group(1)}{cells[volume_col].strip()} of {cells[action_col][m.end():]}"
     out[volume_col] = ""
     return out
@@ -427,7 +474,7 @@ _HEADER_CELL = re.compile(r"^[A-Za-z][A-Za-z /().#-]{0,30}$")
 
 def _is_header_row(line: str) -> bool:
     cells = _cells(line)
-    return line.count("|") >= 2 and len(cells) >= 3 and all(_HEADER_CELL.match(c) for c in cells) and \
+    return _cell_breaks(line) >= 2 and len(cells) >= 3 and all(_HEADER_CELL.match(c) for c in cells) and \
         any(_STEP_HEADER.match(c) or _VOLUME_HEADER.match(c) or re.match(r"^(?:action|operation|instruction|procedure|"
                                                                             r"description|reagent|time|temperature)s?$", c, re.I)
             for c in cells)
@@ -453,17 +500,20 @@ def _table_rows(lines: list[str]) -> dict[int, tuple[str | None, str]]:
             header, first = _cells(line), k + 1
 
             def is_row(row: str, width: int = len(_cells(line))) -> bool:
-                return "|" in row and 2 <= len(_cells(row)) <= width
+                return _cell_breaks(row) >= 1 and 2 <= len(_cells(row)) <= width
         else:
             continue
         rows[k] = (None, "")
         step_col = next((j for j, h in enumerate(header) if _STEP_HEADER.match(h)), None)
         volume_col = next((j for j, h in enumerate(header) if _VOLUME_HEADER.match(h)), None)
+        reagent_col = next((j for j, h in enumerate(header) if re.match(r"^(?:reagents?|solutions?|liquids?|media|medium|buffers?)$", h, re.I)), None)
+        hold_col = next((j for j, h in enumerate(header) if re.match(r"^(?:incubation|incubation time|hold|holding time)(?:\s*\(.*\))?$", h, re.I)), None)
         j = first
         while j < len(lines) and is_row(lines[j]):
             cells = _cells(lines[j])
             label = cells[step_col] if step_col is not None and step_col < len(cells) else None
-            cells = _volume_into_action(cells, volume_col, step_col)
+            cells = _volume_into_action(cells, volume_col, step_col, reagent_col)
+            cells = _hold_cell(cells, hold_col)
             body = ", ".join(c for n, c in enumerate(cells) if n != step_col and not _EMPTY_CELL.match(c))
             rows[j] = (label if label and re.fullmatch(r"\w{1,4}", label) else None, body)
             j += 1

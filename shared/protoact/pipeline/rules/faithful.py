@@ -643,6 +643,9 @@ def faithful_item(body: dict[str, Any], source: tuple[Span, ...], text: str, con
 # for adding it (the clause reader's bare_volume rule reads it so)
 _MEASURED_LINE = (r"(?:^|[\n;:]\s*)(?:[-*•–+]\s*|\d{1,2}[.)]\s*)?(?:then\s+|and\s+|another\s+)?~?\d+(?:[.,]\d+)?\s*"
                   r"(?:ml|μl|µl|ul|l)\s+(?:of\s+)?[a-z]")
+# a table row with a cell that is only an amount ("Trypsin-EDTA | 1 mL | 5 min"): that amount of the row's
+# reagent is measured in
+_MEASURED_CELL = r"(?:^|[|\t])\s*~?\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul)\s*(?=[|\t]|$)"
 # a vessel that holds a stated amount of a liquid ("into a dish containing 8 ml of medium") has it measured in first
 _FILLED_VESSEL = r"(?:contain|hold|has\b|filled\s+with)\w*\s+~?\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul)\s"
 _STATES = {
@@ -651,10 +654,10 @@ _STATES = {
     "repeat": r"repeat|again|times|twice|thrice|washes|rinses|each|\d\s?[x×](?![\w])|(?<![\w])[x×]\s?\d",
     # (an "inverted microscope" is the kind of microscope, no inverting of the vessel)
     "shake": r"shak|swirl|rock|tilt|agitat|mix|invert(?!ed\s+(?:[\w-]+\s+)?microscop)|tap|vortex|flick|rotat",
-    "aspirate": _MEASURED_LINE + "|" + _FILLED_VESSEL + r"|aspirat|pipet|add|transfer|remov|wash|rins|resuspend|dissolv|collect|withdraw|draw|take up|tak(?:e|ing)\s+\d|dilut|replac|chang|"
+    "aspirate": _MEASURED_LINE + "|" + _FILLED_VESSEL + "|" + _MEASURED_CELL + r"|aspirat|pipet|add|transfer|remov|wash|rins|resuspend|dissolv|collect|withdraw|draw|take up|tak(?:e|ing)\s+\d|dilut|replac|chang|"
                 r"combin|pool|mix\w*:?\s+\d|mix\w*\s+(?:together\s+)?the\s+following|assembl|set\s+up\b|(?:with|using)\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul|vol)|(?:put|plac|load)\w*\s+~?\d|"
                 r"supplement|fill|dispens|load|seed|plate|neutrali|stop|cover|layer|apply|pour|elut|\bin\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul)\s+(?:of\s+)?(?!(?:[\w-]+\s+)?(?:tubes?|flasks?|plates?|dish|vials?|bottles?|columns?)\b)[a-z]",
-    "dispense": _MEASURED_LINE + "|" + _FILLED_VESSEL + r"|dispens|pipet|add|transfer|wash|rins|resuspend|dissolv|collect|discard|dilut|replac|chang|supplement|fill|combin|pool|mix\w*:?\s+\d|mix\w*\s+(?:together\s+)?the\s+following|assembl|set\s+up\b|"
+    "dispense": _MEASURED_LINE + "|" + _FILLED_VESSEL + "|" + _MEASURED_CELL + r"|dispens|pipet|add|transfer|wash|rins|resuspend|dissolv|collect|discard|dilut|replac|chang|supplement|fill|combin|pool|mix\w*:?\s+\d|mix\w*\s+(?:together\s+)?the\s+following|assembl|set\s+up\b|"
                 r"(?:with|using)\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul|vol)|(?:put|plac)\w*\s+~?\d|"
                 r"load|seed|plate|neutrali|stop|cover|layer|apply|pour|elut|remov|aspirat|into|onto|\bin\s+~?\s*\d+(?:[.,]\d+)?\s*(?:ml|μl|µl|ul)\s+(?:of\s+)?(?!(?:[\w-]+\s+)?(?:tubes?|flasks?|plates?|dish|vials?|bottles?|columns?)\b)[a-z]",
     "transfer_liquid": r"transfer|pipet|mov|pour|collect|decant|\bappl(?:y|ied)\b|\bload",
@@ -703,10 +706,15 @@ def stated_by(body: Mapping[str, Any], sentence: str) -> bool:
 # sentence says, not additions (a program that loads a centrifuge and never starts it, or discards
 # medium from a dish still in the incubator, is not what the text asks for). Steps with a meaning of
 # their own (discarding the supernatant, moving to a new tube, counting) are not entailed.
+_CELL_TIME = r"\d+(?:\.\d+)?(?:\s*[-–]\s*\d+(?:\.\d+)?)?\s*(?:min|mins|minutes|h|hr|hrs|hours|s|sec|secs|seconds)"
+_CELL_TEMP = r"-?\d+(?:\.\d+)?\s?(?:°\s?C|℃|C\b)"
 _OPERATES = {
     "centrifuge": _STATES_RE["set_centrifuge"],
     # an incubation, or a hold at a stated temperature ("heat ... at 95 °C"), runs the device it is planned on
-    "incubator": re.compile(r"incubat|" + _CULTURE_VERB + r"|\bheat|\bwarm|\bbak(?:e|ed|ing)\b|denatur|\bat\s+\d+(?:\.\d+)?\s?(?:°\s?C|℃|C\b)", re.I),
+    "incubator": re.compile(r"incubat|" + _CULTURE_VERB + r"|\bheat|\bwarm|\bbak(?:e|ed|ing)\b|denatur|\bat\s+\d+(?:\.\d+)?\s?(?:°\s?C|℃|C\b)"
+                            # a table cell of a time and a temperature ("| 5 min, 37 °C |"): a hold at that temperature
+                            r"|(?:^|[|\t])\s*(?:" + _CELL_TIME + r"\s*,?\s*" + _CELL_TEMP + "|" + _CELL_TEMP + r"\s*,?\s*" + _CELL_TIME
+                            + r")\s*(?=[|\t]|$)", re.I),
     # "store the DNA at -20 °C" puts it into the cold store the planner calls a freezer or refrigerator
     "freezer": re.compile(r"\bstor(?:e|ed|ing)\b|\bfreez|\bfroze", re.I),
     "refrigerator": re.compile(r"\bstor(?:e|ed|ing)\b|\brefrigerat|\bfridge", re.I),
@@ -1666,6 +1674,9 @@ def _unmapped(unit: Span, body: str) -> SentenceRecord:
     t = _MARK.sub("", body).strip()
     if "|" in t or "\t" in t:
         known = _VERBISH.search(t)
+        if not known and find_quantities(t):  # a row of amounts or settings is a step, even if none was read
+            return SentenceRecord(unit, SentenceStatus.NOT_UNDERSTOOD, reason="table row stating quantities, but no "
+                                  "operation was read from it")
         return SentenceRecord(unit, SentenceStatus.NOT_PROCEDURAL if not known else SentenceStatus.NOT_UNDERSTOOD,
                               reason="table row with no laboratory operation" if not known
                               else f"table row naming {known.group(0).lower()!r}, not read into a primitive")

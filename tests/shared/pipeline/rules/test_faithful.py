@@ -892,6 +892,21 @@ def test_moving_named_vials_into_liquid_nitrogen_moves_them_to_storage():
     assert rec["sentences"][1]["status"] == "mapped"
 
 
+def test_a_table_pasted_with_tabs_is_read_row_by_row_with_its_reagent_and_incubation_columns():
+    text = ("Step\tReagent\tVolume\tIncubation\n1\tRemove medium\t\t\n2\tTrypsin-EDTA 0.25%\t1 mL\t5 min, 37 °C\n"
+            "3\tCentrifuge\t\t5 min, 300 x g\n4\tResuspend in medium\t10 mL\t\n")
+    rec = record(text)
+    bodies = _bodies(rec)
+    assert [s["status"] for s in rec["sentences"]] == ["not_procedural", "mapped", "mapped", "mapped", "mapped"]
+    # a reagent with its amount is added; the incubation column holds it at 37 °C for 5 min
+    assert {"action": "aspirate", "object": "Trypsin-EDTA 0.25%", "amount": "1mL"} in bodies
+    assert {"type": "wait_time", "time": "5min", "device": faithful.UNNAMED_DEVICE} in bodies
+    assert {"action": "set_device", "device": faithful.UNNAMED_DEVICE, "temp": "37℃"} in bodies
+    # the spin's settings stay the spin's
+    assert {"action": "set_centrifuge", "force": "300g", "time": "5min"} in bodies
+    assert _actions(rec).count("put_into_device") == _actions(rec).count("take_out_device") == 1
+
+
 def test_placing_a_sample_on_ice_or_at_a_temperature_for_a_time_is_a_hold():
     text = "1. Add 100 µL of buffer to the tube.\n2. Place the sample tube on ice for 25 minutes.\n3. Place it at 42°C for 50 minutes.\n"
     rec = record(text)
