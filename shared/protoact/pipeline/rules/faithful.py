@@ -1713,7 +1713,9 @@ _NOT_DONE_HERE = frozenset({"purchased", "obtained", "supplied", "provided", "bo
                             "based", "designed", "used", "required", "needed", "observed", "seen", "found", "shown",
                             "noted", "detected", "given", "chosen", "selected", "expected", "known", "published",
                             "developed", "adapted", "modified", "approved", "isolated", "generated", "established",
-                            "tested", "validated", "determined", "calculated", "estimated", "measured", "recorded"})
+                            "tested", "validated", "determined", "calculated", "estimated", "measured", "recorded",
+                            "recommended", "suggested", "advised", "preferred", "intended", "included", "composed",
+                            "located", "named", "called", "defined"})
 
 
 def _overlap(unit: Span, spans: list[Span] | list[tuple[int, int]]) -> bool:

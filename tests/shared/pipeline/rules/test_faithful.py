@@ -878,6 +878,7 @@ def test_a_short_form_before_a_name_ends_no_sentence():
 @pytest.mark.parametrize("line, status", [
     ("DMSO is toxic to cells at room temperature.", "not_procedural"),  # a statement about a thing
     ("Colonies will appear in 3-10 days.", "not_procedural"),
+    ("A split ratio of 1:4 is recommended.", "not_procedural"),  # advice, no operation done
     ("The grid is then blotted with filter paper.", "unsupported"),  # an operation told in the present passive
     ("The lysate is heated to 65 °C for 10 min.", "mapped"),  # (one the passive rewrite reads)
 ])
