@@ -422,3 +422,16 @@ def test_a_container_read_as_the_liquid_to_draw_up_is_refused():
     assert reason is not None and "container" in reason
     assert review({"action": "aspirate", "object": "elution buffer", "amount": "50μL"},
                   "Set the spin column into a clean 1.5 mL tube, then add 50 µL of elution buffer.") is None
+
+
+# --- a liquid's name that holds an amount ----------------------------------------------------------
+
+@pytest.mark.parametrize("name, refused", [
+    ("either 2 or 0.5 mL of lysate", True),  # alternatives: which amount is not read
+    ("250 or 400 µL of buffer", True),
+    ("DAB chromogen + 1 mL substrate buffer", True),  # two liquids in one name
+    ("medium containing 100 mL/L serum", False),  # a concentration
+    ("PBS", False),
+])
+def test_drawing_up_a_liquid_whose_name_holds_an_amount_is_flagged(name, refused):
+    assert flagged({"action": "aspirate", "object": name, "amount": "1mL"}, "Add 1 mL of it to the tube.") is refused

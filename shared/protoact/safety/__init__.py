@@ -20,7 +20,8 @@ sample because the sentence says otherwise or leaves it open:
   sentence names as the source;
 - any item whose verb the sentence negates ("do not", "without", "avoid"), and any item of an
   optional or alternative sentence ("optionally", "alternatively", "if desired");
-- drawing up a "liquid" whose name is a vessel or a solid ("clean 1.5 mL tube", "the lid") or is weighed out ("7.5 g of agar").
+- drawing up a "liquid" whose name is a vessel or a solid ("clean 1.5 mL tube", "the lid"), is weighed out
+  ("7.5 g of agar"), or holds an amount of its own ("either 2 or 0.5 mL of lysate").
 
 The checker reads the sentence shallowly (`protoact.safety.reading`) with the cue tables of
 `protoact.safety.lexicon`: general cues per role, not patterns of particular sentences. It does not
@@ -81,7 +82,16 @@ def _container_as_liquid(action: str, body: Mapping[str, Any]) -> str | None:
         return f"the liquid {_name(action)} would draw is a container or a solid ({body.get(role)!r}); not a liquid to pipette"
     if words and _weighed(str(body.get(role))):
         return f"the liquid {_name(action)} would draw is weighed out ({body.get(role)!r}); a solid, not a liquid to pipette"
+    if words and _holds_an_amount(str(body.get(role))):
+        return (f"the name of the liquid {_name(action)} would draw holds an amount ({body.get(role)!r}): which liquid, and "
+                "how much of it, was not read apart")
     return None
+
+
+def _holds_an_amount(name: str) -> bool:
+    """The name states a volume of its own ("either 2 or 0.5 mL of lysate", "PBS 5 mL Trypsin 1 mL"),
+    not a concentration ("100 mL/L serum") or a vessel's size ("1.5 mL tube")."""
+    return any(q.kind is Kind.VOLUME and q.per is None and not q.attributive for q in find_quantities(name))
 
 
 def _weighed(name: str) -> bool:

@@ -1052,6 +1052,10 @@ def op_add(c: Clause) -> list[Op] | None:
     if liquid is None:
         return None
     liquid = re.sub(r"^(?:another|additional|more)\s+", "", liquid)
+    volume = c.volume
+    # bench notes name the liquid, then its amount: "add RNase inhibitor 1 µL", "add trypsin 2ml"
+    if (after := _AMOUNT_AFTER_NAME.match(liquid)) and not q.find_volume(after.group(1)):
+        liquid, volume = after.group(1), volume or q.find_volume(after.group(2))
     target = _target(c)
     listed = _listed_amounts(c.text)
     if listed:  # "add 10 mL of buffer A and 3 mL of buffer B to the tube": one addition each
@@ -1059,9 +1063,11 @@ def op_add(c: Clause) -> list[Op] | None:
     contents = _measured_contents(c, liquid)
     if not contents and (_volume_of_another(c.text, liquid) or _several_measured_liquids(c.text)):
         return None
-    return [*contents, Add(c, liquid=liquid, volume=c.volume, target=target)]
+    return [*contents, Add(c, liquid=liquid, volume=volume, target=target)]
 
 
+_AMOUNT_AFTER_NAME = re.compile(r"^(?!(?:to|into|in|of|with|per|each|for|from|at|on|up)\b)([A-Za-z][^,;]*?\S)\s+"
+                                r"(~?\d+(?:[.,]\d+)?\s*(?:mL|ml|μL|µL|uL|ul|µl|μl))$", re.I)
 _ADDING_VERB = re.compile(r"^(?:\w+ly\s+)?(?:add|combine|mix|pool|pipette|dispense|pour|load|put|place|transfer|treat)\b", re.I)
 
 

@@ -908,6 +908,14 @@ def test_a_table_pasted_with_tabs_is_read_row_by_row_with_its_reagent_and_incuba
     assert _actions(rec).count("put_into_device") == _actions(rec).count("take_out_device") == 1
 
 
+def test_a_liquid_named_before_its_amount_is_added_and_alternative_amounts_are_not_chosen():
+    rec = record("1. Add RNase inhibitor 1 µL.\n")  # bench notes: the name, then its amount
+    assert {"action": "aspirate", "object": "RNase inhibitor", "amount": "1μL"} in _bodies(rec)
+    rec = record("1. Add 20 or 40 µL lysate to the 2 mL tube.\n")  # which of the two is not read
+    assert not [b for b in _bodies(rec) if b.get("action") == "aspirate"]
+    assert rec["sentences"][0]["status"] == "not_understood" and "holds an amount" in rec["sentences"][0]["reason"]
+
+
 def test_placing_a_sample_on_ice_or_at_a_temperature_for_a_time_is_a_hold():
     text = "1. Add 100 µL of buffer to the tube.\n2. Place the sample tube on ice for 25 minutes.\n3. Place it at 42°C for 50 minutes.\n"
     rec = record(text)
