@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 from protoact.quantities.lexicon import (
@@ -47,6 +47,8 @@ class Quantity:
     attributive: bool = False  # the size of a container ("a 15 mL tube"), not an amount
     ambiguous: str | None = None  # why this reading may be wrong ("1.500 rpm": decimal or thousands?)
     additional: bool = False  # a count of repetitions after the first ("2 more times", "once more")
+    # one of two amounts offered as alternatives ("20 or 40 µL", "5 min or 10 min"): the text settles neither
+    alternative: bool = False
 
     @property
     def is_range(self) -> bool:
@@ -197,7 +199,14 @@ def _read_quantities(text: str) -> list[Quantity]:
         if kept and q.span[0] < kept[-1].span[1]:
             continue
         kept.append(q)
+    for k in range(len(kept) - 1):
+        a, b = kept[k], kept[k + 1]
+        if a.kind is b.kind and a.symbolic is None and b.symbolic is None and _OR_BETWEEN.fullmatch(text, a.span[1], b.span[0]):
+            kept[k], kept[k + 1] = replace(a, alternative=True), replace(b, alternative=True)
     return kept
+
+
+_OR_BETWEEN = re.compile(r"\s*,?\s*or\s+", re.I)
 
 
 def find(text: str, kinds: Iterable[Kind]) -> list[Quantity]:

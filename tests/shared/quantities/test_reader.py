@@ -236,3 +236,14 @@ def test_a_size_before_a_containers_own_name_is_attributive_but_an_amount_before
     assert [q.attributive for q in find_quantities("into a 100-250 ml autoclaved flask")] == [True]
     assert [q.attributive for q in find_quantities("pour the 0.5 ml from each tube")] == [False]
     assert [q.attributive for q in find_quantities("add 2 ml culture medium to the tube")] == [False]
+
+
+@pytest.mark.parametrize("text, alternatives", [
+    ("add 20 or 40 µL of lysate", [True, True]),
+    ("add 20 µL or 40 µL of lysate", [True, True]),
+    ("hold at 30 °C or 32 °C", [True, True]),
+    ("add 20 µL and 40 µL", [False, False]),
+    ("spin 5 min, or until clear, at 300 g", [False, False]),  # different kinds
+])
+def test_two_amounts_joined_by_or_are_alternatives(text, alternatives):
+    assert [q.alternative for q in find_quantities(text)] == alternatives

@@ -208,7 +208,8 @@ def _first_quantity(written: str, text: str, spans: Iterable[Span], count: bool 
             if count:
                 if q.kind is Kind.COUNT and q.value is not None and w_count(written) in (q.value, q.value - 1):
                     return where
-            elif q.kind is not Kind.COUNT and same_quantity(q, written):
+            elif q.kind is not Kind.COUNT and not q.attributive and not q.alternative and same_quantity(q, written):
+                # (a vessel's size, "the 2 mL tube", and one of two alternatives, "20 or 40 µL", state no amount)
                 # a number that shares the unit of a later one ("2 or 3 mL"): the span runs to that unit,
                 # so that the span read on its own states the value
                 for end in [where[1], *(w[1] for _q, w in found[k + 1:k + 4])]:
@@ -1121,7 +1122,8 @@ def attach_stated_values(blocks: list[Any], cond_sources: list[tuple[Span, ...]]
             if where[0] >= alternative:
                 break  # the sentence's second choice of settings ("... or at 4 °C overnight"): not this program's
             value_kind = _FILLS.get(q.kind)
-            if (value_kind is None or q.attributive or q.ambiguous or any(a < where[1] and where[0] < b for a, b in claimed + examples)
+            if (value_kind is None or q.attributive or q.ambiguous or q.alternative
+                    or any(a < where[1] and where[0] < b for a, b in claimed + examples)
                     or not states_itself(q) or q.bound in ("<", "<=") or _LEFT_BEHIND_BEFORE.search(text, max(0, where[0] - 40), where[0])
                     or _LEFT_BEHIND_AFTER.match(text, where[1])
                     or ((prior := _PRIOR_STATE.search(text, max(0, where[0] - 30), where[0])) and not prior.group("be"))
@@ -1196,7 +1198,7 @@ def _hold_quantities(text: str, sentence: Span, claimed: list[Span], not_before:
     for q, where in found:
         if not_before is not None and where[0] < not_before:
             continue
-        if (q.kind is not Kind.DURATION or q.ambiguous or q.per or q.bound in ("<", "<=") or not free(where)
+        if (q.kind is not Kind.DURATION or q.ambiguous or q.alternative or q.per or q.bound in ("<", "<=") or not free(where)
                 or _spelled(q, "duration") is None or not states_itself(q)):
             continue
         before = text[sentence[0]:where[0]]
@@ -1214,7 +1216,8 @@ def _hold_quantities(text: str, sentence: Span, claimed: list[Span], not_before:
         cut = _CLAUSE_CUT.search(rest)
         clause_end = where[1] + (cut.start() if cut else len(rest))
         temp = next(((t, w) for t, w in found if t.kind is Kind.TEMPERATURE and clause_start <= w[0] and w[1] <= clause_end
-                     and free(w) and not t.attributive and _spelled(t, "temperature") is not None and states_itself(t)), None)
+                     and free(w) and not t.attributive and not t.alternative and _spelled(t, "temperature") is not None
+                     and states_itself(t)), None)
         return (q, where), temp
     return None
 

@@ -33,7 +33,8 @@ def _spell(q: Quantity) -> str | None:
 
 
 def _all(text: str, kind: Kind, *, amounts_only: bool = True) -> list[Quantity]:
-    return [q for q in find_quantities(text) if q.kind is kind and not (amounts_only and q.attributive)]
+    # (amounts offered as alternatives, "20 or 40 µL", are no amount of the step: the text settles neither)
+    return [q for q in find_quantities(text) if q.kind is kind and not (amounts_only and (q.attributive or q.alternative))]
 
 
 def _first(text: str, kind: Kind, *, amounts_only: bool = True) -> str | None:

@@ -911,9 +911,13 @@ def test_a_table_pasted_with_tabs_is_read_row_by_row_with_its_reagent_and_incuba
 def test_a_liquid_named_before_its_amount_is_added_and_alternative_amounts_are_not_chosen():
     rec = record("1. Add RNase inhibitor 1 µL.\n")  # bench notes: the name, then its amount
     assert {"action": "aspirate", "object": "RNase inhibitor", "amount": "1μL"} in _bodies(rec)
-    rec = record("1. Add 20 or 40 µL lysate to the 2 mL tube.\n")  # which of the two is not read
-    assert not [b for b in _bodies(rec) if b.get("action") == "aspirate"]
-    assert rec["sentences"][0]["status"] == "not_understood" and "holds an amount" in rec["sentences"][0]["reason"]
+    # two amounts offered as alternatives settle neither, and a vessel's size is no amount: the amount is left
+    # symbolic, and both alternatives are listed as left out
+    rec = record("1. Add 20 or 40 µL of lysate to the 2 mL tube.\n")
+    assert [b["amount"] for b in _bodies(rec) if b.get("action") == "aspirate"] == ["appropriate volume"]
+    assert [v["text"] for v in rec["sentences"][0]["values_left_out"]] == ["20", "40 µL"]
+    rec = record("1. Add 2 ml of broth.\n2. Keep the flask for 2 days at 30 °C or 32 °C.\n")
+    assert not [b for b in _bodies(rec) if "temp" in b]  # neither temperature is the step's
 
 
 def test_placing_a_sample_on_ice_or_at_a_temperature_for_a_time_is_a_hold():
