@@ -298,6 +298,9 @@ _SHORTHAND = (
     (re.compile(r"(?im)^(\s*(?:[-*•–]\s+|\d{1,2}[.)]\s+)?)(?:back\s+)?(?:on\s+)?ice(?:,)?\s+(?:for\s+)?(?=\d+(?:\.\d+)?\s*(?:min|mins|minutes|h|hr|hrs|hours|s|sec|secs|seconds)\b)"),
      r"\1place on ice for "),
     (re.compile(r"\btip\s+off\b", re.I), "pour off"),
+    # "add a 78-µL drop of water", "a 0.5-mL aliquot of the lysate": that amount of the liquid
+    (re.compile(r"\ban?\s+(\d+(?:\.\d+)?)\s*-\s*(µL|μL|µl|μl|ul|uL|mL|ml)\s+(?:drop|droplet|aliquot|portion|volume)\s+of\s+"),
+     r"\1 \2 of "),
     (re.compile(r"\bup\s*(?:&|/)\s*down\b", re.I), "up and down"),
 )
 _ABBREV_DOT = {"sup": "supernatant", "supt": "supernatant", "supn": "supernatant", "susp": "suspension",

@@ -920,6 +920,13 @@ def test_a_liquid_named_before_its_amount_is_added_and_alternative_amounts_are_n
     assert not [b for b in _bodies(rec) if "temp" in b]  # neither temperature is the step's
 
 
+@pytest.mark.parametrize("step", ["Add a 50-µL aliquot of the lysate to the tube.", "Add a 50- µL drop of the lysate to the tube."])
+def test_an_aliquot_or_drop_of_a_stated_size_is_that_amount_of_the_liquid(step):
+    rec = record(f"1. {step}\n")
+    assert {"action": "aspirate", "object": "lysate", "amount": "50μL"} in _bodies(rec)
+    assert not faithful.value_problems(f"1. {step}\n", rec["trace"], rec["program"])  # the spans state the values
+
+
 def test_placing_a_sample_on_ice_or_at_a_temperature_for_a_time_is_a_hold():
     text = "1. Add 100 µL of buffer to the tube.\n2. Place the sample tube on ice for 25 minutes.\n3. Place it at 42°C for 50 minutes.\n"
     rec = record(text)
