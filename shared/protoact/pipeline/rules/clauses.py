@@ -411,14 +411,7 @@ _STEP_HEADER = re.compile(r"^(?:step|no\.?|#|nr\.?)$", re.I)
 
 
 def _cells(line: str) -> list[str]:
-    """The cells of a table row: between pipes (markdown), or between tabs (a table pasted from a sheet)."""
-    if "|" not in line and "\t" in line:
-        return [c.strip() for c in line.strip().split("\t")]
     return [c.strip() for c in line.strip().strip("|").split("|")]
-
-
-def _cell_breaks(line: str) -> int:
-    return line.count("|") if "|" in line else line.count("\t")
 
 
 # a cell that opens with a verb the splitter knows ("Wash with PBS", "Remove medium")
@@ -477,7 +470,7 @@ _HEADER_CELL = re.compile(r"^[A-Za-z][A-Za-z /().#-]{0,30}$")
 
 def _is_header_row(line: str) -> bool:
     cells = _cells(line)
-    return _cell_breaks(line) >= 2 and len(cells) >= 3 and all(_HEADER_CELL.match(c) for c in cells) and \
+    return line.count("|") >= 2 and len(cells) >= 3 and all(_HEADER_CELL.match(c) for c in cells) and \
         any(_STEP_HEADER.match(c) or _VOLUME_HEADER.match(c) or re.match(r"^(?:action|operation|instruction|procedure|"
                                                                             r"description|reagent|time|temperature)s?$", c, re.I)
             for c in cells)
@@ -503,7 +496,7 @@ def _table_rows(lines: list[str]) -> dict[int, tuple[str | None, str]]:
             header, first = _cells(line), k + 1
 
             def is_row(row: str, width: int = len(_cells(line))) -> bool:
-                return _cell_breaks(row) >= 1 and 2 <= len(_cells(row)) <= width
+                return "|" in row and 2 <= len(_cells(row)) <= width
         else:
             continue
         rows[k] = (None, "")
