@@ -271,7 +271,9 @@ def main() -> None:
     args = ap.parse_args()
     root = Path(get_settings().data_root) / "wlp"
     print(f"rules backend, --conventions {args.conventions}, no retrieval, no notes. The rules were tuned on BioP2E "
-          "dev/kb and examples/; the value-recall mechanisms on the misses of WLP train; WLP dev is unseen data.")
+          "dev/kb and examples/; the value-recall mechanisms on the misses of WLP train and on protocols the sessions "
+          "wrote; WLP dev was not tuned on (its sentences were read in record diffs of all files, and one rule, 'a "
+          "50-µL aliquot of X', was prompted by a dev sentence so read).")
     for split in args.splits:
         report(split, run_split(root / split, args.conventions, args.limit))
 
